@@ -1,0 +1,291 @@
+"""Parameters of the four-link ship-deck pendulum (thesis chapter 4).
+
+One frozen dataclass per link (`LinkParameters`) and one for the whole model
+(`PendulumParameters`).  The same object builds the matrix-Kane plant
+(`diagrams.kane_plant.KanePlant`) and its MultibodyPlant twin
+(`diagrams.multibody_twin.MultibodyTwin`), so their numbers cannot drift apart.
+
+Frames (thesis Figure 4.1, section 4.3)
+---------------------------------------
+- 0: inertial, Z up.
+- 1 (S, ship): body-fixed, origin at the deck point where the person stands
+  (the ankle), X to the bow, Y to port, Z up.
+- 2 (P, person): fixed to the ship, rotated from frame 1 by ``direction``
+  about +Z.  ``direction = 0`` faces the bow, ``pi/2`` faces port (+Y).
+- 3..6 (links 1..4: shank, thigh, trunk with arms, head): each rotated from
+  its parent (2 for the shank, the previous link otherwise) by Bryant angles
+  (theta_1, theta_2, theta_3) about X, Y', Z'' (thesis eqs. 4.1-4.4).
+
+Rotation matrices: ``R_JK = Rx(theta_1) @ Ry(theta_2) @ Rz(theta_3)`` maps
+column vectors expressed in K to J (``v_J = R_JK @ v_K``).  The thesis writes
+the same matrix as R^{JK} acting on row vectors, ``v_K = v_J R^{JK}``
+(eq. 4.5); the entries are identical.
+
+Each link's vectors are in its own frame: ``com`` is r^k (proximal joint to
+the link's centre of mass), ``joint_to_joint`` is q^k (proximal to distal
+joint), ``inertia`` the principal moments about the CoM along the link axes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: Standard gravity used by the thesis (eq. 4.45), m/s^2.
+THESIS_GRAVITY = 9.807
+
+JOINT_NAMES = ("ankle", "knee", "hip", "neck")
+AXIS_NAMES = ("roll", "pitch", "yaw")
+#: Names of the twelve pendulum DOF, in state order: joint-major, X-Y-Z minor.
+DOF_NAMES = tuple(f"{j}_{a}" for j in JOINT_NAMES for a in AXIS_NAMES)
+
+
+def _dof_mask(*names: str) -> tuple[bool, ...]:
+    unknown = set(names) - set(DOF_NAMES)
+    if unknown:
+        raise ValueError(f"unknown DOF names {sorted(unknown)}; expected names from {DOF_NAMES}")
+    return tuple(name in names for name in DOF_NAMES)
+
+
+#: Locking patterns (section 4.4.8).  True marks a free DOF.
+ALL_FREE = tuple([True] * 12)
+#: The controlled model of chapter 5: ankle roll and pitch, knee pitch, hip
+#: roll and pitch, neck roll and pitch.
+CONTROLLED = _dof_mask("ankle_roll", "ankle_pitch", "knee_pitch", "hip_roll", "hip_pitch",
+                       "neck_roll", "neck_pitch")
+#: PSM3D: a single rigid link on a two-DOF ankle.
+PSM3D = _dof_mask("ankle_roll", "ankle_pitch")
+#: GRM3D: a rigid person, every joint locked; the plant has no state.
+GRM3D = tuple([False] * 12)
+#: Planar (sagittal) four-link pendulum: pitch at every joint.
+PLANAR = _dof_mask("ankle_pitch", "knee_pitch", "hip_pitch", "neck_pitch")
+
+
+@dataclass(frozen=True)
+class LinkParameters:
+    """Mass properties and geometry of one link, in the link's own frame."""
+
+    name: str
+    mass: float  # kg
+    com: tuple[float, float, float]  # m, r^k: proximal joint to CoM, link frame
+    joint_to_joint: tuple[float, float, float]  # m, q^k: proximal to distal joint, link frame
+    inertia: tuple[float, float, float]  # kg m^2, principal (Ixx, Iyy, Izz) about the CoM, link axes
+
+    def __post_init__(self):
+        for name in ("com", "joint_to_joint", "inertia"):
+            value = tuple(float(x) for x in getattr(self, name))
+            if len(value) != 3 or not np.all(np.isfinite(value)):
+                raise ValueError(f"link {self.name!r}: {name} must be three finite numbers, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, value)
+        if not (np.isfinite(self.mass) and self.mass > 0):
+            raise ValueError(f"link {self.name!r}: mass must be positive (kg), got {self.mass!r}")
+        Ixx, Iyy, Izz = self.inertia
+        if min(self.inertia) < 0 or Ixx + Iyy < Izz or Iyy + Izz < Ixx or Izz + Ixx < Iyy:
+            raise ValueError(f"link {self.name!r}: principal inertia {self.inertia} kg m^2 violates "
+                             "the triangle inequality (not a physical rigid body)")
+
+
+@dataclass(frozen=True)
+class PendulumParameters:
+    """The whole model: four links, gravity, standing direction, free DOF."""
+
+    links: tuple[LinkParameters, LinkParameters, LinkParameters, LinkParameters]
+    gravity: float = THESIS_GRAVITY  # m/s^2, magnitude, acting along inertial -Z (eq. 4.45)
+    direction: float = 0.0  # rad, `dir`: frame 2 from the ship frame about +Z (pi/2 faces port)
+    free: tuple[bool, ...] = CONTROLLED  # which of DOF_NAMES are free (section 4.4.8)
+
+    def __post_init__(self):
+        if len(self.links) != 4:
+            raise ValueError(f"expected four links (shank, thigh, trunk, head), got {len(self.links)}")
+        free = tuple(bool(f) for f in self.free)
+        if len(free) != 12:
+            raise ValueError(f"`free` must have 12 entries (DOF_NAMES), got {len(free)}")
+        object.__setattr__(self, "free", free)
+        object.__setattr__(self, "links", tuple(self.links))
+
+    @property
+    def total_mass(self) -> float:
+        return float(sum(link.mass for link in self.links))
+
+    @property
+    def free_dof_names(self) -> tuple[str, ...]:
+        return tuple(n for n, f in zip(DOF_NAMES, self.free) if f)
+
+    @property
+    def num_free(self) -> int:
+        return int(sum(self.free))
+
+    def with_free(self, free) -> "PendulumParameters":
+        return dataclasses.replace(self, free=tuple(free))
+
+    def with_direction(self, direction: float) -> "PendulumParameters":
+        return dataclasses.replace(self, direction=float(direction))
+
+    def upright_com_height(self) -> float:
+        """Height of the whole-body CoM above the ankle when upright, m."""
+        z = 0.0
+        total = 0.0
+        for link in self.links:
+            total += link.mass * (z + link.com[2])
+            z += link.joint_to_joint[2]
+        return total / self.total_mass
+
+
+# --------------------------------------------------------------------------
+# Factories
+# --------------------------------------------------------------------------
+
+#: Table 4.1, single segment (PSM3D / GRM3D).
+SINGLE_SEGMENT_MASS = 78.0  # kg
+SINGLE_SEGMENT_LENGTH = 1.74  # m
+SINGLE_SEGMENT_INERTIA = (47.2, 47.2, 1.00)  # kg m^2 about the CoM
+
+
+def equal_link_inertia(single_inertia: float, link_mass: float, link_length: float) -> float:
+    """Roll/pitch inertia of each of four equal links equivalent to one segment.
+
+    Eqs. 4.65-4.67: four links of mass m and length L stacked, CoMs at L/2,
+    3L/2, ... give I_G = 4 I + 20 m l^2 about the whole CoM with l = L/2, so
+    I = I_G / 4 - 5 m l^2.
+    """
+    half = link_length / 2.0
+    return single_inertia / 4.0 - 5.0 * link_mass * half**2
+
+
+def four_equal_links(*, free=ALL_FREE, direction: float = 0.0,
+                     gravity: float = THESIS_GRAVITY) -> PendulumParameters:
+    """The 4BAR model of Table 4.1: four equal links equivalent to the single segment."""
+    m = SINGLE_SEGMENT_MASS / 4.0
+    length = SINGLE_SEGMENT_LENGTH / 4.0
+    Ixx, Iyy, Izz = SINGLE_SEGMENT_INERTIA
+    inertia = (equal_link_inertia(Ixx, m, length), equal_link_inertia(Iyy, m, length), Izz / 4.0)
+    links = tuple(LinkParameters(name, m, (0.0, 0.0, length / 2), (0.0, 0.0, length), inertia)
+                  for name in ("shank", "thigh", "trunk", "head"))
+    return PendulumParameters(links=links, gravity=gravity, direction=direction, free=free)
+
+
+def single_segment(*, free=PSM3D, direction: float = 0.0,
+                   gravity: float = THESIS_GRAVITY) -> PendulumParameters:
+    """PSM3D / GRM3D: the single segment of Table 4.1 as link 1.
+
+    Links 2-4 are locked in every pattern this factory accepts and carry a
+    negligible mass (1e-9 of the person) so that the four-link machinery holds.
+    """
+    if any(free[3:]):
+        raise ValueError("single_segment: only the ankle DOF may be free")
+    L = SINGLE_SEGMENT_LENGTH
+    shank = LinkParameters("segment", SINGLE_SEGMENT_MASS, (0.0, 0.0, L / 2), (0.0, 0.0, L), SINGLE_SEGMENT_INERTIA)
+    tiny = 1e-9 * SINGLE_SEGMENT_MASS
+    filler = tuple(LinkParameters(f"massless_{i}", tiny, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (tiny, tiny, tiny))
+                   for i in range(3))
+    return PendulumParameters(links=(shank,) + filler, gravity=gravity, direction=direction, free=free)
+
+
+@dataclass(frozen=True)
+class AnthropometricTable:
+    """Segment lengths and inertial fractions for a human-like model.
+
+    Heights of joint centres as fractions of stature H are those of Drillis &
+    Contini, reproduced in D. A. Winter, *Biomechanics and Motor Control of
+    Human Movement*, 4th ed. (2009), Fig. 4.1.  Mass fractions and CoM
+    proximal distances are the thesis' Table 3.2 (from the same source, its
+    ref. [51]); radii of gyration about the CoM (fraction of segment length)
+    are Winter's Table 4.1.  Link grouping is Table 5.1.
+    """
+
+    ankle_height: float = 0.039  # H
+    knee_height: float = 0.285  # H
+    hip_height: float = 0.530  # H, greater trochanter
+    shoulder_height: float = 0.818  # H, glenohumeral joint; the model's neck joint
+    ear_canal_height: float = 0.936  # H, where Winter puts the head-and-neck CoM
+    hip_width: float = 0.191  # H; hip-joint centres taken half of it apart
+    shoulder_width: float = 0.259  # H; arms hang at its ends
+    upper_arm_length: float = 0.186  # H
+    forearm_length: float = 0.146  # H, elbow to wrist
+    trunk_half_width: float = 0.08  # H, lateral semi-axis of an elliptic-cylinder trunk (assumed)
+    trunk_half_depth: float = 0.06  # H, fore-aft semi-axis (assumed)
+    # mass fractions (Table 3.2)
+    foot_mass: float = 0.0145
+    shank_mass: float = 0.0465
+    thigh_mass: float = 0.100
+    trunk_mass: float = 0.497
+    upper_arm_mass: float = 0.028
+    forearm_hand_mass: float = 0.022
+    head_mass: float = 0.081
+    # CoM from the proximal joint, fraction of segment length (Table 3.2)
+    shank_com: float = 0.433
+    thigh_com: float = 0.433
+    trunk_com: float = 0.500
+    upper_arm_com: float = 0.436
+    forearm_hand_com: float = 0.682
+    # radius of gyration about the CoM, fraction of segment length (Winter Table 4.1)
+    shank_gyration: float = 0.302
+    thigh_gyration: float = 0.323
+    upper_arm_gyration: float = 0.322
+    forearm_hand_gyration: float = 0.468
+    head_gyration: float = 0.495  # of the C7 to ear-canal length
+
+
+WINTER = AnthropometricTable()
+
+
+def _point_inertia(mass, position, gyration_xyz):
+    """Inertia about the origin of a segment at `position` with radii of gyration (kx, ky, kz)."""
+    p = np.asarray(position, float)
+    I_cm = mass * np.diag(np.square(gyration_xyz))
+    return I_cm + mass * (p @ p * np.eye(3) - np.outer(p, p))
+
+
+def human_like(height: float = 1.75, mass: float = 78.0, *, free=CONTROLLED, direction: float = 0.0,
+               gravity: float = THESIS_GRAVITY, table: AnthropometricTable = WINTER) -> PendulumParameters:
+    """A human-like four-link model from stature (m) and body mass (kg).
+
+    Segments are grouped into links as in Table 5.1.  Limbs are slender
+    (transverse radius of gyration from Winter, none about their own axis),
+    left and right limbs sit symmetrically about the link axis, the feet's
+    mass sits at the ankle (they rest on the deck), the trunk is an elliptic
+    cylinder of the stated semi-axes, the head-and-neck is treated as a
+    sphere-like body with Winter's radius of gyration about all axes.  For
+    1.75 m and 78 kg the whole-body CoM is 0.94 m above the ankle.
+    """
+    if not (height > 0 and mass > 0):
+        raise ValueError(f"height (m) and mass (kg) must be positive, got {height!r}, {mass!r}")
+    H, M, t = float(height), float(mass), table
+    half_hip = 0.25 * t.hip_width * H
+    half_shoulder = 0.5 * t.shoulder_width * H
+
+    def link(name, segments, length):
+        """segments: (mass fraction, position from proximal joint (3,), radii of gyration (3,))."""
+        masses = np.array([s[0] * M for s in segments])
+        positions = np.array([s[1] for s in segments], float)
+        m = masses.sum()
+        com = (masses[:, None] * positions).sum(0) / m
+        inertia = sum(_point_inertia(mi, p - com, k) for mi, (_, p, k) in zip(masses, segments))
+        off = inertia - np.diag(np.diag(inertia))
+        assert np.max(np.abs(off)) < 1e-12 * np.max(np.abs(inertia)), "link inertia is not principal along the link axes"
+        return LinkParameters(name, float(m), tuple(com), (0.0, 0.0, length), tuple(np.diag(inertia)))
+
+    L1 = (t.knee_height - t.ankle_height) * H
+    L2 = (t.hip_height - t.knee_height) * H
+    L3 = (t.shoulder_height - t.hip_height) * H
+    L4 = (1.0 - t.shoulder_height) * H
+    shank_z = (1.0 - t.shank_com) * L1  # Table 3.2 measures from the knee (proximal)
+    thigh_z = (1.0 - t.thigh_com) * L2
+    ks, kt = t.shank_gyration * L1, t.thigh_gyration * L2
+    shank = link("shank", [(t.shank_mass, (0, y, shank_z), (ks, ks, 0.0)) for y in (half_hip, -half_hip)]
+                 + [(t.foot_mass, (0, y, 0.0), (0.0, 0.0, 0.0)) for y in (half_hip, -half_hip)], L1)
+    thigh = link("thigh", [(t.thigh_mass, (0, y, thigh_z), (kt, kt, 0.0)) for y in (half_hip, -half_hip)], L2)
+    a, b = t.trunk_half_width * H, t.trunk_half_depth * H
+    trunk_k = (np.sqrt(L3**2 / 12 + a**2 / 4), np.sqrt(L3**2 / 12 + b**2 / 4), np.sqrt((a**2 + b**2) / 4))
+    ua_len, fa_len = t.upper_arm_length * H, t.forearm_length * H
+    ua_z = L3 - t.upper_arm_com * ua_len
+    fa_z = L3 - ua_len - t.forearm_hand_com * fa_len
+    kua, kfa = t.upper_arm_gyration * ua_len, t.forearm_hand_gyration * fa_len
+    trunk = link("trunk", [(t.trunk_mass, (0, 0, t.trunk_com * L3), trunk_k)]
+                 + [(t.upper_arm_mass, (0, y, ua_z), (kua, kua, 0.0)) for y in (half_shoulder, -half_shoulder)]
+                 + [(t.forearm_hand_mass, (0, y, fa_z), (kfa, kfa, 0.0)) for y in (half_shoulder, -half_shoulder)], L3)
+    kh = t.head_gyration * (t.ear_canal_height - t.shoulder_height) * H
+    head = link("head", [(t.head_mass, (0, 0, (t.ear_canal_height - t.shoulder_height) * H), (kh, kh, kh))], L4)
+    return PendulumParameters(links=(shank, thigh, trunk, head), gravity=gravity, direction=direction, free=free)
