@@ -1,0 +1,693 @@
+"""Ship motion time series: the input that drives every simulation (thesis section 4.4.6).
+
+Frames and conventions (thesis sections 4.2 and 4.3):
+
+- Inertial frame 0: Z up. For generated motion it is the seakeeping frame, which
+  moves with the ship's mean velocity (constant, so still inertial) and whose X
+  axis is the mean heading.
+- Ship frame S (the thesis' frame 1): body-fixed, X forward (bow), Y port, Z up.
+- Bryant angles theta = (roll, pitch, yaw) = (theta_1, theta_2, theta_3), XYZ
+  body-fixed: ``R_0S = Rx(roll) @ Ry(pitch) @ Rz(yaw)`` (eqs. 4.1-4.4) maps a
+  column vector expressed in S to the same vector expressed in 0
+  (``v_0 = R_0S v_S``; the thesis writes the same map with row vectors, eq. 4.5).
+  Positive roll lifts the port side, positive pitch lowers the bow.
+- Bryant-rate relation: ``w_0S_S = E(theta) theta_dot`` with::
+
+      E = [[ c2 c3, s3, 0],
+           [-c2 s3, c3, 0],
+           [ s2,     0, 1]]      (c2 = cos(pitch), s3 = sin(yaw), ...)
+
+  whose inverse ``theta_dot = E^-1 w_0S_S`` is the thesis' ``T`` (eq. 4.60).
+- ``angular_acceleration`` is ``d/dt w_0S_S``, which equals the inertial
+  angular acceleration expressed in S (the two differ by ``w x w = 0``).
+- ``acceleration`` is ``a_0P_S``: the inertial acceleration of the deck point P
+  (``deck_point``, ship frame, m) expressed in S, gravity *not* included: the
+  thesis' ship-frame translational DOF (section 4.4.7). What an accelerometer
+  at P reads is the specific force ``acceleration - R_0S^T g_0`` with
+  ``g_0 = (0, 0, -GRAVITY)``: ``(0, 0, +GRAVITY)`` for a ship at rest.
+
+The plants' ship-motion input port uses :meth:`ShipMotion.as_vector_array`'s
+layout, named by :data:`SHIP_MOTION_VECTOR_NAMES`.
+
+File format (:meth:`ShipMotion.save_csv`): UTF-8 text; ``#`` comment lines that
+state the format, conventions, ``deck_point_m = x, y, z`` and (for files whose
+translational columns include gravity) ``gravity_m_s2 = g``; then one header
+row of column names with units, then one comma-separated row per sample::
+
+    time_s, roll_rad, pitch_rad, yaw_rad,
+    angular_velocity_{x,y,z}_rad_s, angular_acceleration_{x,y,z}_rad_s2,
+    acceleration_{x,y,z}_m_s2            (gravity excluded; default)
+    or specific_force_{x,y,z}_m_s2       (gravity included, accelerometer reading)
+
+Numbers are written with 17 significant digits, so that save and load round
+trip exactly.
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+import io
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from data_io.errors import DataFormatError
+from data_io.filtering import (
+    SHIP_IMU_CUTOFFS,
+    UNIFORM_TIME_RTOL,
+    central_difference,
+    lowpass,
+    sample_interval,
+)
+
+__all__ = [
+    "ANGLE_DEGREES_LIMITS",
+    "ANGULAR_ACCELERATION_CONSISTENCY_ATOL",
+    "ANGULAR_VELOCITY_CONSISTENCY_ATOL",
+    "CONSISTENCY_RTOL",
+    "GRAVITY",
+    "SHIP_MOTION_VECTOR_NAMES",
+    "ShipMotion",
+    "bryant_rate_matrix",
+    "bryant_rate_matrix_derivative",
+    "fill_derivatives",
+    "load_sample_ship_motion",
+    "rotation_ship_to_inertial",
+]
+
+GRAVITY = 9.807  # m/s^2, thesis list of symbols and eq. (4.45)
+
+SHIP_MOTION_VECTOR_NAMES = (
+    "roll", "pitch", "yaw",
+    "angular_velocity_x", "angular_velocity_y", "angular_velocity_z",
+    "angular_acceleration_x", "angular_acceleration_y", "angular_acceleration_z",
+    "acceleration_x", "acceleration_y", "acceleration_z",
+)  # fmt: skip
+"""Names of the 12 entries of the ship-motion vector (plants' input port layout)."""
+
+ANGLE_DEGREES_LIMITS = (np.pi / 2, np.pi / 2, 4 * np.pi)
+"""Largest |roll|, |pitch|, |yaw| in rad accepted; larger values can only be degrees.
+
+Pitch must stay inside the Bryant singularity at +-90 deg (eq. 4.60), and a ship
+rolled past 90 deg has capsized. Yaw may be unwrapped, so it is allowed two full
+turns either way; a heading in degrees (0..360) exceeds that unless it is below
+12.6 deg, and is then caught by the angular-velocity consistency check."""
+
+CONSISTENCY_RTOL = 0.25
+"""Relative tolerance of the derivative consistency checks on construction.
+
+The RMS (over samples and components) of ``w - E(theta) d(theta)/dt``, with the
+angle rates by O(h^4) differences, must not exceed
+``CONSISTENCY_RTOL * RMS(w) + ANGULAR_VELOCITY_CONSISTENCY_ATOL``; likewise for
+``alpha - dw/dt``. Recorded data pass when angles and rates are low-pass filtered
+(thesis Table 3.1: 0.4-0.7 Hz, far above ship motion's 0.05-0.3 Hz, so the
+filters' differences stay a few per cent) and the gyro bias is below the absolute
+tolerance. Angles in degrees (rates 57 times too large), swapped or sign-flipped
+components, or rates in deg/s give residuals of 1 to 57 RMS(w), far above it.
+Unfiltered 100 Hz angles fail: their differentiated noise swamps the motion, so
+filter first (:func:`fill_derivatives` does)."""
+
+ANGULAR_VELOCITY_CONSISTENCY_ATOL = 5e-3  # rad/s (0.29 deg/s), gyro-bias scale
+ANGULAR_ACCELERATION_CONSISTENCY_ATOL = 5e-3  # rad/s^2
+
+_FORMAT_LINE = "# shipbalance ship motion time series, format version 1"
+_COLUMNS_GRAVITY_EXCLUDED = (
+    "time_s", "roll_rad", "pitch_rad", "yaw_rad",
+    "angular_velocity_x_rad_s", "angular_velocity_y_rad_s", "angular_velocity_z_rad_s",
+    "angular_acceleration_x_rad_s2", "angular_acceleration_y_rad_s2",
+    "angular_acceleration_z_rad_s2",
+    "acceleration_x_m_s2", "acceleration_y_m_s2", "acceleration_z_m_s2",
+)  # fmt: skip
+_COLUMNS_GRAVITY_INCLUDED = _COLUMNS_GRAVITY_EXCLUDED[:10] + (
+    "specific_force_x_m_s2", "specific_force_y_m_s2", "specific_force_z_m_s2",
+)  # fmt: skip
+_SAMPLE_FILE = "sample_ship_motion.csv"
+
+
+# ---------------------------------------------------------------------------
+# Kinematics of Bryant angles (vectorised over samples)
+# ---------------------------------------------------------------------------
+
+
+def rotation_ship_to_inertial(angles: np.ndarray) -> np.ndarray:
+    """``R_0S = Rx(roll) Ry(pitch) Rz(yaw)`` (eqs. 4.1-4.4), shape (..., 3, 3).
+
+    ``angles`` has shape (..., 3), rad. ``R_0S @ v_S`` is ``v`` expressed in 0.
+    """
+    angles = np.asarray(angles, dtype=float)
+    c1, c2, c3 = np.cos(angles[..., 0]), np.cos(angles[..., 1]), np.cos(angles[..., 2])
+    s1, s2, s3 = np.sin(angles[..., 0]), np.sin(angles[..., 1]), np.sin(angles[..., 2])
+    R = np.empty(angles.shape[:-1] + (3, 3))
+    R[..., 0, 0] = c2 * c3
+    R[..., 0, 1] = -c2 * s3
+    R[..., 0, 2] = s2
+    R[..., 1, 0] = s1 * s2 * c3 + c1 * s3
+    R[..., 1, 1] = -s1 * s2 * s3 + c1 * c3
+    R[..., 1, 2] = -s1 * c2
+    R[..., 2, 0] = -c1 * s2 * c3 + s1 * s3
+    R[..., 2, 1] = c1 * s2 * s3 + s1 * c3
+    R[..., 2, 2] = c1 * c2
+    return R
+
+
+def bryant_rate_matrix(angles: np.ndarray) -> np.ndarray:
+    """``E(theta)`` with ``w_0S_S = E theta_dot``, shape (..., 3, 3); inverse of eq. (4.60)."""
+    angles = np.asarray(angles, dtype=float)
+    c2, c3 = np.cos(angles[..., 1]), np.cos(angles[..., 2])
+    s2, s3 = np.sin(angles[..., 1]), np.sin(angles[..., 2])
+    E = np.zeros(angles.shape[:-1] + (3, 3))
+    E[..., 0, 0] = c2 * c3
+    E[..., 0, 1] = s3
+    E[..., 1, 0] = -c2 * s3
+    E[..., 1, 1] = c3
+    E[..., 2, 0] = s2
+    E[..., 2, 2] = 1.0
+    return E
+
+
+def bryant_rate_matrix_derivative(angles: np.ndarray, angle_rates: np.ndarray) -> np.ndarray:
+    """``dE/dt`` for angles and their rates (..., 3), so ``alpha = E theta_ddot + Edot theta_dot``."""
+    angles = np.asarray(angles, dtype=float)
+    rates = np.asarray(angle_rates, dtype=float)
+    c2, c3 = np.cos(angles[..., 1]), np.cos(angles[..., 2])
+    s2, s3 = np.sin(angles[..., 1]), np.sin(angles[..., 2])
+    d2, d3 = rates[..., 1], rates[..., 2]
+    Ed = np.zeros(angles.shape[:-1] + (3, 3))
+    Ed[..., 0, 0] = -s2 * d2 * c3 - c2 * s3 * d3
+    Ed[..., 0, 1] = c3 * d3
+    Ed[..., 1, 0] = s2 * d2 * s3 - c2 * c3 * d3
+    Ed[..., 1, 1] = -s3 * d3
+    Ed[..., 2, 0] = c2 * d2
+    return Ed
+
+
+def _up_in_ship_frame(angles: np.ndarray) -> np.ndarray:
+    """Inertial +Z expressed in S, ``R_0S^T e_z`` (last row of R_0S), shape (N, 3)."""
+    c1, c2, c3 = np.cos(angles[:, 0]), np.cos(angles[:, 1]), np.cos(angles[:, 2])
+    s1, s2, s3 = np.sin(angles[:, 0]), np.sin(angles[:, 1]), np.sin(angles[:, 2])
+    return np.stack([-c1 * s2 * c3 + s1 * s3, c1 * s2 * s3 + s1 * c3, c1 * c2], axis=1)
+
+
+def _derivative(x: np.ndarray, time: np.ndarray) -> np.ndarray:
+    """O(h^4) differences on uniform time; second-order ``np.gradient`` otherwise."""
+    try:
+        h = sample_interval(time, rtol=UNIFORM_TIME_RTOL)
+    except DataFormatError:
+        return np.gradient(x, time, axis=0, edge_order=2)
+    return central_difference(x, h, axis=0)
+
+
+# ---------------------------------------------------------------------------
+# The time series
+# ---------------------------------------------------------------------------
+
+
+def _as_readonly(value, shape_tail: tuple[int, ...], name: str) -> np.ndarray:
+    try:
+        array = np.array(value, dtype=float, copy=True)
+    except (TypeError, ValueError) as error:
+        raise DataFormatError(
+            f"{name} is not numeric: {error}", field=name, expected="an array of numbers"
+        ) from None
+    if array.ndim != 1 + len(shape_tail) or array.shape[1:] != shape_tail:
+        want = "(N,)" if not shape_tail else f"(N, {', '.join(map(str, shape_tail))})"
+        raise DataFormatError(
+            f"{name} has shape {array.shape}", field=name, expected=f"shape {want}"
+        )
+    bad = np.flatnonzero(~np.isfinite(array.reshape(array.shape[0], -1)).all(axis=1))
+    if bad.size:
+        raise DataFormatError(
+            f"{name} holds NaN or infinity", frame=int(bad[0]), field=name,
+            expected="finite values",
+        )
+    array.flags.writeable = False
+    return array
+
+
+@dataclass(frozen=True)
+class ShipMotion:
+    """A ship-motion time series of N samples; conventions in the module docstring.
+
+    Construction copies every array (inputs are never modified), stores it
+    read-only and checks it; bad input raises :class:`DataFormatError` naming
+    the field and the first offending frame:
+
+    - shapes: ``time`` (N,), the others (N, 3), ``deck_point`` (3,); N >= 2;
+    - finite values; strictly increasing time;
+    - angles in radians: ``|roll|, |pitch|, |yaw|`` within
+      :data:`ANGLE_DEGREES_LIMITS`, and no jump of more than pi/2 between
+      consecutive samples (unwrap yaw with ``np.unwrap``);
+    - for N >= 5, angular velocity consistent with the angle rates
+      (Bryant-rate relation) and angular acceleration with the derivative of
+      the angular velocity, within :data:`CONSISTENCY_RTOL`.
+
+    Attributes:
+        time: (N,) s, strictly increasing.
+        angles: (N, 3) rad, Bryant XYZ angles (roll, pitch, yaw) of S in 0.
+        angular_velocity: (N, 3) rad/s, ``w_0S_S``, thesis ``x_dot^1``.
+        angular_acceleration: (N, 3) rad/s^2, ``d/dt w_0S_S``.
+        acceleration: (N, 3) m/s^2, ``a_0P_S`` of the deck point, gravity not
+            included, thesis ``x_ddot^1s``.
+        deck_point: (3,) m, ``p_SoP_S``: the point ``acceleration`` refers to,
+            from the ship frame's origin, in S.
+    """
+
+    time: np.ndarray
+    angles: np.ndarray
+    angular_velocity: np.ndarray
+    angular_acceleration: np.ndarray
+    acceleration: np.ndarray
+    deck_point: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def __post_init__(self) -> None:
+        time = _as_readonly(self.time, (), "time")
+        n = time.shape[0]
+        if n < 2:
+            raise DataFormatError(
+                f"time has {n} samples", field="time", expected="at least 2 samples"
+            )
+        object.__setattr__(self, "time", time)
+        for name in ("angles", "angular_velocity", "angular_acceleration", "acceleration"):
+            array = _as_readonly(getattr(self, name), (3,), name)
+            if array.shape[0] != n:
+                raise DataFormatError(
+                    f"{name} has {array.shape[0]} samples, time has {n}",
+                    field=name, expected=f"{n} samples",
+                )  # fmt: skip
+            object.__setattr__(self, name, array)
+        deck_point = np.array(self.deck_point, dtype=float, copy=True)
+        if deck_point.shape != (3,) or not np.isfinite(deck_point).all():
+            raise DataFormatError(
+                f"deck_point is {deck_point!r}", field="deck_point",
+                expected="three finite coordinates, m",
+            )  # fmt: skip
+        deck_point.flags.writeable = False
+        object.__setattr__(self, "deck_point", deck_point)
+        self._check_time()
+        self._check_angles()
+        if n >= 5:
+            self._check_consistency()
+
+    # -- checks -------------------------------------------------------------
+
+    def _check_time(self) -> None:
+        steps = np.diff(self.time)
+        bad = np.flatnonzero(steps <= 0)
+        if bad.size:
+            k = int(bad[0]) + 1
+            raise DataFormatError(
+                f"time does not increase: t[{k}] = {float(self.time[k])!r} s after "
+                f"t[{k - 1}] = {float(self.time[k - 1])!r} s",
+                frame=k, field="time", expected="strictly increasing time",
+            )  # fmt: skip
+
+    def _check_angles(self) -> None:
+        for axis, name in enumerate(("roll", "pitch", "yaw")):
+            column = self.angles[:, axis]
+            limit = ANGLE_DEGREES_LIMITS[axis]
+            bad = np.flatnonzero(np.abs(column) >= limit)
+            if bad.size:
+                k = int(bad[0])
+                raise DataFormatError(
+                    f"{name} = {float(column[k])!r} can only be in degrees; angles are in radians",
+                    frame=k, field=name, expected=f"|{name}| < {limit:.4g} rad",
+                )  # fmt: skip
+            jumps = np.flatnonzero(np.abs(np.diff(column)) > np.pi / 2)
+            if jumps.size:
+                k = int(jumps[0]) + 1
+                raise DataFormatError(
+                    f"{name} jumps from {float(column[k - 1])!r} to {float(column[k])!r} rad between "
+                    "two samples (wrapped or degrees?)",
+                    frame=k, field=name,
+                    expected="continuous angles in radians (np.unwrap a heading)",
+                )  # fmt: skip
+
+    def _check_consistency(self) -> None:
+        rates = _derivative(self.angles, self.time)
+        from_angles = np.einsum("nij,nj->ni", bryant_rate_matrix(self.angles), rates)
+        _check_close(
+            self.angular_velocity, from_angles, ANGULAR_VELOCITY_CONSISTENCY_ATOL,
+            "angular_velocity", "E(theta) d(theta)/dt, the Bryant-rate relation",
+        )  # fmt: skip
+        _check_close(
+            self.angular_acceleration, _derivative(self.angular_velocity, self.time),
+            ANGULAR_ACCELERATION_CONSISTENCY_ATOL,
+            "angular_acceleration", "d(angular_velocity)/dt",
+        )  # fmt: skip
+
+    # -- derived quantities -------------------------------------------------
+
+    def __len__(self) -> int:
+        return self.time.shape[0]
+
+    @property
+    def specific_force(self) -> np.ndarray:
+        """(N, 3) m/s^2, accelerometer reading at the deck point: ``a - R_0S^T g_0``."""
+        return self.acceleration + GRAVITY * _up_in_ship_frame(self.angles)
+
+    @classmethod
+    def from_specific_force(
+        cls,
+        time: np.ndarray,
+        angles: np.ndarray,
+        angular_velocity: np.ndarray,
+        angular_acceleration: np.ndarray,
+        specific_force: np.ndarray,
+        *,
+        deck_point: np.ndarray = (0.0, 0.0, 0.0),
+        gravity: float = GRAVITY,
+    ) -> "ShipMotion":
+        """Build from accelerometer readings (gravity included): ``a = f + R_0S^T g_0``.
+
+        ``gravity`` is the magnitude of ``g_0 = (0, 0, -gravity)``, m/s^2.
+        """
+        angles_array = _as_readonly(angles, (3,), "angles")
+        force = _as_readonly(specific_force, (3,), "specific_force")
+        if force.shape[0] != angles_array.shape[0]:
+            raise DataFormatError(
+                f"specific_force has {force.shape[0]} samples, angles have "
+                f"{angles_array.shape[0]}",
+                field="specific_force", expected=f"{angles_array.shape[0]} samples",
+            )  # fmt: skip
+        acceleration = force - gravity * _up_in_ship_frame(angles_array)
+        return cls(
+            time, angles_array, angular_velocity, angular_acceleration, acceleration,
+            deck_point=deck_point,
+        )  # fmt: skip
+
+    def at_point(self, point: np.ndarray) -> "ShipMotion":
+        """The same motion, its acceleration moved to another deck point.
+
+        Rigid ship: ``a_0Q_S = a_0P_S + alpha x r + w x (w x r)`` with
+        ``r = p_SoQ_S - p_SoP_S`` (the person stands where the IMU is not).
+
+        Args:
+            point: (3,) m, the new deck point ``p_SoQ_S`` in the ship frame.
+        """
+        point = np.asarray(point, dtype=float)
+        if point.shape != (3,) or not np.isfinite(point).all():
+            raise ValueError(f"point must be three finite coordinates, m; got {point!r}")
+        r = point - self.deck_point
+        w = self.angular_velocity
+        acceleration = (
+            self.acceleration
+            + np.cross(self.angular_acceleration, r)
+            + np.cross(w, np.cross(w, r))
+        )
+        return ShipMotion(
+            self.time, self.angles, self.angular_velocity, self.angular_acceleration,
+            acceleration, deck_point=point,
+        )  # fmt: skip
+
+    def as_vector_array(self) -> np.ndarray:
+        """(N, 12): [angles, angular_velocity, angular_acceleration, acceleration].
+
+        The layout of the plants' ship-motion input (:data:`SHIP_MOTION_VECTOR_NAMES`).
+        """
+        return np.hstack(
+            [self.angles, self.angular_velocity, self.angular_acceleration, self.acceleration]
+        )
+
+    # -- file ---------------------------------------------------------------
+
+    def save_csv(
+        self,
+        path: str | os.PathLike,
+        *,
+        include_gravity: bool = False,
+        gravity: float = GRAVITY,
+        comment: str | None = None,
+        float_format: str = "%.17g",
+    ) -> None:
+        """Write the documented CSV (module docstring).
+
+        Args:
+            path: File to write.
+            include_gravity: Write ``specific_force`` columns (accelerometer
+                reading, with ``gravity``) instead of ``acceleration``.
+            gravity: m/s^2, only with ``include_gravity``.
+            comment: Free text (may span lines) written as ``# note:`` lines.
+            float_format: printf format of every number. The default, 17
+                significant digits, round trips exactly; a shorter one
+                (``"%.9g"``) makes smaller files.
+        """
+        lines = [
+            _FORMAT_LINE,
+            "# Ship frame S: X forward (bow), Y port, Z up. Inertial frame 0: Z up.",
+            "# Angles: Bryant XYZ (roll, pitch, yaw), rad; R_0S = Rx(roll) Ry(pitch) Rz(yaw).",
+            "# Angular velocity (rad/s) and acceleration (rad/s^2): of S in 0, expressed in S.",
+        ]
+        if include_gravity:
+            lines.append(
+                "# specific_force: accelerometer reading at the deck point, "
+                "a_0P_S - R_0S^T (0, 0, -g), m/s^2, expressed in S."
+            )
+            lines.append(f"# gravity_m_s2 = {gravity!r}")
+            translational = self.acceleration + gravity * _up_in_ship_frame(self.angles)
+            columns = _COLUMNS_GRAVITY_INCLUDED
+        else:
+            lines.append(
+                "# acceleration: inertial acceleration of the deck point, gravity "
+                "excluded, m/s^2, expressed in S."
+            )
+            translational = self.acceleration
+            columns = _COLUMNS_GRAVITY_EXCLUDED
+        point = ", ".join(repr(float(x)) for x in self.deck_point)
+        lines.append(f"# deck_point_m = {point}")
+        if comment:
+            lines.extend(f"# note: {text}" for text in comment.splitlines())
+        lines.append(",".join(columns))
+        data = np.hstack(
+            [
+                self.time[:, None], self.angles, self.angular_velocity,
+                self.angular_acceleration, translational,
+            ]
+        )  # fmt: skip
+        buffer = io.StringIO()
+        np.savetxt(buffer, data, fmt=float_format, delimiter=",")
+        with open(path, "w", encoding="utf-8", newline="\n") as stream:
+            stream.write("\n".join(lines) + "\n")
+            stream.write(buffer.getvalue())
+
+    @classmethod
+    def load_csv(cls, path: str | os.PathLike) -> "ShipMotion":
+        """Read a file written by :meth:`save_csv` (either translational form).
+
+        Raises:
+            DataFormatError: naming the file, the line and the field of the
+                first problem (missing header, unknown columns, a number that
+                does not parse, a wrong number of fields, and every check of
+                the constructor).
+        """
+        path = Path(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError as error:
+            raise DataFormatError(
+                f"not UTF-8 text: {error}", file=path, expected="a ship-motion CSV"
+            ) from None
+        lines = text.splitlines()
+        if not lines or lines[0].strip() != _FORMAT_LINE:
+            raise DataFormatError(
+                "not a ship-motion file", file=path, line=1, expected=repr(_FORMAT_LINE)
+            )
+        metadata: dict[str, tuple[int, str]] = {}
+        header_index = None
+        for index, line in enumerate(lines):
+            if line.startswith("#"):
+                body = line[1:].strip()
+                key, sep, value = body.partition("=")
+                if sep and " " not in key.strip():
+                    metadata[key.strip()] = (index + 1, value.strip())
+                continue
+            header_index = index
+            break
+        if header_index is None:
+            raise DataFormatError(
+                "no column header row", file=path, line=len(lines) + 1,
+                expected=",".join(_COLUMNS_GRAVITY_EXCLUDED),
+            )  # fmt: skip
+        names = tuple(name.strip() for name in lines[header_index].split(","))
+        if names == _COLUMNS_GRAVITY_EXCLUDED:
+            include_gravity = False
+        elif names == _COLUMNS_GRAVITY_INCLUDED:
+            include_gravity = True
+        else:
+            expected = _COLUMNS_GRAVITY_EXCLUDED
+            k = next(
+                (i for i, (a, b) in enumerate(zip(names, expected)) if a != b),
+                min(len(names), len(expected)),
+            )
+            raise DataFormatError(
+                f"unexpected column header {lines[header_index]!r}",
+                file=path, line=header_index + 1,
+                field=names[k] if k < len(names) else "(missing)",
+                expected=expected[k] if k < len(expected) else "no more columns",
+            )  # fmt: skip
+        deck_point = _parse_metadata_floats(metadata, "deck_point_m", 3, path)
+        gravity = GRAVITY
+        if include_gravity:
+            gravity = float(_parse_metadata_floats(metadata, "gravity_m_s2", 1, path)[0])
+        data = _parse_rows(lines, header_index + 1, names, path)
+        try:
+            if include_gravity:
+                return cls.from_specific_force(
+                    data[:, 0], data[:, 1:4], data[:, 4:7], data[:, 7:10], data[:, 10:13],
+                    deck_point=deck_point, gravity=gravity,
+                )  # fmt: skip
+            return cls(
+                data[:, 0], data[:, 1:4], data[:, 4:7], data[:, 7:10], data[:, 10:13],
+                deck_point=deck_point,
+            )  # fmt: skip
+        except DataFormatError as error:
+            line = None if error.frame is None else header_index + 2 + error.frame
+            raise DataFormatError(
+                error.message, file=path, line=line, field=error.field,
+                expected=error.expected,
+            ) from None  # fmt: skip
+
+
+def _check_close(actual, reference, atol, field_name, description) -> None:
+    residual = actual - reference
+    rms_residual = float(np.sqrt(np.mean(residual**2)))
+    tolerance = CONSISTENCY_RTOL * float(np.sqrt(np.mean(actual**2))) + atol
+    if rms_residual > tolerance:
+        worst = int(np.argmax(np.abs(residual).max(axis=1)))
+        raise DataFormatError(
+            f"{field_name} is inconsistent with {description}: RMS difference "
+            f"{rms_residual:.3g} exceeds {tolerance:.3g} (largest at this frame, "
+            f"{actual[worst]} vs {reference[worst]}); angles in degrees, a sign or "
+            "axis error, or unfiltered angles?",
+            frame=worst, field=field_name,
+            expected=f"RMS difference <= {CONSISTENCY_RTOL:g} RMS({field_name}) + {atol:g}",
+        )  # fmt: skip
+
+
+def _parse_metadata_floats(metadata, key, count, path) -> np.ndarray:
+    if key not in metadata:
+        raise DataFormatError(
+            f"header has no '{key} = ...' line", file=path, field=key,
+            expected=f"# {key} = " + ", ".join(["<number>"] * count),
+        )  # fmt: skip
+    line, value = metadata[key]
+    try:
+        numbers = np.array([float(x) for x in value.split(",")])
+    except ValueError:
+        numbers = np.array([])
+    if numbers.shape != (count,) or not np.isfinite(numbers).all():
+        raise DataFormatError(
+            f"could not parse {value!r}", file=path, line=line, field=key,
+            expected=f"{count} comma-separated finite numbers",
+        )  # fmt: skip
+    return numbers
+
+
+def _parse_rows(lines, first, names, path) -> np.ndarray:
+    """The data rows as an (N, 13) array; on failure locate the line and field."""
+    body = "\n".join(lines[first:])
+    try:
+        data = np.loadtxt(io.StringIO(body), delimiter=",", ndmin=2)
+        if data.shape[1] == len(names) and data.shape[0] == len(lines) - first:
+            return data
+    except ValueError:
+        pass
+    rows = []
+    for index in range(first, len(lines)):
+        fields = lines[index].split(",")
+        if len(fields) != len(names):
+            raise DataFormatError(
+                f"{len(fields)} fields", file=path, line=index + 1,
+                field=names[min(len(fields), len(names) - 1)],
+                expected=f"{len(names)} comma-separated numbers",
+            )  # fmt: skip
+        row = []
+        for name, text in zip(names, fields):
+            try:
+                row.append(float(text))
+            except ValueError:
+                raise DataFormatError(
+                    f"could not parse {text.strip()!r}", file=path, line=index + 1,
+                    field=name, expected="a decimal number",
+                ) from None  # fmt: skip
+        rows.append(row)
+    if not rows:
+        raise DataFormatError(
+            "no data rows", file=path, line=first + 1, expected="at least 2 samples"
+        )
+    return np.array(rows)
+
+
+# ---------------------------------------------------------------------------
+# Filling derivatives from angles
+# ---------------------------------------------------------------------------
+
+
+def fill_derivatives(
+    time: np.ndarray,
+    angles: np.ndarray,
+    acceleration: np.ndarray,
+    *,
+    angular_velocity: np.ndarray | None = None,
+    angular_acceleration: np.ndarray | None = None,
+    deck_point: np.ndarray = (0.0, 0.0, 0.0),
+    angle_cutoffs: tuple[float, float, float] | None = SHIP_IMU_CUTOFFS.angles,
+    angular_velocity_cutoffs: tuple[float, float, float] | None = (
+        SHIP_IMU_CUTOFFS.angular_velocity
+    ),
+) -> ShipMotion:
+    """A :class:`ShipMotion` whose missing angular derivatives come from the angles.
+
+    Thesis section 3.2.1: the angles are low-passed by the package's zero-phase
+    ninth-order Butterworth (:func:`data_io.filtering.lowpass`, Table 3.1
+    cutoffs), differentiated by O(h^4) differences
+    (:func:`data_io.filtering.central_difference`) and mapped to angular
+    velocity by the Bryant-rate relation ``w = E(theta) theta_dot``; a missing
+    angular acceleration is the O(h^4) derivative of the angular velocity, that
+    is low-passed first (Table 3.1 angular-velocity cutoffs) when it was
+    derived here.
+
+    Given derivatives are used as they are. The returned angles are the
+    filtered ones (so that the derivatives are consistent with them).
+
+    Args:
+        time: (N,) s, uniform.
+        angles: (N, 3) rad.
+        acceleration: (N, 3) m/s^2, ``a_0P_S`` without gravity (use
+            :meth:`ShipMotion.specific_force` conversions for accelerometer data).
+        angular_velocity: (N, 3) rad/s or None to derive.
+        angular_acceleration: (N, 3) rad/s^2 or None to derive.
+        deck_point: (3,) m.
+        angle_cutoffs: Hz, per angle; None to skip filtering (already filtered).
+        angular_velocity_cutoffs: Hz, per axis; None to skip filtering.
+    """
+    time = _as_readonly(time, (), "time")
+    h = sample_interval(time)
+    angles = _as_readonly(angles, (3,), "angles")
+    if angle_cutoffs is not None:
+        angles = lowpass(angles, 1.0 / h, angle_cutoffs)
+    if angular_velocity is None:
+        rates = central_difference(angles, h)
+        angular_velocity = np.einsum("nij,nj->ni", bryant_rate_matrix(angles), rates)
+        if angular_velocity_cutoffs is not None:
+            angular_velocity = lowpass(angular_velocity, 1.0 / h, angular_velocity_cutoffs)
+    if angular_acceleration is None:
+        angular_acceleration = central_difference(
+            _as_readonly(angular_velocity, (3,), "angular_velocity"), h
+        )
+    return ShipMotion(
+        time, angles, angular_velocity, angular_acceleration, acceleration,
+        deck_point=deck_point,
+    )  # fmt: skip
+
+
+def load_sample_ship_motion() -> ShipMotion:
+    """The bundled 6-minute, 100 Hz sample (``data_io/data/sample_ship_motion.csv``).
+
+    Generated from a sea state with the generic small-ship RAO
+    (:mod:`data_io.sea_state`); its header says which. Roll up to about 10 deg.
+    """
+    resource = importlib.resources.files("data_io") / "data" / _SAMPLE_FILE
+    with importlib.resources.as_file(resource) as path:
+        return ShipMotion.load_csv(path)
