@@ -1,0 +1,503 @@
+"""MultibodyPlant twin of the four-link ship-deck pendulum (thesis sections 4.3-4.4).
+
+`MultibodyTwin` has the same ports, state and state meaning as the matrix-Kane
+plant (`diagrams.kane_plant.KanePlant`) and is built from the same
+`diagrams.parameters.PendulumParameters`, but its dynamics come from Drake's
+MultibodyPlant instead of the thesis' partial-velocity matrices.  It exists to
+check the Kane plant (as Drake's `examples/acrobot/test/multibody_dynamics_test.cc`
+checks the hand-derived acrobot) and to serve as a drop-in reference plant.
+
+Frames (monogram notation; thesis symbols in brackets)
+------------------------------------------------------
+- W [0]: inertial, Z up; gravity ``g_W = (0, 0, -params.gravity)``.
+- S [1]: ship, origin at the deck point O (the ankle), X bow, Y port, Z up.
+  ``R_WS = Rx(theta1_1) Ry(theta1_2) Rz(theta1_3)`` from the ship's Bryant
+  angles theta^1; ``R_WS`` maps S-expressed column vectors to W.
+- P [2]: the person frame, fixed to the ship, ``R_SP = Rz(params.direction)``.
+- K1..K4 [3..6]: shank, thigh, trunk with arms, head.  ``R_PK1``, ``R_K1K2``, ...
+  are Bryant rotations ``Rx(theta_1) Ry(theta_2) Rz(theta_3)`` (eqs. 4.1-4.4).
+  Each link frame's origin is its proximal joint (the ankle for K1); the distal
+  joint is at ``joint_to_joint`` (q^k) and the CoM at ``com`` (r^k), both in the
+  link frame; ``inertia`` is principal about the CoM along the link axes.
+
+State
+-----
+- q: the free Bryant angles (``params.free``) in `DOF_NAMES` order; a locked
+  angle is exactly zero.
+- v, joint by joint: a joint with all three angles free has the thesis speeds
+  ``w_rel`` (3), the angular velocity of the child relative to its parent
+  expressed in the child frame, ``w_rel = E(theta) theta_dot`` with
+  ``E = [[c2 c3, s3, 0], [-c2 s3, c3, 0], [s2, 0, 1]]`` and
+  ``theta_dot = T(theta) w_rel``, ``T = E^-1`` (eq. 4.60).  A joint with one or
+  two free angles has the Bryant rates of its free angles; a fully locked joint
+  has none.  ``DeclareContinuousState(nq, nv, 0)``; nothing at all for GRM3D.
+
+Ports
+-----
+- input ``ship_motion`` (12): theta^1 (3), ``w_WS_S`` (3), ``alpha_WS_S`` (3),
+  and ``a_WO_S`` (3, gravity excluded); with ``translational_input="specific_force"``
+  the last three are the accelerometer reading ``f_S = a_WO_S - R_SW g_W``.
+- input ``control_moments`` (12): per joint, the moment ``tau_j`` expressed in the
+  child link frame, acting +tau_j on the child and -tau_j on the parent (the
+  ship for the ankle).  Zero when not connected.
+- output ``state`` (nq + nv), ``reaction_force`` (3, force of the ship on the
+  person, S), ``ankle_moment`` (3, moment of the ship on the person about O,
+  control plus constraint, S), ``com_position`` (3, ``p_OCm_P``),
+  ``joint_constraint_moments`` (12, per joint the moment the parent exerts on the
+  distal sub-chain about the joint point minus tau_j, child frame), ``energy``
+  (1, kinetic plus potential energy in the non-rotating frame translating with
+  O: velocities relative to ``v_WO``, potential ``m g z`` with z measured from O).
+
+Why a prescribed-motion MultibodyPlant and not a plain one
+----------------------------------------------------------
+The ship's motion is an input, not a state: its six DOF are *prescribed*.
+Drake has no prescribed-motion joint for continuous-time plants (a long-standing
+request, RobotLocomotion/drake#2623 and #19234; ``Joint::Lock`` works only for
+discrete plants), and a heavy ship driven by stiff PD forces would add
+artificial dynamics and stiffness.  So the plant is a *multibody model* only: a
+massless ship body on a `QuaternionFloatingJoint` to the world, whose
+generalized accelerations are exactly ``alpha_WS_W`` and ``a_WO_W``, carries the
+pendulum; this system partitions Drake's equations of motion
+``M(q) vdot + C(q, v) = tau_g(q) + tau`` into ship (1) and free pendulum (2) rows,
+as the thesis does with A and d (eqs. 4.49-4.50):
+
+    M22 vdot2 = tau2 - C2 + tau_g2 - M21 vdot1,
+
+and then evaluates the inverse dynamics ``M vdot + C - tau_g`` with the full
+``vdot`` (thesis section 4.4.9).  Its ship rows are the spatial force that the
+world must apply to the massless ship, which is the force and the moment about
+O that the ship exerts on the person (section 4.4.7).
+
+Each pendulum joint is a chain of three `RevoluteJoint`s about X, Y', Z''
+through two massless intermediate bodies, so Drake's generalized speeds there
+are the Bryant rates.  Locked angles keep their revolute in the tree with q, v
+and vdot held at zero: kinematically that is a weld, and the inverse dynamics
+then returns the generalized force each locked revolute must carry.  Because the
+three revolutes of a joint meet at the joint point and the intermediate bodies
+are massless, the three generalized forces of joint j are ``E_j^T m_j``, where
+``m_j`` is the moment the parent exerts on the distal sub-chain about the joint
+point (child frame); so ``m_j = T_j^T g_j`` gives the constraint moments of
+section 4.4.8 without a hand-written Newton-Euler recursion that would need its
+own checking.  The constraint part ``m_j - tau_j`` is orthogonal to the joint's
+free axes (``E_j[:, free]^T (m_j - tau_j) = 0``): all of ``m_j - tau_j`` for a
+locked joint, zero for a free one, and for a partly free joint (a universal
+joint, say) the reaction moment perpendicular to its free axes, whose
+child-frame components need not vanish individually.
+
+The float MultibodyPlant is built once (`MakeMultibodyTwinPlant`); the
+AutoDiffXd instantiation uses ``plant.ToAutoDiffXd()``.  Each instance keeps its
+own plant context, set from the system context before every use.  One cache
+entry (state and both inputs) holds everything an evaluation produces.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import inv as drake_inv
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import (FixedOffsetFrame, QuaternionFloatingJoint, RevoluteJoint,
+                                    RotationalInertia, SpatialInertia)
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem_, ValueProducer
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from diagrams.parameters import DOF_NAMES, JOINT_NAMES, PendulumParameters
+
+__all__ = ["MultibodyTwin", "MultibodyTwin_", "MakeMultibodyTwinPlant", "MultibodyTwinPlantIndices",
+           "bryant_rotation", "bryant_rate_matrix"]
+
+TRANSLATIONAL_INPUTS = ("acceleration", "specific_force")
+_AXES = (np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+
+
+# --------------------------------------------------------------------------
+# Bryant-angle kinematics (scalar-type generic: float or AutoDiffXd entries)
+# --------------------------------------------------------------------------
+
+def bryant_rotation(theta):
+    """``R_JK = Rx(theta_1) Ry(theta_2) Rz(theta_3)`` (eqs. 4.1-4.4), maps K-expressed vectors to J."""
+    c1, c2, c3 = np.cos(theta[0]), np.cos(theta[1]), np.cos(theta[2])
+    s1, s2, s3 = np.sin(theta[0]), np.sin(theta[1]), np.sin(theta[2])
+    return np.array([
+        [c2 * c3, -c2 * s3, s2],
+        [c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2],
+        [s1 * s3 - c1 * s2 * c3, s1 * c3 + c1 * s2 * s3, c1 * c2],
+    ])
+
+
+def bryant_rate_matrix(theta):
+    """E(theta): ``w_JK_K = E theta_dot`` for XYZ Bryant angles; ``E^-1`` is T of eq. (4.60)."""
+    c2, c3 = np.cos(theta[1]), np.cos(theta[2])
+    s2, s3 = np.sin(theta[1]), np.sin(theta[2])
+    return np.array([[c2 * c3, s3, 0.0 * c2], [-c2 * s3, c3, 0.0 * c2], [s2, 0.0 * c2, 1.0 + 0.0 * c2]])
+
+
+def _bryant_rate_matrices(theta, theta_dot):
+    """E, T = E^-1 (eq. 4.60) and dE/dt for each row of theta (n, 3); arrays (n, 3, 3)."""
+    c2, c3 = np.cos(theta[:, 1]), np.cos(theta[:, 2])
+    s2, s3 = np.sin(theta[:, 1]), np.sin(theta[:, 2])
+    d2, d3 = theta_dot[:, 1], theta_dot[:, 2]
+    zero, one = 0.0 * c2, 1.0 + 0.0 * c2
+    E = np.array([[c2 * c3, s3, zero], [-c2 * s3, c3, zero], [s2, zero, one]]).transpose(2, 0, 1)
+    T = np.array([[c3 / c2, -s3 / c2, zero], [s3, c3, zero],
+                  [-c3 * s2 / c2, s3 * s2 / c2, one]]).transpose(2, 0, 1)
+    E_dot = np.array([[-s2 * c3 * d2 - c2 * s3 * d3, c3 * d3, zero],
+                      [s2 * s3 * d2 - c2 * c3 * d3, -s3 * d3, zero],
+                      [c2 * d2, zero, zero]]).transpose(2, 0, 1)
+    return E, T, E_dot
+
+
+def _bryant_quaternion(theta):
+    """Unit quaternion (w, x, y, z) of ``Rx(theta_1) Ry(theta_2) Rz(theta_3)``."""
+    cx, cy, cz = np.cos(0.5 * theta[0]), np.cos(0.5 * theta[1]), np.cos(0.5 * theta[2])
+    sx, sy, sz = np.sin(0.5 * theta[0]), np.sin(0.5 * theta[1]), np.sin(0.5 * theta[2])
+    return np.array([cx * cy * cz - sx * sy * sz, sx * cy * cz + cx * sy * sz,
+                     cx * sy * cz - sx * cy * sz, sx * sy * cz + cx * cy * sz])
+
+
+# --------------------------------------------------------------------------
+# The MultibodyPlant
+# --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class MultibodyTwinPlantIndices:
+    """Where the twin's quantities sit in the MultibodyPlant's q and v vectors."""
+
+    ship_q: np.ndarray  # (7,) quaternion (w, x, y, z) then p_WO_W
+    ship_v: np.ndarray  # (6,) w_WS_W then v_WO_W; the dual generalized forces are (moment about O, force), W
+    dof_q: np.ndarray  # (12,) the revolute of each DOF_NAMES angle
+    dof_v: np.ndarray  # (12,)
+    link_bodies: tuple  # BodyIndex of links 1..4
+
+
+def MakeMultibodyTwinPlant(params: PendulumParameters):
+    """A finalized continuous float MultibodyPlant of the massless ship and the pendulum.
+
+    All twelve revolutes are present whatever ``params.free`` says; the twin
+    holds the locked ones at zero.  Returns ``(plant, MultibodyTwinPlantIndices)``.
+    """
+    plant = MultibodyPlant(time_step=0.0)
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -params.gravity])
+    ship = plant.AddRigidBody("ship", SpatialInertia.Zero())
+    ship_joint = plant.AddJoint(QuaternionFloatingJoint("ship_motion", plant.world_frame(), ship.body_frame()))
+    parent = plant.AddFrame(FixedOffsetFrame("person_frame", ship.body_frame(),
+                                             RigidTransform(RotationMatrix.MakeZRotation(params.direction))))
+    revolutes, links = [], []
+    for joint_name, link in zip(JOINT_NAMES, params.links):
+        inertia = SpatialInertia.MakeFromCentralInertia(link.mass, np.array(link.com),
+                                                        RotationalInertia(*link.inertia))
+        body = plant.AddRigidBody(link.name, inertia)
+        chain = [plant.AddRigidBody(f"{joint_name}_gimbal_{k}", SpatialInertia.Zero()) for k in (1, 2)] + [body]
+        frame = parent
+        for axis_name, axis, child in zip(("roll", "pitch", "yaw"), _AXES, chain):
+            revolutes.append(plant.AddJoint(RevoluteJoint(f"{joint_name}_{axis_name}", frame,
+                                                          child.body_frame(), axis)))
+            frame = child.body_frame()
+        links.append(body)
+        parent = plant.AddFrame(FixedOffsetFrame(f"{link.name}_distal_joint", body.body_frame(),
+                                                 RigidTransform(np.array(link.joint_to_joint))))
+    plant.Finalize()
+    assert tuple(j.name() for j in revolutes) == DOF_NAMES
+    indices = MultibodyTwinPlantIndices(
+        ship_q=np.arange(ship_joint.position_start(), ship_joint.position_start() + 7),
+        ship_v=np.arange(ship_joint.velocity_start(), ship_joint.velocity_start() + 6),
+        dof_q=np.array([j.position_start() for j in revolutes]),
+        dof_v=np.array([j.velocity_start() for j in revolutes]),
+        link_bodies=tuple(b.index() for b in links))
+    return plant, indices
+
+
+class _Evaluation:
+    """Everything one evaluation of the dynamics produces (the cache entry's value)."""
+
+    __slots__ = ("qdot", "vdot", "vdot_plant", "R_WS", "reaction_force", "ankle_moment", "constraint_moments")
+
+
+# --------------------------------------------------------------------------
+# The system
+# --------------------------------------------------------------------------
+
+@TemplateSystem.define("MultibodyTwin_", T_list=[float, AutoDiffXd])
+def MultibodyTwin_(T):
+
+    class Impl(LeafSystem_[T]):
+        """Prescribed-ship-motion MultibodyPlant twin of the four-link pendulum (see module docstring).
+
+        Equation form: ``M(q) vdot + C(q, v) = tau_g(q) + J^T tau`` of the
+        ship-plus-pendulum MultibodyPlant, solved for the free pendulum rows with
+        the ship rows' accelerations prescribed by ``ship_motion``.
+        """
+
+        def _construct(self, params: PendulumParameters, translational_input: str = "acceleration",
+                       float_plant=None, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            if translational_input not in TRANSLATIONAL_INPUTS:
+                raise ValueError(f"translational_input must be one of {TRANSLATIONAL_INPUTS}, "
+                                 f"got {translational_input!r}")
+            self.params = params
+            self.translational_input = translational_input
+            if float_plant is None:
+                float_plant, self._indices = MakeMultibodyTwinPlant(params)
+            else:
+                self._indices = float_plant[1]
+                float_plant = float_plant[0]
+            self._float_plant = float_plant
+            self._plant = float_plant if T == float else float_plant.ToAutoDiffXd()
+            self._plant_context = self._plant.CreateDefaultContext()
+            self._solve = np.linalg.solve if T == float else (lambda A, b: drake_inv(A) @ b)
+
+            free = np.array(params.free).reshape(4, 3)
+            self._free = np.array(params.free)
+            self._fully_free = free.all(axis=1)  # joints whose speeds are w_rel (thesis)
+            self.nq = int(self._free.sum())
+            self._masses = np.array([link.mass for link in params.links])
+            ix = self._indices
+            self._free_v = ix.dof_v[self._free]
+            self._vdot_ship_and_free = np.concatenate([ix.ship_v, self._free_v])
+            self._zeros = np.zeros if T == float else (lambda n: np.full(n, AutoDiffXd(0.0), dtype=object))
+
+            if self.nq:
+                self.DeclareContinuousState(self.nq, self.nq, 0)
+            self._ship_motion_port = self.DeclareVectorInputPort("ship_motion", 12)
+            self._control_moments_port = self.DeclareVectorInputPort("control_moments", 12)
+            inputs = {self.input_port_ticket(self._ship_motion_port.get_index()),
+                      self.input_port_ticket(self._control_moments_port.get_index())}
+            self._evaluation = self.DeclareCacheEntry(
+                "dynamics evaluation", ValueProducer(allocate=lambda: AbstractValue.Make(_Evaluation()),
+                                                     calc=self._CalcEvaluation),
+                prerequisites_of_calc={self.xc_ticket()} | inputs)
+            dynamics = {self._evaluation.ticket()}
+            ship_only = {self.xc_ticket(), self.input_port_ticket(self._ship_motion_port.get_index())}
+            self._state_port = self.DeclareVectorOutputPort(
+                "state", 2 * self.nq, self._CalcState, prerequisites_of_calc={self.xc_ticket()})
+            self._reaction_force_port = self.DeclareVectorOutputPort(
+                "reaction_force", 3, self._CalcReactionForce, prerequisites_of_calc=dynamics)
+            self._ankle_moment_port = self.DeclareVectorOutputPort(
+                "ankle_moment", 3, self._CalcAnkleMoment, prerequisites_of_calc=dynamics)
+            self._com_position_port = self.DeclareVectorOutputPort(
+                "com_position", 3, self._CalcComPosition, prerequisites_of_calc={self.xc_ticket()})
+            self._joint_constraint_moments_port = self.DeclareVectorOutputPort(
+                "joint_constraint_moments", 12, self._CalcJointConstraintMoments, prerequisites_of_calc=dynamics)
+            self._energy_port = self.DeclareVectorOutputPort(
+                "energy", 1, self._CalcEnergy, prerequisites_of_calc=ship_only)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.params, other.translational_input,
+                            float_plant=(other._float_plant, other._indices), converter=converter)
+
+        # ---- port accessors -------------------------------------------------
+        def get_ship_motion_input_port(self):
+            return self._ship_motion_port
+
+        def get_control_moments_input_port(self):
+            return self._control_moments_port
+
+        def get_state_output_port(self):
+            return self._state_port
+
+        def get_reaction_force_output_port(self):
+            return self._reaction_force_port
+
+        def get_ankle_moment_output_port(self):
+            return self._ankle_moment_port
+
+        def get_com_position_output_port(self):
+            return self._com_position_port
+
+        def get_joint_constraint_moments_output_port(self):
+            return self._joint_constraint_moments_port
+
+        def get_energy_output_port(self):
+            return self._energy_port
+
+        def get_multibody_plant(self):
+            """The internal MultibodyPlant (of this instance's scalar type); positions per `plant_indices`."""
+            return self._plant
+
+        @property
+        def plant_indices(self) -> MultibodyTwinPlantIndices:
+            return self._indices
+
+        # ---- state conversions ----------------------------------------------
+        def _angles_and_rates(self, q, v):
+            """Full (4, 3) Bryant angles and rates (locked ones zero) and E, T, dE/dt per joint."""
+            theta, rates = self._zeros(12), self._zeros(12)
+            theta[self._free] = q
+            rates[self._free] = v  # correct for partly free joints; fully free ones are fixed below
+            theta, rates = theta.reshape(4, 3), rates.reshape(4, 3)
+            E, T_, _ = _bryant_rate_matrices(theta, rates)
+            for j in np.flatnonzero(self._fully_free):
+                rates[j] = T_[j] @ rates[j]  # eq. (4.60): theta_dot = T w_rel
+            E_dot = _bryant_rate_matrices(theta, rates)[2]
+            return theta, rates, E, T_, E_dot
+
+        def bryant_rates(self, q, v):
+            """The free Bryant-angle rates (nq,) for state (q, v): ``qdot`` of this system."""
+            q, v = np.asarray(q), np.asarray(v)
+            return self._angles_and_rates(q, v)[1].reshape(12)[self._free]
+
+        def generalized_speeds(self, q, bryant_rates):
+            """Inverse of `bryant_rates`: v (nq,) from the free angles and their rates."""
+            theta, rates = self._zeros(12), self._zeros(12)
+            theta[self._free] = q
+            rates[self._free] = bryant_rates
+            theta, rates = theta.reshape(4, 3), rates.reshape(4, 3)
+            E = _bryant_rate_matrices(theta, rates)[0]
+            for j in np.flatnonzero(self._fully_free):
+                rates[j] = E[j] @ rates[j]
+            return rates.reshape(12)[self._free]
+
+        # ---- the one evaluation ---------------------------------------------
+        def _ship_kinematics(self, context):
+            ship = self._ship_motion_port.Eval(context)
+            R_WS = bryant_rotation(ship[0:3])
+            return ship, R_WS
+
+        def _set_plant_state(self, context, ship, R_WS, theta, rates):
+            """Plant q, v: ship attitude and w_WS_W (ship translation zero: Galilean invariance)."""
+            ix = self._indices
+            q_plant = self._zeros(self._plant.num_positions())
+            v_plant = self._zeros(self._plant.num_velocities())
+            q_plant[ix.ship_q[:4]] = _bryant_quaternion(ship[0:3])
+            q_plant[ix.dof_q] = theta.reshape(12)
+            v_plant[ix.ship_v[:3]] = R_WS @ ship[3:6]
+            v_plant[ix.dof_v] = rates.reshape(12)
+            self._plant.SetPositionsAndVelocities(self._plant_context, np.concatenate([q_plant, v_plant]))
+            return v_plant
+
+        def _state(self, context):
+            if not self.nq:
+                return self._zeros(0), self._zeros(0)
+            x = context.get_continuous_state_vector().CopyToVector()
+            return x[:self.nq], x[self.nq:]
+
+        def _CalcEvaluation(self, context, abstract_value):
+            ix, plant, pc = self._indices, self._plant, self._plant_context
+            q, v = self._state(context)
+            ship, R_WS = self._ship_kinematics(context)
+            if self._control_moments_port.HasValue(context):
+                tau = self._control_moments_port.Eval(context).reshape(4, 3)
+            else:
+                tau = np.zeros((4, 3))
+            theta, rates, E, T_, E_dot = self._angles_and_rates(q, v)
+            self._set_plant_state(context, ship, R_WS, theta, rates)
+
+            # prescribed ship accelerations vdot1 = (alpha_WS_W, a_WO_W)
+            a_WO_S = ship[9:12]
+            if self.translational_input == "specific_force":
+                a_WO_S = a_WO_S - self.params.gravity * R_WS[2, :]  # f + R_SW g_W
+            vdot1 = np.concatenate([R_WS @ ship[6:9], R_WS @ a_WO_S])
+
+            # mass matrix, velocity terms and gravity of the full plant
+            M = plant.CalcMassMatrix(pc)
+            bias = plant.CalcBiasTerm(pc) - plant.CalcGravityGeneralizedForces(pc)  # C - tau_g
+
+            # control moments as generalized forces: joint j's revolutes get E_j^T tau_j
+            tau_generalized = np.einsum("jki,jk->ji", E, tau) if T == float else \
+                np.array([E[j].T @ tau[j] for j in range(4)])
+
+            # eq. (4.50): M22 vdot2 = tau2 - C2 + tau_g2 - M21 vdot1
+            vdot_plant = self._zeros(self._plant.num_velocities())
+            vdot_plant[ix.ship_v] = vdot1
+            if self.nq:
+                fv = self._free_v
+                rhs = tau_generalized.reshape(12)[self._free] - bias[fv] - M[np.ix_(fv, ix.ship_v)] @ vdot1
+                vdot_plant[fv] = self._solve(M[np.ix_(fv, fv)], rhs)
+
+            # inverse dynamics with the full vdot (sections 4.4.7-4.4.9), no applied forces:
+            # ship rows = spatial force of the ship on the person at O (W); joint rows = E_j^T m_j
+            used = self._vdot_ship_and_free
+            generalized = M[:, used] @ vdot_plant[used] + bias
+            wrench_W = generalized[ix.ship_v]
+            g_joint = generalized[ix.dof_v].reshape(4, 3)
+            if T == float:
+                m_joint = np.einsum("jki,jk->ji", T_, g_joint)  # m_j = T_j^T g_j
+            else:
+                m_joint = np.array([T_[j].T @ g_joint[j] for j in range(4)])
+
+            result = abstract_value.get_mutable_value()
+            result.R_WS = R_WS
+            result.vdot_plant = vdot_plant
+            result.reaction_force = R_WS.T @ wrench_W[3:6]
+            result.ankle_moment = R_WS.T @ wrench_W[0:3]
+            result.constraint_moments = (m_joint - tau).reshape(12)
+            if self.nq:
+                theta_ddot = vdot_plant[ix.dof_v].reshape(4, 3)
+                speeds_dot = theta_ddot.copy()
+                for j in np.flatnonzero(self._fully_free):
+                    speeds_dot[j] = E[j] @ theta_ddot[j] + E_dot[j] @ rates[j]  # d/dt (E theta_dot)
+                result.qdot = rates.reshape(12)[self._free]
+                result.vdot = speeds_dot.reshape(12)[self._free]
+
+        def _Evaluate(self, context) -> _Evaluation:
+            return self._evaluation.Eval(context)
+
+        # ---- dynamics and outputs ------------------------------------------
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            result = self._Evaluate(context)
+            derivatives.get_mutable_vector().SetFromVector(np.concatenate([result.qdot, result.vdot]))
+
+        def _CalcState(self, context, output):
+            output.SetFromVector(context.get_continuous_state_vector().CopyToVector() if self.nq else np.zeros(0))
+
+        def _CalcReactionForce(self, context, output):
+            output.SetFromVector(self._Evaluate(context).reaction_force)
+
+        def _CalcAnkleMoment(self, context, output):
+            output.SetFromVector(self._Evaluate(context).ankle_moment)
+
+        def _CalcJointConstraintMoments(self, context, output):
+            output.SetFromVector(self._Evaluate(context).constraint_moments)
+
+        def _CalcComPosition(self, context, output):
+            """p_OCm_P: with the ship level and still (ship frame = world) the plant's CoM is p_OCm_S."""
+            q, v = self._state(context)
+            theta, rates = self._angles_and_rates(q, v)[:2]
+            zero_ship = self._zeros(12)
+            self._set_plant_state(context, zero_ship, np.eye(3), theta, rates)
+            p_OCm_S = self._plant.CalcCenterOfMassPositionInWorld(self._plant_context)
+            output.SetFromVector(bryant_rotation([0.0, 0.0, self.params.direction]).T @ p_OCm_S)
+
+        def _CalcEnergy(self, context, output):
+            """Kinetic + potential energy with v_WO = 0 and p_WO = 0 (the plant's own)."""
+            q, v = self._state(context)
+            ship, R_WS = self._ship_kinematics(context)
+            theta, rates = self._angles_and_rates(q, v)[:2]
+            self._set_plant_state(context, ship, R_WS, theta, rates)
+            pc = self._plant_context
+            output.SetFromVector([self._plant.CalcKineticEnergy(pc) + self._plant.CalcPotentialEnergy(pc)])
+
+        # ---- link accelerations for the Kane comparison ----------------------
+        def CalcLinkAngularAccelerations(self, context, *, relative_to_ship: bool = False):
+            """Angular accelerations of links 1..4 expressed in the ship frame S, array (4, 3).
+
+            Default: inertial, ``alpha_WK_S``.  With ``relative_to_ship=True``:
+            ``alpha_SK_S``, the S-frame time derivative of the links' angular
+            velocity relative to the ship, ``w_SK``.
+            """
+            result = self._Evaluate(context)
+            q, v = self._state(context)
+            ship, R_WS = self._ship_kinematics(context)
+            theta, rates = self._angles_and_rates(q, v)[:2]
+            self._set_plant_state(context, ship, R_WS, theta, rates)
+            plant, pc = self._plant, self._plant_context
+            A = plant.CalcSpatialAccelerationsFromVdot(pc, result.vdot_plant)
+            alpha_WK_W = np.array([A[int(b)].rotational() for b in self._indices.link_bodies])
+            alpha_WK_S = alpha_WK_W @ R_WS  # row-wise R_SW alpha
+            if not relative_to_ship:
+                return alpha_WK_S
+            w_WS_S, alpha_WS_S = ship[3:6], ship[6:9]
+            w_WK_S = np.array([plant.EvalBodySpatialVelocityInWorld(pc, plant.get_body(b)).rotational()
+                               for b in self._indices.link_bodies]) @ R_WS
+            w_SK_S = w_WK_S - w_WS_S
+            # alpha_WK = alpha_WS + d^S/dt w_SK + w_WS x w_SK (all in S)
+            return alpha_WK_S - alpha_WS_S - np.array([np.cross(w_WS_S, w) for w in w_SK_S])
+
+    return Impl
+
+
+MultibodyTwin = MultibodyTwin_[None]
