@@ -102,7 +102,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import (FixedOffsetFrame, QuaternionFloatingJoint, RevoluteJoint,
                                     RotationalInertia, SpatialInertia)
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import LeafSystem_, ValueProducer
+from pydrake.systems.framework import ContinuousStateIndex, LeafSystem_, ValueProducer
+from scipy.linalg.lapack import dposv
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from diagrams.parameters import DOF_NAMES, JOINT_NAMES, PendulumParameters
@@ -118,10 +119,10 @@ _AXES = (np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.
 # Bryant-angle kinematics (scalar-type generic: float or AutoDiffXd entries)
 # --------------------------------------------------------------------------
 
-def bryant_rotation(theta):
-    """``R_JK = Rx(theta_1) Ry(theta_2) Rz(theta_3)`` (eqs. 4.1-4.4), maps K-expressed vectors to J."""
-    c1, c2, c3 = np.cos(theta[0]), np.cos(theta[1]), np.cos(theta[2])
-    s1, s2, s3 = np.sin(theta[0]), np.sin(theta[1]), np.sin(theta[2])
+def _rotation_from_trig(c, s):
+    """``Rx Ry Rz`` from the cosines and sines of the three Bryant angles."""
+    c1, c2, c3 = c
+    s1, s2, s3 = s
     return np.array([
         [c2 * c3, -c2 * s3, s2],
         [c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2],
@@ -129,32 +130,45 @@ def bryant_rotation(theta):
     ])
 
 
-def bryant_rate_matrix(theta):
-    """E(theta): ``w_JK_K = E theta_dot`` for XYZ Bryant angles; ``E^-1`` is T of eq. (4.60)."""
-    c2, c3 = np.cos(theta[1]), np.cos(theta[2])
-    s2, s3 = np.sin(theta[1]), np.sin(theta[2])
-    return np.array([[c2 * c3, s3, 0.0 * c2], [-c2 * s3, c3, 0.0 * c2], [s2, 0.0 * c2, 1.0 + 0.0 * c2]])
+def bryant_rotation(theta):
+    """``R_JK = Rx(theta_1) Ry(theta_2) Rz(theta_3)`` (eqs. 4.1-4.4), maps K-expressed vectors to J."""
+    theta = np.asarray(theta)
+    return _rotation_from_trig(np.cos(theta), np.sin(theta))
 
 
-def _bryant_rate_matrices(theta, theta_dot):
-    """E, T = E^-1 (eq. 4.60) and dE/dt for each row of theta (n, 3); arrays (n, 3, 3)."""
-    c2, c3 = np.cos(theta[:, 1]), np.cos(theta[:, 2])
-    s2, s3 = np.sin(theta[:, 1]), np.sin(theta[:, 2])
-    d2, d3 = theta_dot[:, 1], theta_dot[:, 2]
-    zero, one = 0.0 * c2, 1.0 + 0.0 * c2
+def _rate_matrices_from_trig(c, s):
+    """E and T = E^-1 (eq. 4.60) per joint from cos/sin arrays (n, 3); arrays (n, 3, 3).
+
+    ``w_rel_K = E theta_dot`` with ``E = [[c2 c3, s3, 0], [-c2 s3, c3, 0], [s2, 0, 1]]``.
+    """
+    c2, c3, s2, s3 = c[:, 1], c[:, 2], s[:, 1], s[:, 2]
+    zero, one = 0.0 * c2, 0.0 * c2 + 1.0
     E = np.array([[c2 * c3, s3, zero], [-c2 * s3, c3, zero], [s2, zero, one]]).transpose(2, 0, 1)
     T = np.array([[c3 / c2, -s3 / c2, zero], [s3, c3, zero],
                   [-c3 * s2 / c2, s3 * s2 / c2, one]]).transpose(2, 0, 1)
-    E_dot = np.array([[-s2 * c3 * d2 - c2 * s3 * d3, c3 * d3, zero],
-                      [s2 * s3 * d2 - c2 * c3 * d3, -s3 * d3, zero],
-                      [c2 * d2, zero, zero]]).transpose(2, 0, 1)
-    return E, T, E_dot
+    return E, T
 
 
-def _bryant_quaternion(theta):
-    """Unit quaternion (w, x, y, z) of ``Rx(theta_1) Ry(theta_2) Rz(theta_3)``."""
-    cx, cy, cz = np.cos(0.5 * theta[0]), np.cos(0.5 * theta[1]), np.cos(0.5 * theta[2])
-    sx, sy, sz = np.sin(0.5 * theta[0]), np.sin(0.5 * theta[1]), np.sin(0.5 * theta[2])
+def _rate_matrix_derivative(c, s, theta_dot):
+    """dE/dt for one joint (cos, sin and rates of its three angles)."""
+    c2, c3, s2, s3 = c[1], c[2], s[1], s[2]
+    d2, d3 = theta_dot[1], theta_dot[2]
+    zero = 0.0 * c2
+    return np.array([[-s2 * c3 * d2 - c2 * s3 * d3, c3 * d3, zero],
+                     [s2 * s3 * d2 - c2 * c3 * d3, -s3 * d3, zero],
+                     [c2 * d2, zero, zero]])
+
+
+def bryant_rate_matrix(theta):
+    """E(theta): ``w_JK_K = E theta_dot`` for XYZ Bryant angles; ``E^-1`` is T of eq. (4.60)."""
+    theta = np.asarray(theta).reshape(1, 3)
+    return _rate_matrices_from_trig(np.cos(theta), np.sin(theta))[0][0]
+
+
+def _quaternion_from_half_trig(c, s):
+    """Unit quaternion (w, x, y, z) of ``Rx Ry Rz`` from cos/sin of the half angles."""
+    cx, cy, cz = c
+    sx, sy, sz = s
     return np.array([cx * cy * cz - sx * sy * sz, sx * cy * cz + cx * sy * sz,
                      cx * sy * cz - sx * cy * sz, sx * sy * cz + cx * cy * sz])
 
@@ -211,6 +225,18 @@ def MakeMultibodyTwinPlant(params: PendulumParameters):
     return plant, indices
 
 
+def _cross(a, b):
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _solve_positive_definite(A, b):
+    """x = A^-1 b for the symmetric positive definite pendulum block M22 (LAPACK dposv)."""
+    _, x, info = dposv(A, b)
+    if info != 0:
+        raise RuntimeError(f"MultibodyTwin: pendulum mass matrix not positive definite (dposv info {info})")
+    return x
+
+
 class _Evaluation:
     """Everything one evaluation of the dynamics produces (the cache entry's value)."""
 
@@ -234,46 +260,52 @@ def MultibodyTwin_(T):
 
         def _construct(self, params: PendulumParameters, translational_input: str = "acceleration",
                        float_plant=None, converter=None):
+            """``float_plant``: ``MakeMultibodyTwinPlant(params)``'s result to reuse (scalar conversion)."""
             LeafSystem_[T].__init__(self, converter)
             if translational_input not in TRANSLATIONAL_INPUTS:
                 raise ValueError(f"translational_input must be one of {TRANSLATIONAL_INPUTS}, "
                                  f"got {translational_input!r}")
             self.params = params
             self.translational_input = translational_input
-            if float_plant is None:
-                float_plant, self._indices = MakeMultibodyTwinPlant(params)
-            else:
-                self._indices = float_plant[1]
-                float_plant = float_plant[0]
-            self._float_plant = float_plant
-            self._plant = float_plant if T == float else float_plant.ToAutoDiffXd()
+            self._float_plant = MakeMultibodyTwinPlant(params) if float_plant is None else float_plant
+            plant, ix = self._float_plant
+            self._plant = plant if T == float else plant.ToAutoDiffXd()
             self._plant_context = self._plant.CreateDefaultContext()
-            self._solve = np.linalg.solve if T == float else (lambda A, b: drake_inv(A) @ b)
+            self._indices = ix
+            if T == float:
+                self._zeros = np.zeros
+                self._solve = _solve_positive_definite
+            else:
+                self._zeros = lambda n: np.full(n, AutoDiffXd(0.0), dtype=object)
+                self._solve = lambda A, b: drake_inv(A) @ b
+            self._specific_force = translational_input == "specific_force"
+            self._R_SP = bryant_rotation([0.0, 0.0, params.direction])
 
-            free = np.array(params.free).reshape(4, 3)
+            # which DOF are free, and where they sit in the plant's v
             self._free = np.array(params.free)
-            self._fully_free = free.all(axis=1)  # joints whose speeds are w_rel (thesis)
+            self._fully_free_joints = tuple(int(j) for j in np.flatnonzero(self._free.reshape(4, 3).all(axis=1)))
             self.nq = int(self._free.sum())
-            self._masses = np.array([link.mass for link in params.links])
-            ix = self._indices
+            self._plant_num_q, self._plant_num_v = self._plant.num_positions(), self._plant.num_velocities()
+            self._num_plant_states = self._plant_num_q + self._plant_num_v
             self._free_v = ix.dof_v[self._free]
-            self._vdot_ship_and_free = np.concatenate([ix.ship_v, self._free_v])
-            self._zeros = np.zeros if T == float else (lambda n: np.full(n, AutoDiffXd(0.0), dtype=object))
+            self._ship_and_free_v = np.concatenate([ix.ship_v, self._free_v])
+            self._index_21 = np.ix_(self._free_v, ix.ship_v)
+            self._index_22 = np.ix_(self._free_v, self._free_v)
 
-            if self.nq:
-                self.DeclareContinuousState(self.nq, self.nq, 0)
+            # state, ports and the one cache entry every dynamics output reads
             self._ship_motion_port = self.DeclareVectorInputPort("ship_motion", 12)
             self._control_moments_port = self.DeclareVectorInputPort("control_moments", 12)
-            inputs = {self.input_port_ticket(self._ship_motion_port.get_index()),
-                      self.input_port_ticket(self._control_moments_port.get_index())}
+            self._state_port = None
+            if self.nq:
+                self.DeclareContinuousState(self.nq, self.nq, 0)
+                self._state_port = self.DeclareStateOutputPort("state", ContinuousStateIndex(0))
+            ship_ticket = self.input_port_ticket(self._ship_motion_port.get_index())
+            control_ticket = self.input_port_ticket(self._control_moments_port.get_index())
             self._evaluation = self.DeclareCacheEntry(
                 "dynamics evaluation", ValueProducer(allocate=lambda: AbstractValue.Make(_Evaluation()),
                                                      calc=self._CalcEvaluation),
-                prerequisites_of_calc={self.xc_ticket()} | inputs)
+                prerequisites_of_calc={self.xc_ticket(), ship_ticket, control_ticket})
             dynamics = {self._evaluation.ticket()}
-            ship_only = {self.xc_ticket(), self.input_port_ticket(self._ship_motion_port.get_index())}
-            self._state_port = self.DeclareVectorOutputPort(
-                "state", 2 * self.nq, self._CalcState, prerequisites_of_calc={self.xc_ticket()})
             self._reaction_force_port = self.DeclareVectorOutputPort(
                 "reaction_force", 3, self._CalcReactionForce, prerequisites_of_calc=dynamics)
             self._ankle_moment_port = self.DeclareVectorOutputPort(
@@ -283,11 +315,11 @@ def MultibodyTwin_(T):
             self._joint_constraint_moments_port = self.DeclareVectorOutputPort(
                 "joint_constraint_moments", 12, self._CalcJointConstraintMoments, prerequisites_of_calc=dynamics)
             self._energy_port = self.DeclareVectorOutputPort(
-                "energy", 1, self._CalcEnergy, prerequisites_of_calc=ship_only)
+                "energy", 1, self._CalcEnergy, prerequisites_of_calc={self.xc_ticket(), ship_ticket})
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, other.translational_input,
-                            float_plant=(other._float_plant, other._indices), converter=converter)
+            Impl._construct(self, other.params, other.translational_input, float_plant=other._float_plant,
+                            converter=converter)
 
         # ---- port accessors -------------------------------------------------
         def get_ship_motion_input_port(self):
@@ -296,7 +328,13 @@ def MultibodyTwin_(T):
         def get_control_moments_input_port(self):
             return self._control_moments_port
 
+        get_control_input_port = get_control_moments_input_port  # the Kane plant's name
+
+
         def get_state_output_port(self):
+            """The ``state`` port; GRM3D (no free DOF) has none, as the Kane plant."""
+            if self._state_port is None:
+                raise RuntimeError("MultibodyTwin: no free DOF, so no state and no `state` port")
             return self._state_port
 
         def get_reaction_force_output_port(self):
@@ -323,115 +361,120 @@ def MultibodyTwin_(T):
             return self._indices
 
         # ---- state conversions ----------------------------------------------
-        def _angles_and_rates(self, q, v):
-            """Full (4, 3) Bryant angles and rates (locked ones zero) and E, T, dE/dt per joint."""
-            theta, rates = self._zeros(12), self._zeros(12)
+        def _joint_kinematics(self, q, v, extra_angles):
+            """Bryant angles and rates (4, 3) of all joints, locked ones zero, with E and T.
+
+            ``extra_angles`` get their cos and sin from the same trigonometric
+            pass (the ship's Bryant angles and half angles).  Returns
+            ``theta, rates, c, s, E, T, extra_c, extra_s``.
+            """
+            theta = self._zeros(12)
             theta[self._free] = q
-            rates[self._free] = v  # correct for partly free joints; fully free ones are fixed below
-            theta, rates = theta.reshape(4, 3), rates.reshape(4, 3)
-            E, T_, _ = _bryant_rate_matrices(theta, rates)
-            for j in np.flatnonzero(self._fully_free):
+            angles = np.concatenate([theta, extra_angles])
+            c_all, s_all = np.cos(angles), np.sin(angles)
+            c, s = c_all[:12].reshape(4, 3), s_all[:12].reshape(4, 3)
+            E, T_ = _rate_matrices_from_trig(c, s)
+            rates = self._zeros(12)
+            rates[self._free] = v  # the Bryant rates, for partly free joints
+            rates = rates.reshape(4, 3)
+            for j in self._fully_free_joints:
                 rates[j] = T_[j] @ rates[j]  # eq. (4.60): theta_dot = T w_rel
-            E_dot = _bryant_rate_matrices(theta, rates)[2]
-            return theta, rates, E, T_, E_dot
+            return theta.reshape(4, 3), rates, c, s, E, T_, c_all[12:], s_all[12:]
 
         def bryant_rates(self, q, v):
             """The free Bryant-angle rates (nq,) for state (q, v): ``qdot`` of this system."""
-            q, v = np.asarray(q), np.asarray(v)
-            return self._angles_and_rates(q, v)[1].reshape(12)[self._free]
+            return self._joint_kinematics(np.asarray(q), np.asarray(v), self._zeros(0))[1].reshape(12)[self._free]
 
         def generalized_speeds(self, q, bryant_rates):
             """Inverse of `bryant_rates`: v (nq,) from the free angles and their rates."""
-            theta, rates = self._zeros(12), self._zeros(12)
-            theta[self._free] = q
+            theta, rates, c, s, E = self._joint_kinematics(np.asarray(q), np.asarray(bryant_rates),
+                                                           self._zeros(0))[:5]
+            rates = self._zeros(12)
             rates[self._free] = bryant_rates
-            theta, rates = theta.reshape(4, 3), rates.reshape(4, 3)
-            E = _bryant_rate_matrices(theta, rates)[0]
-            for j in np.flatnonzero(self._fully_free):
+            rates = rates.reshape(4, 3)
+            for j in self._fully_free_joints:
                 rates[j] = E[j] @ rates[j]
             return rates.reshape(12)[self._free]
 
         # ---- the one evaluation ---------------------------------------------
-        def _ship_kinematics(self, context):
-            ship = self._ship_motion_port.Eval(context)
-            R_WS = bryant_rotation(ship[0:3])
-            return ship, R_WS
-
-        def _set_plant_state(self, context, ship, R_WS, theta, rates):
-            """Plant q, v: ship attitude and w_WS_W (ship translation zero: Galilean invariance)."""
-            ix = self._indices
-            q_plant = self._zeros(self._plant.num_positions())
-            v_plant = self._zeros(self._plant.num_velocities())
-            q_plant[ix.ship_q[:4]] = _bryant_quaternion(ship[0:3])
-            q_plant[ix.dof_q] = theta.reshape(12)
-            v_plant[ix.ship_v[:3]] = R_WS @ ship[3:6]
-            v_plant[ix.dof_v] = rates.reshape(12)
-            self._plant.SetPositionsAndVelocities(self._plant_context, np.concatenate([q_plant, v_plant]))
-            return v_plant
-
         def _state(self, context):
             if not self.nq:
                 return self._zeros(0), self._zeros(0)
             x = context.get_continuous_state_vector().CopyToVector()
             return x[:self.nq], x[self.nq:]
 
+        def _set_plant_state(self, context, with_ship=True):
+            """Set the plant context from the system context.
+
+            Plant q: ship quaternion (R_WS), ship position zero, the twelve
+            angles; plant v: w_WS_W, v_WO = 0 (Galilean invariance: the
+            pendulum feels only O's acceleration), the twelve Bryant rates.
+            With ``with_ship=False`` the ship is level and still (world = S).
+            Returns ``(ship, R_WS, theta, rates, c, s, E, T)``.
+            """
+            ix = self._indices
+            q, v = self._state(context)
+            ship = self._ship_motion_port.Eval(context) if with_ship else self._zeros(12)
+            theta, rates, c, s, E, T_, c_ship, s_ship = self._joint_kinematics(
+                q, v, np.concatenate([ship[0:3], 0.5 * ship[0:3]]))
+            R_WS = _rotation_from_trig(c_ship[0:3], s_ship[0:3])
+            x_plant = self._zeros(self._num_plant_states)
+            x_plant[ix.ship_q[:4]] = _quaternion_from_half_trig(c_ship[3:6], s_ship[3:6])
+            x_plant[ix.dof_q] = theta.reshape(12)
+            x_plant[self._plant_num_q + ix.ship_v[:3]] = R_WS @ ship[3:6]
+            x_plant[self._plant_num_q + ix.dof_v] = rates.reshape(12)
+            self._plant.SetPositionsAndVelocities(self._plant_context, x_plant)
+            return ship, R_WS, theta, rates, c, s, E, T_
+
         def _CalcEvaluation(self, context, abstract_value):
             ix, plant, pc = self._indices, self._plant, self._plant_context
-            q, v = self._state(context)
-            ship, R_WS = self._ship_kinematics(context)
+            ship, R_WS, theta, rates, c, s, E, T_ = self._set_plant_state(context)
             if self._control_moments_port.HasValue(context):
                 tau = self._control_moments_port.Eval(context).reshape(4, 3)
             else:
                 tau = np.zeros((4, 3))
-            theta, rates, E, T_, E_dot = self._angles_and_rates(q, v)
-            self._set_plant_state(context, ship, R_WS, theta, rates)
 
             # prescribed ship accelerations vdot1 = (alpha_WS_W, a_WO_W)
             a_WO_S = ship[9:12]
-            if self.translational_input == "specific_force":
-                a_WO_S = a_WO_S - self.params.gravity * R_WS[2, :]  # f + R_SW g_W
+            if self._specific_force:
+                a_WO_S = a_WO_S - self.params.gravity * R_WS[2, :]  # a_WO = f + R_SW g_W
             vdot1 = np.concatenate([R_WS @ ship[6:9], R_WS @ a_WO_S])
 
-            # mass matrix, velocity terms and gravity of the full plant
+            # mass matrix, and velocity terms minus gravity, of the ship-plus-pendulum plant
             M = plant.CalcMassMatrix(pc)
-            bias = plant.CalcBiasTerm(pc) - plant.CalcGravityGeneralizedForces(pc)  # C - tau_g
+            bias = plant.CalcBiasTerm(pc) - plant.CalcGravityGeneralizedForces(pc)  # C(q, v) - tau_g(q)
 
-            # control moments as generalized forces: joint j's revolutes get E_j^T tau_j
-            tau_generalized = np.einsum("jki,jk->ji", E, tau) if T == float else \
-                np.array([E[j].T @ tau[j] for j in range(4)])
-
-            # eq. (4.50): M22 vdot2 = tau2 - C2 + tau_g2 - M21 vdot1
-            vdot_plant = self._zeros(self._plant.num_velocities())
+            vdot_plant = self._zeros(self._plant_num_v)
             vdot_plant[ix.ship_v] = vdot1
             if self.nq:
-                fv = self._free_v
-                rhs = tau_generalized.reshape(12)[self._free] - bias[fv] - M[np.ix_(fv, ix.ship_v)] @ vdot1
-                vdot_plant[fv] = self._solve(M[np.ix_(fv, fv)], rhs)
+                # control moments as generalized forces: E_j^T tau_j on joint j's revolutes
+                tau_generalized = (E * tau[:, :, None]).sum(axis=1).reshape(12)[self._free]
+                # eq. (4.50): M22 vdot2 = tau2 - C2 + tau_g2 - M21 vdot1
+                rhs = tau_generalized - bias[self._free_v] - M[self._index_21] @ vdot1
+                vdot_plant[self._free_v] = self._solve(M[self._index_22], rhs)
 
-            # inverse dynamics with the full vdot (sections 4.4.7-4.4.9), no applied forces:
-            # ship rows = spatial force of the ship on the person at O (W); joint rows = E_j^T m_j
-            used = self._vdot_ship_and_free
+            # inverse dynamics, M vdot + C - tau_g, with the full vdot and no applied forces
+            # (sections 4.4.7-4.4.9): ship rows = spatial force of the ship on the person at O
+            # (moment, force; W); joint rows = E_j^T m_j, m_j the moment on the distal links
+            used = self._ship_and_free_v
             generalized = M[:, used] @ vdot_plant[used] + bias
             wrench_W = generalized[ix.ship_v]
-            g_joint = generalized[ix.dof_v].reshape(4, 3)
-            if T == float:
-                m_joint = np.einsum("jki,jk->ji", T_, g_joint)  # m_j = T_j^T g_j
-            else:
-                m_joint = np.array([T_[j].T @ g_joint[j] for j in range(4)])
+            m_joint = (T_ * generalized[ix.dof_v].reshape(4, 3)[:, :, None]).sum(axis=1)  # T_j^T g_j
 
-            result = abstract_value.get_mutable_value()
+            result = _Evaluation()
             result.R_WS = R_WS
             result.vdot_plant = vdot_plant
             result.reaction_force = R_WS.T @ wrench_W[3:6]
             result.ankle_moment = R_WS.T @ wrench_W[0:3]
             result.constraint_moments = (m_joint - tau).reshape(12)
             if self.nq:
-                theta_ddot = vdot_plant[ix.dof_v].reshape(4, 3)
-                speeds_dot = theta_ddot.copy()
-                for j in np.flatnonzero(self._fully_free):
-                    speeds_dot[j] = E[j] @ theta_ddot[j] + E_dot[j] @ rates[j]  # d/dt (E theta_dot)
+                speeds_dot = vdot_plant[ix.dof_v].reshape(4, 3)  # Bryant accelerations
+                for j in self._fully_free_joints:
+                    # d/dt (E theta_dot) = E theta_ddot + Edot theta_dot
+                    speeds_dot[j] = E[j] @ speeds_dot[j] + _rate_matrix_derivative(c[j], s[j], rates[j]) @ rates[j]
                 result.qdot = rates.reshape(12)[self._free]
                 result.vdot = speeds_dot.reshape(12)[self._free]
+            abstract_value.set_value(result)
 
         def _Evaluate(self, context) -> _Evaluation:
             return self._evaluation.Eval(context)
@@ -440,9 +483,6 @@ def MultibodyTwin_(T):
         def DoCalcTimeDerivatives(self, context, derivatives):
             result = self._Evaluate(context)
             derivatives.get_mutable_vector().SetFromVector(np.concatenate([result.qdot, result.vdot]))
-
-        def _CalcState(self, context, output):
-            output.SetFromVector(context.get_continuous_state_vector().CopyToVector() if self.nq else np.zeros(0))
 
         def _CalcReactionForce(self, context, output):
             output.SetFromVector(self._Evaluate(context).reaction_force)
@@ -454,20 +494,14 @@ def MultibodyTwin_(T):
             output.SetFromVector(self._Evaluate(context).constraint_moments)
 
         def _CalcComPosition(self, context, output):
-            """p_OCm_P: with the ship level and still (ship frame = world) the plant's CoM is p_OCm_S."""
-            q, v = self._state(context)
-            theta, rates = self._angles_and_rates(q, v)[:2]
-            zero_ship = self._zeros(12)
-            self._set_plant_state(context, zero_ship, np.eye(3), theta, rates)
+            """p_OCm_P, from the plant's CoM with the ship level and still (world = S)."""
+            self._set_plant_state(context, with_ship=False)
             p_OCm_S = self._plant.CalcCenterOfMassPositionInWorld(self._plant_context)
-            output.SetFromVector(bryant_rotation([0.0, 0.0, self.params.direction]).T @ p_OCm_S)
+            output.SetFromVector(self._R_SP.T @ p_OCm_S)
 
         def _CalcEnergy(self, context, output):
-            """Kinetic + potential energy with v_WO = 0 and p_WO = 0 (the plant's own)."""
-            q, v = self._state(context)
-            ship, R_WS = self._ship_kinematics(context)
-            theta, rates = self._angles_and_rates(q, v)[:2]
-            self._set_plant_state(context, ship, R_WS, theta, rates)
+            """Kinetic + potential energy of the plant, whose v_WO and p_WO are zero."""
+            self._set_plant_state(context)
             pc = self._plant_context
             output.SetFromVector([self._plant.CalcKineticEnergy(pc) + self._plant.CalcPotentialEnergy(pc)])
 
@@ -480,10 +514,7 @@ def MultibodyTwin_(T):
             velocity relative to the ship, ``w_SK``.
             """
             result = self._Evaluate(context)
-            q, v = self._state(context)
-            ship, R_WS = self._ship_kinematics(context)
-            theta, rates = self._angles_and_rates(q, v)[:2]
-            self._set_plant_state(context, ship, R_WS, theta, rates)
+            ship, R_WS = self._set_plant_state(context)[:2]
             plant, pc = self._plant, self._plant_context
             A = plant.CalcSpatialAccelerationsFromVdot(pc, result.vdot_plant)
             alpha_WK_W = np.array([A[int(b)].rotational() for b in self._indices.link_bodies])
@@ -495,7 +526,7 @@ def MultibodyTwin_(T):
                                for b in self._indices.link_bodies]) @ R_WS
             w_SK_S = w_WK_S - w_WS_S
             # alpha_WK = alpha_WS + d^S/dt w_SK + w_WS x w_SK (all in S)
-            return alpha_WK_S - alpha_WS_S - np.array([np.cross(w_WS_S, w) for w in w_SK_S])
+            return alpha_WK_S - alpha_WS_S - np.array([_cross(w_WS_S, w) for w in w_SK_S])
 
     return Impl
 
