@@ -260,6 +260,7 @@ class SkeletonKinematics:
         axes: Which frame W is: ``"BVH"`` (the file's world axes) or
             ``"model"`` (thesis model axes X forward, Y port, Z up, eq. 3.11)
             or ``"mapped"`` (another caller-supplied axis map).
+        source: The BVH file the kinematics were computed from, if any.
     """
 
     names: tuple[str, ...]
@@ -268,6 +269,7 @@ class SkeletonKinematics:
     rotations: np.ndarray
     frame_time: float
     axes: str
+    source: str | None = None
 
     def __post_init__(self) -> None:
         for name in ("positions", "rotations"):
@@ -703,17 +705,19 @@ def forward_kinematics(capture: MotionCapture) -> SkeletonKinematics:
     skel = capture.skeleton
     frames = capture.frame_count
     nodes = len(skel.names)
-    positions = np.empty((frames, nodes, 3))
-    rotations = np.empty((frames, nodes, 3, 3))
+    # Node-major storage (each node's block contiguous), returned as
+    # (frames, nodes, ...) views.
+    positions = np.empty((nodes, frames, 3))
+    rotations = np.empty((nodes, frames, 3, 3))
     starts = skel.first_channel
     motion = capture.motion
     for node in range(nodes):
         chans = skel.channels[node]
-        # Translation from the parent, t_PJ (frames, 3).
-        translation = np.broadcast_to(skel.offsets[node], (frames, 3))
+        # Translation from the parent, t_PJ (frames, 3) or (3,).
+        translation = skel.offsets[node]
         position_channels = [(k, c) for k, c in enumerate(chans) if c.endswith("position")]
         if position_channels:
-            translation = translation.copy()
+            translation = np.repeat(translation[None, :], frames, axis=0)
             for k, c in position_channels:
                 translation[:, _AXIS_INDEX[c[0]]] = motion[:, starts[node] + k]
         # Local rotation R_PJ, channels in listed order (eq. 3.6 for XYZ).
@@ -721,16 +725,26 @@ def forward_kinematics(capture: MotionCapture) -> SkeletonKinematics:
         for k, c in enumerate(chans):
             if c.endswith("rotation"):
                 factor = _elementary_rotation(_AXIS_INDEX[c[0]], motion[:, starts[node] + k])
-                local = factor if local is None else local @ factor
+                local = factor if local is None else np.matmul(local, factor)
         parent = skel.parents[node]
         if parent < 0:
-            positions[:, node] = translation
-            rotations[:, node] = np.eye(3) if local is None else local
+            positions[node] = translation
+            rotations[node] = np.eye(3) if local is None else local
             continue
-        R_WP = rotations[:, parent]
+        R_WP = rotations[parent]
         # eq. (3.8): p_WJ = p_WP + R_WP t_PJ
-        positions[:, node] = positions[:, parent] + np.einsum("fij,fj->fi", R_WP, translation)
-        rotations[:, node] = R_WP if local is None else R_WP @ local
+        if translation.ndim == 1:
+            np.add(positions[parent], R_WP @ translation, out=positions[node])
+        else:
+            np.add(positions[parent], np.einsum("fij,fj->fi", R_WP, translation), out=positions[node])
+        if local is None:
+            rotations[node] = R_WP
+        else:
+            np.matmul(R_WP, local, out=rotations[node])
+    positions.setflags(write=False)
+    rotations.setflags(write=False)
+    positions = positions.transpose(1, 0, 2)
+    rotations = rotations.transpose(1, 0, 2, 3)
     return SkeletonKinematics(
         names=skel.names,
         parents=skel.parents,
@@ -738,6 +752,7 @@ def forward_kinematics(capture: MotionCapture) -> SkeletonKinematics:
         rotations=rotations,
         frame_time=capture.frame_time,
         axes="BVH",
+        source=capture.source,
     )
 
 
@@ -789,4 +804,5 @@ def to_model_axes(
         rotations=rotations,
         frame_time=kinematics.frame_time,
         axes=axes,
+        source=kinematics.source,
     )
