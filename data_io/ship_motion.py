@@ -80,12 +80,13 @@ __all__ = [
 GRAVITY = 9.807  # m/s^2, thesis list of symbols and eq. (4.45)
 
 SHIP_MOTION_VECTOR_NAMES = (
-    "roll", "pitch", "yaw",
-    "angular_velocity_x", "angular_velocity_y", "angular_velocity_z",
-    "angular_acceleration_x", "angular_acceleration_y", "angular_acceleration_z",
-    "acceleration_x", "acceleration_y", "acceleration_z",
+    "roll", "pitch", "yaw", "omega_x", "omega_y", "omega_z",
+    "alpha_x", "alpha_y", "alpha_z", "accel_x", "accel_y", "accel_z",
 )  # fmt: skip
-"""Names of the 12 entries of the ship-motion vector (plants' input port layout)."""
+"""Names of the 12 entries of the ship-motion vector (plants' input port layout):
+angles (rad), angular velocity w_0S_S (rad/s), angular acceleration (rad/s^2),
+deck-point acceleration a_0P_S without gravity (m/s^2). Same names as
+``diagrams.kane_plant.SHIP_MOTION_NAMES``."""
 
 ANGLE_DEGREES_LIMITS = (np.pi / 2, np.pi / 2, 4 * np.pi)
 """Largest |roll|, |pitch|, |yaw| in rad accepted; larger values can only be degrees.

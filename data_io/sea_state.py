@@ -1,0 +1,642 @@
+"""Ship motion generated from harmonics or from a sea state and a ship's RAOs.
+
+Two ways to make a :class:`~data_io.ship_motion.ShipMotion` without a recording:
+
+- :class:`HarmonicMotion`: amplitudes, frequencies and phases per degree of
+  freedom, evaluated with exact analytic derivatives.
+- :func:`generate_ship_motion`: a realisation of a long-crested irregular sea
+  (:class:`SeaState`, JONSWAP or Pierson-Moskowitz spectrum) filtered through
+  the ship's response amplitude operators (:class:`ResponseAmplitudeOperator`:
+  a seakeeping code's table, or :func:`generic_small_ship_rao` built from
+  :class:`SmallShipParticulars`), seen at the encounter frequency of a ship
+  under way. It is a :class:`HarmonicMotion` (:func:`ship_motion_harmonics`),
+  so its angular velocity, angular acceleration and translational
+  acceleration are exact derivatives of its angles and displacements.
+
+Degrees of freedom, in this order everywhere (:data:`DOF_NAMES`): roll, pitch,
+yaw (rad), surge, sway, heave (m). Angles are small, so the linear responses are
+used as the Bryant angles of :mod:`data_io.ship_motion` (positive roll lifts
+port, positive pitch lowers the bow, positive yaw turns the bow to port).
+Surge, sway and heave are displacements of the ship's reference point (the RAO
+reference point, the ship frame's origin) in the seakeeping frame: inertial,
+moving with the ship's mean velocity, Z up, X along the mean heading.
+
+Waves (deep water, long-crested): frequency ``omega`` (rad/s), wavenumber
+``k = omega^2 / g``. ``heading`` ``beta`` (rad) is the angle from the waves'
+direction of travel to the ship's X axis, counter-clockwise seen from above:
+``beta = 0`` following seas, ``pi/2`` waves from port (travelling to starboard),
+``pi`` head seas. The encounter frequency (:func:`encounter_frequency`) is
+``omega_e = omega - k U cos(beta)`` for ship speed ``U`` (m/s). At the ship's
+reference point the wave elevation is ``eta(t) = sum_k a_k cos(omega_e,k t +
+eps_k)`` and the response of DOF j is ``sum_k a_k |H_j(omega_k)| cos(omega_e,k t +
+eps_k + arg H_j(omega_k))``, with ``H_j`` the complex RAO at *wave* frequency
+(negative encounter frequencies, in following seas, are folded onto positive ones
+by negating the phase). Amplitudes are deterministic, ``a_k = sqrt(2 S(omega_k)
+d_omega)`` on a midpoint grid of wave frequencies; phases ``eps_k`` are uniform
+random from ``seed``: same seed, same motion.
+
+Variances. The wave elevation's variance is ``m0 = (Hs / 4)^2``; a DOF's is
+``integral |H_j(omega)|^2 S(omega) d omega`` over *wave* frequency (the
+same integral over encounter frequency has a singular Jacobian at
+``omega = g / (2 U cos beta)`` in following seas).
+
+Spectrum library. The JONSWAP spectrum is a few lines (:meth:`SeaState.spectral_density`),
+tested against its known moments; MHKiT's ``wave.resource.jonswap_spectrum``
+would do the same but brings pandas, xarray, netCDF and more, so it is not used.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+from scipy import integrate
+
+from data_io.ship_motion import (
+    GRAVITY,
+    ShipMotion,
+    bryant_rate_matrix,
+    bryant_rate_matrix_derivative,
+    rotation_ship_to_inertial,
+)
+
+__all__ = [
+    "DOF_NAMES",
+    "HarmonicMotion",
+    "ResponseAmplitudeOperator",
+    "SeaState",
+    "SmallShipParticulars",
+    "WaveComponents",
+    "encounter_frequency",
+    "generate_ship_motion",
+    "generate_wave_elevation",
+    "generic_small_ship_rao",
+    "ship_motion_harmonics",
+    "wave_components",
+]
+
+DOF_NAMES = ("roll", "pitch", "yaw", "surge", "sway", "heave")
+"""The six degrees of freedom, in the order of every (..., 6) array here."""
+
+DEFAULT_NUMBER_OF_FREQUENCIES = 512
+DEFAULT_FREQUENCY_RANGE = (0.4, 6.0)  # multiples of the peak frequency
+"""Wave-frequency band of a realisation, x omega_p. Below 0.4 omega_p the
+spectrum is below 1e-8 of its peak; above 6 omega_p lies 0.1 % of m0 (the
+omega^-5 tail holds 1.25 (omega_p / omega)^4 of it)."""
+
+
+# ---------------------------------------------------------------------------
+# Sea state and spectrum
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SeaState:
+    """A long-crested irregular sea with a JONSWAP spectrum.
+
+    ``S(w) = C (5/16) Hs^2 w_p^4 w^-5 exp(-5/4 (w_p/w)^4) gamma^r``,
+    ``r = exp(-(w - w_p)^2 / (2 sigma^2 w_p^2))``, ``w_p = 2 pi / Tp``
+    (DNV-RP-C205 section 3.5.5). For ``gamma = 1`` it is the
+    Pierson-Moskowitz spectrum, whose zeroth moment is exactly ``Hs^2 / 16``
+    (C = 1). For ``gamma > 1`` the normalising constant C is computed by
+    quadrature so that ``m0 = Hs^2 / 16`` holds to 1e-9 rather than to the
+    1 % of DNV's approximation ``C = 1 - 0.287 ln(gamma)``.
+
+    Attributes:
+        significant_wave_height: Hs, m.
+        peak_period: Tp, s.
+        peak_enhancement: JONSWAP gamma, 1 <= gamma (3.3 is the mean JONSWAP
+            value; 1 gives Pierson-Moskowitz).
+        sigma_low: Spectral width parameter for w <= w_p (JONSWAP: 0.07).
+        sigma_high: Spectral width parameter for w > w_p (JONSWAP: 0.09).
+    """
+
+    significant_wave_height: float
+    peak_period: float
+    peak_enhancement: float = 3.3
+    sigma_low: float = 0.07
+    sigma_high: float = 0.09
+
+    def __post_init__(self) -> None:
+        if not self.significant_wave_height >= 0:
+            raise ValueError(f"significant_wave_height must be >= 0 m, got {self.significant_wave_height}")
+        if not self.peak_period > 0:
+            raise ValueError(f"peak_period must be > 0 s, got {self.peak_period}")
+        if not self.peak_enhancement >= 1:
+            raise ValueError(f"peak_enhancement (gamma) must be >= 1, got {self.peak_enhancement}")
+
+    @property
+    def peak_frequency(self) -> float:
+        """w_p = 2 pi / Tp, rad/s."""
+        return 2 * np.pi / self.peak_period
+
+    def _shape(self, frequency: np.ndarray) -> np.ndarray:
+        """Unnormalised JONSWAP (C = 1), m^2 s / rad."""
+        w = np.asarray(frequency, dtype=float)
+        wp = self.peak_frequency
+        out = np.zeros_like(w)
+        positive = w > 0
+        wq = w[positive]
+        pm = 5.0 / 16.0 * self.significant_wave_height**2 * wp**4 * wq**-5.0 * np.exp(
+            -1.25 * (wp / wq) ** 4
+        )
+        sigma = np.where(wq <= wp, self.sigma_low, self.sigma_high)
+        r = np.exp(-((wq - wp) ** 2) / (2 * sigma**2 * wp**2))
+        out[positive] = pm * self.peak_enhancement**r
+        return out
+
+    @cached_property
+    def normalisation(self) -> float:
+        """C of the class docstring (1 for Pierson-Moskowitz)."""
+        if self.peak_enhancement == 1 or self.significant_wave_height == 0:
+            return 1.0
+        wp = self.peak_frequency
+        pieces = [(0.0, 0.5 * wp), (0.5 * wp, wp), (wp, 1.5 * wp), (1.5 * wp, 4 * wp), (4 * wp, np.inf)]
+        total = sum(
+            integrate.quad(lambda w: float(self._shape(np.array([w]))[0]), a, b, epsabs=0, epsrel=1e-12, limit=200)[0]
+            for a, b in pieces
+        )
+        return self.significant_wave_height**2 / 16.0 / total
+
+    def spectral_density(self, frequency: np.ndarray) -> np.ndarray:
+        """One-sided wave elevation spectrum S(w), m^2 s / rad, at w in rad/s (0 for w <= 0)."""
+        return self.normalisation * self._shape(frequency)
+
+
+def encounter_frequency(
+    frequency: np.ndarray, speed: float, heading: float, *, gravity: float = GRAVITY
+) -> np.ndarray:
+    """Encounter frequency ``w_e = w - w^2 U cos(beta) / g``, rad/s (deep water; may be negative).
+
+    Args:
+        frequency: Wave frequency w, rad/s.
+        speed: Ship speed U, m/s.
+        heading: beta, rad (0 following, pi head seas; module docstring).
+        gravity: g, m/s^2.
+    """
+    w = np.asarray(frequency, dtype=float)
+    return w - w**2 * speed * np.cos(heading) / gravity
+
+
+# ---------------------------------------------------------------------------
+# Response amplitude operators
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ResponseAmplitudeOperator:
+    """A ship's RAO table for one speed and heading, as seakeeping codes produce it.
+
+    Response of DOF j to a wave of unit amplitude ``cos(w_e t + eps)`` at the
+    reference point: ``amplitude[:, j] cos(w_e t + eps + phase[:, j])``.
+    Between table frequencies, amplitude and (unwrapped) phase are
+    interpolated linearly; outside the table the RAO is zero, and
+    :func:`generate_ship_motion` refuses a table that leaves more than 1 % of
+    the wave energy uncovered.
+
+    Attributes:
+        frequency: (M,) rad/s, *wave* frequency, strictly increasing, >= 0.
+        amplitude: (M, 6), per :data:`DOF_NAMES`: rad/m for roll, pitch, yaw;
+            m/m for surge, sway, heave.
+        phase: (M, 6) rad, lead of the response over the wave elevation.
+        speed: m/s the table holds for (None: not stated).
+        heading: rad the table holds for (None: not stated).
+    """
+
+    frequency: np.ndarray
+    amplitude: np.ndarray
+    phase: np.ndarray
+    speed: float | None = None
+    heading: float | None = None
+
+    def __post_init__(self) -> None:
+        frequency = np.array(self.frequency, dtype=float)
+        amplitude = np.array(self.amplitude, dtype=float)
+        phase = np.array(self.phase, dtype=float)
+        m = frequency.shape[0] if frequency.ndim == 1 else -1
+        if m < 2 or amplitude.shape != (m, 6) or phase.shape != (m, 6):
+            raise ValueError(
+                f"RAO table needs frequency (M,) with M >= 2 and amplitude, phase (M, 6); got "
+                f"{frequency.shape}, {amplitude.shape}, {phase.shape}"
+            )
+        if not (np.isfinite(frequency).all() and np.isfinite(amplitude).all() and np.isfinite(phase).all()):
+            raise ValueError("RAO table holds NaN or infinity")
+        if frequency[0] < 0 or np.any(np.diff(frequency) <= 0):
+            raise ValueError("RAO frequencies must be >= 0 and strictly increasing")
+        if np.any(amplitude < 0):
+            raise ValueError("RAO amplitudes must be >= 0 (put signs in the phase)")
+        for name, array in (("frequency", frequency), ("amplitude", amplitude), ("phase", phase)):
+            array.flags.writeable = False
+            object.__setattr__(self, name, array)
+
+    @classmethod
+    def from_complex(cls, frequency, response, *, speed=None, heading=None) -> "ResponseAmplitudeOperator":
+        """From complex responses (M, 6): amplitude ``|H|``, phase ``arg H``."""
+        response = np.asarray(response, dtype=complex)
+        return cls(frequency, np.abs(response), np.angle(response), speed=speed, heading=heading)
+
+    def __call__(self, frequency: np.ndarray) -> np.ndarray:
+        """Complex RAO ``H(w)`` at wave frequencies (K,), shape (K, 6)."""
+        w = np.asarray(frequency, dtype=float)
+        phase = np.unwrap(self.phase, axis=0)
+        out = np.zeros(w.shape + (6,), dtype=complex)
+        for j in range(6):
+            amplitude = np.interp(w, self.frequency, self.amplitude[:, j], left=0.0, right=0.0)
+            out[..., j] = amplitude * np.exp(1j * np.interp(w, self.frequency, phase[:, j]))
+        return out
+
+
+@dataclass(frozen=True)
+class SmallShipParticulars:
+    """A small ship for :func:`generic_small_ship_rao`, by default CFAV Quest's size.
+
+    Length and beam are those the issue gives for Quest (76 m, 10 m); the rest
+    are assumptions typical of a ship that size, stated per field. They make
+    a plausible, documented RAO set, not a seakeeping prediction for Quest.
+    """
+
+    length: float = 76.0  # m, waterline length (CFAV Quest's size)
+    beam: float = 10.0  # m (CFAV Quest's size)
+    draft: float = 5.0  # m, assumed
+    roll_natural_period: float = 8.0  # s, assumed: IMO 2008 IS Code T = 2 C B / sqrt(GM), C = 0.386, GM = 0.93 m
+    roll_damping_ratio: float = 0.08  # -, assumed: bilge keels, typical 0.05-0.10
+    heave_natural_period: float = 5.2  # s, assumed: 2 pi sqrt((1 + a33) d Cb / (g Cwp)), a33 = 1, Cb = 0.5, Cwp = 0.75
+    heave_damping_ratio: float = 0.3  # -, assumed: wave radiation, typical 0.2-0.4
+    pitch_natural_period: float = 5.2  # s, assumed: close to heave for a slender hull
+    pitch_damping_ratio: float = 0.3  # -, assumed
+
+
+def _sinc(x: np.ndarray) -> np.ndarray:
+    """sin(x) / x (numpy's sinc is sin(pi x) / (pi x))."""
+    return np.sinc(np.asarray(x) / np.pi)
+
+
+def _slope_fit(x: np.ndarray) -> np.ndarray:
+    """3 (sin x - x cos x) / x^3: least-squares slope of cos over [-1, 1] x, over its long-wave value."""
+    x = np.asarray(x, dtype=float)
+    small = np.abs(x) < 1e-3
+    xs = np.where(small, 1.0, x)
+    exact = 3.0 * (np.sin(xs) - xs * np.cos(xs)) / xs**3
+    return np.where(small, 1.0 - x**2 / 10.0, exact)
+
+
+def _oscillator(encounter: np.ndarray, natural_period: float, damping_ratio: float) -> np.ndarray:
+    """Dynamic amplification 1 / (1 - r^2 + 2 i zeta r), r = w_e / w_n."""
+    r = encounter * natural_period / (2 * np.pi)
+    return 1.0 / (1.0 - r**2 + 2j * damping_ratio * r)
+
+
+def generic_small_ship_rao(
+    particulars: SmallShipParticulars = SmallShipParticulars(),
+    *,
+    speed: float,
+    heading: float,
+    frequency: np.ndarray | None = None,
+    gravity: float = GRAVITY,
+) -> ResponseAmplitudeOperator:
+    """A documented generic RAO set for a small ship (a box-like hull L x B x d).
+
+    Assumptions, for a wave ``eta = cos(w_e t - kx xi - ky y)`` with
+    ``kx = k cos(beta)``, ``ky = -k sin(beta)`` along the ship's X (xi) and Y axes:
+
+    - Quasi-static excitation: the hull follows the wave surface averaged over
+      its rectangular waterplane: heave the mean elevation, roll and pitch the
+      least-squares slopes across and along it (``sinc(x) = sin x / x`` for a
+      mean, ``3 (sin x - x cos x) / x^3`` for a slope, ``x = kx L / 2`` or
+      ``ky B / 2``); surge and sway the water's horizontal orbital displacement,
+      yaw the slope of the sway displacement along the length.
+    - Long-wave limits (``k -> 0``): heave 1 m/m, pitch ``k cos(beta)``
+      (``= -d eta / d xi``), roll ``k |sin(beta)|`` (the wave slope), surge
+      ``cos(beta)``, sway ``|sin(beta)|``, yaw ``k sin(beta) cos(beta)`` per m.
+    - Smith effect: heave, pitch and roll excitation times ``exp(-k d)`` (the
+      pressure at the keel).
+    - Dynamics: roll, heave and pitch multiplied by a damped single-DOF
+      oscillator ``1 / (1 - r^2 + 2 i zeta r)``, ``r = |w_e| / w_n``, at the
+      encounter frequency with the particulars' natural periods and damping
+      ratios; surge, sway and yaw are quasi-static (no autopilot, no
+      manoeuvring dynamics).
+
+    Args:
+        particulars: The ship.
+        speed: m/s.
+        heading: beta, rad (module docstring).
+        frequency: (M,) wave frequencies of the table, rad/s; default 2000
+            points over 0.02-5 rad/s.
+        gravity: m/s^2.
+    """
+    if frequency is None:
+        frequency = np.linspace(0.02, 5.0, 2000)
+    w = np.asarray(frequency, dtype=float)
+    k = w**2 / gravity
+    kx, ky = k * np.cos(heading), -k * np.sin(heading)
+    half_length, half_beam = kx * particulars.length / 2, ky * particulars.beam / 2
+    smith = np.exp(-k * particulars.draft)
+    mean_length, mean_beam = _sinc(half_length), _sinc(half_beam)
+    slope_length, slope_beam = _slope_fit(half_length), _slope_fit(half_beam)
+    encounter = np.abs(encounter_frequency(w, speed, heading, gravity=gravity))
+    p = particulars
+    H = np.empty((w.size, 6), dtype=complex)
+    # roll = d eta / d y (port up when the water rises to port); sin(w_e t) = cos(w_e t - pi/2)
+    H[:, 0] = ky * slope_beam * mean_length * smith * -1j * _oscillator(
+        encounter, p.roll_natural_period, p.roll_damping_ratio
+    )
+    # pitch = -d eta / d xi (bow down when the water falls towards the bow)
+    H[:, 1] = kx * slope_length * mean_beam * smith * 1j * _oscillator(
+        encounter, p.pitch_natural_period, p.pitch_damping_ratio
+    )
+    # horizontal orbital displacement in the wave direction: sin(w_e t), lags eta by pi/2
+    orbital = mean_length * mean_beam * -1j
+    # yaw = d(sway)/d xi, sway(xi) = -sin(beta) sin(w_e t - kx xi)
+    H[:, 2] = np.sin(heading) * kx * slope_length * mean_beam
+    H[:, 3] = np.cos(heading) * orbital
+    H[:, 4] = -np.sin(heading) * orbital
+    # heave = mean elevation
+    H[:, 5] = mean_length * mean_beam * smith * _oscillator(
+        encounter, p.heave_natural_period, p.heave_damping_ratio
+    )
+    return ResponseAmplitudeOperator.from_complex(w, H, speed=speed, heading=heading)
+
+
+# ---------------------------------------------------------------------------
+# Harmonic motion
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class HarmonicMotion:
+    """Sum of harmonics per DOF: ``x_j(t) = sum_k A[j,k] cos(w[j,k] t + phi[j,k])``.
+
+    DOFs in :data:`DOF_NAMES` order: roll, pitch, yaw are the Bryant angles
+    (rad), surge, sway, heave the displacement of the ship frame's origin in
+    the inertial frame (m). Evaluation is exact: angle rates and accelerations
+    are analytic, ``w_0S_S = E theta_dot``, ``alpha = E theta_ddot + E_dot
+    theta_dot``, and the deck point's acceleration is ``R_0S^T x_ddot`` plus,
+    away from the origin, ``alpha x r + w x (w x r)``.
+
+    Attributes:
+        amplitude: (6, K) rad or m, >= 0. Unused entries are 0.
+        frequency: (6, K) or (K,) (shared by all DOF) rad/s, >= 0.
+        phase: (6, K) rad.
+        deck_point: (3,) m, ship frame: the point whose acceleration is output.
+    """
+
+    amplitude: np.ndarray
+    frequency: np.ndarray
+    phase: np.ndarray
+    deck_point: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def __post_init__(self) -> None:
+        amplitude = np.array(self.amplitude, dtype=float, ndmin=2)
+        phase = np.array(self.phase, dtype=float, ndmin=2)
+        frequency = np.array(self.frequency, dtype=float)
+        if amplitude.shape[0] != 6 or phase.shape != amplitude.shape:
+            raise ValueError(f"amplitude and phase must be (6, K); got {amplitude.shape}, {phase.shape}")
+        if frequency.shape not in (amplitude.shape, amplitude.shape[1:]):
+            raise ValueError(f"frequency must be (6, K) or (K,); got {frequency.shape}")
+        deck_point = np.array(self.deck_point, dtype=float)
+        arrays = (amplitude, phase, frequency, deck_point)
+        if deck_point.shape != (3,) or not all(np.isfinite(a).all() for a in arrays):
+            raise ValueError("HarmonicMotion needs finite arrays and a (3,) deck point")
+        if np.any(frequency < 0):
+            raise ValueError("frequencies must be >= 0 rad/s (put the sign in the phase)")
+        for name, array in zip(("amplitude", "phase", "frequency", "deck_point"), arrays):
+            array.flags.writeable = False
+            object.__setattr__(self, name, array)
+
+    @classmethod
+    def per_dof(cls, *, deck_point=(0.0, 0.0, 0.0), **components) -> "HarmonicMotion":
+        """From ``name=(amplitudes, frequencies, phases)`` per DOF, e.g. ``roll=([0.1], [0.7], [0])``.
+
+        Names from :data:`DOF_NAMES`; missing DOFs are still.
+        """
+        unknown = set(components) - set(DOF_NAMES)
+        if unknown:
+            raise ValueError(f"unknown DOF {sorted(unknown)}; use {DOF_NAMES}")
+        width = max([len(np.atleast_1d(c[0])) for c in components.values()] + [1])
+        arrays = np.zeros((3, 6, width))
+        for j, name in enumerate(DOF_NAMES):
+            if name in components:
+                for i, values in enumerate(components[name]):
+                    values = np.atleast_1d(np.asarray(values, dtype=float))
+                    arrays[i, j, : values.size] = values
+        return cls(arrays[0], arrays[1], arrays[2], deck_point=deck_point)
+
+    @cached_property
+    def _columns(self) -> tuple[np.ndarray, np.ndarray]:
+        """Shared column frequencies (M,) and complex coefficients (M, 6) ``A e^{i phi}``."""
+        coefficient = self.amplitude * np.exp(1j * self.phase)
+        if self.frequency.ndim == 1:
+            return self.frequency, np.ascontiguousarray(coefficient.T)
+        k = self.amplitude.shape[1]
+        columns = np.zeros((6 * k, 6), dtype=complex)
+        for j in range(6):
+            columns[j * k : (j + 1) * k, j] = coefficient[j]
+        return self.frequency.reshape(-1), columns
+
+    def dof_derivatives(self, time: np.ndarray) -> np.ndarray:
+        """(3, N, 6): the DOFs, their first and second time derivatives at ``time`` (N,)."""
+        time = np.asarray(time, dtype=float).reshape(-1)
+        w, c = self._columns
+        weights = np.concatenate([c, 1j * w[:, None] * c, -(w**2)[:, None] * c], axis=1)
+        out = np.empty((time.size, 18))
+        for start, block in _exponential_blocks(time, w):
+            out[start : start + block.shape[0]] = (block @ weights).real
+        return out.reshape(time.size, 3, 6).transpose(1, 0, 2)
+
+    def evaluate(self, time: np.ndarray) -> ShipMotion:
+        """The motion sampled at ``time`` (N,), with exact derivatives."""
+        x, xd, xdd = self.dof_derivatives(time)
+        return _ship_motion_from_dofs(np.asarray(time, dtype=float), x, xd, xdd, self.deck_point)
+
+
+def _exponential_blocks(time: np.ndarray, frequency: np.ndarray, block: int = 2048):
+    """Yield (start, exp(i t w^T)) for blocks of time; uniform time uses a cheap product."""
+    n = time.size
+    steps = np.diff(time)
+    uniform = n > 2 and np.allclose(steps, steps[0], rtol=1e-9, atol=0)
+    if uniform:
+        h = steps[0]
+        base = np.exp(1j * np.outer(np.arange(min(block, n)) * h, frequency))
+    for start in range(0, n, block):
+        stop = min(start + block, n)
+        if uniform:
+            shift = np.exp(1j * (time[0] + start * h) * frequency)
+            yield start, base[: stop - start] * shift
+        else:
+            yield start, np.exp(1j * np.outer(time[start:stop], frequency))
+
+
+def _ship_motion_from_dofs(time, x, xd, xdd, deck_point) -> ShipMotion:
+    """ShipMotion from DOFs and their exact derivatives (N, 6) each."""
+    angles, rates, rates_dot = x[:, :3], xd[:, :3], xdd[:, :3]
+    E = bryant_rate_matrix(angles)
+    angular_velocity = np.einsum("nij,nj->ni", E, rates)
+    angular_acceleration = np.einsum("nij,nj->ni", E, rates_dot) + np.einsum(
+        "nij,nj->ni", bryant_rate_matrix_derivative(angles, rates), rates
+    )
+    R = rotation_ship_to_inertial(angles)
+    acceleration = np.einsum("nji,nj->ni", R, xdd[:, 3:])  # R_0S^T a_0
+    motion = ShipMotion(time, angles, angular_velocity, angular_acceleration, acceleration)
+    if np.any(deck_point != 0):
+        motion = motion.at_point(deck_point)
+    return motion
+
+
+# ---------------------------------------------------------------------------
+# Realisations of a sea state
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class WaveComponents:
+    """Harmonic wave components of one realisation.
+
+    Attributes:
+        frequency: (K,) rad/s, wave frequency (midpoint grid).
+        spacing: d_omega, rad/s.
+        amplitude: (K,) m, ``sqrt(2 S(w) d_omega)``.
+        phase: (K,) rad, uniform random from the seed.
+    """
+
+    frequency: np.ndarray
+    spacing: float
+    amplitude: np.ndarray
+    phase: np.ndarray
+
+
+def wave_components(
+    sea_state: SeaState,
+    *,
+    seed: int,
+    number_of_frequencies: int = DEFAULT_NUMBER_OF_FREQUENCIES,
+    frequency_range: tuple[float, float] = DEFAULT_FREQUENCY_RANGE,
+) -> WaveComponents:
+    """Deterministic amplitudes on a midpoint frequency grid, random phases from ``seed``.
+
+    ``frequency_range`` is in multiples of the peak frequency.
+    """
+    low, high = (f * sea_state.peak_frequency for f in frequency_range)
+    spacing = (high - low) / number_of_frequencies
+    frequency = low + spacing * (np.arange(number_of_frequencies) + 0.5)
+    amplitude = np.sqrt(2 * sea_state.spectral_density(frequency) * spacing)
+    phase = np.random.default_rng(seed).uniform(0, 2 * np.pi, number_of_frequencies)
+    return WaveComponents(frequency, spacing, amplitude, phase)
+
+
+def _folded(encounter: np.ndarray, phase: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """cos(w_e t + p) with w_e < 0 written as cos(|w_e| t - p)."""
+    sign = np.where(encounter < 0, -1.0, 1.0)
+    return np.abs(encounter), sign * phase
+
+
+def generate_wave_elevation(
+    sea_state: SeaState,
+    time: np.ndarray,
+    *,
+    speed: float,
+    heading: float,
+    seed: int,
+    number_of_frequencies: int = DEFAULT_NUMBER_OF_FREQUENCIES,
+    frequency_range: tuple[float, float] = DEFAULT_FREQUENCY_RANGE,
+) -> np.ndarray:
+    """Wave elevation at the ship's reference point (N,), m: the same realisation as
+    :func:`generate_ship_motion` with the same seed and options."""
+    waves = wave_components(
+        sea_state, seed=seed, number_of_frequencies=number_of_frequencies,
+        frequency_range=frequency_range,
+    )  # fmt: skip
+    w, phase = _folded(encounter_frequency(waves.frequency, speed, heading), waves.phase)
+    amplitude = np.zeros((6, w.size))
+    amplitude[5] = waves.amplitude  # reuse the heave row: elevation is a unit RAO
+    phases = np.zeros((6, w.size))
+    phases[5] = phase
+    harmonic = HarmonicMotion(amplitude, w, phases)
+    return harmonic.dof_derivatives(time)[0][:, 5]
+
+
+def ship_motion_harmonics(
+    sea_state: SeaState,
+    rao: ResponseAmplitudeOperator | SmallShipParticulars,
+    *,
+    speed: float,
+    heading: float,
+    seed: int,
+    number_of_frequencies: int = DEFAULT_NUMBER_OF_FREQUENCIES,
+    frequency_range: tuple[float, float] = DEFAULT_FREQUENCY_RANGE,
+    deck_point: np.ndarray = (0.0, 0.0, 0.0),
+) -> HarmonicMotion:
+    """The harmonic components of :func:`generate_ship_motion` (same arguments)."""
+    if isinstance(rao, SmallShipParticulars):
+        rao = generic_small_ship_rao(rao, speed=speed, heading=heading)
+    for name, value in (("speed", speed), ("heading", heading)):
+        stated = getattr(rao, name)
+        if stated is not None and not np.isclose(stated, value, rtol=1e-9, atol=1e-12):
+            raise ValueError(f"the RAO table holds for {name} {stated}, not {value}")
+    waves = wave_components(
+        sea_state, seed=seed, number_of_frequencies=number_of_frequencies,
+        frequency_range=frequency_range,
+    )  # fmt: skip
+    _check_coverage(sea_state, rao, waves)
+    H = rao(waves.frequency)  # (K, 6)
+    encounter = encounter_frequency(waves.frequency, speed, heading)
+    w, _ = _folded(encounter, waves.phase)
+    sign = np.where(encounter < 0, -1.0, 1.0)
+    amplitude = (np.abs(H) * waves.amplitude[:, None]).T
+    phase = (sign[:, None] * (waves.phase[:, None] + np.angle(H))).T
+    return HarmonicMotion(amplitude, w, phase, deck_point=deck_point)
+
+
+def _check_coverage(sea_state, rao, waves) -> None:
+    outside = (waves.frequency < rao.frequency[0]) | (waves.frequency > rao.frequency[-1])
+    energy = waves.amplitude**2
+    fraction = energy[outside].sum() / max(energy.sum(), np.finfo(float).tiny)
+    if fraction > 0.01:
+        raise ValueError(
+            f"the RAO table ({rao.frequency[0]:.3g}-{rao.frequency[-1]:.3g} rad/s) leaves "
+            f"{100 * fraction:.1f} % of the wave energy uncovered; extend it"
+        )
+
+
+def generate_ship_motion(
+    sea_state: SeaState,
+    rao: ResponseAmplitudeOperator | SmallShipParticulars,
+    duration: float,
+    sample_rate: float,
+    *,
+    speed: float,
+    heading: float,
+    seed: int,
+    number_of_frequencies: int = DEFAULT_NUMBER_OF_FREQUENCIES,
+    frequency_range: tuple[float, float] = DEFAULT_FREQUENCY_RANGE,
+    deck_point: np.ndarray = (0.0, 0.0, 0.0),
+    start_time: float = 0.0,
+) -> ShipMotion:
+    """A realisation of ship motion in a sea state (module docstring).
+
+    Args:
+        sea_state: Hs, Tp, gamma.
+        rao: The ship's RAO table for this speed and heading, or its
+            :class:`SmallShipParticulars` for :func:`generic_small_ship_rao`.
+        duration: s; samples at ``start_time + n / sample_rate`` for
+            ``n = 0 .. round(duration * sample_rate)`` (both ends included).
+        sample_rate: Hz.
+        speed: Ship speed, m/s.
+        heading: beta, rad (0 following, pi head seas).
+        seed: Random phases; same seed, same motion.
+        number_of_frequencies: Wave components K.
+        frequency_range: Wave-frequency band, multiples of the peak frequency.
+        deck_point: (3,) m, ship frame, where the acceleration is wanted
+            (the RAO reference point is the origin).
+        start_time: s.
+    """
+    if not (duration > 0 and sample_rate > 0):
+        raise ValueError("duration and sample_rate must be positive")
+    harmonic = ship_motion_harmonics(
+        sea_state, rao, speed=speed, heading=heading, seed=seed,
+        number_of_frequencies=number_of_frequencies, frequency_range=frequency_range,
+        deck_point=deck_point,
+    )  # fmt: skip
+    count = int(round(duration * sample_rate)) + 1
+    time = start_time + np.arange(count) / sample_rate
+    return harmonic.evaluate(time)
