@@ -84,14 +84,13 @@ it by complex step (exact to rounding) and applies the chain rule.
 from __future__ import annotations
 
 import numpy as np
-from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.autodiffutils import InitializeAutoDiff
 from pydrake.systems.framework import ContinuousStateIndex, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from . import kane_kernel as kk
 from .parameters import DOF_NAMES, PendulumParameters
-
-COMPLEX_STEP = 1e-100
+from .scalar_generic import COMPLEX_STEP, SCALAR_TYPES, values_and_gradients
 
 #: Ship-motion port layout, shared by every plant and source.
 SHIP_MOTION_NAMES = ("roll", "pitch", "yaw", "omega_x", "omega_y", "omega_z",
@@ -171,26 +170,7 @@ class KaneModel:
         return self.evaluate(q, v, np.zeros(12), np.zeros(12))[self.slices["qdot"]]
 
 
-def _values_and_gradients(parts):
-    """Values (float) and gradients (padded to one width) of AutoDiffXd arrays."""
-    values, grads = [], []
-    width = 0
-    for p in parts:
-        p = np.asarray(p, dtype=object).reshape(-1)
-        values.append(np.asarray(ExtractValue(p), float).reshape(-1) if p.size else np.zeros(0))
-        g = np.asarray(ExtractGradient(p), float) if p.size else np.zeros((0, 0))
-        g = g.reshape(p.size, -1) if p.size else np.zeros((0, 0))
-        grads.append(g)
-        width = max(width, g.shape[1])
-    dz = np.zeros((sum(v.size for v in values), width))
-    row = 0
-    for g in grads:
-        dz[row:row + g.shape[0], :g.shape[1]] = g
-        row += g.shape[0]
-    return np.concatenate(values), dz
-
-
-@TemplateSystem.define("KanePlant_")
+@TemplateSystem.define("KanePlant_", T_list=SCALAR_TYPES)
 def KanePlant_(T):
 
     class Impl(LeafSystem_[T]):
@@ -233,7 +213,7 @@ def KanePlant_(T):
             if self._is_float:
                 z = np.concatenate(parts)
                 return kk.evaluate(z, *m._args(), 0, m._vdot0, np.empty(m.num_outputs))
-            z, dz = _values_and_gradients(parts)
+            z, dz = values_and_gradients(parts)
             out = np.empty(m.num_outputs)
             dout = np.empty((m.num_outputs, dz.shape[1]))
             kk.evaluate_directional(z, dz, COMPLEX_STEP, *m._args(), 0, m._vdot0,
