@@ -624,7 +624,12 @@ def read_bvh(path: str | PathLike, *, length_unit: float) -> MotionCapture:
 
 
 def write_bvh(
-    path: str | PathLike, capture: MotionCapture, *, length_unit: float, decimals: int = 6
+    path: str | PathLike,
+    capture: MotionCapture,
+    *,
+    length_unit: float,
+    decimals: int = 6,
+    delimiter: str = " ",
 ) -> Path:
     """Write a :class:`MotionCapture` as a tab-indented BVH file.
 
@@ -633,6 +638,7 @@ def write_bvh(
         capture: The recording (metres, radians).
         length_unit: Metres per file length unit to write in (as in :func:`read_bvh`).
         decimals: Digits after the decimal point in the MOTION block.
+        delimiter: Between MOTION values (``"\\t"`` as iPi Studio writes, or ``" "``).
 
     Returns:
         The path written.
@@ -669,7 +675,7 @@ def write_bvh(
     values = np.where(is_position, capture.motion / length_unit, np.degrees(capture.motion))
     buffer = io.StringIO()
     buffer.write("\n".join(out) + "\n")
-    np.savetxt(buffer, values, fmt=f"%.{decimals}f", delimiter=" ")
+    np.savetxt(buffer, values, fmt=f"%.{decimals}f", delimiter=delimiter)
     path = Path(path)
     path.write_text(buffer.getvalue())
     return path
