@@ -7,7 +7,7 @@ here independently of both Drake and the Kane plant.
 import numpy as np
 import pytest
 from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.primitives import Linearize
 
 from diagrams import parameters as P
@@ -125,8 +125,8 @@ def test_energy_is_conserved_with_the_ship_still(params, x0):
     context = simulator.get_mutable_context()
     context.SetContinuousState(x0)
     twin.get_ship_motion_input_port().FixValue(context, np.zeros(12))
-    integrator = simulator.get_mutable_integrator()
-    integrator.set_target_accuracy(1e-12)
+    integrator = ResetIntegratorFromFlags(simulator, "runge_kutta5", 0.01)
+    integrator.set_target_accuracy(1e-12)  # error-controlled fifth order: a few thousand evaluations
     energy_port = twin.get_energy_output_port()
     e0 = energy_port.Eval(context)[0]
     simulator.AdvanceTo(0.5)
