@@ -295,6 +295,8 @@ class CentersOfMass:
         whole_body: (frames, 3) ``r_CoM``, eq. (3.13), m.
         frame_time: s between frames.
         axes: Axes of all positions (as the kinematics: ``"model"`` or ``"BVH"``).
+        notes: Substitutions made for joints the map does not name, e.g.
+            ``"Left forearm ends at LHand: the map names no LFinger22"``.
     """
 
     segments: tuple[BodySegment, ...]
@@ -304,6 +306,7 @@ class CentersOfMass:
     whole_body: np.ndarray
     frame_time: float
     axes: str
+    notes: tuple[str, ...] = ()
 
     def segment(self, name: str) -> np.ndarray:
         """(frames, 3) CoM of the segment called ``name`` (e.g. ``"Trunk"``)."""
@@ -336,6 +339,11 @@ def centers_of_mass(
         KeyError: a segment endpoint that ``joint_map`` does not name.
     """
     joint_map.check(kinematics)
+    notes = tuple(
+        f"{seg.name} ends at {_END_FALLBACK[seg.end]}: the map names no {seg.end}"
+        for seg in segments
+        if seg.end in _END_FALLBACK and seg.end not in joint_map.joints
+    )
     r_start = np.stack([kinematics.position(joint_map.resolve(s.start)) for s in segments], axis=1)
     r_end = np.stack([kinematics.position(joint_map.resolve(s.end)) for s in segments], axis=1)
     d = np.array([s.proximal_fraction for s in segments])[None, :, None]
@@ -350,9 +358,8 @@ def centers_of_mass(
         [np.einsum("k,fki->fi", m[links == j], r_m[:, links == j]) / link_fractions[j - 1] for j in (1, 2, 3, 4)],
         axis=1,
     )
-    for name, value in (("segment_positions", r_m), ("link_positions", link_positions), ("whole_body", whole_body)):
-        value.setflags(write=False)
-    link_fractions.setflags(write=False)
+    for array in (r_m, link_positions, whole_body, link_fractions):
+        array.setflags(write=False)
     return CentersOfMass(
         segments=tuple(segments),
         segment_positions=r_m,
@@ -361,6 +368,7 @@ def centers_of_mass(
         whole_body=whole_body,
         frame_time=kinematics.frame_time,
         axes=kinematics.axes,
+        notes=notes,
     )
 
 
@@ -425,6 +433,8 @@ def center_of_mass_kinematics(
     filtered_position = lowpass(position, sample_rate, cutoffs.position)
     velocity = lowpass(central_difference(filtered_position, dt), sample_rate, cutoffs.velocity)
     acceleration = lowpass(central_difference(velocity, dt), sample_rate, cutoffs.acceleration)
+    for array in (filtered_position, velocity, acceleration):
+        array.setflags(write=False)
     return CenterOfMassKinematics(
         position=filtered_position,
         velocity=velocity,

@@ -168,9 +168,11 @@ def test_forearm_ends_at_the_hand_without_lfinger22_and_at_lfinger22_when_mapped
     com = centers_of_mass(kin, IPI_JOINT_MAP)
     elbow, wrist, fingertip = kin.position("LForearm"), kin.position("LHand"), kin.position("LHand_End")
     np.testing.assert_allclose(com.segment("Left forearm"), elbow + 0.682 * (wrist - elbow), atol=1e-14)
+    assert "Left forearm ends at LHand: the map names no LFinger22" in com.notes
     with_finger = IPI_JOINT_MAP.with_names("iPi with fingertip", LFinger22="LHand_End", RFinger22="RHand_End")
     com2 = centers_of_mass(kin, with_finger)
     np.testing.assert_allclose(com2.segment("Left forearm"), elbow + 0.682 * (fingertip - elbow), atol=1e-14)
+    assert com2.notes == ()
 
 
 def test_head_com_is_the_head_joint():
@@ -277,7 +279,9 @@ def test_com_velocity_and_acceleration_of_a_slow_sway():
     t = np.arange(0, 120, 1 / rate)
     w = 2 * np.pi * f
     position = np.stack([amplitude * np.sin(w * t), 0.5 * amplitude * np.cos(w * t), 1.0 + 0 * t], axis=1)
+    untouched = position.copy()
     kin = center_of_mass_kinematics(position, rate)
+    np.testing.assert_array_equal(position, untouched)  # input not modified
     middle = slice(len(t) // 4, 3 * len(t) // 4)  # away from the filter's end effects
     velocity = np.stack([amplitude * w * np.cos(w * t), -0.5 * amplitude * w * np.sin(w * t), 0 * t], axis=1)
     acceleration = -(w**2) * position * [1, 1, 0]
