@@ -500,7 +500,7 @@ class ShipMotion:
             if line.startswith("#"):
                 body = line[1:].strip()
                 key, sep, value = body.partition("=")
-                if sep and " " not in key.strip():
+                if sep and " " not in key.strip() and not body.startswith("note:"):
                     metadata[key.strip()] = (index + 1, value.strip())
                 continue
             header_index = index
