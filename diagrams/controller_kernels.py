@@ -119,6 +119,42 @@ def _level_angles(vec, R02, yaw, out, at):
 
 
 @numba.njit(cache=True)
+def person_angles(z, n, free, mode, mass, com, qvec, gravity, R12, direction, translational, out):
+    """CoM and acceleration-vector angles, in frame 2 and from the inertial vertical.
+
+    out (8): CoM roll, pitch in frame 2 (eq. 5.23's e1, e2); acceleration-vector
+    roll, pitch in frame 2 (eqs. 5.15-5.16); the same two pairs from the
+    inertial vertical, in the level frame turned by the ship's yaw plus the
+    standing direction (Appendix C).
+    """
+    dt = z.dtype
+    ship = z[2 * n:2 * n + 12]
+    R2k = np.empty((4, 3, 3), dt)
+    w2 = np.empty((4, 3), dt)
+    pc2 = np.empty(3, dt)
+    thetadot = np.empty(12, dt)
+    link_kinematics(z, n, free, mode, mass, com, qvec, R2k, w2, pc2, thetadot)
+    f2 = np.empty(3, dt)
+    R02 = np.empty((3, 3), dt)
+    _specific_force_frame2(ship, gravity, R12, translational, f2, R02)
+    out[0] = -np.arctan(pc2[1] / pc2[2])
+    out[1] = np.arctan(pc2[0] / pc2[2])
+    out[2] = -np.arctan(f2[1] / f2[2])
+    out[3] = np.arctan(f2[0] / f2[2])
+    yaw = ship[2] + direction
+    _level_angles(pc2, R02, yaw, out, 4)
+    _level_angles(f2, R02, yaw, out, 6)
+    return out
+
+
+@numba.njit(cache=True)
+def person_angles_batch(Z, n, free, mode, mass, com, qvec, gravity, R12, direction, translational, OUT):
+    for i in range(Z.shape[0]):
+        person_angles(Z[i], n, free, mode, mass, com, qvec, gravity, R12, direction, translational, OUT[i])
+    return OUT
+
+
+@numba.njit(cache=True)
 def sensory_control(z, n, free, mode, mass, com, qvec, gravity, R12, direction, translational,
                     gains, a, rate_factor, accel_reference, absolute_rates, out):
     """The sensory-based controller of section 5.5 (eqs. 5.15-5.27).
