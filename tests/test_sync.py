@@ -1,0 +1,204 @@
+"""Tests of data_io.sync: foot-stomp synchronisation (thesis 2.13.1) and cross-correlation offsets (3.2.2)."""
+
+import numpy as np
+import pytest
+
+from data_io.errors import DataFormatError
+from data_io.sync import (
+    AMBIGUITY_RATIO,
+    FOOT_HEIGHT,
+    HEAD_IMU_VERTICAL_ACCELERATION,
+    INSOLE_TOTAL_FORCE,
+    LOAD_CELL_VERTICAL_FORCE,
+    detect_stomp,
+    estimate_time_offset,
+    offsets_to_ahrs_clock,
+)
+
+STOMP = 7.0  # s, where Figure 3.11 shows it
+
+
+def _pulse(t, centre, width):
+    return np.exp(-0.5 * ((t - centre) / width) ** 2)
+
+
+def _head_imu(t, stomp, rng):
+    """Vertical acceleration, m/s^2: gravity, ship heave, sensor noise, and the stomp's jolt."""
+    return (
+        9.81
+        + 0.5 * np.sin(2 * np.pi * 0.2 * t)
+        + 0.05 * rng.standard_normal(t.size)
+        - 1.0 * _pulse(t, stomp - 0.2, 0.08)  # the body drops a little as the foot lifts
+        + 8.0 * _pulse(t, stomp, 0.015)
+    )
+
+
+def _foot_force(t, stomp, rng, weight=400.0, noise=2.0):
+    """Vertical force under the left foot, N: unloaded while lifted, then the impact spike."""
+    lifted = np.clip((t - (stomp - 1.5)) / 0.3, 0, 1) * np.clip((stomp - 0.05 - t) / 0.05, 0, 1)
+    return (
+        weight
+        + 20.0 * np.sin(2 * np.pi * 0.3 * t)
+        + noise * rng.standard_normal(t.size)
+        - 0.9 * weight * lifted
+        + 2.2 * weight * _pulse(t, stomp, 0.02)
+    )
+
+
+def _foot_height(t, stomp, rng):
+    """Left-foot height, m: raised 12 cm, held, then brought down to land at ``stomp``."""
+    height = np.zeros(t.size)
+    up = (t > stomp - 1.0) & (t < stomp - 0.5)
+    height[up] = 0.06 * (1 - np.cos(np.pi * (t[up] - (stomp - 1.0)) / 0.5))
+    height[(t >= stomp - 0.5) & (t < stomp - 0.2)] = 0.12
+    down = (t >= stomp - 0.2) & (t < stomp)
+    height[down] = 0.12 * (1 - ((t[down] - (stomp - 0.2)) / 0.2) ** 2)
+    return 0.08 + height + 0.002 * rng.standard_normal(t.size)
+
+
+def test_stomp_in_head_imu_vertical_acceleration():
+    rng = np.random.default_rng(0)
+    t = np.arange(0.0, 40.0, 0.01)  # 100 Hz
+    stomp = detect_stomp(_head_imu(t, STOMP, rng), t, kind=HEAD_IMU_VERTICAL_ACCELERATION)
+    assert stomp.time == pytest.approx(STOMP, abs=0.005)  # half a sample
+    assert stomp.height == pytest.approx(8.0, rel=0.1)  # m/s^2 above the window's median
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_stomp_in_load_cell_force_of_either_sign(sign):
+    rng = np.random.default_rng(1)
+    t = np.arange(0.0, 40.0, 0.01)
+    force = sign * _foot_force(t, STOMP, rng)  # the cell's Z axis may point either way
+    stomp = detect_stomp(force, t, kind=LOAD_CELL_VERTICAL_FORCE)
+    assert stomp.time == pytest.approx(STOMP, abs=0.005)
+    assert abs(stomp.height) > 800.0  # N, the spike over the 400 N stance
+
+
+def test_stomp_in_summed_insole_force():
+    rng = np.random.default_rng(2)
+    t = np.arange(0.0, 40.0, 0.01)
+    stomp = detect_stomp(_foot_force(t, 12.3, rng, weight=700.0, noise=10.0), t,
+                         kind=INSOLE_TOTAL_FORCE)  # fmt: skip
+    assert stomp.time == pytest.approx(12.3, abs=0.005)
+
+
+def test_stomp_in_motion_capture_foot_height():
+    rng = np.random.default_rng(3)
+    t = np.arange(0.0, 40.0, 1 / 30)  # BVH at 30 Hz
+    stomp = detect_stomp(_foot_height(t, STOMP, rng), t, kind=FOOT_HEIGHT)
+    assert stomp.time == pytest.approx(STOMP, abs=1 / 60)  # half a frame
+
+
+def test_no_stomp_in_noise_is_refused():
+    rng = np.random.default_rng(4)
+    t = np.arange(0.0, 40.0, 0.01)
+    with pytest.raises(ValueError, match="no clear stomp"):
+        detect_stomp(rng.standard_normal(t.size), t)
+
+
+def test_stomp_search_window_excludes_later_events():
+    rng = np.random.default_rng(5)
+    t = np.arange(0.0, 60.0, 0.01)
+    signal = _head_imu(t, STOMP, rng) + 20.0 * _pulse(t, 45.0, 0.02)  # a bigger jolt later
+    assert detect_stomp(signal, t).time == pytest.approx(STOMP, abs=0.005)  # first 30 s only
+    assert detect_stomp(signal, t, search_window=(0, 60)).time == pytest.approx(45.0, abs=0.005)
+
+
+def test_offsets_to_ahrs_clock_recover_known_clock_shifts():
+    # Head IMU on the AHRS clock; the load cell's clock runs 3.217 s behind, the BVH's 1.5 s ahead.
+    rng = np.random.default_rng(6)
+    stomp_on_ahrs_clock = 8.4
+    t100 = np.arange(0.0, 40.0, 0.01)
+    t30 = np.arange(0.0, 40.0, 1 / 30)
+    head = detect_stomp(_head_imu(t100, stomp_on_ahrs_clock, rng), t100)
+    load_cell = detect_stomp(_foot_force(t100, stomp_on_ahrs_clock - 3.217, rng), t100,
+                             kind=LOAD_CELL_VERTICAL_FORCE)  # fmt: skip
+    bvh = detect_stomp(_foot_height(t30, stomp_on_ahrs_clock + 1.5, rng), t30, kind=FOOT_HEIGHT)
+    offsets = offsets_to_ahrs_clock(head, {"load_cell": load_cell, "bvh": bvh})
+    assert offsets["load_cell"] == pytest.approx(3.217, abs=0.01)
+    assert offsets["bvh"] == pytest.approx(-1.5, abs=0.02)
+
+
+def test_detect_stomp_rejects_irregular_time():
+    t = np.arange(0.0, 10.0, 0.01)
+    t[300] += 0.003
+    with pytest.raises(DataFormatError, match="frame 300.*not uniform"):
+        detect_stomp(np.zeros(t.size), t)
+
+
+# --- cross-correlation ---------------------------------------------------------
+
+
+def _band_limited(t, seed, low=0.03, high=0.25, count=12):
+    rng = np.random.default_rng(seed)
+    f = rng.uniform(low, high, count)
+    phase = rng.uniform(0, 2 * np.pi, count)
+    amplitude = rng.uniform(0.5, 1.0, count)
+    return (amplitude * np.sin(2 * np.pi * f * t[:, None] + phase)).sum(axis=1)
+
+
+@pytest.mark.parametrize("shift", [0.1, 0.3, -0.37])
+def test_offset_has_sub_sample_resolution(shift):
+    # 1 Hz samples of ship-like motion (0.03-0.25 Hz); the recording's clock reads `shift` s
+    # behind the reference's: its sample at t is the reference's at t + shift.
+    reference_time = np.arange(0.0, 700.0, 1.0)
+    time = np.arange(20.0, 620.0, 1.0)
+    reference = _band_limited(reference_time, 0)
+    values = _band_limited(time + shift, 0)
+    spline = estimate_time_offset(reference_time, reference, time, values, interpolation="spline")
+    assert spline.offset == pytest.approx(shift, abs=0.005)  # 1/200 of a sample
+    assert spline.correlation > 0.9999
+    parabolic = estimate_time_offset(reference_time, reference, time, values)
+    assert parabolic.offset == pytest.approx(shift, abs=0.04)  # the parabola's bias, < 1/25 sample
+    assert not parabolic.ambiguous
+
+
+def test_offset_of_a_large_shift_and_of_different_sample_rates():
+    reference_time = np.arange(0.0, 1200.0, 0.1)  # 10 Hz
+    time = np.arange(0.0, 300.0, 0.5)  # 2 Hz recording on a clock 812.34 s behind
+    reference = _band_limited(reference_time, 1)
+    values = _band_limited(time + 812.34, 1)
+    result = estimate_time_offset(reference_time, reference, time, values, min_overlap=1.0,
+                                  interpolation="spline")  # fmt: skip
+    assert result.step == 0.5  # the coarser interval
+    assert result.offset == pytest.approx(812.34, abs=0.005)
+
+
+def test_ambiguity_rule_at_the_stated_ratio():
+    # The template occurs twice in the reference: exactly, and as a noisy copy whose
+    # correlation with it is 1 / sqrt(1 + noise variance / signal variance).
+    rng = np.random.default_rng(8)
+    time = np.arange(0.0, 3000.0, 1.0)
+    reference = _band_limited(time, 9, count=40)
+    template_time = np.arange(0.0, 300.0, 1.0)
+    template = reference[1000:1300].copy()
+    for target_r, ambiguous in [(0.97, True), (0.90, False)]:
+        noisy = reference.copy()
+        sigma = np.std(template) * np.sqrt(1 / target_r**2 - 1)
+        noisy[2000:2300] = template + sigma * rng.standard_normal(300)
+        result = estimate_time_offset(time, noisy, template_time, template, min_overlap=1.0)
+        assert result.offset == pytest.approx(1000.0, abs=0.01)
+        assert result.second_peak_ratio == pytest.approx(target_r, abs=0.02)
+        assert result.ambiguous is ambiguous
+    assert AMBIGUITY_RATIO == 0.95
+
+
+def test_periodic_signal_is_ambiguous():
+    time = np.arange(0.0, 1000.0, 0.5)
+    pitch = np.sin(2 * np.pi * 0.1 * time)
+    result = estimate_time_offset(time, pitch, time[200:800] - 100.0, pitch[200:800],
+                                  min_overlap=1.0)  # fmt: skip
+    assert result.ambiguous and result.second_peak_ratio > 0.99
+
+
+def test_offset_rejects_nan_and_non_increasing_time():
+    time = np.arange(0.0, 100.0, 1.0)
+    values = np.sin(time)
+    bad = values.copy()
+    bad[17] = np.nan
+    with pytest.raises(DataFormatError, match="frame 17"):
+        estimate_time_offset(time, values, time, bad)
+    back = time.copy()
+    back[40] = back[39]
+    with pytest.raises(DataFormatError, match="frame 40.*increasing"):
+        estimate_time_offset(back, values, time, values)
