@@ -1,0 +1,148 @@
+"""The package's main job: a person on the bundled sea-trial ship motion.
+
+Simulates a human-like person (Winter segments, thesis-like gains) standing at
+0, 45 and 90 degrees to the ship's centreline on a 6-minute ship motion, with
+both error references of the sensory controller, and writes to OUTPUT_DIR:
+
+- ``com_vs_acceleration_<reference>.png``: CoM angle and acceleration-vector
+  angle over time, roll and pitch, per direction (thesis Figure 5.10);
+- ``ankle_moments_<reference>.png``: the ship-person moment at the ankle in the
+  person's frame (Figure 5.11);
+- ``summary.txt``: Pearson correlations between CoM and acceleration angles in
+  the person's ship-fixed frame (eqs. 5.15-5.16) and from the inertial vertical
+  (Appendix C), falls, largest CoM angles and RMS ankle moments.
+
+Usage: ``shipbalance-run OUTPUT_DIR [--ship-motion FILE.csv] [--duration S]``.
+Everything is written to a temporary folder first and moved into OUTPUT_DIR
+only when complete.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+DIRECTIONS_DEG = (0.0, 45.0, 90.0)
+REFERENCES = ("ship_vertical", "acceleration_vector")
+
+
+def run_study(ship_motion, *, duration=None, height=1.75, mass=78.0, gain=950.0, directions=DIRECTIONS_DEG,
+              references=REFERENCES):
+    """Simulate every direction and reference; returns {(reference, direction_deg): TrialResult}."""
+    from .controllers import SensoryControllerParameters
+    from .parameters import human_like
+    from .sea_trial import simulate_trial
+
+    results = {}
+    for reference in references:
+        gains = SensoryControllerParameters(roll_gain=gain, pitch_gain=gain, error_reference=reference)
+        for direction in directions:
+            params = human_like(height, mass, direction=np.radians(direction))
+            results[reference, direction] = simulate_trial(ship_motion, params, gains, duration=duration)
+    return results
+
+
+def _plots(results, folder: Path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    references = sorted({r for r, _ in results}, key=REFERENCES.index)
+    directions = sorted({d for _, d in results})
+    for reference in references:
+        fig, axes = plt.subplots(len(directions), 2, figsize=(12, 2.6 * len(directions)), sharex=True,
+                                 squeeze=False)
+        for row, direction in enumerate(directions):
+            r = results[reference, direction]
+            for col, name in enumerate(("roll", "pitch")):
+                ax = axes[row, col]
+                ax.plot(r.time, np.degrees(r.acceleration_angles[:, col]), lw=0.8, label="ACCEL")
+                ax.plot(r.time, np.degrees(r.com_angles[:, col]), lw=0.8, label="4BAR CoM")
+                ax.set_ylabel(f"{direction:.0f} deg: {name} (deg)")
+                ax.grid(alpha=0.3)
+        axes[0, 0].legend(loc="upper right")
+        axes[-1, 0].set_xlabel("time (s)")
+        axes[-1, 1].set_xlabel("time (s)")
+        fig.suptitle(f"CoM angle vs acceleration-vector angle, person frame (error reference: {reference})")
+        fig.tight_layout()
+        fig.savefig(folder / f"com_vs_acceleration_{reference}.png", dpi=110)
+        plt.close(fig)
+
+        fig, axes = plt.subplots(len(directions), 2, figsize=(12, 2.6 * len(directions)), sharex=True,
+                                 squeeze=False)
+        for row, direction in enumerate(directions):
+            r = results[reference, direction]
+            M = r.ankle_moment_person_frame
+            for col, name in enumerate(("roll", "pitch")):
+                ax = axes[row, col]
+                ax.plot(r.time, M[:, col], lw=0.8)
+                ax.set_ylabel(f"{direction:.0f} deg: M_{name} (N m)")
+                ax.grid(alpha=0.3)
+        axes[-1, 0].set_xlabel("time (s)")
+        axes[-1, 1].set_xlabel("time (s)")
+        fig.suptitle(f"Ship-person moment at the ankle, person frame (error reference: {reference})")
+        fig.tight_layout()
+        fig.savefig(folder / f"ankle_moments_{reference}.png", dpi=110)
+        plt.close(fig)
+
+
+def summary_text(results, source: str) -> str:
+    lines = [f"Sea-trial simulation summary (ship motion: {source})",
+             "Pearson r between CoM angle and acceleration-vector angle;",
+             "  person = ship-fixed person frame 2 (eqs. 5.15-5.16), inertial = from the inertial vertical (App. C).",
+             ""]
+    header = (f"{'reference':<20} {'dir':>5} {'r_roll':>8} {'r_pitch':>8} {'r_roll_in':>9} {'r_pitch_in':>10} "
+              f"{'max|CoM| roll,pitch (deg)':>26} {'RMS M roll,pitch (N m)':>24} {'wall (s)':>8}  fall")
+    lines.append(header)
+    for (reference, direction), r in results.items():
+        person, inertial = r.correlation("person"), r.correlation("inertial")
+        max_com = np.degrees(np.abs(r.com_angles).max(axis=0))
+        M = r.ankle_moment_person_frame
+        rms = np.sqrt(np.mean((M[:, :2] - M[:, :2].mean(axis=0)) ** 2, axis=0))
+        fall = "none" if r.fall is None else f"{r.fall.reason} at {r.fall.time:.2f} s"
+        lines.append(f"{reference:<20} {direction:>5.0f} {person['roll']:>8.3f} {person['pitch']:>8.3f} "
+                     f"{inertial['roll']:>9.3f} {inertial['pitch']:>10.3f} "
+                     f"{max_com[0]:>12.2f},{max_com[1]:>7.2f}      {rms[0]:>10.1f},{rms[1]:>8.1f}    "
+                     f"{r.wall_time:>8.2f}  {fall}")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="shipbalance-run", description=__doc__.split("\n\n")[0])
+    parser.add_argument("output_dir", type=Path, help="folder for the plots and summary (created)")
+    parser.add_argument("--ship-motion", type=Path, default=None,
+                        help="ship-motion CSV (data_io.ship_motion format); default: the bundled sample")
+    parser.add_argument("--duration", type=float, default=None, help="seconds to simulate (default: all)")
+    parser.add_argument("--height", type=float, default=1.75, help="stature, m")
+    parser.add_argument("--mass", type=float, default=78.0, help="body mass, kg")
+    parser.add_argument("--gain", type=float, default=950.0, help="roll and pitch gains k1 = k2, N m/rad")
+    args = parser.parse_args(argv)
+
+    from data_io.ship_motion import ShipMotion, load_sample_ship_motion
+
+    if args.ship_motion is None:
+        motion, source = load_sample_ship_motion(), "bundled sample (data_io/data/sample_ship_motion.csv)"
+    else:
+        motion, source = ShipMotion.load_csv(args.ship_motion), str(args.ship_motion)
+    results = run_study(motion, duration=args.duration, height=args.height, mass=args.mass, gain=args.gain)
+    args.output_dir.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=args.output_dir.parent) as tmp:
+        folder = Path(tmp)
+        _plots(results, folder)
+        text = summary_text(results, source)
+        (folder / "summary.txt").write_text(text)
+        args.output_dir.mkdir(parents=True, exist_ok=True)
+        for item in folder.iterdir():
+            os.replace(item, args.output_dir / item.name)
+    sys.stdout.write(text)
+    sys.stdout.write(f"wrote {args.output_dir}/summary.txt and plots\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
