@@ -159,6 +159,21 @@ def _rate_matrix_derivative(c, s, theta_dot):
                      [c2 * d2, zero, zero]])
 
 
+def _rate_matrix_transpose_times(c, s, tau):
+    """``E_j^T tau_j`` for each joint j (rows of c, s, tau, shape (n, 3)): generalized forces of a moment."""
+    c2, c3, s2, s3 = c[:, 1], c[:, 2], s[:, 1], s[:, 2]
+    t1, t2, t3 = tau[:, 0], tau[:, 1], tau[:, 2]
+    return np.array([c2 * (c3 * t1 - s3 * t2) + s2 * t3, s3 * t1 + c3 * t2, t3]).T
+
+
+def _inverse_rate_matrix_transpose_times(c, s, g):
+    """``T_j^T g_j = E_j^-T g_j`` for each joint j: the moment whose generalized forces are g_j."""
+    c2, c3, s2, s3 = c[:, 1], c[:, 2], s[:, 1], s[:, 2]
+    g1, g2, g3 = g[:, 0], g[:, 1], g[:, 2]
+    u = (g1 - s2 * g3) / c2
+    return np.array([c3 * u + s3 * g2, -s3 * u + c3 * g2, g3]).T
+
+
 def bryant_rate_matrix(theta):
     """E(theta): ``w_JK_K = E theta_dot`` for XYZ Bryant angles; ``E^-1`` is T of eq. (4.60)."""
     theta = np.asarray(theta).reshape(1, 3)
@@ -291,6 +306,8 @@ def MultibodyTwin_(T):
             self._ship_and_free_v = np.concatenate([ix.ship_v, self._free_v])
             self._index_21 = np.ix_(self._free_v, ix.ship_v)
             self._index_22 = np.ix_(self._free_v, self._free_v)
+            self._plant_state_scatter = np.concatenate([ix.ship_q[:4], ix.dof_q, self._plant_num_q + ix.ship_v[:3],
+                                                        self._plant_num_q + ix.dof_v])
 
             # state, ports and the one cache entry every dynamics output reads
             self._ship_motion_port = self.DeclareVectorInputPort("ship_motion", 12)
@@ -362,24 +379,24 @@ def MultibodyTwin_(T):
 
         # ---- state conversions ----------------------------------------------
         def _joint_kinematics(self, q, v, extra_angles):
-            """Bryant angles and rates (4, 3) of all joints, locked ones zero, with E and T.
+            """Bryant angles and rates (4, 3) of all joints (locked ones zero), their cos and sin.
 
             ``extra_angles`` get their cos and sin from the same trigonometric
             pass (the ship's Bryant angles and half angles).  Returns
-            ``theta, rates, c, s, E, T, extra_c, extra_s``.
+            ``theta, rates, c, s, extra_c, extra_s``.
             """
             theta = self._zeros(12)
             theta[self._free] = q
             angles = np.concatenate([theta, extra_angles])
             c_all, s_all = np.cos(angles), np.sin(angles)
             c, s = c_all[:12].reshape(4, 3), s_all[:12].reshape(4, 3)
-            E, T_ = _rate_matrices_from_trig(c, s)
             rates = self._zeros(12)
             rates[self._free] = v  # the Bryant rates, for partly free joints
             rates = rates.reshape(4, 3)
             for j in self._fully_free_joints:
-                rates[j] = T_[j] @ rates[j]  # eq. (4.60): theta_dot = T w_rel
-            return theta.reshape(4, 3), rates, c, s, E, T_, c_all[12:], s_all[12:]
+                T_j = _rate_matrices_from_trig(c[j:j + 1], s[j:j + 1])[1][0]
+                rates[j] = T_j @ rates[j]  # eq. (4.60): theta_dot = T w_rel
+            return theta.reshape(4, 3), rates, c, s, c_all[12:], s_all[12:]
 
         def bryant_rates(self, q, v):
             """The free Bryant-angle rates (nq,) for state (q, v): ``qdot`` of this system."""
@@ -387,13 +404,12 @@ def MultibodyTwin_(T):
 
         def generalized_speeds(self, q, bryant_rates):
             """Inverse of `bryant_rates`: v (nq,) from the free angles and their rates."""
-            theta, rates, c, s, E = self._joint_kinematics(np.asarray(q), np.asarray(bryant_rates),
-                                                           self._zeros(0))[:5]
+            c, s = self._joint_kinematics(np.asarray(q), np.asarray(bryant_rates), self._zeros(0))[2:4]
             rates = self._zeros(12)
             rates[self._free] = bryant_rates
             rates = rates.reshape(4, 3)
             for j in self._fully_free_joints:
-                rates[j] = E[j] @ rates[j]
+                rates[j] = _rate_matrices_from_trig(c[j:j + 1], s[j:j + 1])[0][0] @ rates[j]  # w_rel = E theta_dot
             return rates.reshape(12)[self._free]
 
         # ---- the one evaluation ---------------------------------------------
@@ -410,25 +426,23 @@ def MultibodyTwin_(T):
             angles; plant v: w_WS_W, v_WO = 0 (Galilean invariance: the
             pendulum feels only O's acceleration), the twelve Bryant rates.
             With ``with_ship=False`` the ship is level and still (world = S).
-            Returns ``(ship, R_WS, theta, rates, c, s, E, T)``.
+            Returns ``(ship, R_WS, theta, rates, c, s)``.
             """
-            ix = self._indices
             q, v = self._state(context)
             ship = self._ship_motion_port.Eval(context) if with_ship else self._zeros(12)
-            theta, rates, c, s, E, T_, c_ship, s_ship = self._joint_kinematics(
+            theta, rates, c, s, c_ship, s_ship = self._joint_kinematics(
                 q, v, np.concatenate([ship[0:3], 0.5 * ship[0:3]]))
             R_WS = _rotation_from_trig(c_ship[0:3], s_ship[0:3])
             x_plant = self._zeros(self._num_plant_states)
-            x_plant[ix.ship_q[:4]] = _quaternion_from_half_trig(c_ship[3:6], s_ship[3:6])
-            x_plant[ix.dof_q] = theta.reshape(12)
-            x_plant[self._plant_num_q + ix.ship_v[:3]] = R_WS @ ship[3:6]
-            x_plant[self._plant_num_q + ix.dof_v] = rates.reshape(12)
+            x_plant[self._plant_state_scatter] = np.concatenate([
+                _quaternion_from_half_trig(c_ship[3:6], s_ship[3:6]), theta.reshape(12),
+                R_WS @ ship[3:6], rates.reshape(12)])
             self._plant.SetPositionsAndVelocities(self._plant_context, x_plant)
-            return ship, R_WS, theta, rates, c, s, E, T_
+            return ship, R_WS, theta, rates, c, s
 
         def _CalcEvaluation(self, context, abstract_value):
             ix, plant, pc = self._indices, self._plant, self._plant_context
-            ship, R_WS, theta, rates, c, s, E, T_ = self._set_plant_state(context)
+            ship, R_WS, theta, rates, c, s = self._set_plant_state(context)
             if self._control_moments_port.HasValue(context):
                 tau = self._control_moments_port.Eval(context).reshape(4, 3)
             else:
@@ -448,7 +462,7 @@ def MultibodyTwin_(T):
             vdot_plant[ix.ship_v] = vdot1
             if self.nq:
                 # control moments as generalized forces: E_j^T tau_j on joint j's revolutes
-                tau_generalized = (E * tau[:, :, None]).sum(axis=1).reshape(12)[self._free]
+                tau_generalized = _rate_matrix_transpose_times(c, s, tau).reshape(12)[self._free]
                 # eq. (4.50): M22 vdot2 = tau2 - C2 + tau_g2 - M21 vdot1
                 rhs = tau_generalized - bias[self._free_v] - M[self._index_21] @ vdot1
                 vdot_plant[self._free_v] = self._solve(M[self._index_22], rhs)
@@ -459,7 +473,7 @@ def MultibodyTwin_(T):
             used = self._ship_and_free_v
             generalized = M[:, used] @ vdot_plant[used] + bias
             wrench_W = generalized[ix.ship_v]
-            m_joint = (T_ * generalized[ix.dof_v].reshape(4, 3)[:, :, None]).sum(axis=1)  # T_j^T g_j
+            m_joint = _inverse_rate_matrix_transpose_times(c, s, generalized[ix.dof_v].reshape(4, 3))
 
             result = _Evaluation()
             result.R_WS = R_WS
@@ -471,7 +485,8 @@ def MultibodyTwin_(T):
                 speeds_dot = vdot_plant[ix.dof_v].reshape(4, 3)  # Bryant accelerations
                 for j in self._fully_free_joints:
                     # d/dt (E theta_dot) = E theta_ddot + Edot theta_dot
-                    speeds_dot[j] = E[j] @ speeds_dot[j] + _rate_matrix_derivative(c[j], s[j], rates[j]) @ rates[j]
+                    E_j = _rate_matrices_from_trig(c[j:j + 1], s[j:j + 1])[0][0]
+                    speeds_dot[j] = E_j @ speeds_dot[j] + _rate_matrix_derivative(c[j], s[j], rates[j]) @ rates[j]
                 result.qdot = rates.reshape(12)[self._free]
                 result.vdot = speeds_dot.reshape(12)[self._free]
             abstract_value.set_value(result)
