@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
-from pydrake.systems.primitives import Linearize
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, Linearize
 
 from diagrams import parameters as P
 from diagrams.multibody_twin import MultibodyTwin, MultibodyTwin_, bryant_rate_matrix, bryant_rotation
@@ -213,8 +214,57 @@ def test_linearize_upright_single_link_gives_the_pendulum_eigenvalue():
     linear = Linearize(twin, context, input_port_index=twin.get_control_moments_input_port().get_index())
     link = params.links[0]
     h = link.com[2]
+    assert link.inertia[0] == link.inertia[1]  # roll and pitch alike: a double pole
     rate = np.sqrt(link.mass * G * h / (link.inertia[1] + link.mass * h**2))
-    assert np.max(np.linalg.eigvals(linear.A()).real) == pytest.approx(
-        max(rate, np.sqrt(link.mass * G * h / (link.inertia[0] + link.mass * h**2))), rel=1e-7)
+    np.testing.assert_allclose(np.sort(np.linalg.eigvals(linear.A()).real), [-rate, -rate, rate, rate], rtol=1e-7)
     # control moment about the ankle pitch axis: B = 1 / I_O on the pitch speed
     np.testing.assert_allclose(linear.B()[3, 1], 1.0 / (link.inertia[1] + link.mass * h**2), rtol=1e-7)
+
+
+def test_link_angular_accelerations_are_the_derivative_of_the_link_angular_velocities():
+    """alpha_SK_S = d/dt w_SK_S along the motion; alpha_WK = alpha_WS + alpha_SK + w_WS x w_SK."""
+    params = P.human_like(free=MIXED, direction=0.6)
+    twin = MultibodyTwin(params)
+    rng = np.random.default_rng(13)
+    x, ship, tau = rng.normal(0, 0.4, 2 * twin.nq), rng.normal(0, 0.5, 12), rng.normal(0, 10, 12)
+    R_SP = bryant_rotation([0, 0, params.direction])
+
+    def w_SK_S(x):
+        """Link angular velocities relative to the ship, by hand from the Bryant angles and rates."""
+        q, v = x[:twin.nq], x[twin.nq:]
+        theta, theta_dot = np.zeros(12), np.zeros(12)
+        theta[list(params.free)], theta_dot[list(params.free)] = q, twin.bryant_rates(q, v)
+        w, out = np.zeros(3), []
+        for k, (R_PK, _) in enumerate(_link_poses(params, theta)):
+            w = w + R_SP @ R_PK @ bryant_rate_matrix(theta[3 * k:3 * k + 3]) @ theta_dot[3 * k:3 * k + 3]
+            out.append(w)
+        return np.array(out)
+
+    context = _context(twin, x=x, ship=ship, tau=tau)
+    xdot = twin.EvalTimeDerivatives(context).CopyToVector()
+    h = 1e-6
+    expected = (w_SK_S(x + h * xdot) - w_SK_S(x - h * xdot)) / (2 * h)
+    relative = twin.CalcLinkAngularAccelerations(context, relative_to_ship=True)
+    np.testing.assert_allclose(relative, expected, rtol=1e-7, atol=1e-7)
+    omega, alpha = ship[3:6], ship[6:9]
+    inertial = alpha + relative + np.cross(omega, w_SK_S(x))
+    np.testing.assert_allclose(twin.CalcLinkAngularAccelerations(context), inertial, rtol=1e-12, atol=1e-12)
+
+
+def test_state_and_com_outputs_have_no_direct_feedthrough_and_a_diagram_converts():
+    """A controller may close the loop on `state`; the diagram converts to AutoDiffXd."""
+    twin = MultibodyTwin(P.human_like())
+    for output in ("state", "com_position"):
+        for port in (twin.get_ship_motion_input_port(), twin.get_control_moments_input_port()):
+            assert not twin.HasDirectFeedthrough(port.get_index(), twin.GetOutputPort(output).get_index())
+    builder = DiagramBuilder()
+    plant = builder.AddNamedSystem("twin", twin)
+    sea = builder.AddNamedSystem("ship", ConstantVectorSource(np.r_[0.05, -0.02, 0, np.zeros(6), 0.1, 0, 0]))
+    builder.Connect(sea.get_output_port(), plant.get_ship_motion_input_port())
+    builder.ExportOutput(plant.get_reaction_force_output_port(), "reaction_force")
+    diagram = builder.Build()
+    diagram_ad = diagram.ToAutoDiffXd()
+    context_ad = diagram_ad.CreateDefaultContext()
+    force = ExtractValue(diagram_ad.GetOutputPort("reaction_force").Eval(context_ad)).ravel()
+    force_float = diagram.GetOutputPort("reaction_force").Eval(diagram.CreateDefaultContext())
+    np.testing.assert_allclose(force, force_float, rtol=1e-13, atol=1e-10)
