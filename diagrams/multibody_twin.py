@@ -40,7 +40,7 @@ Ports
 - input ``control_moments`` (12): per joint, the moment ``tau_j`` expressed in the
   child link frame, acting +tau_j on the child and -tau_j on the parent (the
   ship for the ankle).  Zero when not connected.
-- output ``state`` (nq + nv), ``reaction_force`` (3, force of the ship on the
+- output ``state`` (nq + nv; absent for GRM3D, as in the Kane plant), ``reaction_force`` (3, force of the ship on the
   person, S), ``ankle_moment`` (3, moment of the ship on the person about O,
   control plus constraint, S), ``com_position`` (3, ``p_OCm_P``),
   ``joint_constraint_moments`` (12, per joint the moment the parent exerts on the
@@ -48,46 +48,67 @@ Ports
   (1, kinetic plus potential energy in the non-rotating frame translating with
   O: velocities relative to ``v_WO``, potential ``m g z`` with z measured from O).
 
-Why a prescribed-motion MultibodyPlant and not a plain one
-----------------------------------------------------------
+Why a prescribed-motion MultibodyPlant, and how it is solved
+------------------------------------------------------------
 The ship's motion is an input, not a state: its six DOF are *prescribed*.
-Drake has no prescribed-motion joint for continuous-time plants (a long-standing
-request, RobotLocomotion/drake#2623 and #19234; ``Joint::Lock`` works only for
-discrete plants), and a heavy ship driven by stiff PD forces would add
-artificial dynamics and stiffness.  So the plant is a *multibody model* only: a
-massless ship body on a `QuaternionFloatingJoint` to the world, whose
-generalized accelerations are exactly ``alpha_WS_W`` and ``a_WO_W``, carries the
-pendulum; this system partitions Drake's equations of motion
-``M(q) vdot + C(q, v) = tau_g(q) + tau`` into ship (1) and free pendulum (2) rows,
-as the thesis does with A and d (eqs. 4.49-4.50):
+Drake has no prescribed-motion joint for continuous-time plants:
+RobotLocomotion/drake#2623 asked for prescribed-motion constraints (a
+maintainer there points out that prescribed motion is best done as localized
+inverse dynamics, a mixed forward-inverse solve, rather than as a constraint
+that turns the ODE into a DAE) and #19234, a prescribed-motion joint, is
+still open.  Joint locking only holds a joint still, and a heavy ship driven by
+stiff PD forces would add artificial dynamics and stiffness.  So the
+MultibodyPlant is used as a *model* (mass matrix, bias term, gravity, inverse
+dynamics), never simulated itself: a massless ship body on a
+`QuaternionFloatingJoint` to the world, whose generalized accelerations are
+exactly ``alpha_WS_W`` and ``a_WO_W``, carries the pendulum, and this system
+does the mixed forward-inverse solve.  It partitions
+``M(q) vdot + C(q, v) = tau_g(q) + tau`` into ship (1) and free pendulum (2)
+rows, as the thesis does with A and d (eqs. 4.49-4.50):
 
     M22 vdot2 = tau2 - C2 + tau_g2 - M21 vdot1,
 
 and then evaluates the inverse dynamics ``M vdot + C - tau_g`` with the full
-``vdot`` (thesis section 4.4.9).  Its ship rows are the spatial force that the
-world must apply to the massless ship, which is the force and the moment about
-O that the ship exerts on the person (section 4.4.7).
+``vdot`` (section 4.4.9).  Its ship rows are the spatial force the world must
+apply to the massless ship, which is the force and the moment about O that the
+ship exerts on the person (section 4.4.7), control moment included.
 
 Each pendulum joint is a chain of three `RevoluteJoint`s about X, Y', Z''
 through two massless intermediate bodies, so Drake's generalized speeds there
-are the Bryant rates.  Locked angles keep their revolute in the tree with q, v
-and vdot held at zero: kinematically that is a weld, and the inverse dynamics
-then returns the generalized force each locked revolute must carry.  Because the
-three revolutes of a joint meet at the joint point and the intermediate bodies
-are massless, the three generalized forces of joint j are ``E_j^T m_j``, where
-``m_j`` is the moment the parent exerts on the distal sub-chain about the joint
-point (child frame); so ``m_j = T_j^T g_j`` gives the constraint moments of
-section 4.4.8 without a hand-written Newton-Euler recursion that would need its
+are the Bryant rates.  Unlike the simplest design (omit the revolute of a
+locked angle), locked angles keep their revolute in the tree with q, v and
+vdot held at zero: kinematically that is a weld, so the free dynamics are the
+same, and the inverse dynamics then also returns the generalized force each
+locked revolute must carry.  Because a joint's three revolutes meet at the
+joint point and the intermediate bodies are massless, joint j's three
+generalized forces are ``g_j = E_j^T m_j``, where ``m_j`` is the moment the
+parent exerts on the distal sub-chain about the joint point (child frame); so
+``m_j = T_j^T g_j`` gives the constraint moments of section 4.4.8 from Drake's
+own inverse dynamics, with no hand-written Newton-Euler recursion needing its
 own checking.  The constraint part ``m_j - tau_j`` is orthogonal to the joint's
 free axes (``E_j[:, free]^T (m_j - tau_j) = 0``): all of ``m_j - tau_j`` for a
-locked joint, zero for a free one, and for a partly free joint (a universal
-joint, say) the reaction moment perpendicular to its free axes, whose
-child-frame components need not vanish individually.
+locked joint, zero for a fully free one, and for a partly free joint (a
+universal joint, say) the reaction moment perpendicular to its free axes,
+whose child-frame components need not vanish one by one.  Like eq. (4.60),
+this recovery is singular at ``theta_2 = +-pi/2`` (gimbal lock), which the
+model's range excludes.
 
 The float MultibodyPlant is built once (`MakeMultibodyTwinPlant`); the
-AutoDiffXd instantiation uses ``plant.ToAutoDiffXd()``.  Each instance keeps its
-own plant context, set from the system context before every use.  One cache
-entry (state and both inputs) holds everything an evaluation produces.
+AutoDiffXd instantiation uses ``plant.ToAutoDiffXd()``.  Each instance keeps
+one plant context, set from the system context before every use (so one
+instance must not be evaluated from several threads at once).  One cache
+entry, depending on the state and both inputs, holds everything an evaluation
+produces; ``state`` and ``com_position`` do not depend on the inputs.
+
+Public API
+----------
+``MultibodyTwin(params, translational_input="acceleration")`` (and
+``MultibodyTwin_[AutoDiffXd]``); port accessors ``get_*_port()`` (also the Kane
+plant's ``get_control_input_port``); ``CalcLinkAngularAccelerations(context,
+relative_to_ship=False)`` (4, 3) in S; ``bryant_rates(q, v)`` and its inverse
+``generalized_speeds(q, bryant_rates)``; ``get_multibody_plant()`` and
+``plant_indices``; ``MakeMultibodyTwinPlant(params)``; ``bryant_rotation``,
+``bryant_rate_matrix``.
 """
 
 from __future__ import annotations
@@ -96,15 +117,15 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd
+from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.math import inv as drake_inv
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import (FixedOffsetFrame, QuaternionFloatingJoint, RevoluteJoint,
                                     RotationalInertia, SpatialInertia)
-from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import ContinuousStateIndex, LeafSystem_, ValueProducer
-from scipy.linalg.lapack import dposv
 from pydrake.systems.scalar_conversion import TemplateSystem
+from scipy.linalg.lapack import dposv
 
 from diagrams.parameters import DOF_NAMES, JOINT_NAMES, PendulumParameters
 
@@ -346,7 +367,6 @@ def MultibodyTwin_(T):
             return self._control_moments_port
 
         get_control_input_port = get_control_moments_input_port  # the Kane plant's name
-
 
         def get_state_output_port(self):
             """The ``state`` port; GRM3D (no free DOF) has none, as the Kane plant."""
