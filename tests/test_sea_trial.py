@@ -1,0 +1,107 @@
+"""Closed-loop trials: the lean law, stability on the sample motion, falls."""
+
+import numpy as np
+import pytest
+from pydrake.systems.primitives import ConstantVectorSource
+
+from data_io.ship_motion import load_sample_ship_motion
+from diagrams.controllers import SensoryControllerParameters
+from diagrams.parameters import human_like
+from diagrams.sea_trial import IntegratorSettings, MakeSeaTrialDiagram, simulate_trial
+
+
+@pytest.fixture(scope="module")
+def sample_motion():
+    return load_sample_ship_motion()
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_quasi_static_lean_law(axis):
+    """Published controller (ship-vertical reference): e = -m g h / (k - m g h) * phi."""
+    params = human_like()
+    k = 1100.0
+    gains = SensoryControllerParameters(roll_gain=k, pitch_gain=k)
+    tilt = 0.004  # rad, static ship roll (axis 0) or pitch (axis 1)
+    ship = np.zeros(12)
+    ship[axis] = tilt
+    result = simulate_trial(ConstantVectorSource(ship), params, gains, duration=40.0)
+    assert result.fall is None
+    phi = result.acceleration_angles[-1, axis]
+    assert phi == pytest.approx(-tilt, rel=1e-9)
+    e = result.com_angles[-1, axis]
+    h = np.linalg.norm(result.com_position[-1])
+    mgh = params.total_mass * params.gravity * h
+    assert e == pytest.approx(-mgh / (k - mgh) * phi, rel=0.05)
+    # and it has settled: the last 5 s move by under 1 % of the lean
+    late = result.com_angles[result.time > 35.0, axis]
+    assert np.ptp(late) < 0.01 * abs(e)
+
+
+def test_acceleration_vector_reference_aligns_the_com_with_the_apparent_vertical():
+    params = human_like()
+    gains = SensoryControllerParameters(error_reference="acceleration_vector")
+    ship = np.zeros(12)
+    ship[0] = 0.01
+    result = simulate_trial(ConstantVectorSource(ship), params, gains, duration=40.0)
+    assert result.com_angles[-1, 0] == pytest.approx(result.acceleration_angles[-1, 0], rel=0.02)
+
+
+def test_published_controller_stays_upright_on_the_sample_at_three_directions(sample_motion):
+    for direction in (0.0, 45.0, 90.0):
+        params = human_like(direction=np.radians(direction))
+        result = simulate_trial(sample_motion, params, SensoryControllerParameters())
+        assert result.fall is None, f"fell at {direction} deg: {result.fall}"
+        assert result.time[-1] == pytest.approx(sample_motion.time[-1])
+        # bounded: the lean stays well inside the fall limit
+        assert np.degrees(np.abs(result.com_angles).max()) < 45.0
+        if direction == 0.0:
+            # the lean law makes the CoM anti-correlated with the acceleration angle (roll dominates at 0 deg)
+            assert result.correlation("person")["roll"] < -0.5
+
+
+def test_acceleration_reference_correlates_positively_on_the_sample(sample_motion):
+    params = human_like()
+    result = simulate_trial(sample_motion, params, SensoryControllerParameters(error_reference="acceleration_vector"),
+                            duration=120.0)
+    r = result.correlation("person")
+    assert r["roll"] > 0.5 and r["pitch"] > 0.3
+    assert set(result.correlation("inertial")) == {"roll", "pitch"}
+
+
+def test_gains_below_m_g_h_fall_and_the_result_says_when(sample_motion):
+    params = human_like()
+    mgh = params.total_mass * params.gravity * params.upright_com_height()
+    gains = SensoryControllerParameters(roll_gain=0.8 * mgh, pitch_gain=0.8 * mgh)
+    result = simulate_trial(sample_motion, params, gains, duration=60.0)
+    assert result.fall is not None
+    assert result.fall.reason in ("com_angle", "integrator_failure")
+    assert 0.0 < result.fall.time < 60.0
+    assert result.time[-1] <= result.fall.time + 1e-9
+    if result.fall.reason == "com_angle":
+        assert result.fall.com_angle >= np.radians(60.0) - 1e-6
+
+
+def test_trial_result_reports_reactions_consistent_with_weight(sample_motion):
+    params = human_like()
+    result = simulate_trial(sample_motion, params, SensoryControllerParameters(), duration=20.0)
+    # mean vertical reaction: the weight, within the deck's heave-acceleration fluctuation
+    assert np.mean(result.reaction_force[:, 2]) == pytest.approx(params.total_mass * params.gravity, rel=0.05)
+    assert result.control_moments.shape == (result.time.size, 12)
+
+
+def test_diagram_has_named_systems_and_ports(sample_motion):
+    params = human_like()
+    diagram = MakeSeaTrialDiagram(params, sample_motion, SensoryControllerParameters())
+    for name in ("ship_motion", "plant", "controller"):
+        assert diagram.HasSubsystemNamed(name)
+    for port in ("state", "control_moments", "reaction_force", "ankle_moment", "com_position", "ship_motion"):
+        assert diagram.HasOutputPort(port)
+    assert diagram.ToAutoDiffXdMaybe() is not None
+
+
+def test_bad_requests_are_named():
+    params = human_like()
+    with pytest.raises(ValueError, match="initial_state must have 14"):
+        simulate_trial(ConstantVectorSource(np.zeros(12)), params, duration=1.0, initial_state=np.zeros(3))
+    with pytest.raises(ValueError, match="plant must be one of"):
+        simulate_trial(ConstantVectorSource(np.zeros(12)), params, duration=1.0, plant="matlab")
