@@ -235,7 +235,7 @@ class ShipMotion:
     read-only and checks it; bad input raises :class:`DataFormatError` naming
     the field and the first offending frame:
 
-    - shapes: ``time`` (N,), the others (N, 3), ``deck_point`` (3,); N >= 2;
+    - shapes: ``time`` (N,), the others (N, 3), ``deck_point`` (3,); N >= 1;
     - finite values; strictly increasing time;
     - angles in radians: ``|roll|, |pitch|, |yaw|`` within
       :data:`ANGLE_DEGREES_LIMITS`, and no jump of more than pi/2 between
@@ -265,10 +265,8 @@ class ShipMotion:
     def __post_init__(self) -> None:
         time = _as_readonly(self.time, (), "time")
         n = time.shape[0]
-        if n < 2:
-            raise DataFormatError(
-                f"time has {n} samples", field="time", expected="at least 2 samples"
-            )
+        if n < 1:
+            raise DataFormatError("time has no samples", field="time", expected="at least 1 sample")
         object.__setattr__(self, "time", time)
         for name in ("angles", "angular_velocity", "angular_acceleration", "acceleration"):
             array = _as_readonly(getattr(self, name), (3,), name)

@@ -76,6 +76,8 @@ class _CubicSplineMotion:
     """Piecewise-cubic coefficients of the 12 channels, evaluated by hand."""
 
     def __init__(self, motion: ShipMotion) -> None:
+        if len(motion) < 2:
+            raise ValueError("ShipMotionSource needs at least two samples to interpolate")
         spline = CubicSpline(motion.time, motion.as_vector_array(), axis=0, bc_type="not-a-knot")
         # (N-1, 4, 12): y = c0 dt^3 + c1 dt^2 + c2 dt + c3 on [t_i, t_i+1]
         self.coefficients = np.ascontiguousarray(np.moveaxis(spline.c, 0, 1))
