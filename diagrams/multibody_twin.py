@@ -276,7 +276,8 @@ def _solve_positive_definite(A, b):
 class _Evaluation:
     """Everything one evaluation of the dynamics produces (the cache entry's value)."""
 
-    __slots__ = ("qdot", "vdot", "vdot_plant", "R_WS", "reaction_force", "ankle_moment", "constraint_moments")
+    __slots__ = ("qdot", "vdot", "vdot_plant", "R_WS", "reaction_force", "ankle_moment", "joint_moments",
+                 "constraint_moments")
 
 
 # --------------------------------------------------------------------------
@@ -496,10 +497,12 @@ def MultibodyTwin_(T):
             m_joint = _inverse_rate_matrix_transpose_times(c, s, generalized[ix.dof_v].reshape(4, 3))
 
             result = _Evaluation()
+            result.qdot = result.vdot = self._zeros(0)
             result.R_WS = R_WS
             result.vdot_plant = vdot_plant
             result.reaction_force = R_WS.T @ wrench_W[3:6]
             result.ankle_moment = R_WS.T @ wrench_W[0:3]
+            result.joint_moments = m_joint.reshape(12)
             result.constraint_moments = (m_joint - tau).reshape(12)
             if self.nq:
                 speeds_dot = vdot_plant[ix.dof_v].reshape(4, 3)  # Bryant accelerations
@@ -508,7 +511,7 @@ def MultibodyTwin_(T):
                     E_j = _rate_matrices_from_trig(c[j:j + 1], s[j:j + 1])[0][0]
                     speeds_dot[j] = E_j @ speeds_dot[j] + _rate_matrix_derivative(c[j], s[j], rates[j]) @ rates[j]
                 result.qdot = rates.reshape(12)[self._free]
-                result.vdot = speeds_dot.reshape(12)[self._free]
+                result.vdot = speeds_dot.reshape(12)[self._free]  # DoCalcTimeDerivatives: (qdot, vdot)
             abstract_value.set_value(result)
 
         def _Evaluate(self, context) -> _Evaluation:
@@ -540,7 +543,25 @@ def MultibodyTwin_(T):
             pc = self._plant_context
             output.SetFromVector([self._plant.CalcKineticEnergy(pc) + self._plant.CalcPotentialEnergy(pc)])
 
-        # ---- link accelerations for the Kane comparison ----------------------
+        # ---- for the Kane comparison -----------------------------------------
+        def EvalAll(self, context) -> dict:
+            """Every quantity by name, with the Kane plant's `EvalAll` keys and layouts.
+
+            ``qdot``, ``vdot`` (nq each), ``reaction_force``, ``ankle_moment``,
+            ``com_position`` (3 each), ``joint_constraint_moments``, ``joint_moments``
+            (12 each: the moment the parent exerts on the distal links about each
+            joint, control plus constraint, child frame),
+            ``link_angular_accelerations`` (12: ``alpha_WK_S`` link by link),
+            ``energy`` (1).
+            """
+            result = self._Evaluate(context)
+            return {"qdot": result.qdot, "vdot": result.vdot, "reaction_force": result.reaction_force,
+                    "ankle_moment": result.ankle_moment,
+                    "com_position": self._com_position_port.Eval(context),
+                    "joint_constraint_moments": result.constraint_moments, "joint_moments": result.joint_moments,
+                    "link_angular_accelerations": self.CalcLinkAngularAccelerations(context).reshape(12),
+                    "energy": self._energy_port.Eval(context)}
+
         def CalcLinkAngularAccelerations(self, context, *, relative_to_ship: bool = False):
             """Angular accelerations of links 1..4 expressed in the ship frame S, array (4, 3).
 

@@ -268,3 +268,19 @@ def test_state_and_com_outputs_have_no_direct_feedthrough_and_a_diagram_converts
     force = ExtractValue(diagram_ad.GetOutputPort("reaction_force").Eval(context_ad)).ravel()
     force_float = diagram.GetOutputPort("reaction_force").Eval(diagram.CreateDefaultContext())
     np.testing.assert_allclose(force, force_float, rtol=1e-13, atol=1e-10)
+
+
+def test_eval_all_repeats_the_ports_and_the_state_derivative():
+    """EvalAll (the Kane plant's keys) carries the same numbers as the ports; joint moments = control + constraint."""
+    twin = MultibodyTwin(P.four_equal_links(free=MIXED, direction=0.3))
+    rng = np.random.default_rng(17)
+    tau = rng.normal(0, 10, 12)
+    context = _context(twin, x=rng.normal(0, 0.4, 2 * twin.nq), ship=rng.normal(0, 0.5, 12), tau=tau)
+    everything = twin.EvalAll(context)
+    for name, value in _outputs(twin, context).items():
+        np.testing.assert_array_equal(everything[name], value)
+    np.testing.assert_array_equal(np.concatenate([everything["qdot"], everything["vdot"]]),
+                                  twin.EvalTimeDerivatives(context).CopyToVector())
+    np.testing.assert_allclose(everything["joint_moments"] - tau, everything["joint_constraint_moments"], atol=1e-12)
+    np.testing.assert_array_equal(everything["link_angular_accelerations"],
+                                  twin.CalcLinkAngularAccelerations(context).reshape(12))
