@@ -22,9 +22,11 @@ Why second-order sections: the transfer-function (``b, a``) form of a
 ninth-order Butterworth at a cutoff of 0.4 Hz sampled at 100 Hz
 (normalised cutoff 0.008) has, after rounding of its polynomial
 coefficients, a pole at |z| = 1.0145: the recursion is unstable and
-``filtfilt(b, a, x)`` diverges. The same design as cascaded second-order
-sections (``butter(..., output="sos")`` + ``sosfiltfilt``) is stable
-to machine precision. See ``tests/test_filtering.py``.
+``filtfilt(b, a, x)`` diverges. At 0.7 Hz its poles are just inside
+(|z| = 0.9937) but its pass band is off by 0.3 %. The same design as
+cascaded second-order sections (``butter(..., output="sos")`` +
+``sosfiltfilt``) is stable and accurate to rounding. See
+``tests/test_filtering.py``.
 """
 
 from __future__ import annotations
@@ -406,11 +408,11 @@ def central_difference(
         f'_n = (f_{n-2} - 8 f_{n-1} + 8 f_{n+1} - f_{n+2}) / (12 h)
 
     The thesis prints eq. 3.2 as ``(-f_{n+2} + 8 f_{n+1} - f_{n-1} +
-    f_{n-2}) / (12 h)``, without the factor 8 on ``f_{n-1}`` and with the
-    sign of ``f_{n-2}`` reversed; that formula is not consistent (it does not
-    even give the derivative of a straight line, see
-    ``tests/test_filtering.py``), a typesetting slip. The formula above is
-    the standard one the thesis cites ([52]).
+    f_{n-2}) / (12 h)``, without the factor 8 on ``f_{n-1}``; that formula's
+    coefficients do not sum to zero, so it gives a constant signal a
+    derivative of ``7 f / (12 h)`` and is not even first-order accurate
+    (``tests/test_filtering.py``): a typesetting slip. The formula above is
+    the standard one of the reference the thesis cites ([52]).
 
     The two samples at each end use the one-sided five-point formulas, also
     O(h^4)::

@@ -421,16 +421,14 @@ def seapath_time_offset(
     ``reference`` at ``t + offset``.
 
     Args:
-        reference, other: The two logs (same ``epoch``).
+        reference, other: The two logs (different epochs are allowed; ``other``'s
+            times are referred to ``reference``'s epoch).
         channel: Which quantity to correlate.
         interpolation: ``"spline"`` (continuous offset) or ``"parabolic"``.
         max_lag: s, search window around 0 (the loggers' clocks agree to
             well within this).
     """
-    if reference.epoch != other.epoch:
-        other_shift = (other.epoch - reference.epoch).total_seconds()
-    else:
-        other_shift = 0.0
+    other_shift = (other.epoch - reference.epoch).total_seconds()  # 0 for one epoch
     if channel not in ("roll", "pitch", "heave"):
         raise ValueError(f"channel must be 'roll', 'pitch' or 'heave', got {channel!r}")
     a, b = getattr(reference, channel), getattr(other, channel)

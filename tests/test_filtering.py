@@ -40,6 +40,24 @@ def test_transfer_function_form_of_the_thesis_filter_is_unstable():
     assert largest_pole == pytest.approx(1.0145, abs=2e-3)
 
 
+def test_transfer_function_form_diverges_at_0_4_hz_and_is_inaccurate_at_0_7_hz():
+    t = np.arange(0.0, 100.0, 1.0 / SAMPLE_RATE)
+    b, a = signal.butter(9, 0.4, fs=SAMPLE_RATE)
+    with np.errstate(all="ignore"):
+        diverged = signal.filtfilt(b, a, np.sin(2 * np.pi * 0.1 * t))  # a unit pass-band sine
+    assert not np.max(np.abs(diverged)) < 1e10  # grows as 1.0145^n (or overflows to inf/nan)
+    assert np.max(np.abs(lowpass(np.sin(2 * np.pi * 0.1 * t), SAMPLE_RATE, 0.4))) < 1.01
+    # at 0.7 Hz the poles are just inside (|z| = 0.9937), but the rounded polynomial's
+    # response is off by 0.3 % in the pass band, where the sos form is exact to 1e-5
+    b, a = signal.butter(9, 0.7, fs=SAMPLE_RATE)
+    assert np.abs(np.roots(a)).max() == pytest.approx(0.9937, abs=1e-3)
+    sos = signal.butter(9, 0.7, fs=SAMPLE_RATE, output="sos")
+    _, h_ba = signal.freqz(b, a, worN=[0.35], fs=SAMPLE_RATE)
+    _, h_sos = signal.sosfreqz(sos, worN=[0.35], fs=SAMPLE_RATE)
+    assert abs(abs(h_ba[0]) - 1.0) > 2e-3
+    assert abs(abs(h_sos[0]) - 1.0) < 1e-5
+
+
 @pytest.mark.parametrize("cutoff", [0.4, 0.7])
 def test_sos_form_is_stable(cutoff):
     sos = signal.butter(9, cutoff, fs=SAMPLE_RATE, output="sos")
