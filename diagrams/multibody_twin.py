@@ -142,8 +142,8 @@ _AXES = (np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.
 
 def _rotation_from_trig(c, s):
     """``Rx Ry Rz`` from the cosines and sines of the three Bryant angles."""
-    c1, c2, c3 = c
-    s1, s2, s3 = s
+    c1, c2, c3 = c.tolist()  # Python scalars: float arithmetic beats numpy-scalar arithmetic
+    s1, s2, s3 = s.tolist()
     return np.array([
         [c2 * c3, -c2 * s3, s2],
         [c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2],
@@ -154,7 +154,7 @@ def _rotation_from_trig(c, s):
 def bryant_rotation(theta):
     """``R_JK = Rx(theta_1) Ry(theta_2) Rz(theta_3)`` (eqs. 4.1-4.4), maps K-expressed vectors to J."""
     theta = np.asarray(theta)
-    return _rotation_from_trig(np.cos(theta), np.sin(theta))
+    return _rotation_from_trig(np.cos(theta), np.sin(theta))  # theta: array of float or AutoDiffXd
 
 
 def _rate_matrices_from_trig(c, s):
@@ -203,8 +203,8 @@ def bryant_rate_matrix(theta):
 
 def _quaternion_from_half_trig(c, s):
     """Unit quaternion (w, x, y, z) of ``Rx Ry Rz`` from cos/sin of the half angles."""
-    cx, cy, cz = c
-    sx, sy, sz = s
+    cx, cy, cz = c.tolist()
+    sx, sy, sz = s.tolist()
     return np.array([cx * cy * cz - sx * sy * sz, sx * cy * cz + cx * sy * sz,
                      cx * sy * cz - sx * cy * sz, sx * sy * cz + cx * cy * sz])
 
