@@ -44,10 +44,12 @@ Bryant XYZ angles), in the thesis' order:
 NAV (section 3.2.2). For the first trials the AHRS recorded faulty data, and
 the NAV sensor's motion (another clock) stands in for it:
 :func:`concatenate_motions` joins consecutive NAV recordings into one series,
-:func:`align_to_reference` finds each AHRS recording's offset in it by
+:func:`align_to_reference` finds an AHRS recording's offset in it by
 cross-correlation of pitch, switching to roll when the pitch correlation is
-ambiguous (:data:`data_io.sync.AMBIGUITY_RATIO`), and :func:`nav_substitute`
-cuts the matching NAV window onto the AHRS clock.
+ambiguous (:data:`data_io.sync.AMBIGUITY_RATIO`), :func:`align_recordings`
+does so for every recording of a session and checks that they land in
+chronological order (Figure 3.10), and :func:`nav_substitute` cuts the
+matching NAV window onto the AHRS clock.
 
 Inputs are never modified.
 """
@@ -78,6 +80,7 @@ __all__ = [
     "STANDARD_GRAVITY",
     "THESIS_GRAVITY",
     "T_AHRS",
+    "align_recordings",
     "align_to_reference",
     "ahrs_rotation_matrix",
     "bryant_from_rotation",
@@ -558,6 +561,41 @@ def align_to_reference(
             f"(threshold {ambiguity_ratio})"
         )
     return NavAlignment(offset=roll.offset, channel="roll", pitch=pitch, roll=roll)
+
+
+def align_recordings(
+    recordings: Sequence[ShipMotion],
+    reference: ShipMotion,
+    *,
+    ambiguity_ratio: float = AMBIGUITY_RATIO,
+) -> list[NavAlignment]:
+    """Align each AHRS recording of a session in the NAV series (section 3.2.2, Figure 3.10).
+
+    :func:`align_to_reference` for every recording, then the thesis' check
+    that the algorithm worked: recordings given in the order they were made
+    must land in the NAV series in that order, without overlapping
+    ("all of the recordings align chronologically").
+
+    Raises:
+        ValueError: a recording lands before the end of the previous one
+            (named by its index), or a correlation is ambiguous in both
+            pitch and roll.
+    """
+    alignments = [
+        align_to_reference(recording, reference, ambiguity_ratio=ambiguity_ratio)
+        for recording in recordings
+    ]
+    for index in range(1, len(recordings)):
+        previous_end = recordings[index - 1].time[-1] + alignments[index - 1].offset
+        start = recordings[index].time[0] + alignments[index].offset
+        if start <= previous_end:
+            raise ValueError(
+                f"recording {index} aligns at NAV time {start:.2f} s, before recording "
+                f"{index - 1} ends ({previous_end:.2f} s): not chronological, check its "
+                f"correlation (channel {alignments[index].channel}, r = "
+                f"{alignments[index].correlation:.3f})"
+            )
+    return alignments
 
 
 def nav_substitute(

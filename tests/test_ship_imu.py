@@ -12,6 +12,7 @@ from data_io.ship_imu import (
     T_AHRS,
     AhrsRecording,
     ahrs_rotation_matrix,
+    align_recordings,
     align_to_reference,
     concatenate_motions,
     nav_substitute,
@@ -302,3 +303,19 @@ def test_align_to_reference_falls_back_to_roll_when_pitch_is_ambiguous():
     window = slice_motion(both, 700.0, 1060.0)
     with pytest.raises(ValueError, match="both ambiguous"):
         align_to_reference(window, both)
+
+
+def test_session_recordings_align_chronologically():
+    # Three 6-minute AHRS recordings at irregular intervals; the AHRS clock is 523.4 s behind NAV.
+    nav_time = np.arange(0.0, 3600.0, 0.1)
+    nav = _broadband_motion(nav_time, 4)
+    clock = 523.4
+    recordings = []
+    for start in (100.0, 700.0, 1900.0):  # AHRS times
+        window = slice_motion(nav, start + clock, start + clock + 360.0)
+        recordings.append(ShipMotion(window.time - clock, window.angles, window.angular_velocity,
+                                     window.angular_acceleration, window.acceleration))  # fmt: skip
+    alignments = align_recordings(recordings, nav)
+    assert [a.offset for a in alignments] == pytest.approx([clock] * 3, abs=0.01)
+    with pytest.raises(ValueError, match="recording 1 aligns.*not chronological"):
+        align_recordings([recordings[1], recordings[0]], nav)
