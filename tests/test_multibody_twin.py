@@ -1,7 +1,8 @@
 """Physics of the MultibodyPlant twin on its own (Kane-vs-twin comparisons live elsewhere).
 
-Each test states one fact that follows from Newton-Euler mechanics, computed
-here independently of both Drake and the Kane plant.
+Each test states one fact of rigid-body mechanics; the expected numbers are
+worked out here by hand (Newton-Euler, the pendulum formula, finite
+differences of hand kinematics), not with Drake or the Kane plant.
 """
 
 import numpy as np
