@@ -24,7 +24,13 @@ Layout of the output (see `output_slices`)::
     qdot (n) | vdot (n) | reaction force F (3) | ankle moment M_O (3)
     | CoM position in frame 2 (3) | joint constraint moments (12)
     | joint transmitted moments (12) | link angular accelerations (12)
-    | energy (1) | linear momentum relative to O (3)
+    | energy (1) | linear momentum relative to O (3) | mass matrix A4 (n*n, row-major)
+    | generalized active forces f (n) | generalized bias forces (n)
+
+The last three split eq. 4.50's right side: ``A4 vdot = f + b`` with ``f`` the
+gravity and control moments (eqs. 4.43, 4.45-4.47) and ``b`` everything else:
+minus the velocity terms (eqs. 4.41-4.42) and minus the ship-acceleration
+terms A3 ydot1.
 """
 
 from __future__ import annotations
@@ -39,14 +45,19 @@ MODE_LOCKED = 2  # no free angle
 TRANSLATIONAL_ACCELERATION = 0
 TRANSLATIONAL_SPECIFIC_FORCE = 1
 
-NUM_EXTRA_OUTPUTS = 3 + 3 + 3 + 12 + 12 + 12 + 1 + 3
+NUM_EXTRA_OUTPUTS = 3 + 3 + 3 + 12 + 12 + 12 + 1 + 3  # plus n * n + 2 n, see output_slices
+
+
+def num_outputs(n: int) -> int:
+    return 2 * n + NUM_EXTRA_OUTPUTS + n * n + 2 * n
 
 
 def output_slices(n: int) -> dict[str, slice]:
     """Where each quantity sits in the kernel's output for n free DOF."""
     names = [("qdot", n), ("vdot", n), ("reaction_force", 3), ("ankle_moment", 3), ("com_position", 3),
              ("joint_constraint_moments", 12), ("joint_moments", 12), ("link_angular_accelerations", 12),
-             ("energy", 1), ("momentum", 3)]
+             ("energy", 1), ("momentum", 3), ("mass_matrix", n * n), ("active_forces", n),
+             ("bias_forces", n)]
     slices, start = {}, 0
     for name, size in names:
         slices[name] = slice(start, start + size)
@@ -251,12 +262,10 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
 
     # ---- generalized inertia forces and active forces
     vdot = np.empty(max(n, 1), dt)
-    if prescribed == 1:
-        for s in range(n):
-            vdot[s] = vdot_given[s]
-    elif n > 0:
+    if n > 0:
         A = np.zeros((n, n), dt)  # A4 of eq. 4.49 (the pendulum block of eq. 4.40)
-        d = np.zeros(n, dt)  # d2 - A3 ydot1 of eq. 4.50: forces minus bias inertia forces
+        fa = np.zeros(n, dt)  # active forces f: gravity and control moments
+        fb = np.zeros(n, dt)  # bias forces b: velocity terms and ship-acceleration terms, negated
         for k in range(4):
             mk = mass[k]
             # bias inertia torque and force, and active force/moment (gravity eq. 4.45, controls eq. 4.46)
@@ -266,17 +275,15 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
                 Ia[a] = I1[k, a, 0] * alpha_b[k, 0] + I1[k, a, 1] * alpha_b[k, 1] + I1[k, a, 2] * alpha_b[k, 2]
                 Iw[a] = I1[k, a, 0] * omega[k, 0] + I1[k, a, 1] * omega[k, 1] + I1[k, a, 2] * omega[k, 2]
             gy0, gy1, gy2 = _cross(omega[k, 0], omega[k, 1], omega[k, 2], Iw[0], Iw[1], Iw[2])  # eq. 4.42
-            mom0 = Mnet[k, 0] - Ia[0] - gy0
-            mom1 = Mnet[k, 1] - Ia[1] - gy1
-            mom2 = Mnet[k, 2] - Ia[2] - gy2
-            f0 = mk * (g1[0] - aGb[k, 0])
-            f1 = mk * (g1[1] - aGb[k, 1])
-            f2 = mk * (g1[2] - aGb[k, 2])
+            bm0, bm1, bm2 = -Ia[0] - gy0, -Ia[1] - gy1, -Ia[2] - gy2
+            bf0, bf1, bf2 = -mk * aGb[k, 0], -mk * aGb[k, 1], -mk * aGb[k, 2]
             for s in range(n):
                 if joint_of[s] > k:
                     continue
-                d[s] += (Jv[k, s, 0] * f0 + Jv[k, s, 1] * f1 + Jv[k, s, 2] * f2
-                         + Wcol[s, 0] * mom0 + Wcol[s, 1] * mom1 + Wcol[s, 2] * mom2)
+                fa[s] += (Jv[k, s, 0] * mk * g1[0] + Jv[k, s, 1] * mk * g1[1] + Jv[k, s, 2] * mk * g1[2]
+                          + Wcol[s, 0] * Mnet[k, 0] + Wcol[s, 1] * Mnet[k, 1] + Wcol[s, 2] * Mnet[k, 2])
+                fb[s] += (Jv[k, s, 0] * bf0 + Jv[k, s, 1] * bf1 + Jv[k, s, 2] * bf2
+                          + Wcol[s, 0] * bm0 + Wcol[s, 1] * bm1 + Wcol[s, 2] * bm2)
                 IW0 = I1[k, 0, 0] * Wcol[s, 0] + I1[k, 0, 1] * Wcol[s, 1] + I1[k, 0, 2] * Wcol[s, 2]
                 IW1 = I1[k, 1, 0] * Wcol[s, 0] + I1[k, 1, 1] * Wcol[s, 1] + I1[k, 1, 2] * Wcol[s, 2]
                 IW2 = I1[k, 2, 0] * Wcol[s, 0] + I1[k, 2, 1] * Wcol[s, 1] + I1[k, 2, 2] * Wcol[s, 2]
@@ -285,6 +292,20 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
                         continue
                     A[s, t] += (mk * (Jv[k, s, 0] * Jv[k, t, 0] + Jv[k, s, 1] * Jv[k, t, 1] + Jv[k, s, 2] * Jv[k, t, 2])
                                 + IW0 * Wcol[t, 0] + IW1 * Wcol[t, 1] + IW2 * Wcol[t, 2])
+        extra = 2 * n + NUM_EXTRA_OUTPUTS
+        for i in range(n):
+            for jj in range(i + 1):
+                out[extra + i * n + jj] = A[i, jj]
+                out[extra + jj * n + i] = A[i, jj]
+            out[extra + n * n + i] = fa[i]
+            out[extra + n * n + n + i] = fb[i]
+        d = np.empty(n, dt)  # d2 - A3 ydot1 of eq. 4.50
+        for i in range(n):
+            d[i] = fa[i] + fb[i]
+    if prescribed == 1:
+        for s in range(n):
+            vdot[s] = vdot_given[s]
+    elif n > 0:
         # Cholesky A = L L^T (no pivoting, no conjugation: analytic for complex step)
         for i in range(n):
             for jj in range(i + 1):

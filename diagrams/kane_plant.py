@@ -129,7 +129,7 @@ class KaneModel:
         self.translational = (kk.TRANSLATIONAL_ACCELERATION if translational_input == "acceleration"
                               else kk.TRANSLATIONAL_SPECIFIC_FORCE)
         self.slices = kk.output_slices(self.n)
-        self.num_outputs = 2 * self.n + kk.NUM_EXTRA_OUTPUTS
+        self.num_outputs = kk.num_outputs(self.n)
         self._vdot0 = np.zeros(max(self.n, 1))
         self._out = np.zeros(self.num_outputs)
         # names of q and v

@@ -31,7 +31,7 @@ def test_quasi_static_lean_law(axis):
     e = result.com_angles[-1, axis]
     h = np.linalg.norm(result.com_position[-1])
     mgh = params.total_mass * params.gravity * h
-    assert e == pytest.approx(-mgh / (k - mgh) * phi, rel=0.05)
+    assert e == pytest.approx(-mgh / (k - mgh) * phi, rel=0.005)  # issue bar 5 %; measured 0.007 %
     # and it has settled: the last 5 s move by under 1 % of the lean
     late = result.com_angles[result.time > 35.0, axis]
     assert np.ptp(late) < 0.01 * abs(e)
