@@ -58,7 +58,7 @@ import numpy as np
 
 from data_io.errors import DataFormatError
 from data_io.filtering import central_difference, lowpass
-from data_io.ship_imu import zyx_euler_to_bryant
+from data_io.ship_imu import DEGREES, zyx_euler_to_bryant
 from data_io.ship_motion import ShipMotion, fill_derivatives, rotation_ship_to_inertial
 from data_io.sync import TimeOffset, estimate_time_offset
 
@@ -73,8 +73,6 @@ __all__ = [
     "seapath_motion",
     "seapath_time_offset",
 ]
-
-DEGREES = np.pi / 180.0  # rad per degree
 
 JITTER_TOLERANCE = 0.1
 """Largest deviation of a logger time stamp from the straight line fitted to

@@ -25,9 +25,10 @@ Bryant XYZ angles), in the thesis' order:
    :meth:`ShipMotion.from_specific_force`; the ShipMotion returned holds both
    (``acceleration`` and ``specific_force``).
 2. Low-pass filter (:func:`data_io.filtering.lowpass`, ninth order, zero
-   phase, Table 3.1 cutoffs) and convert G to m/s^2 with
+   phase, Table 3.1 cutoffs). The conversion of G to m/s^2, with
    :data:`G_TO_METRES_PER_SECOND_SQUARED` (standard gravity, 9.80665 m/s^2,
-   the definition of the unit G). Gravity itself is :data:`THESIS_GRAVITY`,
+   the definition of the unit G), is made at the boundary,
+   :meth:`AhrsRecording.from_sensor_units` (it commutes with the filter). Gravity itself is :data:`THESIS_GRAVITY`,
    the thesis' g = 9.807 m/s^2 (list of symbols), also ShipMotion's.
 3. Filter angles and angular velocities; differentiate the angular velocity by
    O(h^4) central differences (eq. 3.2, corrected: see
@@ -75,6 +76,7 @@ from data_io.sync import AMBIGUITY_RATIO, TimeOffset, estimate_time_offset
 
 __all__ = [
     "AhrsRecording",
+    "DEGREES",
     "G_TO_METRES_PER_SECOND_SQUARED",
     "NavAlignment",
     "STANDARD_GRAVITY",
