@@ -17,7 +17,7 @@ import numpy as np
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from data_io.sea_state import SeaState, SmallShipParticulars, generate_ship_motion
+from data_io.sea_state import HarmonicMotion, SeaState, SmallShipParticulars, generate_ship_motion
 from diagrams.ship_motion_source import ShipMotionSource
 
 DURATION = 360.0  # s
@@ -61,7 +61,11 @@ def main() -> None:
         ours = per_evaluation_microseconds(source, times)
         drake = per_evaluation_microseconds(trajectory, times)
         print(f"output evaluation, {name} times: ShipMotionSource {ours:.2f} us, "
-              f"TrajectorySource {drake:.2f} us (SetTime + Eval)")  # fmt: skip
+              f"TrajectorySource {drake:.2f} us (SetTime + Eval), ratio {ours / drake:.2f}")  # fmt: skip
+    harmonic = HarmonicMotion.per_dof(roll=([0.1, 0.02], [0.7, 1.1], [0.0, 1.0]),
+                                      pitch=([0.03], [0.6], [0.5]), heave=([1.0], [0.6], [0.0]))  # fmt: skip
+    analytic = per_evaluation_microseconds(ShipMotionSource(harmonic), sequential)
+    print(f"output evaluation, harmonic source (2 roll + 1 pitch + 1 heave components): {analytic:.2f} us")
     print(f"samples={len(motion)} seconds={min(runs):.4f}")
 
 

@@ -36,14 +36,15 @@ Scalar types: ``ShipMotionSource_[float]`` and ``ShipMotionSource_[AutoDiffXd]``
 exact derivative, or the harmonic sum evaluated in AutoDiffXd.
 
 Cost (float, spline): the interval is found by checking the cached previous
-interval and its successor, then ``bisect``; the polynomial is one 4 x 12 dot
-product. ``benchmarks/sea_state_generation.py`` prints microseconds per
+interval and its successor, then ``bisect``; the polynomial is one 12 x 4 dot
+product with a reused power vector. ``benchmarks/sea_state_generation.py`` prints microseconds per
 evaluation against a ``TrajectorySource`` of the same data.
 """
 
 from __future__ import annotations
 
 import bisect
+import math
 
 import numpy as np
 from pydrake.autodiffutils import AutoDiffXd, InitializeAutoDiff
@@ -79,12 +80,11 @@ class _CubicSplineMotion:
         if len(motion) < 2:
             raise ValueError("ShipMotionSource needs at least two samples to interpolate")
         spline = CubicSpline(motion.time, motion.as_vector_array(), axis=0, bc_type="not-a-knot")
-        # (N-1, 4, 12): y = c0 dt^3 + c1 dt^2 + c2 dt + c3 on [t_i, t_i+1]
-        self.coefficients = np.ascontiguousarray(np.moveaxis(spline.c, 0, 1))
-        # the derivative's coefficients: 3 c0 dt^2 + 2 c1 dt + c2
-        self.rate_coefficients = np.ascontiguousarray(
-            self.coefficients[:, :3] * np.array([3.0, 2.0, 1.0])[None, :, None]
-        )
+        # (N-1, 12, 4): y = c0 dt^3 + c1 dt^2 + c2 dt + c3 on [t_i, t_i+1], dt = t - t_i
+        self.coefficients = np.ascontiguousarray(np.transpose(spline.c, (1, 2, 0)))
+        # (N-1, 12, 3): the derivative, 3 c0 dt^2 + 2 c1 dt + c2
+        self.rate_coefficients = np.ascontiguousarray(self.coefficients[:, :, :3] * [3.0, 2.0, 1.0])
+        self._powers = np.array([0.0, 0.0, 0.0, 1.0])  # reused: (dt^3, dt^2, dt, 1)
         self.knots = motion.time.tolist()
         self.start, self.end = self.knots[0], self.knots[-1]
         self.last = len(self.knots) - 2
@@ -106,14 +106,19 @@ class _CubicSplineMotion:
         return i, t - knots[i]
 
     def value(self, t: float) -> np.ndarray:
+        """The 12 channels at t (a new array)."""
         i, dt = self._interval(t)
-        return np.dot(np.array([dt * dt * dt, dt * dt, dt, 1.0]), self.coefficients[i])
+        powers = self._powers
+        powers[0] = dt * dt * dt
+        powers[1] = dt * dt
+        powers[2] = dt
+        return self.coefficients[i].dot(powers)
 
     def value_and_rate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        i, dt = self._interval(t)
-        value = np.dot(np.array([dt * dt * dt, dt * dt, dt, 1.0]), self.coefficients[i])
-        rate = np.dot(np.array([dt * dt, dt, 1.0]), self.rate_coefficients[i])
-        return value, rate
+        """The 12 channels at t and their time derivatives."""
+        value = self.value(t)
+        i, dt = self.index, t - self.knots[self.index]
+        return value, self.rate_coefficients[i].dot(np.array([dt * dt, dt, 1.0]))
 
 
 class _AnalyticHarmonicMotion:
@@ -130,7 +135,38 @@ class _AnalyticHarmonicMotion:
         self.deck_point = motion.deck_point
         self.moved = bool(np.any(motion.deck_point != 0))
 
+    def value_float(self, t: float) -> np.ndarray:
+        """Same as :meth:`value` for a float time, with scalar arithmetic (about 5x faster)."""
+        phase = self.frequency * t
+        x = (np.cos(phase) @ self.real - np.sin(phase) @ self.imag).tolist()
+        r1, r2, r3 = x[0:3]
+        d1, d2, d3 = x[6:9]
+        e1, e2, e3 = x[12:15]
+        a1, a2, a3 = x[15:18]
+        c1, c2, c3 = math.cos(r1), math.cos(r2), math.cos(r3)
+        s1, s2, s3 = math.sin(r1), math.sin(r2), math.sin(r3)
+        # w = E theta_dot; alpha = E theta_ddot + E_dot theta_dot
+        w1 = c2 * c3 * d1 + s3 * d2
+        w2 = -c2 * s3 * d1 + c3 * d2
+        w3 = s2 * d1 + d3
+        b1 = c2 * c3 * e1 + s3 * e2 + (-s2 * d2 * c3 - c2 * s3 * d3) * d1 + c3 * d3 * d2
+        b2 = -c2 * s3 * e1 + c3 * e2 + (s2 * d2 * s3 - c2 * c3 * d3) * d1 - s3 * d3 * d2
+        b3 = s2 * e1 + e3 + c2 * d2 * d1
+        # a_S = R_0S^T a_0, R_0S = Rx Ry Rz (columns of R_0S dotted with a_0)
+        f1 = c2 * c3 * a1 + (s1 * s2 * c3 + c1 * s3) * a2 + (-c1 * s2 * c3 + s1 * s3) * a3
+        f2 = -c2 * s3 * a1 + (-s1 * s2 * s3 + c1 * c3) * a2 + (c1 * s2 * s3 + s1 * c3) * a3
+        f3 = s2 * a1 - s1 * c2 * a2 + c1 * c2 * a3
+        if self.moved:
+            p1, p2, p3 = self.deck_point.tolist()
+            # alpha x r + w x (w x r)
+            v1, v2, v3 = w2 * p3 - w3 * p2, w3 * p1 - w1 * p3, w1 * p2 - w2 * p1
+            f1 += b2 * p3 - b3 * p2 + w2 * v3 - w3 * v2
+            f2 += b3 * p1 - b1 * p3 + w3 * v1 - w1 * v3
+            f3 += b1 * p2 - b2 * p1 + w1 * v2 - w2 * v1
+        return np.array([r1, r2, r3, w1, w2, w3, b1, b2, b3, f1, f2, f3])
+
     def value(self, t):
+        """The 12 channels at t, for float or AutoDiffXd t (numpy arithmetic)."""
         phase = self.frequency * t
         # Re(e^{i w t} W) = cos(w t) Re W - sin(w t) Im W
         x = np.cos(phase) @ self.real - np.sin(phase) @ self.imag
@@ -190,7 +226,7 @@ def ShipMotionSource_(T):
                 calc = self._calc_spline_float if T == float else self._calc_spline_autodiff
             elif isinstance(motion, HarmonicMotion):
                 self._evaluator = _AnalyticHarmonicMotion(motion)
-                calc = self._calc_harmonic
+                calc = self._calc_harmonic_float if T == float else self._calc_harmonic
             else:
                 raise TypeError(
                     f"ShipMotionSource needs a ShipMotion or a HarmonicMotion, got {type(motion)!r}"
@@ -219,6 +255,9 @@ def ShipMotionSource_(T):
             value, rate = self._evaluator.value_and_rate(t.value())
             gradient = t.derivatives()
             output.SetFromVector(InitializeAutoDiff(value, np.outer(rate, gradient)).reshape(-1))
+
+        def _calc_harmonic_float(self, context, output):
+            output.SetFromVector(self._evaluator.value_float(context.get_time()))
 
         def _calc_harmonic(self, context, output):
             output.SetFromVector(self._evaluator.value(context.get_time()))
