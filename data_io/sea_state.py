@@ -236,6 +236,67 @@ class ResponseAmplitudeOperator:
         response = np.asarray(response, dtype=complex)
         return cls(frequency, np.abs(response), np.angle(response), speed=speed, heading=heading)
 
+    @classmethod
+    def from_table(
+        cls,
+        frequency: np.ndarray,
+        amplitude: np.ndarray,
+        phase: np.ndarray,
+        *,
+        frequency_unit: str = "rad/s",
+        frequency_kind: str = "wave",
+        angle_unit: str = "rad",
+        phase_unit: str = "rad",
+        speed: float | None = None,
+        heading: float | None = None,
+        gravity: float = GRAVITY,
+    ) -> "ResponseAmplitudeOperator":
+        """From a seakeeping code's table in its own units; rows in any order.
+
+        Args:
+            frequency: (M,) in ``frequency_unit``: ``"rad/s"``, ``"Hz"`` or
+                ``"s"`` (wave or encounter period).
+            amplitude: (M, 6) in :data:`DOF_NAMES` order; roll, pitch, yaw per
+                metre of wave amplitude in ``angle_unit`` (``"rad"`` or
+                ``"deg"``), surge, sway, heave in m/m.
+            phase: (M, 6) in ``phase_unit`` (``"rad"`` or ``"deg"``), lead over
+                the wave elevation at the reference point.
+            frequency_kind: ``"wave"`` or ``"encounter"``. An encounter-frequency
+                table needs ``speed`` and ``heading`` and is mapped back to wave
+                frequency by inverting ``w_e = w - w^2 U cos(beta) / g``, which
+                is one-to-one only for beam to head seas (``cos(beta) <= 0``);
+                for following seas give the table at wave frequency.
+        """
+        frequency = np.asarray(frequency, dtype=float)
+        amplitude = np.array(amplitude, dtype=float)
+        phase = np.array(phase, dtype=float)
+        if frequency_unit == "Hz":
+            frequency = 2 * np.pi * frequency
+        elif frequency_unit == "s":
+            frequency = 2 * np.pi / frequency
+        elif frequency_unit != "rad/s":
+            raise ValueError(f"frequency_unit must be 'rad/s', 'Hz' or 's', not {frequency_unit!r}")
+        if frequency_kind == "encounter":
+            if speed is None or heading is None:
+                raise ValueError("an encounter-frequency table needs speed and heading")
+            c = -speed * np.cos(heading) / gravity  # w_e = w + c w^2
+            if c < -1e-12:
+                raise ValueError(
+                    "encounter frequency is not one-to-one in following seas "
+                    "(cos(heading) > 0); give the table at wave frequency"
+                )
+            if c > 1e-12:
+                frequency = (np.sqrt(1 + 4 * c * frequency) - 1) / (2 * c)
+        elif frequency_kind != "wave":
+            raise ValueError(f"frequency_kind must be 'wave' or 'encounter', not {frequency_kind!r}")
+        units = {"rad": 1.0, "deg": np.pi / 180}
+        if angle_unit not in units or phase_unit not in units:
+            raise ValueError("angle_unit and phase_unit must be 'rad' or 'deg'")
+        amplitude[:, :3] *= units[angle_unit]
+        phase = phase * units[phase_unit]
+        order = np.argsort(frequency)
+        return cls(frequency[order], amplitude[order], phase[order], speed=speed, heading=heading)
+
     def __call__(self, frequency: np.ndarray) -> np.ndarray:
         """Complex RAO ``H(w)`` at wave frequencies (K,), shape (K, 6)."""
         w = np.asarray(frequency, dtype=float)

@@ -258,3 +258,24 @@ def test_six_minutes_at_100_hz_generates_in_under_a_second():
     elapsed = clock.perf_counter() - start
     assert isinstance(motion, ShipMotion) and len(motion) == 36001
     assert elapsed < 1.0
+
+
+def test_rao_from_a_seakeeping_table_in_degrees_periods_and_encounter_frequency():
+    """The same RAO given in deg/m and deg against encounter period (head seas) equals the
+    generic RAO at wave frequency."""
+    speed, heading = 5.0, np.radians(160.0)
+    w = np.linspace(0.2, 2.5, 400)
+    generic = generic_small_ship_rao(SHIP, speed=speed, heading=heading, frequency=w)
+    w_e = encounter_frequency(w, speed, heading)
+    amplitude = np.array(generic.amplitude)
+    amplitude[:, :3] = np.degrees(amplitude[:, :3])
+    table = ResponseAmplitudeOperator.from_table(
+        2 * np.pi / w_e, amplitude, np.degrees(generic.phase), frequency_unit="s",
+        frequency_kind="encounter", angle_unit="deg", phase_unit="deg", speed=speed, heading=heading,
+    )  # fmt: skip
+    np.testing.assert_allclose(table.frequency, w, rtol=1e-12)
+    probe = np.linspace(0.3, 2.4, 50)
+    np.testing.assert_allclose(table(probe), generic(probe), atol=1e-12)
+    with pytest.raises(ValueError, match="following seas"):
+        ResponseAmplitudeOperator.from_table(w_e, amplitude, generic.phase, frequency_kind="encounter",
+                                             speed=speed, heading=0.3)  # fmt: skip
