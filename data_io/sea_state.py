@@ -40,6 +40,15 @@ Variances. The wave elevation's variance is ``m0 = (Hs / 4)^2``; a DOF's is
 same integral over encounter frequency has a singular Jacobian at
 ``omega = g / (2 U cos beta)`` in following seas).
 
+Following seas. Near the stationary point ``omega = g / (2 U cos beta)`` many wave
+components meet the ship at nearly one encounter frequency; they add like one
+component of random amplitude and do not average out over any finite record, so
+a realisation's variance converges slowly when that point lies in the energetic
+part of the spectrum (at Tp = 9.5 s, 6 m/s and 30 degrees the 3-hour variance is
+off by 14 % for one seed). That is the physics of the moving observer, not a defect of
+the generator; ``tests/test_sea_state.py`` checks 2 % where the point is at 2.5
+omega_p.
+
 Spectrum library. The JONSWAP spectrum is a few lines (:meth:`SeaState.spectral_density`),
 tested against its known moments; MHKiT's ``wave.resource.jonswap_spectrum``
 would do the same but brings pandas, xarray, netCDF and more, so it is not used.
@@ -120,7 +129,9 @@ class SeaState:
 
     def __post_init__(self) -> None:
         if not self.significant_wave_height >= 0:
-            raise ValueError(f"significant_wave_height must be >= 0 m, got {self.significant_wave_height}")
+            raise ValueError(
+                f"significant_wave_height must be >= 0 m, got {self.significant_wave_height}"
+            )
         if not self.peak_period > 0:
             raise ValueError(f"peak_period must be > 0 s, got {self.peak_period}")
         if not self.peak_enhancement >= 1:
@@ -153,9 +164,11 @@ class SeaState:
             return 1.0
         wp = self.peak_frequency
         pieces = [(0.0, 0.5 * wp), (0.5 * wp, wp), (wp, 1.5 * wp), (1.5 * wp, 4 * wp), (4 * wp, np.inf)]
+        def shape(w: float) -> float:
+            return float(self._shape(np.array([w]))[0])
+
         total = sum(
-            integrate.quad(lambda w: float(self._shape(np.array([w]))[0]), a, b, epsabs=0, epsrel=1e-12, limit=200)[0]
-            for a, b in pieces
+            integrate.quad(shape, a, b, epsabs=0, epsrel=1e-12, limit=200)[0] for a, b in pieces
         )
         return self.significant_wave_height**2 / 16.0 / total
 
@@ -220,7 +233,7 @@ class ResponseAmplitudeOperator:
                 f"RAO table needs frequency (M,) with M >= 2 and amplitude, phase (M, 6); got "
                 f"{frequency.shape}, {amplitude.shape}, {phase.shape}"
             )
-        if not (np.isfinite(frequency).all() and np.isfinite(amplitude).all() and np.isfinite(phase).all()):
+        if not all(np.isfinite(a).all() for a in (frequency, amplitude, phase)):
             raise ValueError("RAO table holds NaN or infinity")
         if frequency[0] < 0 or np.any(np.diff(frequency) <= 0):
             raise ValueError("RAO frequencies must be >= 0 and strictly increasing")
@@ -231,7 +244,9 @@ class ResponseAmplitudeOperator:
             object.__setattr__(self, name, array)
 
     @classmethod
-    def from_complex(cls, frequency, response, *, speed=None, heading=None) -> "ResponseAmplitudeOperator":
+    def from_complex(
+        cls, frequency, response, *, speed=None, heading=None
+    ) -> "ResponseAmplitudeOperator":
         """From complex responses (M, 6): amplitude ``|H|``, phase ``arg H``."""
         response = np.asarray(response, dtype=complex)
         return cls(frequency, np.abs(response), np.angle(response), speed=speed, heading=heading)
@@ -320,9 +335,11 @@ class SmallShipParticulars:
     length: float = 76.0  # m, waterline length (CFAV Quest's size)
     beam: float = 10.0  # m (CFAV Quest's size)
     draft: float = 5.0  # m, assumed
-    roll_natural_period: float = 8.0  # s, assumed: IMO 2008 IS Code T = 2 C B / sqrt(GM), C = 0.386, GM = 0.93 m
+    # s, assumed: IMO 2008 IS Code T = 2 C B / sqrt(GM) with C = 0.386 and GM = 0.93 m
+    roll_natural_period: float = 8.0
     roll_damping_ratio: float = 0.08  # -, assumed: bilge keels, typical 0.05-0.10
-    heave_natural_period: float = 5.2  # s, assumed: 2 pi sqrt((1 + a33) d Cb / (g Cwp)), a33 = 1, Cb = 0.5, Cwp = 0.75
+    # s, assumed: 2 pi sqrt((1 + a33) d Cb / (g Cwp)) with added mass a33 = 1, Cb = 0.5, Cwp = 0.75
+    heave_natural_period: float = 5.2
     heave_damping_ratio: float = 0.3  # -, assumed: wave radiation, typical 0.2-0.4
     pitch_natural_period: float = 5.2  # s, assumed: close to heave for a slender hull
     pitch_damping_ratio: float = 0.3  # -, assumed
@@ -575,7 +592,12 @@ def wave_components(
 ) -> WaveComponents:
     """Deterministic amplitudes on a midpoint frequency grid, random phases from ``seed``.
 
-    ``frequency_range`` is in multiples of the peak frequency.
+    ``frequency_range`` is in multiples of the peak frequency. On a uniform grid
+    the wave elevation at a fixed point repeats after ``2 pi / d_omega``: about
+    14.5 minutes for Tp = 9.5 s and the default 512 components (a ship under way
+    sees non-uniform encounter frequencies and no exact repeat). Raise
+    ``number_of_frequencies`` for longer records without repetition; the cost
+    grows linearly with it.
     """
     low, high = (f * sea_state.peak_frequency for f in frequency_range)
     spacing = (high - low) / number_of_frequencies
