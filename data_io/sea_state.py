@@ -531,10 +531,14 @@ class HarmonicMotion:
 def _exponential_blocks(time: np.ndarray, frequency: np.ndarray, block: int = 2048):
     """Yield (start, exp(i t w^T)) for blocks of time; uniform time uses a cheap product."""
     n = time.size
-    steps = np.diff(time)
-    uniform = n > 2 and np.allclose(steps, steps[0], rtol=1e-9, atol=0)
+    uniform = False
+    if n > 2:
+        h = (time[-1] - time[0]) / (n - 1)
+        # the product below evaluates at time[0] + k h: use it only where that is the time
+        uniform = np.abs(time - (time[0] + h * np.arange(n))).max() <= 1e-12 * max(
+            1.0, np.abs(time).max()
+        )
     if uniform:
-        h = steps[0]
         base = np.exp(1j * np.outer(np.arange(min(block, n)) * h, frequency))
     for start in range(0, n, block):
         stop = min(start + block, n)

@@ -108,7 +108,10 @@ filters' differences stay a few per cent) and the gyro bias is below the absolut
 tolerance. Angles in degrees (rates 57 times too large), swapped or sign-flipped
 components, or rates in deg/s give residuals of 1 to 57 RMS(w), far above it.
 Unfiltered 100 Hz angles fail: their differentiated noise swamps the motion, so
-filter first (:func:`fill_derivatives` does)."""
+filter first (:func:`fill_derivatives` does). Data sampled too coarsely for
+five-point differences (fewer than about 5 samples per period of the motion that
+carries the angular velocity) can fail too: O(h^4) differences are 3 % off at
+(w h) = 1 and useless at (w h) = 3."""
 
 ANGULAR_VELOCITY_CONSISTENCY_ATOL = 5e-3  # rad/s (0.29 deg/s), gyro-bias scale
 ANGULAR_ACCELERATION_CONSISTENCY_ATOL = 5e-3  # rad/s^2

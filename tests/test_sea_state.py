@@ -279,3 +279,13 @@ def test_rao_from_a_seakeeping_table_in_degrees_periods_and_encounter_frequency(
     with pytest.raises(ValueError, match="following seas"):
         ResponseAmplitudeOperator.from_table(w_e, amplitude, generic.phase, frequency_kind="encounter",
                                              speed=speed, heading=0.3)  # fmt: skip
+
+
+def test_fast_uniform_evaluation_equals_direct_evaluation():
+    """The block product exp(i w (t0 + k h)) used on uniform time equals exp(i w t) per sample."""
+    harmonic = ship_motion_harmonics(SEA, SHIP, speed=4.0, heading=2.4, seed=2)
+    time = 100.0 + np.arange(20_000) * 0.05  # spans several blocks
+    fast = harmonic.dof_derivatives(time)
+    picks = np.arange(0, time.size, 997)
+    direct = np.stack([harmonic.dof_derivatives(time[i : i + 1])[:, 0] for i in picks], axis=1)
+    np.testing.assert_allclose(fast[:, picks], direct, rtol=0, atol=1e-11)
