@@ -149,6 +149,10 @@ def SensoryController_(T):
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.plant_params, other.gains, other.translational_input, converter=converter)
 
+        def copy(self):
+            """A new, identical controller (a System belongs to one Diagram only)."""
+            return Impl(self.plant_params, self.gains, self.translational_input)
+
         def evaluate(self, context):
             parts = (self._state.Eval(context), self._ship.Eval(context))
             return scalar_generic.evaluate(ck.sensory_control, parts, self._args, ck.SENSORY_OUTPUTS,
@@ -160,6 +164,11 @@ def SensoryController_(T):
             for i, (x, s) in enumerate(zip(states, ships)):
                 ck.sensory_control(np.concatenate((x, s)), *self._args, out[i])
             return out
+
+        def moments(self, z) -> np.ndarray:
+            """The 12 joint moments for z = [state, ship_motion], float or complex (complex step)."""
+            out = np.empty(ck.SENSORY_OUTPUTS, z.dtype)
+            return ck.sensory_control(z, *self._args, out)[:12]
 
         def _calc(self, sl):
             def calc(context, output):
@@ -195,6 +204,9 @@ def PSM3DController_(T):
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.plant_params, other.stiffness, other.damping, converter=converter)
 
+        def copy(self):
+            return Impl(self.plant_params, self.stiffness, self.damping)
+
         def evaluate(self, context):
             parts = (self._state.Eval(context), self._ship.Eval(context))
             return scalar_generic.evaluate(ck.psm3d_control, parts, self._args, CONTROL_SIZE, self._is_float)
@@ -204,6 +216,9 @@ def PSM3DController_(T):
             for i, (x, s) in enumerate(zip(states, ships)):
                 ck.psm3d_control(np.concatenate((x, s)), *self._args, out[i])
             return out
+
+        def moments(self, z) -> np.ndarray:
+            return ck.psm3d_control(z, *self._args, np.empty(CONTROL_SIZE, z.dtype))
 
         def _calc(self, context, output):
             output.SetFromVector(self.evaluate(context))
@@ -252,6 +267,9 @@ def JointSpringDamperController_(T):
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.plant_params, other.stiffness, other.damping, converter=converter)
 
+        def copy(self):
+            return Impl(self.plant_params, self.stiffness, self.damping)
+
         def evaluate(self, context):
             parts = (self._state.Eval(context), self._ship.Eval(context))
             return scalar_generic.evaluate(ck.spring_damper_control, parts, self._args, CONTROL_SIZE,
@@ -263,6 +281,9 @@ def JointSpringDamperController_(T):
                 ck.spring_damper_control(np.concatenate((x, s)), *self._args, out[i])
             return out
 
+        def moments(self, z) -> np.ndarray:
+            return ck.spring_damper_control(z, *self._args, np.empty(CONTROL_SIZE, z.dtype))
+
         def _calc(self, context, output):
             output.SetFromVector(self.evaluate(context))
 
@@ -270,3 +291,51 @@ def JointSpringDamperController_(T):
 
 
 JointSpringDamperController = JointSpringDamperController_[None]
+
+
+@TemplateSystem.define("LinearStateFeedbackController_", T_list=SCALAR_TYPES)
+def LinearStateFeedbackController_(T):
+
+    class Impl(LeafSystem_[T]):
+        """tau = u0 - K (x - x0): a linear state feedback (e.g. an LQR design), 12 moments.
+
+        K is (12, 2n) in the plant's state coordinates; the ship-motion input is
+        accepted for wiring compatibility and not used.
+        """
+
+        def _construct(self, plant_params: PendulumParameters, gain, nominal_state=None, nominal_moments=None,
+                       converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            n = plant_params.num_free
+            gain = np.asarray(gain, float)
+            if gain.shape != (CONTROL_SIZE, 2 * n):
+                raise ValueError(f"gain must be ({CONTROL_SIZE}, {2 * n}), got {gain.shape}")
+            self.plant_params, self.gain = plant_params, gain
+            self.nominal_state = np.zeros(2 * n) if nominal_state is None else np.asarray(nominal_state, float)
+            self.nominal_moments = np.zeros(12) if nominal_moments is None else np.asarray(nominal_moments, float)
+            self._n = n
+            _declare_common_inputs(self, n)
+            self.DeclareVectorOutputPort("control_moments", CONTROL_SIZE, self._calc)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.plant_params, other.gain, other.nominal_state, other.nominal_moments,
+                            converter=converter)
+
+        def copy(self):
+            return Impl(self.plant_params, self.gain, self.nominal_state, self.nominal_moments)
+
+        def moments(self, z):
+            x = z[:2 * self._n]
+            return self.nominal_moments - self.gain @ (x - self.nominal_state)
+
+        def evaluate_batch(self, states, ships) -> np.ndarray:
+            return self.nominal_moments[None, :] - (np.asarray(states) - self.nominal_state) @ self.gain.T
+
+        def _calc(self, context, output):
+            x = self._state.Eval(context)
+            output.SetFromVector(self.nominal_moments - self.gain @ (x - self.nominal_state))
+
+    return Impl
+
+
+LinearStateFeedbackController = LinearStateFeedbackController_[None]

@@ -69,7 +69,8 @@ def MakeSeaTrialDiagram(params: PendulumParameters, ship_motion, controller=None
     if isinstance(controller, SensoryControllerParameters):
         controller = SensoryController(params, controller, translational_input)
     if controller is not None:
-        ctrl = builder.AddNamedSystem("controller", controller)
+        # a copy, so that one controller object can serve many diagrams
+        ctrl = builder.AddNamedSystem("controller", controller.copy() if hasattr(controller, "copy") else controller)
         builder.Connect(ship_port, ctrl.GetInputPort("ship_motion"))
         builder.Connect(ctrl.GetOutputPort("control_moments"), plant_system.GetInputPort("control_moments"))
         builder.ExportOutput(ctrl.GetOutputPort("control_moments"), "control_moments")

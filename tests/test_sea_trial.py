@@ -105,3 +105,20 @@ def test_bad_requests_are_named():
         simulate_trial(ConstantVectorSource(np.zeros(12)), params, duration=1.0, initial_state=np.zeros(3))
     with pytest.raises(ValueError, match="plant must be one of"):
         simulate_trial(ConstantVectorSource(np.zeros(12)), params, duration=1.0, plant="matlab")
+
+
+def nrmse_percent(reference, validated):
+    """Eq. 4.68: RMS difference over the validated set's range, in percent."""
+    return 100.0 * np.sqrt(np.mean((reference - validated) ** 2)) / (validated.max() - validated.min())
+
+
+def test_kane_and_multibody_diagrams_give_the_same_trajectories(sample_motion):
+    params = human_like(direction=np.radians(45.0))
+    settings = IntegratorSettings(scheme="runge_kutta3", fixed_step=True, max_step=1e-3)
+    results = [simulate_trial(sample_motion, params, SensoryControllerParameters(), duration=8.0, plant=plant,
+                              integrator=settings) for plant in ("kane", "multibody")]
+    kane, mbp = results
+    assert kane.fall is None and mbp.fall is None
+    np.testing.assert_allclose(kane.time, mbp.time)
+    for i, name in enumerate(kane.position_names):
+        assert nrmse_percent(mbp.positions[:, i], kane.positions[:, i]) < 1e-4, name
