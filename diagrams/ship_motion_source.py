@@ -37,7 +37,8 @@ exact derivative, or the harmonic sum evaluated in AutoDiffXd.
 
 Cost (float, spline): the interval is found by checking the cached previous
 interval and its successor, then ``bisect``; the polynomial is one 12 x 4 dot
-product with a reused power vector. ``benchmarks/sea_state_generation.py`` prints microseconds per
+product. The cached index is only a hint (checked before use), so one
+source may serve several contexts. ``benchmarks/sea_state_generation.py`` prints microseconds per
 evaluation against a ``TrajectorySource`` of the same data.
 """
 
@@ -84,7 +85,6 @@ class _CubicSplineMotion:
         self.coefficients = np.ascontiguousarray(np.transpose(spline.c, (1, 2, 0)))
         # (N-1, 12, 3): the derivative, 3 c0 dt^2 + 2 c1 dt + c2
         self.rate_coefficients = np.ascontiguousarray(self.coefficients[:, :, :3] * [3.0, 2.0, 1.0])
-        self._powers = np.array([0.0, 0.0, 0.0, 1.0])  # reused: (dt^3, dt^2, dt, 1)
         self.knots = motion.time.tolist()
         self.start, self.end = self.knots[0], self.knots[-1]
         self.last = len(self.knots) - 2
@@ -108,17 +108,15 @@ class _CubicSplineMotion:
     def value(self, t: float) -> np.ndarray:
         """The 12 channels at t (a new array)."""
         i, dt = self._interval(t)
-        powers = self._powers
-        powers[0] = dt * dt * dt
-        powers[1] = dt * dt
-        powers[2] = dt
-        return self.coefficients[i].dot(powers)
+        dt2 = dt * dt
+        return self.coefficients[i].dot(np.array((dt2 * dt, dt2, dt, 1.0)))
 
     def value_and_rate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The 12 channels at t and their time derivatives."""
-        value = self.value(t)
-        i, dt = self.index, t - self.knots[self.index]
-        return value, self.rate_coefficients[i].dot(np.array([dt * dt, dt, 1.0]))
+        i, dt = self._interval(t)
+        dt2 = dt * dt
+        value = self.coefficients[i].dot(np.array((dt2 * dt, dt2, dt, 1.0)))
+        return value, self.rate_coefficients[i].dot(np.array((dt2, dt, 1.0)))
 
 
 class _AnalyticHarmonicMotion:
