@@ -141,10 +141,14 @@ def SensoryController_(T):
                                      gains.error_reference == "acceleration_vector", gains.error_rates == "absolute")
             self._is_float = T == float
             _declare_common_inputs(self, kin.n)
+            self._buffer = np.empty(ck.SENSORY_OUTPUTS)
+            self._z = np.empty(2 * kin.n + SHIP_MOTION_SIZE)
+            self._split = 2 * kin.n
             for name, sl in (("control_moments", slice(0, 12)), ("com_angles", slice(12, 14)),
                              ("acceleration_angles", slice(14, 16)), ("com_angles_inertial", slice(16, 18)),
                              ("acceleration_angles_inertial", slice(18, 20))):
-                self.DeclareVectorOutputPort(name, sl.stop - sl.start, self._calc(sl))
+                calc = self._calc_moments_float if (self._is_float and sl.start == 0) else self._calc(sl)
+                self.DeclareVectorOutputPort(name, sl.stop - sl.start, calc)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.plant_params, other.gains, other.translational_input, converter=converter)
@@ -174,6 +178,14 @@ def SensoryController_(T):
             def calc(context, output):
                 output.SetFromVector(self.evaluate(context)[sl])
             return calc
+
+        def _calc_moments_float(self, context, output):
+            # the hot path of every simulation step: no temporaries beyond the port reads
+            z = self._z
+            z[:self._split] = self._state.Eval(context)
+            z[self._split:] = self._ship.Eval(context)
+            ck.sensory_control(z, *self._args, self._buffer)
+            output.SetFromVector(self._buffer[:12])
 
     return Impl
 
