@@ -360,7 +360,10 @@ def _slope_fit(x: np.ndarray) -> np.ndarray:
 
 
 def _oscillator(encounter: np.ndarray, natural_period: float, damping_ratio: float) -> np.ndarray:
-    """Dynamic amplification 1 / (1 - r^2 + 2 i zeta r), r = w_e / w_n."""
+    """Dynamic amplification 1 / (1 - r^2 + 2 i zeta r), r = w_e / w_n (signed w_e).
+
+    The steady response of ``y'' + 2 zeta w_n y' + w_n^2 y = w_n^2 Re(F e^{i w_e t})``
+    is ``Re(F D e^{i w_e t})`` for either sign of ``w_e``."""
     r = encounter * natural_period / (2 * np.pi)
     return 1.0 / (1.0 - r**2 + 2j * damping_ratio * r)
 
@@ -390,8 +393,8 @@ def generic_small_ship_rao(
     - Smith effect: heave, pitch and roll excitation times ``exp(-k d)`` (the
       pressure at the keel).
     - Dynamics: roll, heave and pitch multiplied by a damped single-DOF
-      oscillator ``1 / (1 - r^2 + 2 i zeta r)``, ``r = |w_e| / w_n``, at the
-      encounter frequency with the particulars' natural periods and damping
+      oscillator ``1 / (1 - r^2 + 2 i zeta r)``, ``r = w_e / w_n``, at the
+      (signed) encounter frequency with the particulars' natural periods and damping
       ratios; surge, sway and yaw are quasi-static (no autopilot, no
       manoeuvring dynamics).
 
@@ -412,7 +415,8 @@ def generic_small_ship_rao(
     smith = np.exp(-k * particulars.draft)
     mean_length, mean_beam = _sinc(half_length), _sinc(half_beam)
     slope_length, slope_beam = _slope_fit(half_length), _slope_fit(half_beam)
-    encounter = np.abs(encounter_frequency(w, speed, heading, gravity=gravity))
+    # signed: where w_e < 0 (overtaking following seas) the oscillator's phase lag flips
+    encounter = encounter_frequency(w, speed, heading, gravity=gravity)
     p = particulars
     H = np.empty((w.size, 6), dtype=complex)
     # roll = d eta / d y (port up when the water rises to port); sin(w_e t) = cos(w_e t - pi/2)

@@ -289,3 +289,20 @@ def test_fast_uniform_evaluation_equals_direct_evaluation():
     picks = np.arange(0, time.size, 997)
     direct = np.stack([harmonic.dof_derivatives(time[i : i + 1])[:, 0] for i in picks], axis=1)
     np.testing.assert_allclose(fast[:, picks], direct, rtol=0, atol=1e-11)
+
+
+def test_roll_rao_is_the_causal_oscillator_response_in_following_seas():
+    """Where waves overtake the ship (w_e < 0) the roll response Re(H e^{i w_e t}) must solve
+    y'' + 2 zeta w_n y' + w_n^2 y = w_n^2 x(t) for the quasi-static excitation x (the RAO of
+    a ship with w_n -> infinity), with the signed w_e."""
+    speed, heading = 6.0, np.radians(20.0)
+    w = np.linspace(1.2, 3.0, 40)  # encounter frequencies from positive to negative
+    w_e = encounter_frequency(w, speed, heading)
+    assert w_e.min() < 0 < w_e.max()
+    H = generic_small_ship_rao(SHIP, speed=speed, heading=heading, frequency=w)(w)[:, 0]
+    still = SmallShipParticulars(roll_natural_period=1e-12)  # w_n -> infinity: quasi-static
+    X = generic_small_ship_rao(still, speed=speed, heading=heading, frequency=w)(w)[:, 0]
+    wn, zeta = 2 * np.pi / SHIP.roll_natural_period, SHIP.roll_damping_ratio
+    # the ODE for y = Re(H e^{i w_e t}): (-w_e^2 + 2 i zeta wn w_e + wn^2) H = wn^2 X
+    np.testing.assert_allclose((-(w_e**2) + 2j * zeta * wn * w_e + wn**2) * H, wn**2 * X,
+                               rtol=1e-9, atol=1e-15)  # fmt: skip
