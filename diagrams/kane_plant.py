@@ -88,14 +88,16 @@ from pydrake.autodiffutils import InitializeAutoDiff
 from pydrake.systems.framework import ContinuousStateIndex, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
+from data_io.ship_motion import SHIP_MOTION_VECTOR_NAMES
+
 from . import kane_kernel as kk
 from .parameters import DOF_NAMES, PendulumParameters
 from .scalar_generic import COMPLEX_STEP, SCALAR_TYPES, values_and_gradients
 
-#: Ship-motion port layout, shared by every plant and source.
-SHIP_MOTION_NAMES = ("roll", "pitch", "yaw", "omega_x", "omega_y", "omega_z",
-                     "alpha_x", "alpha_y", "alpha_z", "accel_x", "accel_y", "accel_z")
-SHIP_MOTION_SIZE = 12
+#: Ship-motion port layout, shared by every plant and source (the ship-motion
+#: type's vector, `data_io.ship_motion.ShipMotion.as_vector_array`).
+SHIP_MOTION_NAMES = SHIP_MOTION_VECTOR_NAMES
+SHIP_MOTION_SIZE = len(SHIP_MOTION_NAMES)
 CONTROL_SIZE = 12
 
 _OUTPUT_SIZES = {"reaction_force": 3, "ankle_moment": 3, "com_position": 3,

@@ -1,4 +1,4 @@
-"""The package's main job: a person on the bundled sea-trial ship motion.
+"""The package's main job: a person on the bundled, sea-trial-like ship motion.
 
 Simulates a human-like person (Winter segments, thesis-like gains) standing at
 0, 45 and 90 degrees to the ship's centreline on a 6-minute ship motion, with
@@ -126,7 +126,8 @@ def main(argv=None) -> int:
     from data_io.ship_motion import ShipMotion, load_sample_ship_motion
 
     if args.ship_motion is None:
-        motion, source = load_sample_ship_motion(), "bundled sample (data_io/data/sample_ship_motion.csv)"
+        motion, source = load_sample_ship_motion(), ("bundled sample data_io/data/sample_ship_motion.csv, "
+                                                      "generated from a sea state, sea-trial-like")
     else:
         motion, source = ShipMotion.load_csv(args.ship_motion), str(args.ship_motion)
     results = run_study(motion, duration=args.duration, height=args.height, mass=args.mass, gain=args.gain)
