@@ -68,7 +68,9 @@ Outputs
 - ``com_position`` (3): whole-body CoM relative to O, in frame 2.
 - ``joint_constraint_moments`` (12): per joint, the moment the parent exerts on
   the distal links about the joint point minus the control moment, child
-  frame (eq. 4.54's reaction moments; zero about free axes).
+  frame (eq. 4.54's reaction moments).  It has no component along the joint's
+  free axes (the columns of E(theta) for its free angles); for a fully free
+  joint it is zero.
 - ``energy`` (1): kinetic plus potential energy in the non-rotating frame
   translating with O (O's velocity taken as zero, height measured from O).
   `CalcInertialEnergy` adds O's velocity and height.

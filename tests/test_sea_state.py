@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time as clock
 
 import numpy as np
 import pytest
@@ -250,16 +249,11 @@ def test_single_harmonic_is_analytic():
     np.testing.assert_allclose(both.acceleration[:, 2], np.cos(both.angles[:, 0]) * z_ddot, atol=1e-15)
 
 
-def test_six_minutes_at_100_hz_generates_in_under_a_second():
-    generate_ship_motion(SEA, SHIP, 10.0, 100.0, speed=4.0, heading=2.4, seed=0)  # warm caches
-    elapsed = []
-    for seed in range(3):  # best of three: a busy machine should not fail the figure
-        start = clock.perf_counter()
-        motion = generate_ship_motion(SeaState(2.0, 8.0), SHIP, 360.0, 100.0, speed=4.0,
-                                      heading=2.4, seed=seed)  # fmt: skip
-        elapsed.append(clock.perf_counter() - start)
+def test_six_minutes_at_100_hz_has_every_sample():
+    """Speed is measured by benchmarks/sea_state_generation.py, not here."""
+    motion = generate_ship_motion(SeaState(2.0, 8.0), SHIP, 360.0, 100.0, speed=4.0, heading=2.4, seed=0)
     assert isinstance(motion, ShipMotion) and len(motion) == 36001
-    assert min(elapsed) < 1.0, elapsed
+    assert motion.time[-1] == pytest.approx(360.0)
 
 
 def test_rao_from_a_seakeeping_table_in_degrees_periods_and_encounter_frequency():
