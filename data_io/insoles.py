@@ -137,6 +137,8 @@ REQUIRED_HEADER_KEYS = (
 SENSEL_AREA_RTOL = 0.05
 """SENSEL_AREA must be within 5 % of ROW_SPACING x COL_SPACING, or the header contradicts itself."""
 
+_TILT_ITERATIONS = 6  # Newton steps of synthetic_insole_recording's tilt
+
 ANKLE_FROM_HEEL_FRACTION = 0.20
 """Default ankle position along the foot, as a fraction of the footprint's length from the heel.
 
@@ -195,7 +197,7 @@ class InsoleRecording:
                                   expected="finite sensel values")
         if (values < 0).any():
             f, r, c = (int(x) for x in np.argwhere(values < 0)[0])
-            raise DataFormatError(f"negative sensel value {values[f, r, c]!r} at row {r}, column {c}",
+            raise DataFormatError(f"negative sensel value {float(values[f, r, c])!r} at row {r}, column {c}",
                                   frame=f, field="values", expected="values >= 0")
         values[:, ~valid] = 0.0
         frames = np.array(self.frame_numbers, dtype=np.int64, copy=True)
@@ -508,7 +510,7 @@ def read_tekscan_ascii(path: str | os.PathLike) -> InsoleRecording:
     if (values < 0).any():
         f, r, c = (int(x) for x in np.argwhere(values < 0)[0])
         raise DataFormatError(
-            f"negative pressure {values[f, r, c]!r} {units_text} at row {r}, column {c}", file=path,
+            f"negative pressure {float(values[f, r, c])!r} {units_text} at row {r}, column {c}", file=path,
             line=first_frame_line - 1 + int(frame_lines[f]) + 1 + r, frame=f, field="values",
             expected="values >= 0 (insoles measure compression only)")
     # units at the boundary: to N per sensel, or raw counts
@@ -1147,10 +1149,10 @@ def synthetic_insole_recording(
     """Frames whose sum is ``scale * normal_force + offset`` and whose centre of force is ``centre_of_force``.
 
     The pressure over ``footprint`` is a smooth base pattern (heel and
-    forefoot pads) times a linear tilt chosen so that the value-weighted
-    centre is the requested one; negative values of the tilt are clipped,
-    so the centre is exact only while it lies well inside the footprint
-    (re-measure it with :func:`force_centre` when that matters). ``offset``
+    forefoot pads) times an exponential tilt ``exp(a . p)`` whose ``a`` is
+    solved (Newton) so that the value-weighted centre is the requested one,
+    to about 1e-6 m for centres inside the footprint (before ``offset``
+    and ``noise``, which move it). ``offset``
     is spread evenly over the footprint; ``noise`` (reading units) is
     Gaussian per sensel and clipped at zero.
 
@@ -1181,11 +1183,25 @@ def synthetic_insole_recording(
             + 0.8 * np.exp(-0.5 * ((x - fore_x) / (0.15 * span)) ** 2) + 0.15) * footprint
     p = centres[footprint]  # (S, 2)
     w0 = base[footprint] / base[footprint].sum()
-    mean0 = w0 @ p
-    covariance = (p - mean0).T @ ((p - mean0) * w0[:, None])
-    tilt = np.linalg.solve(covariance, (target - mean0).T).T  # (frames, 2)
-    weights = w0[None, :] * (1.0 + (p - mean0) @ tilt.T).T
-    weights = np.clip(weights, 0.0, None)
+    p0 = p - w0 @ p
+    # exponential tilt w ~ w0 exp(a . p): positive, and its mean moves monotonically with a;
+    # Newton on a (the Jacobian of the mean is the tilted covariance)
+    tilt = np.zeros(target.shape)
+    goal = target - w0 @ p
+    products = np.column_stack([p0[:, 0] ** 2, p0[:, 0] * p0[:, 1], p0[:, 1] ** 2])  # (S, 3)
+    for _ in range(_TILT_ITERATIONS):
+        exponent = tilt @ p0.T
+        weights = w0 * np.exp(exponent - exponent.max(axis=1, keepdims=True))
+        weights /= weights.sum(axis=1, keepdims=True)
+        mean = weights @ p0
+        second = weights @ products
+        covariance = np.empty(target.shape + (2,))
+        covariance[:, 0, 0] = second[:, 0] - mean[:, 0] ** 2
+        covariance[:, 0, 1] = covariance[:, 1, 0] = second[:, 1] - mean[:, 0] * mean[:, 1]
+        covariance[:, 1, 1] = second[:, 2] - mean[:, 1] ** 2
+        tilt = tilt + np.linalg.solve(covariance, (goal - mean)[..., None])[..., 0]
+    exponent = tilt @ p0.T
+    weights = w0 * np.exp(exponent - exponent.max(axis=1, keepdims=True))
     weights /= weights.sum(axis=1, keepdims=True)
     values = np.zeros(force.shape + footprint.shape)
     reading = scale * force[:, None] * weights + offset / footprint.sum()

@@ -290,7 +290,7 @@ def write_load_cell_csv(path: str | os.PathLike, recording: LoadCellRecording, *
     path = Path(path)
     buffer = io.StringIO()
     buffer.write("# shipbalance load-cell recording (ATI six-axis, instrument frame, SI)\n")
-    buffer.write(f"# start_time_s = {recording.time[0]!r}\n")
+    buffer.write(f"# start_time_s = {float(recording.time[0])!r}\n")
     buffer.write("time (s),Fx (N),Fy (N),Fz (N),Tx (N m),Ty (N m),Tz (N m)\n")
     data = np.column_stack([recording.time - recording.time[0], recording.force, recording.moment])
     np.savetxt(buffer, data, fmt=float_format, delimiter=",")
