@@ -233,9 +233,11 @@ class MassEstimate:
         components: (N, 3) kg, m_x, m_y, m_z: eq. (3.32) solved per ship-frame
             component (the thesis' Figures 3.22-3.24). May hold huge values or
             inf where a denominator vanishes; not used for the mass.
-        front: (N,) kg, the estimate about the person's front-back axis (used).
+        front: (N,) kg, the estimate about the person's front-back axis (used);
+            inf where its denominator is 0 (e.g. feet together: no axis).
         front_denominator: (N,) m^2/s^2, its denominator.
-        front_axis: (N, 3) unit vector ``e`` of each sample, S.
+        front_axis: (N, 3) unit vector ``e`` of each sample, S (zero when
+            the feet coincide in plan view).
         accepted: (N,) bool, the acceptance rule (module docstring).
         rule: The rule in words, with its numbers.
     """
