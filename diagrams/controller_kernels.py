@@ -119,14 +119,9 @@ def _level_angles(vec, R02, yaw, out, at):
 
 
 @numba.njit(cache=True)
-def person_angles(z, n, free, mode, mass, com, qvec, gravity, R12, direction, translational, out):
-    """CoM and acceleration-vector angles, in frame 2 and from the inertial vertical.
-
-    out (8): CoM roll, pitch in frame 2 (eq. 5.23's e1, e2); acceleration-vector
-    roll, pitch in frame 2 (eqs. 5.15-5.16); the same two pairs from the
-    inertial vertical, in the level frame turned by the ship's yaw plus the
-    standing direction (Appendix C).
-    """
+def _angles_and_link_rates(z, n, free, mode, mass, com, qvec, gravity, R12, direction, translational, angles):
+    """Fills `angles` (8, see `person_angles`) and returns the links' angular
+    velocities relative to the ship in frame 2 (4, 3)."""
     dt = z.dtype
     ship = z[2 * n:2 * n + 12]
     R2k = np.empty((4, 3, 3), dt)
@@ -137,13 +132,26 @@ def person_angles(z, n, free, mode, mass, com, qvec, gravity, R12, direction, tr
     f2 = np.empty(3, dt)
     R02 = np.empty((3, 3), dt)
     _specific_force_frame2(ship, gravity, R12, translational, f2, R02)
-    out[0] = -np.arctan(pc2[1] / pc2[2])
-    out[1] = np.arctan(pc2[0] / pc2[2])
-    out[2] = -np.arctan(f2[1] / f2[2])
-    out[3] = np.arctan(f2[0] / f2[2])
+    angles[0] = -np.arctan(pc2[1] / pc2[2])  # eq. 5.23, e1
+    angles[1] = np.arctan(pc2[0] / pc2[2])  # e2
+    angles[2] = -np.arctan(f2[1] / f2[2])  # eq. 5.15
+    angles[3] = np.arctan(f2[0] / f2[2])  # eq. 5.16
     yaw = ship[2] + direction
-    _level_angles(pc2, R02, yaw, out, 4)
-    _level_angles(f2, R02, yaw, out, 6)
+    _level_angles(pc2, R02, yaw, angles, 4)
+    _level_angles(f2, R02, yaw, angles, 6)
+    return w2
+
+
+@numba.njit(cache=True)
+def person_angles(z, n, free, mode, mass, com, qvec, gravity, R12, direction, translational, out):
+    """CoM and acceleration-vector angles, in frame 2 and from the inertial vertical.
+
+    out (8): CoM roll, pitch in frame 2 (eq. 5.23's e1, e2); acceleration-vector
+    roll, pitch in frame 2 (eqs. 5.15-5.16); the same two pairs from the
+    inertial vertical, in the level frame turned by the ship's yaw plus the
+    standing direction (Appendix C).
+    """
+    _angles_and_link_rates(z, n, free, mode, mass, com, qvec, gravity, R12, direction, translational, out)
     return out
 
 
@@ -166,18 +174,9 @@ def sensory_control(z, n, free, mode, mass, com, qvec, gravity, R12, direction, 
     """
     dt = z.dtype
     ship = z[2 * n:2 * n + 12]
-    R2k = np.empty((4, 3, 3), dt)
-    w2 = np.empty((4, 3), dt)
-    pc2 = np.empty(3, dt)
-    thetadot = np.empty(12, dt)
-    link_kinematics(z, n, free, mode, mass, com, qvec, R2k, w2, pc2, thetadot)
-    f2 = np.empty(3, dt)
-    R02 = np.empty((3, 3), dt)
-    _specific_force_frame2(ship, gravity, R12, translational, f2, R02)
-    com_roll = -np.arctan(pc2[1] / pc2[2])  # eq. 5.23, e1
-    com_pitch = np.arctan(pc2[0] / pc2[2])  # e2
-    acc_roll = -np.arctan(f2[1] / f2[2])  # eq. 5.15
-    acc_pitch = np.arctan(f2[0] / f2[2])  # eq. 5.16
+    angles = out[12:20]
+    w2 = _angles_and_link_rates(z, n, free, mode, mass, com, qvec, gravity, R12, direction, translational, angles)
+    com_roll, com_pitch, acc_roll, acc_pitch = angles[0], angles[1], angles[2], angles[3]
     # state angles of eq. 5.23 (all joint angles of the controlled pattern are in q)
     q = z[0:n]
     e = np.empty(7, dt)
@@ -205,11 +204,6 @@ def sensory_control(z, n, free, mode, mass, com, qvec, gravity, R12, direction, 
     slots = (0, 1, 4, 6, 7, 9, 10)
     for i in range(7):
         out[slots[i]] = a[i] * (m_ol[i] - gains[i] * e[i] - rate_factor * gains[i] * d[i])
-    out[12], out[13] = com_roll, com_pitch
-    out[14], out[15] = acc_roll, acc_pitch
-    yaw = ship[2] + direction
-    _level_angles(pc2, R02, yaw, out, 16)
-    _level_angles(f2, R02, yaw, out, 18)
     return out
 
 

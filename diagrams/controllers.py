@@ -114,6 +114,31 @@ class _Kinematics:
         self.base = (m.n, m.free, m.mode, m.mass, m.com, m.qvec)
 
 
+class _KernelController:
+    """Evaluation shared by the controllers: a compiled kernel ``kernel(z, *args, out)`` on
+    ``z = [state, ship_motion]`` whose first 12 outputs are the joint moments."""
+
+    _num_outputs = CONTROL_SIZE
+
+    def evaluate(self, context):
+        parts = (self._state.Eval(context), self._ship.Eval(context))
+        return scalar_generic.evaluate(self._kernel, parts, self._args, self._num_outputs, self._is_float)
+
+    def evaluate_batch(self, states, ships) -> np.ndarray:
+        """All kernel outputs for arrays of states (N, 2n) and ship vectors (N, 12), float."""
+        out = np.empty((len(states), self._num_outputs))
+        for i, (x, s) in enumerate(zip(states, ships)):
+            self._kernel(np.concatenate((x, s)), *self._args, out[i])
+        return out
+
+    def moments(self, z) -> np.ndarray:
+        """The 12 joint moments for z = [state, ship_motion], float or complex (complex step)."""
+        return self._kernel(z, *self._args, np.empty(self._num_outputs, z.dtype))[:CONTROL_SIZE]
+
+    def _calc_moments(self, context, output):
+        output.SetFromVector(self.evaluate(context)[:CONTROL_SIZE])
+
+
 def _declare_common_inputs(system, n):
     system._state = system.DeclareVectorInputPort("state", 2 * n)
     system._ship = system.DeclareVectorInputPort("ship_motion", SHIP_MOTION_SIZE)
@@ -122,8 +147,11 @@ def _declare_common_inputs(system, n):
 @TemplateSystem.define("SensoryController_", T_list=SCALAR_TYPES)
 def SensoryController_(T):
 
-    class Impl(LeafSystem_[T]):
+    class Impl(_KernelController, LeafSystem_[T]):
         """Sensory-based controller; see the module docstring."""
+
+        _kernel = staticmethod(ck.sensory_control)
+        _num_outputs = ck.SENSORY_OUTPUTS
 
         def _construct(self, plant_params: PendulumParameters,
                        gains: SensoryControllerParameters = SensoryControllerParameters(),
@@ -157,23 +185,6 @@ def SensoryController_(T):
             """A new, identical controller (a System belongs to one Diagram only)."""
             return Impl(self.plant_params, self.gains, self.translational_input)
 
-        def evaluate(self, context):
-            parts = (self._state.Eval(context), self._ship.Eval(context))
-            return scalar_generic.evaluate(ck.sensory_control, parts, self._args, ck.SENSORY_OUTPUTS,
-                                           self._is_float)
-
-        def evaluate_batch(self, states, ships) -> np.ndarray:
-            """All outputs for arrays of states (N, 2n) and ship vectors (N, 12), float."""
-            out = np.empty((len(states), ck.SENSORY_OUTPUTS))
-            for i, (x, s) in enumerate(zip(states, ships)):
-                ck.sensory_control(np.concatenate((x, s)), *self._args, out[i])
-            return out
-
-        def moments(self, z) -> np.ndarray:
-            """The 12 joint moments for z = [state, ship_motion], float or complex (complex step)."""
-            out = np.empty(ck.SENSORY_OUTPUTS, z.dtype)
-            return ck.sensory_control(z, *self._args, out)[:12]
-
         def _calc(self, sl):
             def calc(context, output):
                 output.SetFromVector(self.evaluate(context)[sl])
@@ -196,9 +207,11 @@ SensoryController = SensoryController_[None]
 @TemplateSystem.define("PSM3DController_", T_list=SCALAR_TYPES)
 def PSM3DController_(T):
 
-    class Impl(LeafSystem_[T]):
+    class Impl(_KernelController, LeafSystem_[T]):
         """Ankle roll and pitch moments from the first link's inertial angles and rates
         (eqs. 4.69-4.71): M_x = -(k_x theta_tot_x + c_x theta_tot_x_dot), likewise y."""
+
+        _kernel = staticmethod(ck.psm3d_control)
 
         def _construct(self, plant_params: PendulumParameters, stiffness=(1.0, 1.0), damping=(0.0, 0.0),
                        converter=None):
@@ -211,29 +224,13 @@ def PSM3DController_(T):
             self._args = kin.base + (m.R12, np.array(tuple(stiffness) + tuple(damping), float))
             self._is_float = T == float
             _declare_common_inputs(self, kin.n)
-            self.DeclareVectorOutputPort("control_moments", CONTROL_SIZE, self._calc)
+            self.DeclareVectorOutputPort("control_moments", CONTROL_SIZE, self._calc_moments)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.plant_params, other.stiffness, other.damping, converter=converter)
 
         def copy(self):
             return Impl(self.plant_params, self.stiffness, self.damping)
-
-        def evaluate(self, context):
-            parts = (self._state.Eval(context), self._ship.Eval(context))
-            return scalar_generic.evaluate(ck.psm3d_control, parts, self._args, CONTROL_SIZE, self._is_float)
-
-        def evaluate_batch(self, states, ships) -> np.ndarray:
-            out = np.empty((len(states), CONTROL_SIZE))
-            for i, (x, s) in enumerate(zip(states, ships)):
-                ck.psm3d_control(np.concatenate((x, s)), *self._args, out[i])
-            return out
-
-        def moments(self, z) -> np.ndarray:
-            return ck.psm3d_control(z, *self._args, np.empty(CONTROL_SIZE, z.dtype))
-
-        def _calc(self, context, output):
-            output.SetFromVector(self.evaluate(context))
 
     return Impl
 
@@ -257,12 +254,14 @@ def table_4_5_gains(axis: int = 1) -> tuple[np.ndarray, np.ndarray]:
 @TemplateSystem.define("JointSpringDamperController_", T_list=SCALAR_TYPES)
 def JointSpringDamperController_(T):
 
-    class Impl(LeafSystem_[T]):
+    class Impl(_KernelController, LeafSystem_[T]):
         """tau_a = -k_a theta_a - c_a theta_a_dot about each free angle's child-frame axis.
 
         For a planar (pitch-only) model this is an exact torsional spring and
         damper at each joint; spatially it acts on each Bryant angle's axis.
         """
+
+        _kernel = staticmethod(ck.spring_damper_control)
 
         def _construct(self, plant_params: PendulumParameters, stiffness, damping, converter=None):
             LeafSystem_[T].__init__(self, converter)
@@ -274,30 +273,13 @@ def JointSpringDamperController_(T):
             self._args = kin.base + (stiffness, damping)
             self._is_float = T == float
             _declare_common_inputs(self, kin.n)
-            self.DeclareVectorOutputPort("control_moments", CONTROL_SIZE, self._calc)
+            self.DeclareVectorOutputPort("control_moments", CONTROL_SIZE, self._calc_moments)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.plant_params, other.stiffness, other.damping, converter=converter)
 
         def copy(self):
             return Impl(self.plant_params, self.stiffness, self.damping)
-
-        def evaluate(self, context):
-            parts = (self._state.Eval(context), self._ship.Eval(context))
-            return scalar_generic.evaluate(ck.spring_damper_control, parts, self._args, CONTROL_SIZE,
-                                           self._is_float)
-
-        def evaluate_batch(self, states, ships) -> np.ndarray:
-            out = np.empty((len(states), CONTROL_SIZE))
-            for i, (x, s) in enumerate(zip(states, ships)):
-                ck.spring_damper_control(np.concatenate((x, s)), *self._args, out[i])
-            return out
-
-        def moments(self, z) -> np.ndarray:
-            return ck.spring_damper_control(z, *self._args, np.empty(CONTROL_SIZE, z.dtype))
-
-        def _calc(self, context, output):
-            output.SetFromVector(self.evaluate(context))
 
     return Impl
 

@@ -291,14 +291,18 @@ class StabilityAnalysis:
         return ax_eigen
 
 
+def _operating_points(times, interval):
+    """Indices of the samples nearest below each multiple of `interval` from the start."""
+    picks = np.unique(np.searchsorted(times, np.arange(times[0], times[-1] + 1e-9, interval) - 1e-9))
+    return picks[picks < times.size]
+
+
 def stability_along_trial(result, controller, *, interval: float = 0.5, plant: str = "kane",
                           linearizer: ClosedLoopLinearizer | None = None) -> StabilityAnalysis:
     """Linearize the closed loop of a `TrialResult` every `interval` seconds."""
     params = result.params
     times = result.time
-    t0 = times[0]
-    picks = np.unique(np.searchsorted(times, np.arange(t0, times[-1] + 1e-9, interval) - 1e-9))
-    picks = picks[picks < times.size]
+    picks = _operating_points(times, interval)
     lin = linearizer or ClosedLoopLinearizer(params, controller, plant=plant)
     states = np.concatenate((result.positions, result.velocities), axis=1)
     mats = np.array([lin(states[k], result.ship_motion[k]) for k in picks])
@@ -323,8 +327,7 @@ def compare_with_thesis_method(result, controller, *, interval: float = 0.5) -> 
     """
     params = result.params
     times = result.time
-    picks = np.unique(np.searchsorted(times, np.arange(times[0], times[-1] + 1e-9, interval) - 1e-9))
-    picks = picks[picks < times.size]
+    picks = _operating_points(times, interval)
     states = np.concatenate((result.positions, result.velocities), axis=1)
     out = {"time": times[picks], "thesis_vs_exact": []}
     for term in ("mass_matrix", "bryant_rate", "bias"):
