@@ -29,8 +29,12 @@ def values_and_gradients(parts):
     values, grads = [], []
     width = 0
     for p in parts:
-        p = np.asarray(p, dtype=object).reshape(-1)
+        p = np.asarray(p).reshape(-1)
         if p.size == 0:
+            continue
+        if p.dtype != object:  # plain numbers: no derivatives
+            values.append(p.astype(float))
+            grads.append(np.zeros((p.size, 0)))
             continue
         values.append(np.asarray(ExtractValue(p), float).reshape(-1))
         g = np.asarray(ExtractGradient(p), float).reshape(p.size, -1)
