@@ -28,8 +28,10 @@ ship-IMU records (six, six and forty minutes), which are not public.  Here:
 
 - Test 1: a harmonic motion in all six DOF (`harmonic_motion`);
 - Tests 2 and 3: two realisations of sea states through the generic
-  small-ship RAOs (`data_io.sea_state`): beam seas (roll-dominated) and bow
-  quartering seas (pitch and yaw larger, roll smaller), six minutes each;
+  small-ship RAOs (`data_io.sea_state`): near-beam seas (roll-dominated;
+  exactly beam seas would leave pitch identically zero, and the NRMSE of a
+  zero signal means nothing) and bow-quartering seas (pitch and yaw larger,
+  roll smaller), six minutes each;
 - Test 4: a forty-minute realisation, the NRMSE taken over its last ten
   minutes as in the thesis;
 - Seapath: the real NBP1406 Seapath 330 attitude and heave record
@@ -81,6 +83,9 @@ from .validation_models import (CartInvertedPendulumModel, CartPendulumParameter
 SAMPLE_RATE = 20.0
 #: The Drake side's integrator: error-controlled RK5, tight accuracy.
 INTEGRATOR = IntegratorSettings(scheme="runge_kutta5", accuracy=1e-10, max_step=0.05)
+#: CARTIP's runs: Drake's error control weighs absolute errors (characteristic scales of 1 rad and
+#: 1 rad/s), so the small angles of the linear regime need a smaller target accuracy to stay relative.
+CARTIP_INTEGRATOR = IntegratorSettings(scheme="runge_kutta5", accuracy=1e-12, max_step=0.05)
 #: The deck point where the person stands, from the ship's motion reference point, ship frame, m
 #: (aft of midships, to port, above the waterline: rotations then add to the deck's acceleration).
 DECK_POINT = (-10.0, 2.0, 4.0)
@@ -91,6 +96,10 @@ SEAPATH_FILE = Path(__file__).resolve().parents[2] / "shared" / "data" / "nbp140
 #: and the damping ratio of the linearised ankle pendulum.
 PSM3D_STIFFNESS_FACTOR = 1.5
 PSM3D_DAMPING_RATIO = 0.7
+#: m/s^2, the RMS deck surge acceleration of Table 4.6 (CARTIP is linear: its difference from
+#: 4BAR grows with the square of this; the springs resonate near the wave frequencies, so even
+#: 0.05 m/s^2 swings the head link through 0.3 rad).
+CARTIP_TABLE_ACCELERATION = 0.05
 
 
 # --------------------------------------------------------------------------
@@ -126,8 +135,8 @@ class SeaStateCase:
 
 #: Tests 2-4 (substitutes for the thesis' recorded ship-IMU motions, which are not public).
 SEA_STATE_CASES = {
-    2: SeaStateCase("Test 2", SeaState(3.0, 9.0), speed=4.0, heading=np.pi / 2, seed=2,
-                    description="beam seas, Hs 3 m, Tp 9 s: roll-dominated"),
+    2: SeaStateCase("Test 2", SeaState(3.0, 9.0), speed=4.0, heading=0.45 * np.pi, seed=2,
+                    description="near-beam seas (81 deg), Hs 3 m, Tp 9 s: roll-dominated"),
     3: SeaStateCase("Test 3", SeaState(2.5, 7.5), speed=5.0, heading=3 * np.pi / 4, seed=3,
                     description="bow-quartering seas, Hs 2.5 m, Tp 7.5 s: less roll, more pitch and yaw"),
     4: SeaStateCase("Test 4", SeaState(3.5, 10.0), speed=5.0, heading=2 * np.pi / 3, seed=4,
@@ -261,8 +270,8 @@ class DiagramRun:
 
 
 def run_diagram(motion, params: PendulumParameters, controller, duration: float, *, plant: str = "kane",
-                stop_angle: float | None = None) -> DiagramRun:
-    """Simulate `MakeSeaTrialDiagram(params, motion, controller, plant=plant)` with `INTEGRATOR`.
+                stop_angle: float | None = None, integrator: IntegratorSettings = INTEGRATOR) -> DiagramRun:
+    """Simulate `MakeSeaTrialDiagram(params, motion, controller, plant=plant)` with `integrator`.
 
     Starts upright at rest at the motion's first time.  stop_angle: end the
     run when a link's absolute pitch (the sum of the joint pitch angles)
@@ -281,9 +290,10 @@ def run_diagram(motion, params: PendulumParameters, controller, duration: float,
     context = simulator.get_mutable_context()
     t0 = float(motion.time[0])
     context.SetTime(t0)
-    ResetIntegratorFromFlags(simulator, INTEGRATOR.scheme, INTEGRATOR.max_step)
+    ResetIntegratorFromFlags(simulator, integrator.scheme, integrator.max_step)
+    accuracy = integrator.accuracy
     integrator = simulator.get_mutable_integrator()
-    integrator.set_target_accuracy(INTEGRATOR.accuracy)
+    integrator.set_target_accuracy(accuracy)
     plant_system = diagram.GetSubsystemByName("plant")
     plant_context = plant_system.GetMyContextFromRoot(context)
     pitch = np.array([i for i, name in enumerate(params.free_dof_names) if name.endswith("pitch")])
@@ -398,7 +408,7 @@ def psm3d_comparison(motion: ShipMotion, *, duration: float | None = None, windo
     start = _time.perf_counter()
     ref_model = SpatialInvertedPendulumModel(RigidSegment.table_4_1(), gravity=params.gravity,
                                              stiffness=stiffness, damping=damping)
-    ref = ref_model.simulate(ShipMotionSpline(motion), kane.time)
+    ref = ref_model.simulate(ShipMotionSpline(motion), kane.time, start_time=float(motion.time[0]))
     wall["PSM3D"] = _time.perf_counter() - start
     references["PSM3D"] = _psm3d_columns(ref["angles"], ref["rates"], ref["accelerations"], ref["reaction_force"],
                                          ref["control_moments"], ref["ankle_moment"])
@@ -432,28 +442,35 @@ def _link_angles_cartip_sign(joint_pitch) -> np.ndarray:
     return -np.cumsum(joint_pitch, axis=1)
 
 
-def cartip_comparison(rms_acceleration: float = 0.1, duration: float = 60.0, *, sim3d: bool = True,
-                      printed_mass_term: bool = False) -> dict:
+def cartip_comparison(rms_acceleration: float = CARTIP_TABLE_ACCELERATION, duration: float = 60.0, *,
+                      sim3d: bool = True) -> dict:
     """Table 4.6: four free links, planar, no gravity, Table 4.5's springs and dampers, surge only.
 
     4BAR: `four_equal_links` with gravity 0 and the PLANAR pattern,
     `JointSpringDamperController` with Table 4.5's gains; CARTIP: the linear
     eqs. 4.72-4.75; SIM3D: the MultibodyPlant twin (nonlinear, like 4BAR).
     Quantities: the four links' absolute angles (CARTIP's coordinates) and the
-    horizontal force of the deck on the person.  CARTIP differs from the
+    horizontal force of the deck on the person.  "CARTIP printed A11" is the
+    same linear model with eq. 4.73's printed A_11 = 5 m + m_c: its angles are
+    the same (A_11 does not enter the pendulum's rows when the cart's motion
+    is prescribed), its deck force is off by m xddot.  CARTIP differs from the
     nonlinear models by O(amplitude^2) (`cartip_amplitude_sweep`).
     """
     params = dataclasses.replace(four_equal_links(free=PLANAR), gravity=0.0)
     k, c = table_4_5_gains(axis=1)
     motion = surge_motion(rms_acceleration, duration)
-    kane = run_diagram(motion, params, JointSpringDamperController(params, k, c), duration)
+    kane = run_diagram(motion, params, JointSpringDamperController(params, k, c), duration,
+                       integrator=CARTIP_INTEGRATOR)
     validated = np.hstack([_link_angles_cartip_sign(kane.positions), kane.reaction_force[:, :1]])
-    cart = CartInvertedPendulumModel(cartip_parameters(params, printed_mass_term=printed_mass_term))
     spline = ShipMotionSpline(motion)
-    ref = cart.simulate(lambda t: spline(t)[..., 9], kane.time)
-    references = {"CARTIP": np.hstack([ref["angles"], ref["pendulum_force"][:, None]])}
+    references = {}
+    for name, printed in (("CARTIP", False), ("CARTIP printed A11", True)):
+        cart = CartInvertedPendulumModel(cartip_parameters(params, printed_mass_term=printed))
+        ref = cart.simulate(lambda t: spline(t)[..., 9], kane.time, start_time=float(motion.time[0]))
+        references[name] = np.hstack([ref["angles"], ref["pendulum_force"][:, None]])
     if sim3d:
-        twin = run_diagram(motion, params, JointSpringDamperController(params, k, c), duration, plant="multibody")
+        twin = run_diagram(motion, params, JointSpringDamperController(params, k, c), duration, plant="multibody",
+                           integrator=CARTIP_INTEGRATOR)
         references["SIM3D"] = np.hstack([_link_angles_cartip_sign(twin.positions), twin.reaction_force[:, :1]])
     return {"time": kane.time, "4BAR": validated, "references": references,
             "nrmse": {name: nrmse(r, validated) for name, r in references.items()},
@@ -463,7 +480,7 @@ def cartip_comparison(rms_acceleration: float = 0.1, duration: float = 60.0, *, 
 CARTIP_QUANTITIES = ("phi_1", "phi_2", "phi_3", "phi_4", "F_x")
 
 
-def cartip_amplitude_sweep(rms_accelerations=(0.01, 0.03, 0.1, 0.3, 1.0, 3.0), duration: float = 60.0) -> dict:
+def cartip_amplitude_sweep(rms_accelerations=(0.001, 0.003, 0.01, 0.03, 0.05, 0.1, 0.3, 1.0), duration: float = 60.0) -> dict:
     """NRMSE between the linear CARTIP and the nonlinear 4BAR against the RMS deck acceleration."""
     rows = [cartip_comparison(a, duration, sim3d=False)["nrmse"]["CARTIP"] for a in rms_accelerations]
     return {"rms_acceleration": np.array(rms_accelerations, float), "nrmse": np.array(rows)}
@@ -551,9 +568,10 @@ def run_all(*, full: bool = False, out=print) -> dict:
     k, c = psm["Test 1"]["gains"]
     out(f"  PSM3D gains: k = {k[0]:.1f} N m/rad ({PSM3D_STIFFNESS_FACTOR} m g h), "
         f"c = {c[0]:.1f} N m s/rad (damping ratio {PSM3D_DAMPING_RATIO})")
-    cart = cartip_comparison(0.1, 60.0)
+    cart = cartip_comparison(CARTIP_TABLE_ACCELERATION, 60.0)
     results["table_4_6"] = cart
-    out(format_table("Table 4.6: NRMSE (%) 4BAR vs CARTIP (linear) and SIM3D, 0.1 m/s^2 RMS surge, 60 s",
+    out(format_table(f"Table 4.6: NRMSE (%) 4BAR vs CARTIP (linear) and SIM3D, {CARTIP_TABLE_ACCELERATION} "
+                     "m/s^2 RMS surge, 60 s",
                      cart["nrmse"], CARTIP_QUANTITIES))
     sweep = cartip_amplitude_sweep()
     results["cartip_sweep"] = sweep

@@ -328,11 +328,12 @@ class SpatialInvertedPendulumModel:
         acc = self.evaluate(x, ship)["accelerations"]
         return np.array([x[2], x[3], acc[0], acc[1]])
 
-    def simulate(self, ship: ShipMotionSpline, times, x0=(0.0, 0.0, 0.0, 0.0), *,
+    def simulate(self, ship: ShipMotionSpline, times, x0=(0.0, 0.0, 0.0, 0.0), *, start_time: float | None = None,
                  rtol: float = REFERENCE_RTOL, atol: float = REFERENCE_ATOL, max_step: float = np.inf) -> dict:
-        """Integrate with DOP853 from times[0]; every output sampled at `times`."""
+        """Integrate with DOP853 from `x0` at start_time (default times[0]); outputs sampled at `times`."""
         times = np.asarray(times, float)
-        sol = solve_ivp(lambda t, x: self.derivatives(x, ship(t)), (times[0], times[-1]), np.asarray(x0, float),
+        t0 = times[0] if start_time is None else float(start_time)
+        sol = solve_ivp(lambda t, x: self.derivatives(x, ship(t)), (t0, times[-1]), np.asarray(x0, float),
                         method="DOP853", t_eval=times, rtol=rtol, atol=atol, max_step=max_step)
         if not sol.success:
             raise RuntimeError(f"PSM3D reference integration failed: {sol.message}")
@@ -412,15 +413,19 @@ class CartInvertedPendulumModel:
         rhs = -self.A[1:, 0] * cart_acceleration - self.C[1:, 1:] @ phi_dot - self.K[1:, 1:] @ phi
         return self._A22_inv @ rhs
 
-    def simulate(self, cart_acceleration, times, *, rtol: float = REFERENCE_RTOL,
+    def simulate(self, cart_acceleration, times, *, start_time: float | None = None, rtol: float = REFERENCE_RTOL,
                  atol: float = REFERENCE_ATOL) -> dict:
-        """From rest at times[0]; cart_acceleration: callable t -> m/s^2 along the deck's X."""
+        """From rest at start_time (default times[0]); outputs at `times`.
+
+        cart_acceleration: callable t -> m/s^2 along the deck's X.
+        """
         times = np.asarray(times, float)
+        t0 = times[0] if start_time is None else float(start_time)
 
         def rhs(t, y):
             return np.concatenate((y[4:], self.angle_accelerations(y[:4], y[4:], cart_acceleration(t))))
 
-        sol = solve_ivp(rhs, (times[0], times[-1]), np.zeros(8), method="DOP853", t_eval=times,
+        sol = solve_ivp(rhs, (t0, times[-1]), np.zeros(8), method="DOP853", t_eval=times,
                         rtol=rtol, atol=atol)
         if not sol.success:
             raise RuntimeError(f"CARTIP integration failed: {sol.message}")
