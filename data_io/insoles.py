@@ -68,6 +68,7 @@ Reading is one compiled pass over the bytes (numba), about 1 s for a
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -253,6 +254,7 @@ class InsoleRecording:
 
 # Kernel status codes.
 _OK, _BAD_TOKEN, _TOO_FEW, _TOO_MANY, _CUT_SHORT, _EXTRA_FRAME, _NO_FRAME_LINE, _FEW_FRAMES = range(8)
+_FRAME_LINE = re.compile(r"^frame\s+\d+", re.IGNORECASE)
 _BLANK = -1.0  # marker of a 'B' token in the kernel's output (values are checked >= 0 otherwise)
 
 
@@ -427,14 +429,19 @@ def read_tekscan_ascii(path: str | os.PathLike) -> InsoleRecording:
         end = len(data) if end < 0 else end
         text = data[pos:end].decode("latin-1").strip()
         line_number += 1
-        if text.lower().startswith("frame"):
+        if _FRAME_LINE.match(text):
             break
         pos = end + 1
         if text:
             key, _, value = text.partition(" ")
             key = key.strip().rstrip(":").upper()
+            value = value.strip()
+            if key in header and header[key] != value and key in REQUIRED_HEADER_KEYS:
+                raise DataFormatError(f"{key} is given twice: {header[key]!r} (line {lines[key]}) and {value!r}",
+                                      file=path, line=line_number, field=key,
+                                      expected=f"one value of {key}")
             if key not in header:
-                header[key] = value.strip()
+                header[key] = value
                 lines[key] = line_number
     else:
         raise DataFormatError("no 'Frame' line: the file holds no frames", file=path,
@@ -906,9 +913,7 @@ def estimate_ankle_location(
                               expected="at least one active sensel")
     toe_edge, heel_edge = rows[0] - 0.5, rows[-1] + 0.5
     row = heel_edge - from_heel_fraction * (heel_edge - toe_edge)
-    nearest = int(np.clip(np.rint(row), rows[0], rows[-1]))
-    while not mask[nearest].any():
-        nearest += 1 if nearest < row else -1
+    nearest = int(rows[np.argmin(np.abs(rows - row))])  # the closest row with active sensels
     cols = np.flatnonzero(mask[nearest])
     return AnkleLocation(row=float(row), col=float(0.5 * (cols[0] + cols[-1])))
 

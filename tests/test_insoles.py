@@ -154,6 +154,13 @@ def test_frame_count_contradicting_end_frame(tmp_path):
         read_tekscan_ascii(_write(tmp_path, _header(start=5, end=2) + _frames([FRAME, FRAME]), "c.asf"))
 
 
+def test_a_key_given_twice_with_different_values_is_contradictory(tmp_path):
+    text = _header().replace("COLS 4\n", "COLS 4\nFRAME_RATE 100\nROWS 2\n") + _frames([FRAME, FRAME])
+    with pytest.raises(DataFormatError, match="ROWS is given twice") as error:
+        read_tekscan_ascii(_write(tmp_path, text))
+    assert error.value.line == 4
+
+
 def test_sensel_area_contradicting_the_spacing(tmp_path):
     path = _write(tmp_path, _header(SENSEL_AREA="0.5 cm2") + _frames([FRAME, FRAME]))
     with pytest.raises(DataFormatError, match="contradicts") as error:

@@ -124,10 +124,13 @@ def test_estimate_is_exact_without_noise_and_the_thesis_components_collapse(ship
     ratios = inertia_ratios_from_inertia(inertia, mass)
     subject = synthetic_standing_subject(ship, mass=MASS, inertia=np.diag([12.0, 12.0, 0.94]), direction=0.0,
                                          com_height=com[2])
+    inputs = [subject.com, subject.left_foot, subject.right_foot, subject.left_force]
+    copies = [a.copy() for a in inputs]
     estimate = spatial_mass_estimate(ship, subject.com, subject.left_foot, subject.right_foot, subject.left_force,
                                      InertiaRatios(12.0 / MASS, 0.94 / MASS), com_velocity=subject.com_velocity,
                                      com_acceleration=subject.com_acceleration)
     assert np.abs(estimate.front - MASS).max() < 1e-9 * MASS
+    assert all(np.array_equal(a, b) for a, b in zip(inputs, copies))  # inputs untouched
     # facing the bow, the feet are apart along Y: the Y component is 0 / (a number), never the mass
     assert np.abs(estimate.components[:, 1]).max() < 1e-9
     assert ratios.d != pytest.approx(12.0 / MASS)  # a different d than the body model's ...
