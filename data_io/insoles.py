@@ -61,7 +61,7 @@ x COL_SPACING), a row without COLS values (ROWS x COLS not matching the
 lines), a frame cut short, a frame count other than END_FRAME - START_FRAME
 + 1, a value that does not parse, and a negative pressure.
 
-Reading is one compiled pass over the bytes (numba), about 1 s for a
+Reading is one compiled pass over the bytes (numba), 1-2 s for a
 6-minute, 36,000-frame recording (``benchmarks/insole_read.py``).
 """
 

@@ -104,6 +104,7 @@ __all__ = [
     "com_specific_force",
     "inertia_ratios_from_inertia",
     "planar_mass_estimate",
+    "planar_mass_estimate_from_motion",
     "right_foot_force",
     "robust_mass",
     "spatial_mass_estimate",
@@ -390,6 +391,52 @@ def planar_mass_estimate(
     accepted = ((width >= min_separation) & (np.abs(denominator) >= denominator_fraction * GRAVITY * width)
                 & np.isfinite(mass) & (mass > 0))
     return PlanarMassEstimate(mass=mass, denominator=denominator, accepted=accepted)
+
+
+def planar_mass_estimate_from_motion(
+    ship: ShipMotion,
+    com: np.ndarray,
+    left_foot: np.ndarray,
+    right_foot: np.ndarray,
+    left_force: np.ndarray,
+    inertia_ratios: InertiaRatios,
+    *,
+    at_com: bool = False,
+    com_velocity: np.ndarray | None = None,
+    com_acceleration: np.ndarray | None = None,
+    deck_normal: np.ndarray = (0.0, 0.0, 1.0),
+    denominator_fraction: float = DENOMINATOR_FRACTION,
+    min_separation: float = MIN_FOOT_SEPARATION,
+) -> PlanarMassEstimate:
+    """Eq. (3.27) from the recordings, in each sample's person axes (front e, left l, normal n).
+
+    The person's axes are those of :func:`spatial_mass_estimate` (e from the
+    feet and the deck normal, ``l = n x e``). ``x_L = (p_L - c) . l``,
+    ``x_R = -(p_R - c) . l``, ``h = -(p_R - c) . n``, ``N_L = f_L . n``;
+    ``A`` is the accelerometer reading of the ship's IMU (``ship.specific_force``
+    at its deck point), as the thesis takes it ("equivalent to accelerations
+    measured by the inertial sensor", neglecting the CoM's offset and motion),
+    or, with ``at_com``, the specific force at the CoM (:func:`com_specific_force`),
+    when the estimate equals :func:`spatial_mass_estimate`'s front component
+    for feet at one height.
+    """
+    c = _ship_series(ship, "com", com)
+    p_L = _ship_series(ship, "left_foot", left_foot)
+    p_R = _ship_series(ship, "right_foot", right_foot)
+    f_L = _ship_series(ship, "left_force", left_force)
+    n = np.asarray(deck_normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    axis = np.cross(p_L - p_R, n)
+    norm = np.linalg.norm(axis, axis=1)
+    e = axis / np.where(norm > 0, norm, 1.0)[:, None]
+    lateral = np.cross(n, e)
+    A = com_specific_force(ship, c, com_velocity, com_acceleration) if at_com else ship.specific_force
+    r_L, r_R = p_L - c, p_R - c
+    dot = lambda a, b: np.einsum("ij,ij->i", a, b)  # noqa: E731
+    return planar_mass_estimate(
+        f_L @ n, dot(r_L, lateral), -dot(r_R, lateral), -(r_R @ n), dot(A, lateral), A @ n,
+        dot(ship.angular_acceleration, e), dot(ship.angular_velocity, lateral), ship.angular_velocity @ n,
+        inertia_ratios, denominator_fraction=denominator_fraction, min_separation=min_separation)
 
 
 @dataclass(frozen=True)

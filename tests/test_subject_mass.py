@@ -18,6 +18,7 @@ from data_io.subject_mass import (
     com_specific_force,
     inertia_ratios_from_inertia,
     planar_mass_estimate,
+    planar_mass_estimate_from_motion,
     right_foot_force,
     robust_mass,
     spatial_mass_estimate,
@@ -201,3 +202,19 @@ def test_right_foot_force_eq_3_33_matches_the_statics(ship):
     assert np.abs(error).max() < 0.01 * MASS * np.abs(subject.com_specific_force).max() * 1.0001
     assert np.abs(right_foot_force(MASS, subject.com_specific_force, subject.left_force)
                   - subject.right_force).max() < 1e-9
+
+
+@pytest.mark.parametrize("direction_deg", [0.0, 90.0])
+def test_planar_estimate_from_recordings_at_the_com_is_the_spatial_front_component(ship, direction_deg):
+    subject = synthetic_standing_subject(ship, mass=MASS, inertia=[12.0, 12.0, 0.9],
+                                         direction=np.deg2rad(direction_deg))
+    ratios = InertiaRatios(12.0 / MASS, 0.9 / MASS)
+    kinematics = dict(com_velocity=subject.com_velocity, com_acceleration=subject.com_acceleration)
+    args = (ship, subject.com, subject.left_foot, subject.right_foot, subject.left_force, ratios)
+    spatial = spatial_mass_estimate(*args, **kinematics)
+    at_com = planar_mass_estimate_from_motion(*args, at_com=True, **kinematics)
+    assert at_com.mass == pytest.approx(spatial.front, rel=1e-10)
+    # the thesis' version, with the IMU's reading (8 m away, 2 m up), is biased but close
+    at_imu = planar_mass_estimate_from_motion(*args)
+    assert robust_mass(at_imu).mass == pytest.approx(MASS, rel=0.05)
+    assert robust_mass(at_imu).mass != pytest.approx(MASS, rel=1e-3)
