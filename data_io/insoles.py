@@ -433,9 +433,9 @@ def read_tekscan_ascii(path: str | os.PathLike) -> InsoleRecording:
             break
         pos = end + 1
         if text:
-            key, _, value = text.partition(" ")
-            key = key.strip().rstrip(":").upper()
-            value = value.strip()
+            parts = text.split(None, 1)
+            key = parts[0].rstrip(":").upper()
+            value = parts[1].strip() if len(parts) > 1 else ""
             if key in header and header[key] != value and key in REQUIRED_HEADER_KEYS:
                 raise DataFormatError(f"{key} is given twice: {header[key]!r} (line {lines[key]}) and {value!r}",
                                       file=path, line=line_number, field=key,
@@ -709,6 +709,9 @@ def write_tekscan_ascii(
         "START_FRAME": str(first),
         "END_FRAME": str(first + recording.frame_count - 1),
     }
+    clash = sorted(set(extra_header or {}) & set(header))
+    if clash:
+        raise ValueError(f"extra_header may not replace the keys the recording defines: {', '.join(clash)}")
     header.update(extra_header or {})
     text = "".join(f"{k} {v}{nl}" for k, v in header.items()) + f"ASCII_DATA @@{nl}{nl}"
     width = max(len(str(int(counts.max(initial=0)))), decimals + 1) + 2  # digits, '.', ','

@@ -67,6 +67,8 @@ def test_units_convert_to_newtons_per_sensel_at_the_boundary(tmp_path):
     assert recording.pressure()[1, 0, 1] == pytest.approx(10e3, rel=1e-12)  # back to Pa
     assert not recording.valid[1, 1] and recording.values[:, 1, 1].max() == 0.0  # 'B' is blank
     assert recording.time[1] == pytest.approx(0.01)
+    tabs = read_tekscan_ascii(_write(tmp_path, _header().replace(" ", "\t", 1) + _frames([FRAME, FRAME]), "t.asf"))
+    assert tabs.values[0, 2, 2] == recording.values[0, 2, 2]  # KEY<tab>value is read too
     psi = read_tekscan_ascii(_write(tmp_path, _header(units="PSI") + _frames([FRAME, FRAME]), "psi.asf"))
     assert psi.values[0, 2, 2] == pytest.approx(100 * 6894.757293168361 * SENSEL_AREA, rel=1e-12)
     newtons = read_tekscan_ascii(_write(tmp_path, _header(units="N") + _frames([FRAME, FRAME]), "n.asf"))
