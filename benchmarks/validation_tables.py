@@ -26,8 +26,8 @@ from diagrams.validation import run_all
 
 def worst_nonlinear(results: dict) -> float:
     """The largest NRMSE of any nonlinear reference (everything but the linear CARTIP)."""
-    values = [results["table_4_2"]["nrmse"], results["table_4_6"]["nrmse"], results["table_4_7"]["nrmse"]]
-    values += [r["nrmse"] for r in results["psm3d"].values()]
+    values = [results["4.2"]["nrmse"], results["4.6"]["table"]["nrmse"], results["4.7"]["nrmse"]]
+    values += [r["nrmse"] for r in results["4.3"].values()]
     return max(float(np.max(v)) for table in values for name, v in table.items() if not name.startswith("CARTIP"))
 
 

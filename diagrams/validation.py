@@ -7,8 +7,11 @@ from their own equations) or the MultibodyPlant twin (SIM3D,
 `diagrams.multibody_twin`), drives both with the same ship motion and
 control law, and reports the NRMSE of eq. 4.68 for every state and reaction
 quantity.  ``python -m diagrams.validation`` prints Tables 4.2-4.7 (short
-records; ``--full`` for the thesis' lengths, or run
-``benchmarks/validation_tables.py``).
+records; ``--full`` for the thesis' lengths, ``--table 4.6`` for one table;
+or run ``benchmarks/validation_tables.py``).  Each table has its function
+(`grm3d_comparison`, `psm3d_comparison`, `cartip_comparison` and
+`cartip_amplitude_sweep`, `planar_gravity_comparison`) returning the
+series and the NRMSE.
 
 Which 4BAR parameters, and why
 ------------------------------
@@ -227,12 +230,6 @@ def psm3d_gains(params: PendulumParameters, stiffness_factor: float = PSM3D_STIF
     return tuple(out_k), tuple(out_c)
 
 
-def _sample_times(motion: ShipMotion, duration: float | None) -> np.ndarray:
-    t0 = float(motion.time[0])
-    end = float(motion.time[-1]) if duration is None else t0 + duration
-    return t0 + np.arange(int(np.floor((end - t0) * SAMPLE_RATE + 1e-9)) + 1) / SAMPLE_RATE
-
-
 def _multibody_outputs(params, states, ships, taus) -> dict[str, np.ndarray]:
     """SIM3D's own reactions and accelerations at logged states (not the Kane post-processing)."""
     from .multibody_twin import MultibodyTwin
@@ -269,7 +266,7 @@ class DiagramRun:
     num_steps: int
 
 
-def run_diagram(motion, params: PendulumParameters, controller, duration: float, *, plant: str = "kane",
+def run_diagram(motion: ShipMotion, params: PendulumParameters, controller, duration: float, *, plant: str = "kane",
                 stop_angle: float | None = None, integrator: IntegratorSettings = INTEGRATOR) -> DiagramRun:
     """Simulate `MakeSeaTrialDiagram(params, motion, controller, plant=plant)` with `integrator`.
 
@@ -317,7 +314,7 @@ def run_diagram(motion, params: PendulumParameters, controller, duration: float,
     log = logger.FindLog(context)
     times = np.array(log.sample_times())
     states = np.array(log.data()).T
-    ships = ShipMotionSpline(motion)(times) if hasattr(motion, "time") else None
+    ships = ShipMotionSpline(motion)(times)
     taus = controller.evaluate_batch(states, ships)
     n = params.num_free
     if plant == "kane":
@@ -538,60 +535,93 @@ def format_table(title: str, columns: dict[str, np.ndarray], row_names, *, colum
     return "\n".join(lines)
 
 
-def run_all(*, full: bool = False, out=print) -> dict:
-    """Every table; short records unless `full` (6-minute tests, 40-minute Test 4)."""
-    short = not full
-    results = {}
-    d_test = 60.0 if short else 360.0
-    d_long = 120.0 if short else 2400.0
-    last = 60.0 if short else 600.0
+#: The thesis' published NRMSE (%), for printing beside ours.
+THESIS_TABLE_4_2 = {"thesis GRM3D": (1.601, 0.5624, 0.3782, 0.9791, 1.691, 0.01374),
+                    "thesis SIM3D": (1.5918, 0.5589, 0.3522, 0.5409, 1.461, 1.3e-12)}
+THESIS_TABLE_4_6 = {"thesis CARTIP": (0.2073, 0.2745, 0.3612, 0.4778, np.nan),
+                    "thesis SIM3D": (0.1216, 0.1282, 0.1354, 0.1479, np.nan)}
+THESIS_TABLE_4_7 = {"thesis SIM3D": (0.1662, 0.1418, 0.1905, 0.3011, np.nan, np.nan, np.nan)}
 
-    t1 = harmonic_motion(d_test)
-    g = grm3d_comparison(t1)
-    results["table_4_2"] = g
+TABLES = ("4.2", "4.3", "4.6", "4.7")
+
+
+def _lengths(full: bool) -> dict:
+    """Record lengths (s): the thesis' six-minute tests and forty-minute Test 4, or one and two minutes."""
+    return ({"test": 360.0, "long": 2400.0, "last": 600.0} if full else
+            {"test": 60.0, "long": 120.0, "last": 60.0})
+
+
+def print_table_4_2(*, full: bool = False, out=print) -> dict:
+    """Table 4.2 (GRM3D, SIM3D and the one-link Kane model) on the Test 1 motion."""
+    d = _lengths(full)["test"]
+    result = grm3d_comparison(harmonic_motion(d))
+    columns = dict(result["nrmse"], **{k: np.array(v) for k, v in THESIS_TABLE_4_2.items()})
     out(format_table(f"Table 4.2: NRMSE (%) of the rigid person's reactions, 4BAR vs each reference "
-                     f"(Test 1 motion, {d_test:.0f} s)", g["nrmse"], REACTION_NAMES))
-    motions = {"Test 1": (t1, None), "Test 2": (sea_state_motion(2, d_test), None),
-               "Test 3": (sea_state_motion(3, d_test), None),
-               "Test 4": (sea_state_motion(4, d_long), (d_long - last, d_long))}
+                     f"(Test 1 motion, {d:.0f} s)", columns, REACTION_NAMES))
+    return result
+
+
+def print_tables_4_3_4_4(*, full: bool = False, out=print) -> dict:
+    """Tables 4.3-4.4 (PSM3D, SIM3D, and the one-link Kane model as Table 4.3b) on Tests 1-4 and Seapath."""
+    L = _lengths(full)
     seapath = seapath_validation_motion()
-    motions["Seapath"] = (truncated(seapath, d_test) if short else seapath, None)
-    psm = {}
+    motions = {"Test 1": (harmonic_motion(L["test"]), None), "Test 2": (sea_state_motion(2, L["test"]), None),
+               "Test 3": (sea_state_motion(3, L["test"]), None),
+               "Test 4": (sea_state_motion(4, L["long"]), (L["long"] - L["last"], L["long"])),
+               "Seapath": (seapath if full else truncated(seapath, L["test"]), None)}
+    results = {}
     for name, (motion, window) in motions.items():
-        psm[name] = psm3d_comparison(motion, window=window)
-        walls = ", ".join(f"{k} {v:.1f} s" for k, v in psm[name]["wall_time"].items())
+        results[name] = psm3d_comparison(motion, window=window)
+        walls = ", ".join(f"{k} {v:.1f} s" for k, v in results[name]["wall_time"].items())
         out(f"  ran {name} ({motion.time[-1] - motion.time[0]:.0f} s of motion): {walls}")
-    results["psm3d"] = psm
     for ref, table in (("PSM3D", "4.3"), ("SIM3D", "4.4"), ("4BAR single segment", "4.3b")):
-        out(format_table(f"Table {table}: NRMSE (%) 4BAR vs {ref} (Test 4 over its last {last:.0f} s)",
-                         {name: r["nrmse"][ref] for name, r in psm.items()}, PSM3D_QUANTITIES))
-    k, c = psm["Test 1"]["gains"]
-    out(f"  PSM3D gains: k = {k[0]:.1f} N m/rad ({PSM3D_STIFFNESS_FACTOR} m g h), "
-        f"c = {c[0]:.1f} N m s/rad (damping ratio {PSM3D_DAMPING_RATIO})")
-    cart = cartip_comparison(CARTIP_TABLE_ACCELERATION, 60.0)
-    results["table_4_6"] = cart
+        out(format_table(f"Table {table}: NRMSE (%) 4BAR vs {ref} (Test 4 over its last {L['last']:.0f} s)",
+                         {name: r["nrmse"][ref] for name, r in results.items()}, PSM3D_QUANTITIES))
+    (k, _), (c, _) = results["Test 1"]["gains"]
+    out(f"  PSM3D gains: k = {k:.1f} N m/rad ({PSM3D_STIFFNESS_FACTOR} m g h), "
+        f"c = {c:.1f} N m s/rad (damping ratio {PSM3D_DAMPING_RATIO}), roll and pitch")
+    return results
+
+
+def print_table_4_6(*, full: bool = False, out=print) -> dict:
+    """Table 4.6 (CARTIP, SIM3D) and the CARTIP amplitude sweep (one minute of surge, as the thesis)."""
+    result = cartip_comparison(CARTIP_TABLE_ACCELERATION, 60.0)
+    columns = dict(result["nrmse"], **{k: np.array(v) for k, v in THESIS_TABLE_4_6.items()})
     out(format_table(f"Table 4.6: NRMSE (%) 4BAR vs CARTIP (linear) and SIM3D, {CARTIP_TABLE_ACCELERATION} "
-                     "m/s^2 RMS surge, 60 s",
-                     cart["nrmse"], CARTIP_QUANTITIES))
+                     "m/s^2 RMS surge, 60 s", columns, CARTIP_QUANTITIES))
     sweep = cartip_amplitude_sweep()
-    results["cartip_sweep"] = sweep
-    out(format_table("CARTIP (linear) vs 4BAR against RMS deck acceleration (m/s^2, columns)",
+    out(format_table("CARTIP (linear) vs 4BAR, NRMSE (%) against the RMS deck acceleration (columns, m/s^2)",
                      {f"{a:g}": row for a, row in zip(sweep["rms_acceleration"], sweep["nrmse"])},
                      CARTIP_QUANTITIES, column_width=11))
-    planar = planar_gravity_comparison()
-    results["table_4_7"] = planar
-    stopped = planar["stopped"]
+    return {"table": result, "sweep": sweep}
+
+
+def print_table_4_7(*, full: bool = False, out=print) -> dict:
+    """Table 4.7 (four planar links with gravity, surge and pitch, against SIM3D)."""
+    result = planar_gravity_comparison(20.0)
+    columns = dict(result["nrmse"], **{k: np.array(v) for k, v in THESIS_TABLE_4_7.items()})
     out(format_table(f"Table 4.7: NRMSE (%) 4BAR vs SIM3D, gravity, surge + pitch, Table 4.5 gains "
-                     f"({planar['time'][-1]:.1f} s" + (f", stopped at {stopped:.2f} s)" if stopped else ")"),
-                     planar["nrmse"], PLANAR_QUANTITIES))
-    return results
+                     f"({result['time'][-1]:.0f} s)", columns, PLANAR_QUANTITIES))
+    return result
+
+
+def run_all(*, full: bool = False, tables=TABLES, out=print) -> dict:
+    """Print the chosen tables; short records unless `full`.  Returns each table's results."""
+    printers = {"4.2": print_table_4_2, "4.3": print_tables_4_3_4_4, "4.6": print_table_4_6,
+                "4.7": print_table_4_7}
+    unknown = set(tables) - set(printers)
+    if unknown:
+        raise ValueError(f"unknown tables {sorted(unknown)}; choose from {TABLES}")
+    return {name: printers[name](full=full, out=out) for name in tables}
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description="Print the validation tables of thesis section 4.5.")
     parser.add_argument("--full", action="store_true", help="thesis-length records (40-minute Test 4)")
+    parser.add_argument("--table", action="append", choices=TABLES,
+                        help="a table to print (4.3 prints 4.3 and 4.4); repeatable; default all")
     args = parser.parse_args(argv)
-    run_all(full=args.full)
+    run_all(full=args.full, tables=tuple(args.table) if args.table else TABLES)
 
 
 if __name__ == "__main__":

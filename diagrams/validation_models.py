@@ -88,13 +88,13 @@ is row 1 minus m_c xddot.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
 
-from .parameters import PendulumParameters
+from .parameters import SINGLE_SEGMENT_INERTIA, SINGLE_SEGMENT_LENGTH, SINGLE_SEGMENT_MASS, PendulumParameters
 
 __all__ = [
     "CartInvertedPendulumModel",
@@ -171,7 +171,6 @@ class RigidSegment:
     @classmethod
     def table_4_1(cls) -> "RigidSegment":
         """The PSM3D/GRM3D single segment of Table 4.1: 78 kg, 1.74 m, CoM at mid-length."""
-        from .parameters import SINGLE_SEGMENT_INERTIA, SINGLE_SEGMENT_LENGTH, SINGLE_SEGMENT_MASS
         L = SINGLE_SEGMENT_LENGTH
         return cls(SINGLE_SEGMENT_MASS, (0.0, 0.0, L / 2), np.diag(SINGLE_SEGMENT_INERTIA), (0.0, 0.0, L))
 
@@ -294,13 +293,17 @@ class SpatialInvertedPendulumModel:
         alpha0 = alpha_S + _cross(w_S, w_rel) + d1 * d2 * n  # alpha at zero joint accelerations
         return R_WS, R_SK, u1, u2, n, w, alpha0, a_O, g_S
 
-    def control_moments(self, x, ship) -> np.ndarray:
-        """Eqs. 4.69-4.71: (M_x, M_y) in the segment frame, from the inertial angles and rates."""
-        R_WS, R_SK, _, _, _, w, _, _, _ = self._kinematics(x, ship)
+    def _control(self, R_WS, R_SK, w) -> np.ndarray:
+        """Eqs. 4.69-4.71 from the attitudes and the segment's angular velocity (S)."""
         p_W = R_WS @ (R_SK @ self.segment.end)  # eq. 4.70
         theta_tot = np.array([-math.atan(p_W[1] / p_W[2]), math.atan(p_W[0] / p_W[2])])
         rate_tot = (R_WS @ w)[:2]  # eq. 4.71
-        return -(self.stiffness * theta_tot + self.damping * rate_tot)
+        return -(self.stiffness * theta_tot + self.damping * rate_tot)  # eq. 4.69
+
+    def control_moments(self, x, ship) -> np.ndarray:
+        """Eqs. 4.69-4.71: (M_x, M_y) in the segment frame, from the inertial angles and rates."""
+        R_WS, R_SK, _, _, _, w, _, _, _ = self._kinematics(x, ship)
+        return self._control(R_WS, R_SK, w)
 
     def evaluate(self, x, ship) -> dict:
         """Accelerations, reaction force and moment (S), control moments (K), constraint moment (S)."""
@@ -308,7 +311,7 @@ class SpatialInvertedPendulumModel:
         m = self.segment.mass
         r = R_SK @ self.segment.com
         I_S = R_SK @ self.segment.inertia @ R_SK.T
-        control = self.control_moments(x, ship)
+        control = self._control(R_WS, R_SK, w)
         M_control = R_SK @ np.array([control[0], control[1], 0.0])
 
         def effective(axis):  # moment about O per unit angular acceleration about `axis`
