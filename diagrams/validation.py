@@ -92,7 +92,7 @@ CARTIP_INTEGRATOR = IntegratorSettings(scheme="runge_kutta5", accuracy=1e-12, ma
 #: The deck point where the person stands, from the ship's motion reference point, ship frame, m
 #: (aft of midships, to port, above the waterline: rotations then add to the deck's acceleration).
 DECK_POINT = (-10.0, 2.0, 4.0)
-#: The real Seapath record (relative to the repository).
+#: The real Seapath record, ../shared/data/nbp1406 beside the repository.
 SEAPATH_FILE = Path(__file__).resolve().parents[2] / "shared" / "data" / "nbp1406" / "NBP1406_s330-2014-08-01.txt"
 
 #: PSM3D ankle gains: stiffness as a multiple of m g h (above 1, else the upright falls)
@@ -270,7 +270,11 @@ def run_diagram(motion: ShipMotion, params: PendulumParameters, controller, dura
                 stop_angle: float | None = None, integrator: IntegratorSettings = INTEGRATOR) -> DiagramRun:
     """Simulate `MakeSeaTrialDiagram(params, motion, controller, plant=plant)` with `integrator`.
 
-    Starts upright at rest at the motion's first time.  stop_angle: end the
+    Starts upright at rest at the motion's first time.  Samples are at the
+    multiples of 1 / `SAMPLE_RATE` inside the run: Drake's periodic publish
+    counts from t = 0, so a record starting at 0.52 s (the Seapath's) is first
+    sampled at 0.55 s, and a reference must start at the motion's first time,
+    not at the first sample.  stop_angle: end the
     run when a link's absolute pitch (the sum of the joint pitch angles)
     passes it, rad (planar patterns).  Reactions and accelerations at the
     samples come from the plant's own equations: the Kane kernel for
@@ -288,9 +292,8 @@ def run_diagram(motion: ShipMotion, params: PendulumParameters, controller, dura
     t0 = float(motion.time[0])
     context.SetTime(t0)
     ResetIntegratorFromFlags(simulator, integrator.scheme, integrator.max_step)
-    accuracy = integrator.accuracy
-    integrator = simulator.get_mutable_integrator()
-    integrator.set_target_accuracy(accuracy)
+    drake_integrator = simulator.get_mutable_integrator()
+    drake_integrator.set_target_accuracy(integrator.accuracy)
     plant_system = diagram.GetSubsystemByName("plant")
     plant_context = plant_system.GetMyContextFromRoot(context)
     pitch = np.array([i for i, name in enumerate(params.free_dof_names) if name.endswith("pitch")])
@@ -324,7 +327,7 @@ def run_diagram(motion: ShipMotion, params: PendulumParameters, controller, dura
     else:
         out = _multibody_outputs(params, states, ships, taus)
     return DiagramRun(times, states[:, :n], states[:, n:], out["vdot"], ships, taus, out["reaction_force"],
-                      out["ankle_moment"], stopped, wall, integrator.get_num_steps_taken())
+                      out["ankle_moment"], stopped, wall, drake_integrator.get_num_steps_taken())
 
 
 # --------------------------------------------------------------------------
