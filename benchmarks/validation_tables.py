@@ -7,8 +7,9 @@ NBP1406 Seapath record (624 s) (Tables 4.3-4.4); CARTIP and SIM3D (Table 4.6)
 and the CARTIP amplitude sweep; four planar links with gravity against SIM3D
 (Table 4.7).  Prints every table and the wall time of each run.
 
-Run: ``python benchmarks/validation_tables.py`` (about five minutes on a
-2-core machine; ``--short`` for the one-minute records of the tests).  The
+Run: ``python benchmarks/validation_tables.py`` (about eight minutes on a
+2-core machine, two and a half of them the DOP853 PSM3D reference on the
+forty-minute record; ``--short`` for the one-minute records of the tests).  The
 last line reads ``worst_nonlinear_nrmse_percent=<float> seconds=<float>``:
 the largest NRMSE over every nonlinear reference and quantity (bar: 0.01),
 and the total wall time.

@@ -56,6 +56,20 @@ def test_reference_models_import_no_dynamics_code():
     assert {m for m in imported if m.endswith("parameters")} == {"parameters"}
 
 
+def test_both_sides_see_the_same_ship_motion():
+    """The references' scipy spline equals the Drake ShipMotionSource between and at the samples."""
+    from diagrams.ship_motion_source import ShipMotionSource
+    motion = V.truncated(V.seapath_validation_motion(), 30.0)
+    source = ShipMotionSource(motion)
+    context = source.CreateDefaultContext()
+    spline = VM.ShipMotionSpline(motion)
+    times = np.random.default_rng(3).uniform(motion.time[0], motion.time[-1], 200)
+    for t in np.concatenate([times, motion.time]):
+        context.SetTime(float(t))
+        expected = source.get_output_port(0).Eval(context)
+        np.testing.assert_allclose(spline(t), expected, rtol=1e-12, atol=1e-14)
+
+
 # --------------------------------------------------------------------------
 # Mass equivalence (eqs. 4.65-4.67, Table 4.1)
 # --------------------------------------------------------------------------
