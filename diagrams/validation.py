@@ -57,6 +57,22 @@ NRMSE (eq. 4.68)
 ----------------
 ``sqrt(mean((x_ref - x_val)^2)) / (max(x_val) - min(x_val)) * 100`` per
 quantity, with the validated data set (4BAR) giving the range.
+
+What the thesis prints and the physics says
+-------------------------------------------
+- Eq. 4.73's A_11 = 5 m + m_c: four links of mass m and a cart give
+  4 m + m_c (`validation_models.CartInvertedPendulumModel`; the printed value
+  is kept as "CARTIP printed A11": same angles, deck force off by m xddot).
+- The symbol l is half a link length in eqs. 4.65-4.67 (CoMs at l and 3 l
+  from the whole body's) and the full link length in eqs. 4.72-4.75.
+- Eq. 4.69 prints M = A_k theta + A_c theta' (restoring only with negative
+  gains); here M = -(k theta + c theta') with k, c > 0.
+- Tables 4.3-4.4 label their last row M_z; it is the pitch control moment
+  M_y (Figures 4.13, 4.17, 4.21 and 4.24 give M_x and M_y).
+- Table 4.6 numbers the link angles x_3, x_6, x_9, x_12 and Table 4.7
+  x_1, x_4, x_7, x_10 for the same four pitch angles.
+- Section 4.5.7 is titled two-DOF ship motion; its text adds one angular DOF
+  to the one translational DOF of section 4.5.6: deck surge and pitch here.
 """
 
 from __future__ import annotations
