@@ -88,7 +88,8 @@ from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import LogVectorOutput
 
-from data_io.sea_state import HarmonicMotion, SeaState, SmallShipParticulars, generate_ship_motion, ship_motion_harmonics
+from data_io.sea_state import (HarmonicMotion, SeaState, SmallShipParticulars, generate_ship_motion,
+                               ship_motion_harmonics)
 from data_io.ship_motion import ShipMotion
 
 from .controllers import JointSpringDamperController, PSM3DController, table_4_5_gains
@@ -496,7 +497,8 @@ def cartip_comparison(rms_acceleration: float = CARTIP_TABLE_ACCELERATION, durat
 CARTIP_QUANTITIES = ("phi_1", "phi_2", "phi_3", "phi_4", "F_x")
 
 
-def cartip_amplitude_sweep(rms_accelerations=(0.001, 0.003, 0.01, 0.03, 0.05, 0.1, 0.3, 1.0), duration: float = 60.0) -> dict:
+def cartip_amplitude_sweep(rms_accelerations=(0.001, 0.003, 0.01, 0.03, 0.05, 0.1, 0.3, 1.0),
+                           duration: float = 60.0) -> dict:
     """NRMSE between the linear CARTIP and the nonlinear 4BAR against the RMS deck acceleration."""
     rows = [cartip_comparison(a, duration, sim3d=False)["nrmse"]["CARTIP"] for a in rms_accelerations]
     return {"rms_acceleration": np.array(rms_accelerations, float), "nrmse": np.array(rows)}

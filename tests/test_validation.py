@@ -16,10 +16,9 @@ import pytest
 
 from diagrams import validation as V
 from diagrams import validation_models as VM
-from diagrams.controllers import PSM3DController, table_4_5_gains
+from diagrams.controllers import PSM3DController
 from diagrams.kane_plant import KaneModel
-from diagrams.parameters import (GRM3D, PLANAR, PSM3D, SINGLE_SEGMENT_INERTIA, SINGLE_SEGMENT_MASS,
-                                 four_equal_links, single_segment)
+from diagrams.parameters import GRM3D, PSM3D, SINGLE_SEGMENT_INERTIA, SINGLE_SEGMENT_MASS, four_equal_links
 
 #: Bar for every nonlinear reference (percent NRMSE).
 NONLINEAR_BAR = 0.01
