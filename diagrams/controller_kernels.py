@@ -104,7 +104,7 @@ def _specific_force_frame2(ship, gravity, R12, translational, f2, R02):
     _matmul3(R01, R12, R02)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _level_angles(vec, R02, yaw, out, at):
     """Roll and pitch of `vec` (frame 2) from the inertial vertical, in the level
     frame turned by `yaw` (ship yaw plus standing direction) about Z."""
@@ -118,7 +118,7 @@ def _level_angles(vec, R02, yaw, out, at):
     out[at + 1] = np.arctan(u / x2)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _angles_and_link_rates(z, n, free, mode, mass, com, qvec, gravity, R12, direction, translational, angles):
     """Fills `angles` (8, see `person_angles`) and returns the links' angular
     velocities relative to the ship in frame 2 (4, 3)."""
@@ -142,9 +142,14 @@ def _angles_and_link_rates(z, n, free, mode, mass, com, qvec, gravity, R12, dire
     return w2
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def person_angles(z, n, free, mode, mass, com, qvec, gravity, R12, direction, translational, out):
     """CoM and acceleration-vector angles, in frame 2 and from the inertial vertical.
+
+    Compiled with numpy's error model: a vanishing vertical component gives
+    the limiting angle (+-pi/2) and a vanishing specific force (no apparent
+    vertical, e.g. a gravity-free validation model at rest) gives NaN for the
+    acceleration angles, rather than an exception.
 
     out (8): CoM roll, pitch in frame 2 (eq. 5.23's e1, e2); acceleration-vector
     roll, pitch in frame 2 (eqs. 5.15-5.16); the same two pairs from the

@@ -12,8 +12,10 @@ degrees by default, or the integrator failing) ends the run: the result holds
 everything up to that time and a `Fall` record; nothing is raised.
 
 Reaction quantities (ankle moment, reaction force, CoM angles) are computed
-after the run from the logged states by the compiled kernels, vectorised over
-samples, which is far cheaper than evaluating output ports at every sample.
+after the run from the logged states, by the compiled kernels vectorised over
+samples for the Kane plant (far cheaper than evaluating output ports at every
+sample) and by the twin itself for the MultibodyPlant twin.  States are
+logged at the output rate from the first time of the ship motion.
 """
 
 from __future__ import annotations
@@ -49,6 +51,16 @@ def _make_source(ship_motion):
     if hasattr(ship_motion, "get_output_port"):
         return ship_motion
     return ShipMotionSource(ship_motion)
+
+
+def _local_time(ship_motion):
+    """A ShipMotion moved to start at t = 0 (so that logging at the output rate starts
+    with the record), and the offset to add back; other sources unchanged."""
+    from data_io.ship_motion import ShipMotion
+    if isinstance(ship_motion, ShipMotion) and ship_motion.time[0] != 0.0:
+        start = float(ship_motion.time[0])
+        return dataclasses.replace(ship_motion, time=ship_motion.time - start), start
+    return ship_motion, 0.0
 
 
 def MakeSeaTrialDiagram(params: PendulumParameters, ship_motion, controller=None, *, plant: str = "kane",
@@ -181,14 +193,32 @@ def _evaluate_samples(params, plant_kind, controller, translational_input, times
     OUT = np.empty((N, model.num_outputs))
     kk.evaluate_batch(Z, *model._args(), 0, np.zeros((N, max(n, 1))), OUT)
     s = model.slices
+    reactions = {name: OUT[:, s[name]] for name in ("ankle_moment", "reaction_force", "com_position")}
+    if plant_kind == "multibody":  # the twin's own reactions, not the Kane kernel's
+        reactions = _twin_reactions(params, translational_input, states, ships, tau)
     angles = np.empty((N, 8))
     ck.person_angles_batch(np.concatenate((states, ships), axis=1), n, model.free, model.mode, model.mass,
                            model.com, model.qvec, params.gravity, model.R12, params.direction,
                            model.translational, angles)
-    return dict(control_moments=tau, ankle_moment=OUT[:, s["ankle_moment"]],
-                reaction_force=OUT[:, s["reaction_force"]], com_position=OUT[:, s["com_position"]],
-                com_angles=angles[:, 0:2], acceleration_angles=angles[:, 2:4],
+    return dict(control_moments=tau, **reactions, com_angles=angles[:, 0:2], acceleration_angles=angles[:, 2:4],
                 com_angles_inertial=angles[:, 4:6], acceleration_angles_inertial=angles[:, 6:8])
+
+
+def _twin_reactions(params, translational_input, states, ships, taus):
+    from .multibody_twin import MultibodyTwin
+    twin = MultibodyTwin(params, translational_input=translational_input)
+    context = twin.CreateDefaultContext()
+    names = ("ankle_moment", "reaction_force", "com_position")
+    out = {name: np.empty((len(ships), 3)) for name in names}
+    for i in range(len(ships)):
+        twin.get_input_port(0).FixValue(context, ships[i])
+        twin.get_input_port(1).FixValue(context, taus[i])
+        if params.num_free:
+            context.SetContinuousState(states[i])
+        values = twin.EvalAll(context)
+        for name in names:
+            out[name][i] = values[name]
+    return out
 
 
 def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryControllerParameters(), *,
@@ -208,6 +238,7 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
         raise ValueError(f"output_rate must be positive (Hz), got {output_rate!r}")
     if isinstance(controller, SensoryControllerParameters):
         controller = SensoryController(params, controller, translational_input)
+    ship_motion, time_offset = _local_time(ship_motion)
     diagram = MakeSeaTrialDiagram(params, ship_motion, controller, plant=plant,
                                   translational_input=translational_input)
     source = diagram.GetSubsystemByName("ship_motion")
@@ -292,7 +323,9 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
         times, states = times[:first_bad], states[:first_bad]
     ships = _sample_source(source, times)
     post = _evaluate_samples(params, plant, controller, translational_input, times, states, ships)
-    return TrialResult(time=times, positions=states[:, :n], velocities=states[:, n:], position_names=model.position_names,
+    if fall is not None and time_offset:
+        fall = dataclasses.replace(fall, time=fall.time + time_offset)
+    return TrialResult(time=times + time_offset, positions=states[:, :n], velocities=states[:, n:], position_names=model.position_names,
                        velocity_names=model.velocity_names, ship_motion=ships, fall=fall, plant=plant,
                        params=params, wall_time=wall, num_steps=num_steps, **post)
 
