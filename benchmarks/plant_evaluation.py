@@ -17,26 +17,33 @@ from diagrams.parameters import CONTROLLED, human_like
 
 
 def _time_derivative_cost(system, states, ships, taus, repeats):
+    """Microseconds per CalcTimeDerivatives, net of setting the state (best of `repeats`).
+
+    The inputs are fixed once per block of 100 states, so that the loop times
+    the evaluation rather than the allocation of new input values.
+    """
     ctx = system.CreateDefaultContext()
     derivatives = system.AllocateTimeDerivatives()
-    best = np.inf
+    block = 100
+    best, overhead = np.inf, np.inf
     for _ in range(repeats):
-        start = time.perf_counter()
-        for x, s, u in zip(states, ships, taus):
-            ctx.SetContinuousState(x)
-            system.get_input_port(0).FixValue(ctx, s)
-            system.get_input_port(1).FixValue(ctx, u)
-            system.CalcTimeDerivatives(ctx, derivatives)
-        best = min(best, (time.perf_counter() - start) / len(states))
-    # the same loop without the evaluation, to remove the set-up cost
-    overhead = np.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for x, s, u in zip(states, ships, taus):
-            ctx.SetContinuousState(x)
-            system.get_input_port(0).FixValue(ctx, s)
-            system.get_input_port(1).FixValue(ctx, u)
-        overhead = min(overhead, (time.perf_counter() - start) / len(states))
+        total, setting = 0.0, 0.0
+        for start in range(0, len(states), block):
+            system.get_input_port(0).FixValue(ctx, ships[start])
+            system.get_input_port(1).FixValue(ctx, taus[start])
+            chunk = states[start:start + block]
+            t0 = time.perf_counter()
+            for x in chunk:
+                ctx.SetContinuousState(x)
+                system.CalcTimeDerivatives(ctx, derivatives)
+            t1 = time.perf_counter()
+            for x in chunk:
+                ctx.SetContinuousState(x)
+            t2 = time.perf_counter()
+            total += t1 - t0
+            setting += t2 - t1
+        best = min(best, total / len(states))
+        overhead = min(overhead, setting / len(states))
     return (best - overhead) * 1e6
 
 
