@@ -71,7 +71,7 @@ from data_io.filtering import (
     lowpass,
     sample_interval,
 )
-from data_io.ship_motion import GRAVITY, ShipMotion, rotation_ship_to_inertial
+from data_io.ship_motion import GRAVITY, ShipMotion
 from data_io.sync import AMBIGUITY_RATIO, TimeOffset, estimate_time_offset
 
 __all__ = [

@@ -57,7 +57,7 @@ from . import controller_kernels as ck
 from . import scalar_generic
 from .scalar_generic import SCALAR_TYPES
 from .kane_plant import CONTROL_SIZE, SHIP_MOTION_SIZE, KaneModel
-from .parameters import CONTROLLED, DOF_NAMES, PLANAR, PendulumParameters
+from .parameters import CONTROLLED, DOF_NAMES, PendulumParameters
 
 
 @dataclass(frozen=True)

@@ -135,7 +135,6 @@ class KaneModel:
         self.slices = kk.output_slices(self.n)
         self.num_outputs = kk.num_outputs(self.n)
         self._vdot0 = np.zeros(max(self.n, 1))
-        self._out = np.zeros(self.num_outputs)
         # names of q and v
         self.position_names = tuple(n for n, f in zip(DOF_NAMES, params.free) if f)
         names = []

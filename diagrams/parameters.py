@@ -29,7 +29,7 @@ joint), ``inertia`` the principal moments about the CoM along the link axes.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

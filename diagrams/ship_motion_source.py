@@ -48,7 +48,7 @@ import bisect
 import math
 
 import numpy as np
-from pydrake.autodiffutils import AutoDiffXd, InitializeAutoDiff
+from pydrake.autodiffutils import InitializeAutoDiff
 from pydrake.common.containers import namedview
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem

@@ -8,7 +8,7 @@ from scipy.integrate import solve_ivp
 from diagrams.kane_plant import KaneModel, KanePlant, KanePlant_, inverse_dynamics
 from diagrams.parameters import (ALL_FREE, CONTROLLED, GRM3D, PLANAR, PSM3D, four_equal_links, human_like,
                                  single_segment)
-from tests.kinematics_reference import HarmonicShip, bryant, rate_matrix, rot_z, skew
+from tests.kinematics_reference import HarmonicShip, bryant, rate_matrix, rot_z
 
 G = np.array([0.0, 0.0, -9.807])
 
