@@ -51,12 +51,16 @@ def fit_trial(acceleration_angle, moment) -> TrialFit:
 
 
 def weighted_gain(slopes, correlations) -> float:
-    """Table 5.3: sum(r_i s_i) / sum(r_i)."""
+    """Table 5.3: sum(r_i s_i) / sum(r_i), every r_i positive (a trial whose moment does not rise
+    with the acceleration angle says nothing about a restoring gain, and a negative weight would
+    take the mean outside the range of the slopes)."""
     s, r = np.asarray(slopes, float), np.asarray(correlations, float)
     if s.shape != r.shape or s.size == 0:
         raise ValueError("slopes and correlations must be non-empty and of equal length")
-    if r.sum() <= 0:
-        raise ValueError(f"the correlations sum to {r.sum():.3g}: no positive weight to average with")
+    if np.any(r <= 0):
+        bad = int(np.argmax(r <= 0))
+        raise ValueError(f"trial {bad}: correlation {r[bad]:.3g} is not positive; leave the trial out "
+                         "(Table 5.3 weights slopes by positive correlations)")
     return float((s * r).sum() / r.sum())
 
 

@@ -68,11 +68,22 @@ def solve_roll_pitch(a, b):
     return theta_x, theta_y
 
 
+def solve_pitch(a, b):
+    """theta_y with a = Ry(theta_y) b in the x-z plane (a joint whose roll is locked)."""
+    a, b = np.asarray(a, float), np.broadcast_to(np.asarray(b, float), np.shape(a))
+    theta = np.arctan2(a[..., 0], a[..., 2]) - np.arctan2(b[..., 0], b[..., 2])
+    return (theta + np.pi) % (2 * np.pi) - np.pi
+
+
 def link_angles_from_coms(link_coms, params: PendulumParameters) -> np.ndarray:
     """Roll and pitch of each joint from link CoMs (N, 4, 3) in frame 2 (eqs. 5.1-5.6).
 
     Returns (N, 4, 2): (roll, pitch) of ankle, knee, hip and neck (child
-    relative to parent; yaw taken as zero).
+    relative to parent; yaw taken as zero).  A joint whose roll is locked in
+    `params` (the controlled model's knee) gets roll 0 and the pitch that
+    best matches the CoM direction in its x-z plane, so that the chain
+    carried on to the next links is the model's own (the next joint's roll
+    absorbs the rest).
     """
     P = np.asarray(link_coms, float)
     if P.ndim != 3 or P.shape[1:] != (4, 3):
@@ -86,7 +97,10 @@ def link_angles_from_coms(link_coms, params: PendulumParameters) -> np.ndarray:
     J = np.zeros((N, 3))  # proximal joint of the current link, frame 2
     for k, link in enumerate(params.links):
         a = np.einsum("nji,nj->ni", R, P[:, k] - J)  # eq. 5.4: into the parent frame
-        tx, ty = solve_roll_pitch(a, np.array(link.com))
+        if params.free[3 * k]:
+            tx, ty = solve_roll_pitch(a, np.array(link.com))
+        else:
+            tx, ty = np.zeros(N), solve_pitch(a, np.array(link.com))
         angles[:, k] = np.stack((tx, ty), axis=1)
         R = R @ _rx(tx) @ _ry(ty)
         J = J + np.einsum("nij,j->ni", R, np.array(link.joint_to_joint))

@@ -30,6 +30,27 @@ def test_table_5_3_weighted_slope():
     assert weighted_gain(slopes, r) == pytest.approx(952.76, rel=2e-4)
 
 
+def test_negative_correlations_are_refused_by_name():
+    with pytest.raises(ValueError, match="trial 1: correlation -0.3"):
+        weighted_gain([1000.0, -500.0], [0.9, -0.3])
+
+
+def test_locked_knee_roll_keeps_the_chain_of_the_model():
+    """The controlled model has no knee roll: hip and neck angles must rebuild the CoMs in the
+    model's own chain even when the measured knee is rolled."""
+    params = human_like()
+    rng = np.random.default_rng(8)
+    angles = rng.uniform(-0.2, 0.2, (20, 4, 2))
+    angles[:, 1, 0] = 0.05  # a measured knee roll the model cannot have
+    coms = _link_coms(params, angles)
+    recovered = link_angles_from_coms(coms, params)
+    np.testing.assert_array_equal(recovered[:, 1, 0], 0.0)
+    rebuilt = _link_coms(params, recovered)
+    # the model's chain puts the shank exactly and the other links within the knee-roll error
+    np.testing.assert_allclose(rebuilt[:, 0], coms[:, 0], atol=1e-12)
+    assert np.abs(rebuilt[:, 2:] - coms[:, 2:]).max() < 0.015  # was 3-6 cm with the roll carried on
+
+
 def test_gain_identification_recovers_a_known_gain():
     rng = np.random.default_rng(5)
     trials = []
@@ -55,6 +76,7 @@ def test_link_angles_from_coms_recover_the_chain():
     params = human_like()
     rng = np.random.default_rng(3)
     angles = rng.uniform(-0.3, 0.3, (50, 4, 2))
+    angles[:, 1, 0] = 0.0  # the controlled model's knee has no roll
     recovered = link_angles_from_coms(_link_coms(params, angles), params)
     np.testing.assert_allclose(recovered, angles, atol=1e-10)
 
