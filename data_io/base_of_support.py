@@ -160,6 +160,16 @@ def _connector(start: np.ndarray, stop: np.ndarray, count: int) -> np.ndarray:
     return start[:, None, :] + s[None, :, None] * (stop - start)[:, None, :]
 
 
+def _check_finite(name: str, array: np.ndarray) -> None:
+    """Raise naming ``name`` and the frame (first axis) of its first NaN or infinite value."""
+    bad = ~np.isfinite(array)
+    if bad.any():
+        index = tuple(int(k) for k in np.argwhere(bad)[0])
+        where = f" (component {index[1]})" if len(index) > 1 else ""
+        raise DataFormatError(f"{name} holds NaN or infinity{where}", frame=index[0], field=name,
+                              expected="finite values at every instant")
+
+
 def base_of_support(
     time: np.ndarray,
     left_ankle: np.ndarray,
@@ -196,22 +206,37 @@ def base_of_support(
         ship_angles: (N, 3) Bryant angles of the ship; when given, the CoM is
             projected along gravity instead of the deck normal.
         deck_height: m, z of the deck in S.
+
+    Raises:
+        DataFormatError: an input of the wrong shape, or a NaN or infinite
+            value in ``time``, a joint, a force, ``com`` or ``ship_angles``,
+            naming the field and the frame. (Force-centre positions are NaN
+            where a foot is unloaded; their ``loaded`` flag says so.)
     """
     time = np.asarray(time, dtype=float)
     n = time.size
+    _check_finite("time", time)
     arrays = {"left_ankle": left_ankle, "right_ankle": right_ankle, "left_toe": left_toe,
               "right_toe": right_toe, "com": com}
     arrays = {k: np.asarray(v, dtype=float) for k, v in arrays.items()}
     for name, array in arrays.items():
         if array.shape != (n, 3):
             raise DataFormatError(f"{name} has shape {array.shape}", field=name, expected=f"({n}, 3)")
+        _check_finite(name, array)
     forces = {}
     for name, array, centre in (("left_force", left_force, left_centre), ("right_force", right_force, right_centre)):
         array = np.asarray(array, dtype=float)
         if array.shape != (n,) or centre.position.shape != (n, 2):
             raise DataFormatError(f"{name} {array.shape} / force centre {centre.position.shape}", field=name,
                                   expected=f"({n},) forces and ({n}, 2) centres: one per instant")
+        _check_finite(name, array)
         forces[name] = array
+    if ship_angles is not None:
+        ship_angles = np.asarray(ship_angles, dtype=float)
+        if ship_angles.shape != (n, 3):
+            raise DataFormatError(f"ship_angles has shape {ship_angles.shape}", field="ship_angles",
+                                  expected=f"({n}, 3)")
+        _check_finite("ship_angles", ship_angles)
     if left_outline.side != "left" or right_outline.side != "right":
         raise ValueError("left_outline must be a left-foot outline and right_outline a right-foot one")
     heading_L = foot_heading(arrays["left_ankle"], arrays["left_toe"])
@@ -247,7 +272,7 @@ def base_of_support(
     if ship_angles is None:
         com_deck = c[:, :2].copy()
     else:
-        up = rotation_ship_to_inertial(np.asarray(ship_angles, dtype=float))[:, 2, :]  # inertial +Z in S
+        up = rotation_ship_to_inertial(ship_angles)[:, 2, :]  # inertial +Z in S
         s = (c[:, 2] - deck_height) / up[:, 2]
         com_deck = c[:, :2] - s[:, None] * up[:, :2]
     direction = np.angle(np.exp(1j * heading_L) + np.exp(1j * heading_R))

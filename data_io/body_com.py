@@ -337,6 +337,9 @@ def centers_of_mass(
     Raises:
         DataFormatError: ``joint_map`` names a joint the file lacks.
         KeyError: a segment endpoint that ``joint_map`` does not name.
+        ValueError: ``segments`` leaves a link (1..4) with no segments, or
+            with a total mass fraction that is not positive (the error names
+            the link).
     """
     joint_map.check(kinematics)
     notes = tuple(
@@ -354,6 +357,13 @@ def centers_of_mass(
     whole_body = np.einsum("k,fki->fi", m, r_m) / m.sum()
     links = np.array([s.link for s in segments])
     link_fractions = np.array([m[links == j].sum() for j in (1, 2, 3, 4)])
+    for j in (1, 2, 3, 4):
+        if not (links == j).any():
+            raise ValueError(f"the segment table leaves link {j} ({LINK_NAMES[j]}) with no segments: "
+                             f"its CoM is undefined; give it at least one segment of positive mass")
+        if not link_fractions[j - 1] > 0:
+            raise ValueError(f"the segments of link {j} ({LINK_NAMES[j]}) have total mass fraction "
+                             f"{link_fractions[j - 1]!r}: its CoM is undefined; expected a positive total")
     link_positions = np.stack(
         [np.einsum("k,fki->fi", m[links == j], r_m[:, links == j]) / link_fractions[j - 1] for j in (1, 2, 3, 4)],
         axis=1,

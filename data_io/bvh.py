@@ -65,6 +65,7 @@ from pathlib import Path
 
 import numpy as np
 
+from data_io._files import _atomic_write
 from data_io.errors import DataFormatError
 
 __all__ = [
@@ -631,7 +632,11 @@ def write_bvh(
     decimals: int = 6,
     delimiter: str = " ",
 ) -> Path:
-    """Write a :class:`MotionCapture` as a tab-indented BVH file.
+    """Write a :class:`MotionCapture` as a tab-indented BVH file, completely or not at all.
+
+    The text (UTF-8) goes to a temporary file in the same folder, which is
+    then renamed over ``path`` (``os.replace``): a failure leaves an existing
+    file as it was and no partial or temporary file.
 
     Args:
         path: File to create (overwritten if it exists).
@@ -677,7 +682,7 @@ def write_bvh(
     buffer.write("\n".join(out) + "\n")
     np.savetxt(buffer, values, fmt=f"%.{decimals}f", delimiter=delimiter)
     path = Path(path)
-    path.write_text(buffer.getvalue())
+    _atomic_write(path, [buffer.getvalue().encode("utf-8")])
     return path
 
 

@@ -14,8 +14,15 @@ Sensel ``(r, c)`` is row ``r``, column ``c`` of a frame as the file lists it,
 plotted as the thesis plots insoles (Figures 3.29-3.33): seen from above,
 toes up, origin above the top left of the foot. Row 0 is the toe end, rows
 increase towards the heel; columns increase towards the person's right,
-for both feet. (Tekscan's ``MIRROR_ROW``/``MIRROR_COL`` header keys are kept
-in :attr:`InsoleRecording.header` but not applied.)
+for both feet.
+
+Tekscan's ``MIRROR_ROW`` and ``MIRROR_COL`` header keys say that the
+software mirrored the sensor's rows or columns, but not whether the values
+written are the mirrored view or the sensor's own order, so the flip to undo
+(if any) is ambiguous. :func:`read_tekscan_ascii` therefore reads files where
+they are absent or 0 and refuses a file where either is 1 with a
+:class:`~data_io.errors.DataFormatError` naming the key: export such a file
+again without mirroring.
 
 The *foot frame* F (section 3.5) has its origin at the ankle, x_F towards
 the toe, y_F to the person's left, z_F along the deck normal. With the ankle
@@ -57,7 +64,7 @@ N per sensel, or counts for raw data. Spacings are in m.
 Bad input raises :class:`~data_io.errors.DataFormatError` naming the file,
 line and field: a required key missing or unparseable, a header that
 contradicts itself (END_FRAME before START_FRAME, SENSEL_AREA not ROW_SPACING
-x COL_SPACING), a row without COLS values (ROWS x COLS not matching the
+x COL_SPACING), MIRROR_ROW or MIRROR_COL other than 0, a row without COLS values (ROWS x COLS not matching the
 lines), a frame cut short, a frame count other than END_FRAME - START_FRAME
 + 1, a value that does not parse, and a negative pressure.
 
@@ -69,7 +76,6 @@ from __future__ import annotations
 
 import os
 import re
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -79,6 +85,7 @@ import numba
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from data_io._files import _atomic_write
 from data_io.errors import DataFormatError
 
 __all__ = [
@@ -87,6 +94,7 @@ __all__ = [
     "F_SCAN_ROWS",
     "F_SCAN_SPACING",
     "FORCE_UNITS",
+    "MIRROR_HEADER_KEYS",
     "PRESSURE_UNITS",
     "REQUIRED_HEADER_KEYS",
     "SENSEL_AREA_RTOL",
@@ -134,6 +142,9 @@ REQUIRED_HEADER_KEYS = (
     "ROWS", "COLS", "ROW_SPACING", "COL_SPACING", "SECONDS_PER_FRAME", "UNITS",
     "START_FRAME", "END_FRAME",
 )  # fmt: skip
+
+MIRROR_HEADER_KEYS = ("MIRROR_ROW", "MIRROR_COL")
+"""Header keys that must be absent or 0 (module docstring, "Insole grid and foot frame")."""
 
 SENSEL_AREA_RTOL = 0.05
 """SENSEL_AREA must be within 5 % of ROW_SPACING x COL_SPACING, or the header contradicts itself."""
@@ -436,7 +447,7 @@ def read_tekscan_ascii(path: str | os.PathLike) -> InsoleRecording:
             parts = text.split(None, 1)
             key = parts[0].rstrip(":").upper()
             value = parts[1].strip() if len(parts) > 1 else ""
-            if key in header and header[key] != value and key in REQUIRED_HEADER_KEYS:
+            if key in header and header[key] != value and key in REQUIRED_HEADER_KEYS + MIRROR_HEADER_KEYS:
                 raise DataFormatError(f"{key} is given twice: {header[key]!r} (line {lines[key]}) and {value!r}",
                                       file=path, line=line_number, field=key,
                                       expected=f"one value of {key}")
@@ -447,6 +458,18 @@ def read_tekscan_ascii(path: str | os.PathLike) -> InsoleRecording:
         raise DataFormatError("no 'Frame' line: the file holds no frames", file=path,
                               line=line_number + 1, expected="'Frame <number>' after the header")
     first_frame_line = line_number
+    for key in MIRROR_HEADER_KEYS:
+        if key not in header:
+            continue
+        flag = header[key].split()[0] if header[key].split() else ""
+        if flag == "1":
+            raise DataFormatError(
+                f"{key} 1: the grid is mirrored, and whether the values are listed mirrored or in the "
+                f"sensor's order is ambiguous", file=path, line=lines[key], field=key,
+                expected=f"{key} 0 or no {key} line (export the recording again without mirroring)")
+        if flag != "0":
+            raise DataFormatError(f"could not parse {header[key]!r}", file=path, line=lines[key], field=key,
+                                  expected="0 (1, mirrored, is refused)")
     rows, _ = _header_number(header, lines, "ROWS", path, int)
     cols, _ = _header_number(header, lines, "COLS", path, int)
     if rows <= 0 or cols <= 0:
@@ -632,21 +655,6 @@ def _format_frames(counts, valid, frame_numbers, decimals, out, newline_crlf):
         out[pos] = 10
         pos += 1
     return pos
-
-
-def _atomic_write(path: Path, chunks: Sequence[bytes]) -> None:
-    """Write all of ``chunks`` to a temporary file beside ``path``, then rename it over ``path``."""
-    directory = path.parent if str(path.parent) else Path(".")
-    handle, temporary = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            for chunk in chunks:
-                stream.write(chunk)
-        os.replace(temporary, path)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
 
 
 def write_tekscan_ascii(
@@ -1019,7 +1027,10 @@ def suppress_stuck_sensels(values: np.ndarray, valid: np.ndarray | None = None) 
     replaced by the mean of its four neighbours (up, down, left, right;
     fewer at edges and corners; blank sensels excluded); then the same is
     done for the largest value of each column (lateral position), on the
-    result of the first pass.
+    result of the first pass. A maximum is replaced only where it is stuck
+    high, i.e. above its neighbours' mean: a row or column that is all zero
+    (nothing measured) or whose maximum is below its neighbours' mean is
+    left as it is, so the smoothing lowers values and never adds force.
 
     Args:
         values: (frames, rows, cols) or (rows, cols). Not modified.
@@ -1047,12 +1058,14 @@ def suppress_stuck_sensels(values: np.ndarray, valid: np.ndarray | None = None) 
     mean = neighbour_mean(x)
     r = np.arange(rows)[None, :]
     c = np.argmax(np.where(valid, x, -np.inf), axis=2)
-    x[f, r, c] = np.where(valid[r, c], mean[f, r, c], x[f, r, c])
+    peak = x[f, r, c]
+    x[f, r, c] = np.where(valid[r, c] & (peak > 0) & (peak > mean[f, r, c]), mean[f, r, c], peak)
     # pass 2: largest of each column
     mean = neighbour_mean(x)
     c = np.arange(cols)[None, :]
     r = np.argmax(np.where(valid, x, -np.inf), axis=1)
-    x[f, r, c] = np.where(valid[r, c], mean[f, r, c], x[f, r, c])
+    peak = x[f, r, c]
+    x[f, r, c] = np.where(valid[r, c] & (peak > 0) & (peak > mean[f, r, c]), mean[f, r, c], peak)
     return x[0] if single else x
 
 

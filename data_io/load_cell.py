@@ -14,10 +14,21 @@ port, Z up; here the ship frame S) is LC turned by 135 deg about Z
 
 and the same for the moment. :func:`to_model_frame` applies it.
 
-Sign: the recorded Fz is the normal force the foot presses down with, read
-positive (the sense the insoles and the thesis' N_L use); the reaction on
-the person is the same vector: this module's "force" is the deck reaction on
-the foot, ``f_L`` of eqs. (3.28)-(3.33), up (+Z) when standing.
+Sign convention
+---------------
+This module's force and moment are the *deck's reaction on the left foot*
+(the thesis' model frame: ``f_L`` of eqs. (3.28)-(3.33), ``N_L`` of Figure
+3.18), so Fz is positive (up, +Z) when the person stands. That is the sense
+the insoles' normal force has too. A file may instead hold the foot's action
+on the cell (ATI's convention: the load applied to the transducer, Fz
+negative when standing on it); :func:`read_load_cell_csv` takes
+``force_sign=-1`` for such files and negates force and moment (the
+reaction's moment about the cell's origin is minus the action's), so the
+recording is always the reaction. A recording whose median Fz, after
+``force_sign``, is negative is refused with a
+:class:`~data_io.errors.DataFormatError` naming the file and field ``Fz``
+(a sign mistake would otherwise surface only as a failed mass estimate).
+:func:`write_load_cell_csv` writes the reaction (``force_sign=+1``).
 
 File format (:func:`read_load_cell_csv`, :func:`write_load_cell_csv`)
 -----------------------------------------------------------------------
@@ -47,9 +58,9 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from data_io._files import _atomic_write
 from data_io.errors import DataFormatError
 from data_io.filtering import LOAD_CELL_CUTOFFS, LoadCellCutoffs, lowpass, sample_interval
-from data_io.insoles import _atomic_write
 
 __all__ = [
     "COLUMN_NAMES",
@@ -93,7 +104,7 @@ class LoadCellRecording:
 
     Attributes:
         time: (N,) s on the load cell's own clock, uniform.
-        force: (N, 3) N, foot force (module docstring for the sign).
+        force: (N, 3) N, deck reaction on the foot, Fz up (module docstring).
         moment: (N, 3) N m, about the load cell's origin.
         frame: ``"instrument"`` (as recorded) or ``"model"`` (after eq. 3.14).
         source: File read, if any.
@@ -206,8 +217,24 @@ def resample_load_cell(recording: LoadCellRecording, time: np.ndarray, *, offset
 # ---------------------------------------------------------------------------
 
 
-def read_load_cell_csv(path: str | os.PathLike) -> LoadCellRecording:
-    """Read the load-cell CSV (module docstring). Returns an instrument-frame recording in SI."""
+def read_load_cell_csv(path: str | os.PathLike, *, force_sign: int = +1) -> LoadCellRecording:
+    """Read the load-cell CSV (module docstring). Returns an instrument-frame recording in SI.
+
+    Args:
+        path: The CSV file.
+        force_sign: +1 when the file holds the deck's reaction on the foot
+            (Fz up when standing; the module's convention), -1 when it holds
+            the foot's action on the cell (ATI's convention): force and
+            moment are multiplied by it.
+
+    Raises:
+        DataFormatError: naming file, line and column (``Fz``, not
+            ``force``) of the first bad value; or file and field ``Fz`` when
+            the median vertical force, after ``force_sign``, is negative.
+        ValueError: ``force_sign`` is not +1 or -1.
+    """
+    if force_sign not in (1, -1):
+        raise ValueError(f"force_sign must be +1 or -1, got {force_sign!r}")
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -250,17 +277,22 @@ def read_load_cell_csv(path: str | os.PathLike) -> LoadCellRecording:
             raise DataFormatError(f"unit {unit!r} not known", file=path, line=header_index + 1, field=want,
                                   expected="one of " + ", ".join(table))
         factors.append(table[unit])
-    body = lines[header_index + 1:]
+    # The data rows and the source line (1-based) of each: blank lines, comment lines and
+    # trailing "# ..." comments are skipped, so row k is not always line header + 2 + k.
+    rows = [(index, line.split("#", 1)[0])
+            for index, line in enumerate(lines[header_index + 1:], start=header_index + 2)
+            if line.split("#", 1)[0].strip()]
+    if not rows:
+        raise DataFormatError("no data rows", file=path, line=header_index + 2, expected="samples")
+    row_lines = [index for index, _ in rows]
     try:
-        data = np.loadtxt(io.StringIO("\n".join(body)), delimiter=",", ndmin=2, comments="#")
+        data = np.loadtxt(io.StringIO("\n".join(text for _, text in rows)), delimiter=",", ndmin=2)
     except ValueError:
         data = None
-    if data is None or data.shape[1] != 7:
-        for index, line in enumerate(body, start=header_index + 2):
-            if not line.strip() or line.lstrip().startswith("#"):
-                continue
-            fields = line.split(",")
-            if len(fields) != 7:
+    if data is None or data.shape != (len(rows), len(COLUMN_NAMES)):
+        for index, text in rows:
+            fields = text.split(",")
+            if len(fields) != len(COLUMN_NAMES):
                 raise DataFormatError(f"{len(fields)} fields", file=path, line=index,
                                       expected="7 comma-separated numbers")
             for name, value in zip(COLUMN_NAMES, fields):
@@ -269,14 +301,29 @@ def read_load_cell_csv(path: str | os.PathLike) -> LoadCellRecording:
                 except ValueError:
                     raise DataFormatError(f"could not parse {value.strip()!r}", file=path, line=index,
                                           field=name, expected="a decimal number") from None
-        raise DataFormatError("no data rows", file=path, line=header_index + 2, expected="samples")
+        raise DataFormatError("could not read the data rows", file=path, line=row_lines[0],
+                              expected="7 comma-separated numbers per row")
+    bad = np.argwhere(~np.isfinite(data))
+    if bad.size:
+        row, column = (int(k) for k in bad[0])
+        raise DataFormatError(f"NaN or infinity ({data[row, column]!r})", file=path, line=row_lines[row],
+                              field=COLUMN_NAMES[column], expected="a finite number")
     data = data * np.array(factors)  # to s, N, N m
+    data[:, 1:] *= force_sign  # to the deck's reaction on the foot
     try:
-        return LoadCellRecording(start_time + data[:, 0], data[:, 1:4], data[:, 4:7], source=str(path))
+        recording = LoadCellRecording(start_time + data[:, 0], data[:, 1:4], data[:, 4:7], source=str(path))
     except DataFormatError as error:
-        line = None if error.frame is None else header_index + 2 + error.frame
+        line = None if error.frame is None else row_lines[error.frame]
         raise DataFormatError(error.message, file=path, line=line, field=error.field,
                               expected=error.expected) from None
+    median_fz = float(np.median(recording.force[:, 2]))
+    if median_fz < 0:
+        raise DataFormatError(
+            f"the vertical force is negative (median Fz {median_fz:.6g} N with force_sign={force_sign:+d}): "
+            f"the file seems to hold the foot's action on the cell; read it with "
+            f"force_sign={-force_sign}", file=path, field="Fz",
+            expected="the deck's reaction on the foot, Fz up (median > 0) when standing")
+    return recording
 
 
 def write_load_cell_csv(path: str | os.PathLike, recording: LoadCellRecording, *, float_format: str = "%.6f") -> None:

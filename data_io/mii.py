@@ -141,19 +141,29 @@ def detect_stepping_events(
     Args:
         time: (N,) s, uniform.
         left_ankle, right_ankle: (N, 3) or (N, 2) ankle positions in S, m.
+        cutoff: Hz, strictly between 0 and the Nyquist frequency of ``time``;
+            None for no low-pass.
 
     Returns:
         Events of both feet, sorted by ``time``.
+
+    Raises:
+        ValueError: ``cutoff`` at or above the Nyquist frequency (or not
+            positive); it is not silently skipped.
     """
     time = np.asarray(time, dtype=float)
     dt = sample_interval(time)
+    if cutoff is not None and not 0 < cutoff < 0.5 / dt:
+        raise ValueError(f"cutoff {cutoff!r} Hz is not between 0 and the Nyquist frequency {0.5 / dt:g} Hz "
+                         f"of the ankle positions sampled at {1 / dt:g} Hz; lower it, or pass cutoff=None "
+                         f"for no low-pass")
     events = []
     for foot, ankle in (("left", left_ankle), ("right", right_ankle)):
         xy = np.asarray(ankle, dtype=float)[:, :2]
         if xy.shape[0] != time.size:
             raise DataFormatError(f"{foot}_ankle has {xy.shape[0]} samples, time {time.size}",
                                   field=f"{foot}_ankle", expected=f"{time.size} samples")
-        if cutoff is not None and cutoff < 0.5 / dt:
+        if cutoff is not None:
             xy = lowpass(xy, 1.0 / dt, cutoff)
         speed = np.linalg.norm(central_difference(xy, dt), axis=1)
         moving = np.concatenate([[False], speed > speed_threshold, [False]])

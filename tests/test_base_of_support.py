@@ -13,6 +13,7 @@ from data_io.base_of_support import (
     plot_base_of_support_timelapse,
     polygon_centroid,
 )
+from data_io.errors import DataFormatError
 from data_io.insoles import (
     estimate_ankle_location,
     fill_convex_hull,
@@ -185,3 +186,31 @@ def test_figures_3_34_and_timelapse_plot_the_data(at_45):
     assert ax.lines[0].get_xydata()[:-1] == pytest.approx(bos.outline.mean(axis=0))
     assert len(ax.lines[-1].get_xdata()) == len(bos.time[::10])
     plt.close("all")
+
+
+@pytest.mark.parametrize("field, frame", [("left_ankle", 17), ("right_toe", 3), ("com", 5),
+                                          ("left_force", 9), ("time", 12)])
+def test_a_nan_input_is_named_by_frame_and_field(field, frame):
+    subject, _, parts = _pipeline(_ship(40), np.pi / 4)
+    inputs = dict(time=subject.time, left_ankle=subject.left_ankle, right_ankle=subject.right_ankle,
+                  left_toe=subject.left_toe, right_toe=subject.right_toe, left_outline=parts["left"][0],
+                  right_outline=parts["right"][0], left_centre=parts["left"][1], right_centre=parts["right"][1],
+                  left_force=parts["left"][2], right_force=parts["right"][2], com=subject.com)
+    bad = np.array(inputs[field], dtype=float)
+    bad[(frame,) + (2,) * (bad.ndim - 1)] = np.nan
+    inputs[field] = bad
+    with pytest.raises(DataFormatError, match="NaN") as error:
+        base_of_support(**inputs)
+    assert error.value.field == field and error.value.frame == frame
+
+
+def test_a_nan_ship_angle_is_named_by_frame_and_field():
+    ship = _ship(40)
+    subject, _, parts = _pipeline(ship, np.pi / 4)
+    angles = ship.angles.copy()
+    angles[7, 0] = np.nan
+    with pytest.raises(DataFormatError) as error:
+        base_of_support(subject.time, subject.left_ankle, subject.right_ankle, subject.left_toe, subject.right_toe,
+                        parts["left"][0], parts["right"][0], parts["left"][1], parts["right"][1],
+                        parts["left"][2], parts["right"][2], subject.com, ship_angles=angles)
+    assert error.value.field == "ship_angles" and error.value.frame == 7

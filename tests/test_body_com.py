@@ -311,3 +311,11 @@ def test_cmu_walking_speed_from_com_velocity():
     assert 0.8 < mean_velocity[0] < 1.6  # m/s, forward walking speed of an adult
     standing = (capture.time >= 6.8) & (capture.time <= 7.9)
     assert np.all(np.linalg.norm(kin.velocity[standing], axis=1) < 0.5 * mean_velocity[0])
+
+
+def test_a_segment_table_leaving_a_link_empty_is_an_error_naming_the_link():
+    kin = forward_kinematics(ipi_standing_capture())
+    without_head = tuple(s for s in BODY_SEGMENTS if s.link != 4)
+    with pytest.raises(ValueError, match="link 4 \\(head\\)") as error:
+        centers_of_mass(kin, IPI_JOINT_MAP, segments=without_head)
+    assert "no segments" in str(error.value)

@@ -300,6 +300,27 @@ def test_write_then_read_reproduces_forward_kinematics(tmp_path):
     )
 
 
+def test_failed_write_leaves_an_existing_file_intact_and_no_temporary(tmp_path, monkeypatch):
+    import data_io._files
+
+    path = tmp_path / "copy.bvh"
+    path.write_text("previous\n")
+    capture = read_bvh(MOCAPBANK, length_unit=CM)
+
+    def fail(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(data_io._files.os, "replace", fail)
+    with pytest.raises(OSError, match="disk full"):
+        write_bvh(path, capture, length_unit=CM)
+    assert path.read_text() == "previous\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["copy.bvh"]
+    monkeypatch.undo()
+    write_bvh(path, capture, length_unit=CM)
+    assert read_bvh(path, length_unit=CM).frame_count == capture.frame_count
+    assert [p.name for p in tmp_path.iterdir()] == ["copy.bvh"]
+
+
 def test_reading_leaves_the_file_unchanged_and_results_are_frozen(tmp_path):
     path = tmp_path / "t.bvh"
     path.write_text(_TEMPLATE)

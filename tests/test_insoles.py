@@ -318,3 +318,45 @@ def test_mask_hull_figure_shows_both_masks():
     assert np.array_equal(axes[0].images[0].get_array(), footprint.astype(float))
     assert np.array_equal(axes[1].images[0].get_array(), filled.astype(float))
     plt.close("all")
+
+
+def test_stuck_sensel_smoothing_adds_no_force_where_nothing_was_measured():
+    values = np.array([[0.0, 0.0, 0.0, 0.0],  # an unloaded row beside loaded ones
+                       [8.0, 40.0, 8.0, 0.0],
+                       [6.0, 30.0, 6.0, 0.0],
+                       [0.0, 0.0, 0.0, 0.0]])
+    smoothed = suppress_stuck_sensels(values)
+    assert (smoothed[[0, 3]] == 0.0).all()
+    assert (smoothed <= values).all()  # a stuck-high sensel is lowered; nothing is raised
+    assert smoothed.sum() < values.sum()  # the peaks of rows 1 and 2 exceed their neighbours' mean
+    assert np.array_equal(suppress_stuck_sensels(np.zeros((2, 3, 4))), np.zeros((2, 3, 4)))
+
+
+def test_a_row_maximum_below_its_neighbours_mean_is_not_stuck():
+    values = np.array([[50.0, 50.0, 50.0],
+                       [1.0, 2.0, 1.0],  # row maximum 2, neighbours' mean (50 + 60 + 1 + 1) / 4
+                       [60.0, 60.0, 60.0]])
+    smoothed = suppress_stuck_sensels(values)
+    assert smoothed[1].tolist() == [1.0, 2.0, 1.0]
+
+
+ASYMMETRIC = [[0, 0, 90, 0], [0, 40, 20, 0], [10, 0, 0, 0]]  # toe to the right, heel to the left
+
+
+@pytest.mark.parametrize("key", ["MIRROR_ROW", "MIRROR_COL"])
+def test_mirror_keys_set_to_1_are_refused(tmp_path, key):
+    text = _header(**{key: "1"}) + _frames([ASYMMETRIC, ASYMMETRIC])
+    path = _write(tmp_path, text)
+    with pytest.raises(DataFormatError, match=key) as error:
+        read_tekscan_ascii(path)
+    assert error.value.field == key and error.value.file == str(path)
+    assert error.value.line == text.splitlines().index(f"{key} 1") + 1
+
+
+def test_mirror_keys_set_to_0_read_the_grid_as_listed(tmp_path):
+    text = _header(MIRROR_ROW="0", MIRROR_COL="0", UNITS="N") + _frames([ASYMMETRIC, ASYMMETRIC])
+    recording = read_tekscan_ascii(_write(tmp_path, text))
+    assert recording.values[1].tolist() == ASYMMETRIC  # row 0 the toe end, columns to the right
+    assert recording.header["MIRROR_ROW"] == "0"
+    with pytest.raises(DataFormatError, match="MIRROR_COL"):
+        read_tekscan_ascii(_write(tmp_path, _header(MIRROR_COL="yes") + _frames([ASYMMETRIC] * 2)))

@@ -79,8 +79,13 @@ def test_units_in_the_header_convert_to_si(tmp_path):
         ("time (s),Fx (N),Fy (N),Fz (N),Tx (N m),Ty (N m),Tz (psi)\n0,1,2,3,4,5,6\n", "Tz", 1),  # unit
         (HEADER + "0,1,2,3,4,5,6\n0.01,1,2,x,4,5,6\n", "Fz", 3),  # number
         (HEADER + "0,1,2,3,4,5,6\n0.01,1,2,3,4,5\n", None, 3),  # short row
-        (HEADER + "0,1,2,3,4,5,6\n0.01,1,2,nan,4,5,6\n", "force", 3),  # NaN
+        (HEADER + "0,1,2,3,4,5,6\n0.01,1,2,nan,4,5,6\n", "Fz", 3),  # NaN, named by its column
         (HEADER + "0,1,2,3,4,5,6\n0.00,1,2,3,4,5,6\n", "time", 3),  # clock stops
+        # comment and blank lines inside the data block count as lines of the file
+        ("# start_time_s = 0\n" + HEADER + "0,1,2,3,4,5,6\n# note\n\n0.01,1,2,3,4,5,6\n"
+         "0.02,1,2,3,4,5,6\n0.03,1,2,nan,4,5,6\n", "Fz", 8),
+        (HEADER + "0,1,2,3,4,5,6\n\n# note\n0.01,1,2,3,4,5,6\n  \n0.005,1,2,3,4,5,6\n", "time", 7),
+        (HEADER + "0,1,2,3,4,5,6\n# note\n0.01,1,2,3,4,inf,6\n", "Ty", 4),
     ],
 )
 def test_bad_files_name_the_field_and_line(tmp_path, text, field, line):
@@ -135,3 +140,26 @@ def test_resampling_onto_another_clock_is_linear_interpolation():
     t = np.linspace(2.0, 5.0, 301) + 0.003
     resampled = resample_load_cell(recording, t + 1.0, offset=1.0)  # reference clock = own + 1 s
     assert resampled.force[:, 1] == pytest.approx(np.interp(t, recording.time, recording.force[:, 1]))
+
+
+def test_a_negative_vertical_force_names_the_file_and_field_and_suggests_force_sign(tmp_path):
+    # ATI's convention: the file holds the foot's action on the cell, Fz down (negative) when standing.
+    path = tmp_path / "ati.csv"
+    path.write_text(HEADER + "".join(f"{k / 100},3,-4,{-400 - k},1,-2,0.5\n" for k in range(5)))
+    with pytest.raises(DataFormatError, match="vertical force is negative") as error:
+        read_load_cell_csv(path)
+    assert error.value.file == str(path) and error.value.field == "Fz"
+    assert "force_sign=-1" in str(error.value)
+    reaction = read_load_cell_csv(path, force_sign=-1)
+    assert reaction.force[:, 2] == pytest.approx(400.0 + np.arange(5))  # deck on foot: up
+    assert reaction.force[0] == pytest.approx([-3.0, 4.0, 400.0])
+    assert reaction.moment[0] == pytest.approx([-1.0, 2.0, -0.5])  # the reaction's moment, too
+    with pytest.raises(ValueError, match="force_sign"):
+        read_load_cell_csv(path, force_sign=2)
+
+
+def test_force_sign_default_keeps_the_recorded_reaction(tmp_path):
+    path = tmp_path / "lc.csv"
+    recording = _recording()
+    write_load_cell_csv(path, recording)
+    assert read_load_cell_csv(path).force[:, 2] == pytest.approx(recording.force[:, 2], abs=5e-7)

@@ -91,3 +91,12 @@ def test_figure_3_38_plots_distance_against_rate():
     ax = plot_mii(values, label="21 Nov")
     assert ax.lines[0].get_xydata() == pytest.approx(np.column_stack([values.distance, values.rate]))
     plt.close("all")
+
+
+@pytest.mark.parametrize("cutoff", [15.0, 20.0])
+def test_a_cutoff_at_or_above_nyquist_is_an_error_not_a_skipped_filter(cutoff):
+    rng = np.random.default_rng(7)
+    t = np.arange(0, 20, 1 / 30)  # Nyquist 15 Hz
+    with pytest.raises(ValueError, match="Nyquist"):
+        detect_stepping_events(t, *_ankles(t, rng, step_time=12.0), cutoff=cutoff)
+    assert len(detect_stepping_events(t, *_ankles(t, rng, step_time=12.0), cutoff=None)) == 1

@@ -73,7 +73,12 @@ def test_body_model_inertia_gives_the_ratios_used_and_the_thesis_d_is_not_47_2_o
     ratios = inertia_ratios_from_inertia(inertia, mass)
     assert ratios.d == pytest.approx(0.160, abs=0.001)  # m^2, stated in the module docstring
     assert ratios.b == pytest.approx(0.0120, abs=0.0001)
-    assert 47.2 / 78.0 == pytest.approx(0.605, abs=1e-3) != THESIS_PRINTED_INERTIA_RATIOS.d
+    # the thesis' cited whole-body 47.2 (horizontal) and 1.0 (vertical) kg m^2 of a 78 kg person give
+    # b as printed but not d
+    cited = inertia_ratios_from_inertia([47.2, 47.2, 1.0], MASS)
+    assert cited.d == pytest.approx(0.605, abs=1e-3) and cited.b == pytest.approx(0.0128, abs=1e-4)
+    assert cited.b == pytest.approx(THESIS_PRINTED_INERTIA_RATIOS.b, rel=0.02)
+    assert cited.d > 2 * THESIS_PRINTED_INERTIA_RATIOS.d
 
 
 def test_whole_body_inertia_of_two_point_masses_is_the_parallel_axis_sum():
@@ -194,14 +199,34 @@ def test_median_over_trials_ignores_wild_accepted_outliers(ship):
     assert summary.trial_accepted.tolist() == [6000, 6000]
 
 
-def test_right_foot_force_eq_3_33_matches_the_statics(ship):
+def test_right_foot_force_eq_3_33_error_is_the_mass_error_times_the_specific_force(ship):
     subject = synthetic_standing_subject(ship, mass=MASS, inertia=[12.0, 12.0, 0.9], direction=np.pi / 2)
     estimated_mass = MASS * 1.01  # a 1 % mass error
     f_R = right_foot_force(estimated_mass, subject.com_specific_force, subject.left_force)
     error = f_R - subject.right_force
     assert np.abs(error).max() < 0.01 * MASS * np.abs(subject.com_specific_force).max() * 1.0001
-    assert np.abs(right_foot_force(MASS, subject.com_specific_force, subject.left_force)
-                  - subject.right_force).max() < 1e-9
+
+
+@pytest.mark.parametrize("direction_deg", [0.0, 90.0, 210.0])
+def test_right_foot_force_eq_3_33_of_a_subject_at_rest_is_the_lever_rule(direction_deg):
+    # A still, level deck: the feet carry m g between them, and the moments of their normal loads
+    # about the CoM balance across the stance (statics written out here from mass, CoM and feet).
+    t = np.arange(200) * 0.01
+    still = ShipMotion(t, np.zeros((200, 3)), np.zeros((200, 3)), np.zeros((200, 3)), np.zeros((200, 3)))
+    direction = np.deg2rad(direction_deg)
+    subject = synthetic_standing_subject(still, mass=MASS, inertia=[12.0, 12.0, 0.9], direction=direction,
+                                         position=(-3.0, 1.5), com_offset=(0.04, 0.06),
+                                         sway_amplitude=(0.0, 0.0))
+    left_axis = np.array([-np.sin(direction), np.cos(direction), 0.0])  # the person's left, in S
+    y_com, y_left, y_right = subject.com @ left_axis, subject.left_foot @ left_axis, subject.right_foot @ left_axis
+    assert y_com - (y_left + y_right) / 2 == pytest.approx(np.full(200, 0.06), abs=1e-12)  # 6 cm to the left
+    weight = MASS * GRAVITY
+    # N_L + N_R = m g and N_L (y_L - y_c) + N_R (y_R - y_c) = 0
+    normal_right = weight * (y_left - y_com) / (y_left - y_right)
+    expected = np.column_stack([np.zeros(200), np.zeros(200), normal_right])
+    assert normal_right == pytest.approx(np.full(200, weight * 0.09 / 0.30), rel=1e-12)
+    f_R = right_foot_force(MASS, subject.com_specific_force, subject.left_force)
+    assert f_R == pytest.approx(expected, abs=1e-9 * weight)
 
 
 @pytest.mark.parametrize("direction_deg", [0.0, 90.0])
