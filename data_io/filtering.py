@@ -87,9 +87,12 @@ class ShipImuCutoffs:
     acceleration_y: float = 0.7  # Hz, Table 3.1 "Y Acceleration"
     acceleration_z: float = 0.7  # Hz, Table 3.1 "Z Acceleration"
     # Table 3.1 gives no cutoff for the angular accelerations obtained by
-    # differentiating the filtered angular velocities (eq. 3.2). The
-    # differentiated signal is filtered again, as the thesis does for the CoM
-    # derivatives (section 3.3); by default with the angular velocity cutoffs.
+    # differentiating the filtered angular velocities (eq. 3.2). The rule of
+    # this package, in process_ahrs and fill_derivatives alike: every derivative
+    # is low-passed after the differentiation, as the thesis does after each
+    # differentiation of the CoM (section 3.3), and an angular acceleration
+    # with the angular velocity's cutoffs (fill_derivatives has no separate
+    # angular-acceleration cutoffs; here they default to the same values).
     angular_acceleration_x: float = 0.5  # Hz, assumed = angular_velocity_x
     angular_acceleration_y: float = 0.4  # Hz, assumed = angular_velocity_y
     angular_acceleration_z: float = 0.4  # Hz, assumed = angular_velocity_z
@@ -367,8 +370,8 @@ def sample_interval(time: np.ndarray, *, rtol: float = UNIFORM_TIME_RTOL) -> flo
     bad = np.flatnonzero(steps <= 0)
     if bad.size:
         raise DataFormatError(
-            f"time does not increase: t[{bad[0] + 1}] = {time[bad[0] + 1]!r} "
-            f"after t[{bad[0]}] = {time[bad[0]]!r}",
+            f"time does not increase: t[{bad[0] + 1}] = {time[bad[0] + 1]:.6g} "
+            f"after t[{bad[0]}] = {time[bad[0]]:.6g}",
             frame=int(bad[0] + 1),
             field="time",
             expected="strictly increasing time stamps",
@@ -379,8 +382,8 @@ def sample_interval(time: np.ndarray, *, rtol: float = UNIFORM_TIME_RTOL) -> flo
     if bad.size:
         k = int(bad[0])
         raise DataFormatError(
-            f"time is not uniform: step {steps[k]!r} s before this sample, "
-            f"mean step {h!r} s",
+            f"time is not uniform: step {steps[k]:.6g} s before this sample, "
+            f"mean step {h:.6g} s",
             frame=k + 1,
             field="time",
             expected=f"uniform steps within a relative tolerance of {rtol:g}",

@@ -218,7 +218,7 @@ def _uniform_time(timestamp: np.ndarray, lines: np.ndarray, path: Path) -> np.nd
     if bad.size:
         k = int(bad[0]) + 1
         raise DataFormatError(
-            f"time stamp does not increase ({steps[k - 1]!r} s after the previous record)",
+            f"time stamp does not increase ({steps[k - 1]:.6g} s after the previous record)",
             file=path,
             line=int(lines[k]),
             field="timestamp",
@@ -229,8 +229,8 @@ def _uniform_time(timestamp: np.ndarray, lines: np.ndarray, path: Path) -> np.nd
     if bad.size:
         k = int(bad[0]) + 1
         raise DataFormatError(
-            f"irregular time stamps: {steps[k - 1]!r} s after the previous record, "
-            f"median interval {median!r} s (a missing or extra record?)",
+            f"irregular time stamps: {steps[k - 1]:.6g} s after the previous record, "
+            f"median interval {median:.6g} s (a missing or extra record?)",
             file=path,
             line=int(lines[k]),
             field="timestamp",
@@ -243,8 +243,8 @@ def _uniform_time(timestamp: np.ndarray, lines: np.ndarray, path: Path) -> np.nd
     worst = int(np.argmax(residual))
     if residual[worst] > JITTER_TOLERANCE * slope:
         raise DataFormatError(
-            f"irregular time stamps: {residual[worst]!r} s off the uniform fit "
-            f"(interval {slope!r} s)",
+            f"irregular time stamps: {residual[worst]:.6g} s off the uniform fit "
+            f"(interval {slope:.6g} s)",
             file=path,
             line=int(lines[worst]),
             field="timestamp",
@@ -371,7 +371,8 @@ def seapath_motion(
     (``cutoffs.angles``). Angular velocity: O(h^4) differences of the filtered
     angles through the Bryant-rate relation, low-passed
     (``cutoffs.angular_velocity``); angular acceleration: O(h^4) difference of
-    that (:func:`data_io.ship_motion.fill_derivatives`). Acceleration of the
+    that, low-passed with the same cutoff
+    (:func:`data_io.ship_motion.fill_derivatives`). Acceleration of the
     measurement point (``deck_point`` = 0): vertical from the heave (sign
     changed to Z up) differentiated twice, each step low-passed
     (``cutoffs.heave``), expressed in the ship frame; surge and sway zero

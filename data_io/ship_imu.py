@@ -32,7 +32,9 @@ Bryant XYZ angles), in the thesis' order:
    the thesis' g = 9.807 m/s^2 (list of symbols), also ShipMotion's.
 3. Filter angles and angular velocities; differentiate the angular velocity by
    O(h^4) central differences (eq. 3.2, corrected: see
-   :func:`data_io.filtering.central_difference`) and filter the result.
+   :func:`data_io.filtering.central_difference`) and filter the result (the
+   rule at :class:`data_io.filtering.ShipImuCutoffs`, as in
+   :func:`data_io.ship_motion.fill_derivatives`).
 4. Axes (eq. 3.3): vectors in S are ``T^AHRS`` times vectors in A,
    ``T^AHRS = diag(1, -1, -1)``. Angles (eq. 3.4): the ship's attitude in
    model axes is ``R_xyz = T^AHRS R_zyx T^AHRS`` (``T`` is its own transpose
@@ -71,13 +73,14 @@ from data_io.filtering import (
     lowpass,
     sample_interval,
 )
-from data_io.ship_motion import GRAVITY, ShipMotion
+from data_io.ship_motion import GRAVITY, ShipMotion, bryant_rate_matrix
 from data_io.sync import AMBIGUITY_RATIO, TimeOffset, estimate_time_offset
 
 __all__ = [
     "AhrsRecording",
     "DEGREES",
     "G_TO_METRES_PER_SECOND_SQUARED",
+    "JOIN_YAW_STEP_TOLERANCE",
     "NavAlignment",
     "STANDARD_GRAVITY",
     "THESIS_GRAVITY",
@@ -102,6 +105,14 @@ G_TO_METRES_PER_SECOND_SQUARED = STANDARD_GRAVITY
 THESIS_GRAVITY = GRAVITY  # m/s^2, 9.807, thesis list of symbols and eq. (4.45)
 
 DEGREES = np.pi / 180.0  # rad per degree
+
+JOIN_YAW_STEP_TOLERANCE = 0.5 * DEGREES  # rad
+"""Largest unexplained yaw step at a join of :func:`concatenate_motions`.
+
+Over one sample interval the trapezoidal rule predicts yaw from its rates to
+well below 0.01 deg for ship motion (error ``h^3/12`` times the third
+derivative); recordings processed with ``heading_reference="mean"`` step by the
+difference of their mean headings, which this catches when it exceeds 0.5 deg."""
 
 T_AHRS = np.diag([1.0, -1.0, -1.0])
 """Eq. (3.3): AHRS axes (X fwd, Y starboard, Z down) to model axes (X fwd, Y port, Z up)."""
@@ -369,14 +380,34 @@ def process_ahrs(
         heading_reference: The inertial X axis, rad clockwise from north
             (magnetic for the AHRS400), or ``"mean"`` (default): the
             recording's mean heading, the model's seakeeping frame
-            (:func:`zyx_euler_to_bryant` says why).
+            (:func:`zyx_euler_to_bryant` says why). The ShipMotion does not
+            keep it: recordings to be joined (:func:`concatenate_motions`)
+            need one numeric value.
 
     Returns:
         ShipMotion with ``deck_point`` (0, 0, 0): the AHRS location is the
         origin of the ship frame; move it with :meth:`ShipMotion.at_point`.
+
+    Raises:
+        DataFormatError: the processed data fail a check of
+            :class:`ShipMotion` (or a filter's), with ``file`` =
+            ``recording.source``.
     """
     if gravity_mode not in ("subtract", "keep"):
         raise ValueError(f"gravity_mode must be 'subtract' or 'keep', got {gravity_mode!r}")
+    try:
+        return _process_ahrs(recording, cutoffs, gravity, gravity_mode, heading_reference)
+    except DataFormatError as error:
+        if error.file is not None:
+            raise
+        raise DataFormatError(
+            error.message, file=recording.source, line=error.line, frame=error.frame,
+            field=error.field, expected=error.expected,
+        ) from None  # fmt: skip
+
+
+def _process_ahrs(recording, cutoffs, gravity, gravity_mode, heading_reference) -> ShipMotion:
+    """:func:`process_ahrs` after the argument checks; errors do not name the file yet."""
     h = sample_interval(recording.time)
     rate = 1.0 / h
 
@@ -391,7 +422,7 @@ def process_ahrs(
     translational = lowpass(translational, rate, cutoffs.acceleration)
 
     # 3. angles (yaw unwrapped first, so a heading through north filters smoothly),
-    #    angular velocity, and its O(h^4) derivative
+    #    angular velocity, and its O(h^4) derivative, filtered after differentiation
     euler = np.array(recording.euler_zyx)
     euler[:, 2] = np.unwrap(euler[:, 2])
     euler = lowpass(euler, rate, cutoffs.angles)
@@ -443,7 +474,7 @@ def slice_motion(motion: ShipMotion, start: float, stop: float) -> ShipMotion:
 
 
 def concatenate_motions(
-    motions: Sequence[ShipMotion], *, gap_tolerance: float = 0.5
+    motions: Sequence[ShipMotion], *, gap_tolerance: float = UNIFORM_TIME_RTOL
 ) -> ShipMotion:
     """Join consecutive recordings into one continuous series (section 3.2.2).
 
@@ -454,32 +485,68 @@ def concatenate_motions(
     interval (relative tolerance :data:`data_io.filtering.UNIFORM_TIME_RTOL`)
     and deck point. Yaw is re-unwrapped across the joins.
 
+    Time. Nothing is resampled: the joined time must be uniform to the
+    tolerance every later step checks (:func:`data_io.filtering.sample_interval`
+    with :data:`~data_io.filtering.UNIFORM_TIME_RTOL`, used by the filters,
+    the differences and :func:`~data_io.ship_motion.fill_derivatives`), so
+    ``gap_tolerance`` is at most :data:`~data_io.filtering.UNIFORM_TIME_RTOL`
+    and the joined time is checked as a whole. Whatever this accepts, the rest
+    of the pipeline accepts; a file that starts a fraction of a sample late
+    (0.04 s at 10 Hz) is refused, not joined.
+
+    Heading reference. A :class:`ShipMotion` does not record the heading its
+    yaw is measured from (the inertial X axis, ``heading_reference`` of
+    :func:`process_ahrs` and :func:`data_io.seapath.seapath_motion`).
+    Recordings processed with ``heading_reference="mean"`` each refer yaw to
+    their own mean heading, and joined they would show a yaw step of the
+    difference. Process every recording to be joined with one *numeric*
+    ``heading_reference``. As a check, the yaw across each join must continue
+    what the yaw rates at its two sides predict (trapezoidal rule), modulo
+    2 pi, to within :data:`JOIN_YAW_STEP_TOLERANCE`; a smaller difference of
+    heading references passes unnoticed.
+
+    Args:
+        motions: The recordings, in time order.
+        gap_tolerance: Largest ``|start - previous end - h|`` in sample
+            intervals ``h``, ``0 <= gap_tolerance <= UNIFORM_TIME_RTOL``.
+
     Raises:
         DataFormatError: naming the recording (``frame`` = its index in
-            ``motions``) that overlaps, leaves a gap, or has another rate.
+            ``motions``) that overlaps, leaves a gap, has another rate or deck
+            point, or steps in yaw at its start.
+        ValueError: no recordings, or ``gap_tolerance`` out of range.
     """
     if len(motions) == 0:
         raise ValueError("no recordings to concatenate")
+    if not 0.0 <= gap_tolerance <= UNIFORM_TIME_RTOL:
+        raise ValueError(
+            f"gap_tolerance must be in [0, UNIFORM_TIME_RTOL = {UNIFORM_TIME_RTOL:g}] sample "
+            f"intervals, got {gap_tolerance!r}: a wider join makes a series that "
+            "data_io.filtering.sample_interval rejects as not uniform"
+        )
     h = sample_interval(motions[0].time)
     for index in range(1, len(motions)):
         previous, current = motions[index - 1], motions[index]
         h_current = sample_interval(current.time)
         if abs(h_current - h) > UNIFORM_TIME_RTOL * h:
             raise DataFormatError(
-                f"sample interval {h_current!r} s differs from {h!r} s",
+                f"sample interval {h_current:.6g} s differs from {h:.6g} s",
                 frame=index,
                 field="time",
                 expected="recordings at one sample rate",
             )
-        step = current.time[0] - previous.time[-1]
+        step = float(current.time[0] - previous.time[-1])
         if abs(step - h) > gap_tolerance * h:
             kind = "overlaps the previous one" if step < h else "leaves a gap after the previous one"
             raise DataFormatError(
-                f"recording {index} {kind}: it starts {step!r} s after recording "
+                f"recording {index} {kind}: it starts {step:.6g} s after recording "
                 f"{index - 1} ends",
                 frame=index,
                 field="time",
-                expected=f"a start one sample interval ({h!r} s) after the previous end",
+                expected=(
+                    f"a start one sample interval ({h:.6g} s) after the previous end, "
+                    f"within {gap_tolerance:g} of it"
+                ),
             )
         if not np.array_equal(current.deck_point, motions[0].deck_point):
             raise DataFormatError(
@@ -488,16 +555,59 @@ def concatenate_motions(
                 field="deck_point",
                 expected=f"{motions[0].deck_point}",
             )
+        yaw_step = _join_yaw_step(previous, current, step)
+        if abs(yaw_step) > JOIN_YAW_STEP_TOLERANCE:
+            raise DataFormatError(
+                f"yaw steps by {np.degrees(yaw_step):.3g} deg between recording {index - 1}'s "
+                f"end and recording {index}'s start, beyond what the yaw rates explain: "
+                "were they processed with different heading references (heading_reference="
+                "'mean' refers each to its own mean heading)? Process them with one fixed, "
+                "numeric heading_reference",
+                frame=index,
+                field="yaw",
+                expected=(
+                    f"a yaw step within {np.degrees(JOIN_YAW_STEP_TOLERANCE):g} deg of the "
+                    "rates' prediction"
+                ),
+            )
+    time = np.concatenate([m.time for m in motions])
+    try:
+        sample_interval(time)
+    except DataFormatError as error:
+        # each recording and each join is within tolerance, but their mixture is not
+        ends = np.cumsum([len(m) for m in motions])
+        index = int(np.searchsorted(ends, error.frame, side="right"))
+        raise DataFormatError(
+            f"the joined time is not uniform at its sample {error.frame} ({error.message})",
+            frame=index,
+            field="time",
+            expected=error.expected,
+        ) from None
     angles = np.concatenate([m.angles for m in motions])
     angles[:, 2] = np.unwrap(angles[:, 2])
     return ShipMotion(
-        np.concatenate([m.time for m in motions]),
+        time,
         angles,
         np.concatenate([m.angular_velocity for m in motions]),
         np.concatenate([m.angular_acceleration for m in motions]),
         np.concatenate([m.acceleration for m in motions]),
         deck_point=motions[0].deck_point,
     )
+
+
+def _yaw_rate(motion: ShipMotion, sample: int) -> float:
+    """d(yaw)/dt at one sample from ``theta_dot = E(theta)^-1 w``, rad/s."""
+    E = bryant_rate_matrix(motion.angles[sample])
+    return float(np.linalg.solve(E, motion.angular_velocity[sample])[2])
+
+
+def _join_yaw_step(previous: ShipMotion, current: ShipMotion, step: float) -> float:
+    """Yaw at ``current``'s start minus its prediction from ``previous``, wrapped to (-pi, pi]."""
+    predicted = previous.angles[-1, 2] + 0.5 * step * (
+        _yaw_rate(previous, -1) + _yaw_rate(current, 0)
+    )
+    difference = float(current.angles[0, 2] - predicted)
+    return float(np.angle(np.exp(1j * difference)))
 
 
 @dataclass(frozen=True)

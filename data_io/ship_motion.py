@@ -65,10 +65,14 @@ from data_io.filtering import (
 __all__ = [
     "ANGLE_DEGREES_LIMITS",
     "ANGULAR_ACCELERATION_CONSISTENCY_ATOL",
+    "ANGULAR_ACCELERATION_SIGN_CHECK_MIN_RMS",
     "ANGULAR_VELOCITY_CONSISTENCY_ATOL",
+    "ANGULAR_VELOCITY_SIGN_CHECK_MIN_RMS",
     "CONSISTENCY_RTOL",
     "GRAVITY",
+    "GRAVITY_FILE_RTOL",
     "SHIP_MOTION_VECTOR_NAMES",
+    "SIGN_CHECK_CORRELATION",
     "ShipMotion",
     "bryant_rate_matrix",
     "bryant_rate_matrix_derivative",
@@ -78,6 +82,7 @@ __all__ = [
 ]
 
 GRAVITY = 9.807  # m/s^2, thesis list of symbols and eq. (4.45)
+GRAVITY_FILE_RTOL = 1e-9  # relative; a file's gravity_m_s2 must be GRAVITY to this
 
 SHIP_MOTION_VECTOR_NAMES = (
     "roll", "pitch", "yaw", "omega_x", "omega_y", "omega_z",
@@ -111,10 +116,31 @@ Unfiltered 100 Hz angles fail: their differentiated noise swamps the motion, so
 filter first (:func:`fill_derivatives` does). Data sampled too coarsely for
 five-point differences (fewer than about 5 samples per period of the motion that
 carries the angular velocity) can fail too: O(h^4) differences are 3 % off at
-(w h) = 1 and useless at (w h) = 3."""
+(w h) = 1 and useless at (w h) = 3.
+
+Limit: the absolute tolerances pass any residual below them, whatever its cause.
+In calm seas, 0.3 deg motions at 0.1 Hz (RMS(w) about 2.3e-3 rad/s), even a sign
+flip of ``w`` and ``alpha`` leaves a residual of 2 RMS(w) = 4.6e-3 rad/s, below
+the 5.6e-3 allowed. The sign check (:data:`SIGN_CHECK_CORRELATION`) catches that
+case; swapped axes or degrees at such small amplitudes can still pass."""
 
 ANGULAR_VELOCITY_CONSISTENCY_ATOL = 5e-3  # rad/s (0.29 deg/s), gyro-bias scale
 ANGULAR_ACCELERATION_CONSISTENCY_ATOL = 5e-3  # rad/s^2
+
+SIGN_CHECK_CORRELATION = -0.5
+"""Per axis, the Pearson correlation of ``w`` with ``E(theta) d(theta)/dt`` (and of
+``alpha`` with ``dw/dt``) below which the axis' sign is wrong, when both signals'
+RMS about their means exceeds :data:`ANGULAR_VELOCITY_SIGN_CHECK_MIN_RMS`
+(:data:`ANGULAR_ACCELERATION_SIGN_CHECK_MIN_RMS`). A sign flip gives r = -1 at
+any amplitude; independent noise gives r near 0, and a correlation of -0.5
+needs an anti-correlated part as large as the rest. The RMS floors keep a ship
+at rest (gyro and angle noise only) out of the check."""
+
+ANGULAR_VELOCITY_SIGN_CHECK_MIN_RMS = 1e-3  # rad/s
+"""RMS floor of the angular-velocity sign check: about 5 times what is left of
+2e-3 rad/s of white gyro noise at 100 Hz after the Table 3.1 filters (2e-4 rad/s),
+and below the 2.3e-3 rad/s of 0.3 deg motions at 0.1 Hz."""
+ANGULAR_ACCELERATION_SIGN_CHECK_MIN_RMS = 1e-3  # rad/s^2, likewise for alpha
 
 _FORMAT_LINE = "# shipbalance ship motion time series, format version 1"
 _COLUMNS_GRAVITY_EXCLUDED = (
@@ -245,7 +271,8 @@ class ShipMotion:
       consecutive samples (unwrap yaw with ``np.unwrap``);
     - for N >= 5, angular velocity consistent with the angle rates
       (Bryant-rate relation) and angular acceleration with the derivative of
-      the angular velocity, within :data:`CONSISTENCY_RTOL`.
+      the angular velocity, within :data:`CONSISTENCY_RTOL`, and on no axis
+      anti-correlated with them (:data:`SIGN_CHECK_CORRELATION`).
 
     Attributes:
         time: (N,) s, strictly increasing.
@@ -329,13 +356,22 @@ class ShipMotion:
     def _check_consistency(self) -> None:
         rates = _derivative(self.angles, self.time)
         from_angles = np.einsum("nij,nj->ni", bryant_rate_matrix(self.angles), rates)
+        description = "E(theta) d(theta)/dt, the Bryant-rate relation"
         _check_close(
             self.angular_velocity, from_angles, ANGULAR_VELOCITY_CONSISTENCY_ATOL,
-            "angular_velocity", "E(theta) d(theta)/dt, the Bryant-rate relation",
+            "angular_velocity", description,
         )  # fmt: skip
+        _check_sign(
+            self.angular_velocity, from_angles, ANGULAR_VELOCITY_SIGN_CHECK_MIN_RMS,
+            "angular_velocity", description,
+        )  # fmt: skip
+        from_velocity = _derivative(self.angular_velocity, self.time)
         _check_close(
-            self.angular_acceleration, _derivative(self.angular_velocity, self.time),
-            ANGULAR_ACCELERATION_CONSISTENCY_ATOL,
+            self.angular_acceleration, from_velocity, ANGULAR_ACCELERATION_CONSISTENCY_ATOL,
+            "angular_acceleration", "d(angular_velocity)/dt",
+        )  # fmt: skip
+        _check_sign(
+            self.angular_acceleration, from_velocity, ANGULAR_ACCELERATION_SIGN_CHECK_MIN_RMS,
             "angular_acceleration", "d(angular_velocity)/dt",
         )  # fmt: skip
 
@@ -429,7 +465,10 @@ class ShipMotion:
             path: File to write.
             include_gravity: Write ``specific_force`` columns (accelerometer
                 reading, with ``gravity``) instead of ``acceleration``.
-            gravity: m/s^2, only with ``include_gravity``.
+            gravity: m/s^2, only with ``include_gravity``. :meth:`load_csv`
+                reads back only files written with :data:`GRAVITY` (to a
+                relative 1e-9): a ShipMotion holds no gravity of its own, so
+                its ``specific_force`` would not be the file's.
             comment: Free text (may span lines) written as ``# note:`` lines.
             float_format: printf format of every number. The default, 17
                 significant digits, round trips exactly; a shorter one
@@ -477,11 +516,14 @@ class ShipMotion:
     def load_csv(cls, path: str | os.PathLike) -> "ShipMotion":
         """Read a file written by :meth:`save_csv` (either translational form).
 
+        Blank lines among the data rows (a trailing newline too many) are
+        skipped.
+
         Raises:
             DataFormatError: naming the file, the line and the field of the
                 first problem (missing header, unknown columns, a number that
-                does not parse, a wrong number of fields, and every check of
-                the constructor).
+                does not parse, a wrong number of fields, a ``gravity_m_s2``
+                other than :data:`GRAVITY`, and every check of the constructor).
         """
         path = Path(path)
         try:
@@ -532,7 +574,17 @@ class ShipMotion:
         gravity = GRAVITY
         if include_gravity:
             gravity = float(_parse_metadata_floats(metadata, "gravity_m_s2", 1, path)[0])
-        data = _parse_rows(lines, header_index + 1, names, path)
+            if abs(gravity - GRAVITY) > GRAVITY_FILE_RTOL * GRAVITY:
+                # ShipMotion keeps no gravity of its own: its specific_force and
+                # save_csv(include_gravity=True) would use GRAVITY, not the file's
+                raise DataFormatError(
+                    f"gravity {gravity!r} m/s^2 differs from the package's {GRAVITY!r}; "
+                    "ShipMotion.specific_force and save_csv would not reproduce the "
+                    "file's specific force",
+                    file=path, line=metadata["gravity_m_s2"][0], field="gravity_m_s2",
+                    expected=f"{GRAVITY!r} (data_io.ship_motion.GRAVITY)",
+                )  # fmt: skip
+        data, row_lines = _parse_rows(lines, header_index + 1, names, path)
         try:
             if include_gravity:
                 return cls.from_specific_force(
@@ -544,7 +596,7 @@ class ShipMotion:
                 deck_point=deck_point,
             )  # fmt: skip
         except DataFormatError as error:
-            line = None if error.frame is None else header_index + 2 + error.frame
+            line = None if error.frame is None else int(row_lines[error.frame])
             raise DataFormatError(
                 error.message, file=path, line=line, field=error.field,
                 expected=error.expected,
@@ -567,6 +619,30 @@ def _check_close(actual, reference, atol, field_name, description) -> None:
         )  # fmt: skip
 
 
+def _check_sign(actual, reference, min_rms, field_name, description) -> None:
+    """Raise if an axis of ``actual`` is anti-correlated with ``reference``.
+
+    Pearson r per axis below :data:`SIGN_CHECK_CORRELATION`, on axes where both
+    signals' RMS about their means exceeds ``min_rms``.
+    """
+    a = actual - actual.mean(axis=0)
+    b = reference - reference.mean(axis=0)
+    rms_a = np.sqrt(np.mean(a**2, axis=0))
+    rms_b = np.sqrt(np.mean(b**2, axis=0))
+    for axis, name in enumerate("xyz"):
+        if rms_a[axis] <= min_rms or rms_b[axis] <= min_rms:
+            continue  # too little signal to tell a sign from noise
+        r = float(np.mean(a[:, axis] * b[:, axis]) / (rms_a[axis] * rms_b[axis]))
+        if r < SIGN_CHECK_CORRELATION:
+            raise DataFormatError(
+                f"{field_name} about axis {name} is anti-correlated with {description} "
+                f"(r = {r:.3f}, RMS {rms_a[axis]:.3g} and {rms_b[axis]:.3g}): a sign error "
+                f"on axis {name}?",
+                field=f"{field_name}_{name}",
+                expected=f"a correlation of at least {SIGN_CHECK_CORRELATION:g}",
+            )  # fmt: skip
+
+
 def _parse_metadata_floats(metadata, key, count, path) -> np.ndarray:
     if key not in metadata:
         raise DataFormatError(
@@ -586,21 +662,27 @@ def _parse_metadata_floats(metadata, key, count, path) -> np.ndarray:
     return numbers
 
 
-def _parse_rows(lines, first, names, path) -> np.ndarray:
-    """The data rows as an (N, 13) array; on failure locate the line and field."""
-    body = "\n".join(lines[first:])
+def _parse_rows(lines, first, names, path) -> tuple[np.ndarray, np.ndarray]:
+    """The data rows as an (N, 13) array and each row's 1-based line number.
+
+    Blank lines are skipped; on failure the line and field are located.
+    """
+    row_lines = np.array(
+        [index + 1 for index in range(first, len(lines)) if lines[index].strip()], dtype=int
+    )
+    body = "\n".join(lines[index - 1] for index in row_lines)
     try:
         data = np.loadtxt(io.StringIO(body), delimiter=",", ndmin=2)
-        if data.shape[1] == len(names) and data.shape[0] == len(lines) - first:
-            return data
+        if data.shape == (row_lines.size, len(names)):
+            return data, row_lines
     except ValueError:
         pass
     rows = []
-    for index in range(first, len(lines)):
-        fields = lines[index].split(",")
+    for number in row_lines:
+        fields = lines[number - 1].split(",")
         if len(fields) != len(names):
             raise DataFormatError(
-                f"{len(fields)} fields", file=path, line=index + 1,
+                f"{len(fields)} fields", file=path, line=int(number),
                 field=names[min(len(fields), len(names) - 1)],
                 expected=f"{len(names)} comma-separated numbers",
             )  # fmt: skip
@@ -610,7 +692,7 @@ def _parse_rows(lines, first, names, path) -> np.ndarray:
                 row.append(float(text))
             except ValueError:
                 raise DataFormatError(
-                    f"could not parse {text.strip()!r}", file=path, line=index + 1,
+                    f"could not parse {text.strip()!r}", file=path, line=int(number),
                     field=name, expected="a decimal number",
                 ) from None  # fmt: skip
         rows.append(row)
@@ -618,7 +700,7 @@ def _parse_rows(lines, first, names, path) -> np.ndarray:
         raise DataFormatError(
             "no data rows", file=path, line=first + 1, expected="at least 2 samples"
         )
-    return np.array(rows)
+    return np.array(rows), row_lines
 
 
 # ---------------------------------------------------------------------------
@@ -645,10 +727,12 @@ def fill_derivatives(
     ninth-order Butterworth (:func:`data_io.filtering.lowpass`, Table 3.1
     cutoffs), differentiated by O(h^4) differences
     (:func:`data_io.filtering.central_difference`) and mapped to angular
-    velocity by the Bryant-rate relation ``w = E(theta) theta_dot``; a missing
-    angular acceleration is the O(h^4) derivative of the angular velocity, that
-    is low-passed first (Table 3.1 angular-velocity cutoffs) when it was
-    derived here.
+    velocity by the Bryant-rate relation ``w = E(theta) theta_dot``, low-passed;
+    a missing angular acceleration is the O(h^4) derivative of the angular
+    velocity (given or derived), low-passed. Each derivative is filtered after
+    differentiation with the ``angular_velocity_cutoffs``, the rule stated at
+    :class:`data_io.filtering.ShipImuCutoffs` that
+    :func:`data_io.ship_imu.process_ahrs` follows too.
 
     Given derivatives are used as they are. The returned angles are the
     filtered ones (so that the derivatives are consistent with them).
@@ -662,7 +746,9 @@ def fill_derivatives(
         angular_acceleration: (N, 3) rad/s^2 or None to derive.
         deck_point: (3,) m.
         angle_cutoffs: Hz, per angle; None to skip filtering (already filtered).
-        angular_velocity_cutoffs: Hz, per axis; None to skip filtering.
+        angular_velocity_cutoffs: Hz, per axis, for the derived angular
+            velocity and the derived angular acceleration; None to skip
+            filtering both.
     """
     time = _as_readonly(time, (), "time")
     h = sample_interval(time)
@@ -678,6 +764,8 @@ def fill_derivatives(
         angular_acceleration = central_difference(
             _as_readonly(angular_velocity, (3,), "angular_velocity"), h
         )
+        if angular_velocity_cutoffs is not None:
+            angular_acceleration = lowpass(angular_acceleration, 1.0 / h, angular_velocity_cutoffs)
     return ShipMotion(
         time, angles, angular_velocity, angular_acceleration, acceleration,
         deck_point=deck_point,

@@ -247,7 +247,7 @@ def estimate_time_offset(
     if best == 0 or best == r.size - 1:
         raise ValueError(
             f"the correlation peak lies at the edge of the searched offsets "
-            f"({offsets[best]!r} s); widen max_lag or lower min_overlap"
+            f"({offsets[best]:.6g} s); widen max_lag or lower min_overlap"
         )
     if interpolation == "parabolic":
         position, peak_r = _parabolic_peak(r, best)
@@ -355,8 +355,10 @@ def detect_stomp(
         min_snr: Required peak height in robust standard deviations.
 
     Raises:
-        DataFormatError: bad time or values (non-uniform time, NaN).
-        ValueError: no clear stomp in the window.
+        DataFormatError: bad time or values (non-uniform time; NaN or
+            infinity in ``values``, naming the first such frame).
+        ValueError: no clear stomp in the window (also a flat window, or a
+            signal-to-noise ratio that is not a number).
     """
     time = np.asarray(time, dtype=float)
     values = np.asarray(values, dtype=float)
@@ -367,6 +369,14 @@ def detect_stomp(
             expected="two (N,) arrays",
         )
     h = sample_interval(time)
+    bad = np.flatnonzero(~np.isfinite(values))
+    if bad.size:
+        raise DataFormatError(
+            f"values[{int(bad[0])}] is {values[bad[0]]:.6g}",
+            frame=int(bad[0]),
+            field="values",
+            expected="finite samples",
+        )
     y = values
     if kind.cutoff is not None:
         y = lowpass(y, 1.0 / h, kind.cutoff)
@@ -388,8 +398,11 @@ def detect_stomp(
         score = np.abs(deviation)
     noise = 1.4826 * float(np.median(np.abs(deviation)))
     k = int(np.argmax(score))
-    snr = float(score[k] / noise) if noise > 0 else np.inf
-    if snr < min_snr:
+    if noise > 0:
+        snr = float(score[k] / noise)
+    else:  # a flat window: a peak above it is clear, no peak is no stomp
+        snr = np.inf if score[k] > 0 else np.nan
+    if not snr >= min_snr:  # NaN (no peak, or an overflow) is a failure too
         raise ValueError(
             f"no clear stomp in {search_window} s: the largest peak is {snr:.1f} robust "
             f"standard deviations, below {min_snr}"

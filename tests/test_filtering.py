@@ -192,6 +192,20 @@ def test_central_difference_rejects_irregular_time_naming_the_frame():
     assert sample_interval(t) == pytest.approx(0.01, rel=1e-9)
 
 
+def test_time_errors_print_plain_numbers():
+    """numpy 2 scalars printed with !r read "np.float64(0.012...)"; the message gives 0.012."""
+    t = np.arange(20) * 0.01
+    t[7] += 0.002
+    with pytest.raises(DataFormatError) as error:
+        sample_interval(t)
+    assert "step 0.012 s before this sample, mean step 0.01 s" in str(error.value)
+    t[7] = t[6]
+    with pytest.raises(DataFormatError) as error:
+        sample_interval(t)
+    assert "t[7] = 0.06 after t[6] = 0.06" in str(error.value)
+    assert "np." not in str(error.value)
+
+
 def test_central_difference_rejects_non_increasing_time():
     t = np.arange(20) * 0.01
     t[9] = t[8]

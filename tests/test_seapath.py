@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from data_io.errors import DataFormatError
-from data_io.filtering import residual_analysis
+from data_io.filtering import central_difference, lowpass, residual_analysis
 from data_io.seapath import (
     SEAPATH_CUTOFFS,
     nmea_checksum,
@@ -80,6 +80,15 @@ def test_motion_is_in_model_conventions(s330):
     # true north as the inertial X axis: yaw = -heading, 218 deg -> 142 deg (mod 360)
     north = seapath_motion(s330, heading_reference=0.0)
     assert np.degrees(np.mean(north.angles[:, 2])) % 360 == pytest.approx(360 - 218.13, abs=0.1)
+
+
+def test_angular_acceleration_is_filtered_after_differentiation(s330):
+    """fill_derivatives' rule, the same as process_ahrs': low-pass after each difference."""
+    motion = seapath_motion(s330)
+    h = s330.sample_interval
+    expected = lowpass(central_difference(motion.angular_velocity, h), 1.0 / h,
+                       SEAPATH_CUTOFFS.angular_velocity)  # fmt: skip
+    np.testing.assert_allclose(motion.angular_acceleration, expected, rtol=0, atol=1e-15)
 
 
 def test_vertical_acceleration_follows_heave(s330):
@@ -209,6 +218,17 @@ def test_missing_record_is_refused_as_irregular(tmp_path):
     del lines[10:12]  # record 5 lost: a 2 s step
     with pytest.raises(DataFormatError, match=r"line 12, field 'timestamp'.*irregular"):
         read_seapath(_write(tmp_path, lines))
+
+
+def test_time_stamp_errors_print_plain_numbers(tmp_path):
+    lines = _good_lines(12)
+    del lines[10:12]
+    with pytest.raises(DataFormatError) as error:
+        read_seapath(_write(tmp_path, lines))
+    assert "irregular time stamps: 1.99 s after the previous record, median interval 1.01 s" in str(
+        error.value
+    )
+    assert "np." not in str(error.value)
 
 
 def test_jittery_time_stamps_are_refused(tmp_path):

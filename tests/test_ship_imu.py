@@ -5,8 +5,10 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from data_io.errors import DataFormatError
+from data_io.filtering import UNIFORM_TIME_RTOL, sample_interval
 from data_io.ship_imu import (
     G_TO_METRES_PER_SECOND_SQUARED,
+    JOIN_YAW_STEP_TOLERANCE,
     STANDARD_GRAVITY,
     THESIS_GRAVITY,
     T_AHRS,
@@ -202,6 +204,21 @@ def test_process_ahrs_filters_noise_and_leaves_input_unchanged():
     assert abs(np.mean(motion.angles[:, 2])) < np.radians(0.1)
 
 
+def test_process_ahrs_and_fill_derivatives_filter_the_angular_acceleration_alike():
+    """One rule: the O(h^4) derivative of the angular velocity, low-passed with its cutoffs."""
+    time = np.arange(0.0, 120.0, 0.01)
+    _, sensor = _known_motion(time, HEADING)
+    noisy = AhrsRecording(sensor.time, sensor.euler_zyx,
+                          sensor.angular_velocity + 0.01 * RNG.standard_normal((time.size, 3)),
+                          sensor.specific_force)  # fmt: skip
+    motion = process_ahrs(noisy, heading_reference=HEADING)
+    filled = fill_derivatives(motion.time, motion.angles, motion.acceleration,
+                              angular_velocity=motion.angular_velocity,
+                              angle_cutoffs=None)  # fmt: skip
+    np.testing.assert_allclose(filled.angular_acceleration, motion.angular_acceleration,
+                               rtol=0, atol=1e-12)  # fmt: skip
+
+
 def test_ahrs_recording_rejects_bad_input_naming_source_frame_and_field():
     time = np.arange(10) * 0.01
     good = np.zeros((10, 3))
@@ -221,6 +238,18 @@ def test_ahrs_recording_rejects_bad_input_naming_source_frame_and_field():
         AhrsRecording(time, [["a", "b", "c"]] * 10, good, good, source="run7.ahrs")
     with pytest.raises(DataFormatError, match=r"field 'specific_force'.*9 samples"):
         AhrsRecording(time, good, good, good[:9], source="run7.ahrs")
+
+
+def test_process_ahrs_errors_name_the_recording_source():
+    """A ShipMotion check failing inside process_ahrs names the recording's file."""
+    time = np.arange(0.0, 60.0, 0.01)
+    _, sensor = _known_motion(time, HEADING)
+    flipped = AhrsRecording(sensor.time, sensor.euler_zyx, -sensor.angular_velocity,
+                            sensor.specific_force, source="run7.ahrs")  # fmt: skip
+    with pytest.raises(DataFormatError, match=r"^run7\.ahrs, frame \d+, field 'angular_velocity'"
+                       ) as error:  # fmt: skip
+        process_ahrs(flipped, heading_reference=HEADING)
+    assert error.value.file == "run7.ahrs"
 
 
 # --- NAV substitution ----------------------------------------------------------
@@ -255,6 +284,63 @@ def test_concatenate_joins_consecutive_recordings_and_refuses_gaps():
         concatenate_motions([parts[0], parts[2]])
     with pytest.raises(DataFormatError, match=r"frame 1.*overlaps"):
         concatenate_motions([parts[0], slice_motion(whole, 150.0, 300.0)])
+
+
+def _shifted(motion, *, dt=0.0, dyaw=0.0):
+    angles = np.array(motion.angles)
+    angles[:, 2] += dyaw
+    return ShipMotion(motion.time + dt, angles, motion.angular_velocity,
+                      motion.angular_acceleration, motion.acceleration)  # fmt: skip
+
+
+def test_concatenate_accepts_only_joins_the_uniform_time_checks_accept():
+    """A 0.04 s late start at 10 Hz used to be joined, and fill_derivatives then refused the
+    series as "time is not uniform"; a start late by less than UNIFORM_TIME_RTOL is joined
+    and the joined series passes those checks."""
+    time = np.arange(0.0, 120.0, 0.1)
+    whole = _broadband_motion(time, 1)
+    first, second = slice_motion(whole, 0.0, 59.95), slice_motion(whole, 60.0, 120.0)
+    with pytest.raises(DataFormatError, match=r"frame 1.*leaves a gap.*starts 0\.14 s after"
+                       ) as error:  # fmt: skip
+        concatenate_motions([first, _shifted(second, dt=0.04)])
+    assert "np.float64" not in str(error.value)
+    late = 0.5 * UNIFORM_TIME_RTOL * 0.1  # s
+    joined = concatenate_motions([first, _shifted(second, dt=late)])
+    assert sample_interval(joined.time) == pytest.approx(0.1, rel=UNIFORM_TIME_RTOL)
+    fill_derivatives(joined.time, joined.angles, joined.acceleration)
+    with pytest.raises(ValueError, match="gap_tolerance"):
+        concatenate_motions([first, second], gap_tolerance=0.5)
+
+
+def test_concatenate_refuses_recordings_with_different_heading_references():
+    """Each recording converted with heading_reference="mean" (process_ahrs' and
+    seapath_motion's default) has its own yaw zero: the join shows a yaw step, named with
+    its index; one numeric reference joins cleanly."""
+    time = np.arange(0.0, 240.0, 0.01)
+    _, sensor = _known_motion(time, HEADING)
+    euler = np.array(sensor.euler_zyx)
+    euler[:, 2] += np.radians(4.0) * time / time[-1]  # a slow turn: half means 2 deg apart
+    halves = (slice(0, time.size // 2), slice(time.size // 2, None))
+
+    def converted(heading_reference):
+        # eqs. (3.4)-(3.5) as process_ahrs does them, unfiltered so that the ends are exact
+        return [
+            fill_derivatives(time[part],
+                             zyx_euler_to_bryant(euler[part], heading_reference=heading_reference),
+                             np.zeros((time[part].size, 3)), angle_cutoffs=None,
+                             angular_velocity_cutoffs=None)
+            for part in halves
+        ]  # fmt: skip
+
+    with pytest.raises(DataFormatError, match=r"frame 1, field 'yaw'.*heading_reference"):
+        concatenate_motions(converted("mean"))
+    joined = concatenate_motions(converted(HEADING))
+    assert len(joined) == time.size
+    # a step just beyond the stated threshold is caught whatever made it
+    parts = [slice_motion(joined, 0.0, 119.995), slice_motion(joined, 120.0, 240.0)]
+    concatenate_motions([parts[0], _shifted(parts[1], dyaw=0.9 * JOIN_YAW_STEP_TOLERANCE)])
+    with pytest.raises(DataFormatError, match="yaw steps"):
+        concatenate_motions([parts[0], _shifted(parts[1], dyaw=1.1 * JOIN_YAW_STEP_TOLERANCE)])
 
 
 def test_align_to_reference_finds_the_offset_by_pitch():

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from data_io.errors import DataFormatError
-from data_io.filtering import SHIP_IMU_CUTOFFS, lowpass
+from data_io.filtering import SHIP_IMU_CUTOFFS, central_difference, lowpass
 from data_io.sea_state import HarmonicMotion, SeaState, SmallShipParticulars, generate_ship_motion
 from data_io.ship_motion import (
+    ANGULAR_VELOCITY_SIGN_CHECK_MIN_RMS,
     GRAVITY,
     ShipMotion,
     bryant_rate_matrix,
@@ -159,6 +160,47 @@ def test_inconsistent_angular_velocity_is_rejected(corrupt):
     assert error.value.field == "angular_velocity"
 
 
+CALM = HarmonicMotion.per_dof(
+    roll=([np.radians(0.3)], [2 * np.pi * 0.1], [0.0]),
+    pitch=([np.radians(0.3)], [2 * np.pi * 0.13], [1.0]),
+    yaw=([np.radians(0.1)], [2 * np.pi * 0.07], [2.0]),
+)  # calm sea: 0.3 deg of roll and pitch at 0.1-0.13 Hz (frequencies in rad/s)
+
+
+def test_sign_flip_in_calm_seas_is_rejected_naming_the_axis():
+    """At 0.3 deg the residual of a sign flip, 2 RMS(w) = 4.6e-3 rad/s, is below the absolute
+    tolerance; the correlation of w with E(theta) d(theta)/dt (r = -1) is not."""
+    motion = CALM.evaluate(np.arange(0.0, 120.0, 0.1))
+    rms = np.sqrt(np.mean(motion.angular_velocity**2, axis=0))
+    assert rms[0] > 2 * ANGULAR_VELOCITY_SIGN_CHECK_MIN_RMS  # roll well above the floor
+    with pytest.raises(DataFormatError, match=r"axis x.*anti-correlated") as error:
+        ShipMotion(motion.time, motion.angles, -motion.angular_velocity,
+                   -motion.angular_acceleration, motion.acceleration)  # fmt: skip
+    assert error.value.field == "angular_velocity_x"
+    flipped_y = np.array(motion.angular_velocity) * [1.0, -1.0, 1.0]
+    alpha_y = np.array(motion.angular_acceleration) * [1.0, -1.0, 1.0]
+    with pytest.raises(DataFormatError) as error:
+        ShipMotion(motion.time, motion.angles, flipped_y, alpha_y, motion.acceleration)
+    assert error.value.field == "angular_velocity_y"
+    with pytest.raises(DataFormatError) as error:
+        ShipMotion(motion.time, motion.angles, motion.angular_velocity,
+                   -motion.angular_acceleration, motion.acceleration)  # fmt: skip
+    assert error.value.field == "angular_acceleration_x"
+
+
+def test_a_ship_at_rest_with_sensor_noise_passes_the_sign_check():
+    """Filtered gyro and angle noise alone (r near 0, RMS below the floor) is not a sign error."""
+    time = np.arange(0.0, 20.0, 0.01)
+    rng = np.random.default_rng(1)
+    angles = lowpass(np.radians(0.05) * rng.standard_normal((time.size, 3)), 100.0,
+                     SHIP_IMU_CUTOFFS.angles)  # fmt: skip
+    gyro = lowpass(2e-3 * rng.standard_normal((time.size, 3)), 100.0,
+                   SHIP_IMU_CUTOFFS.angular_velocity)  # fmt: skip
+    still = fill_derivatives(time, angles, np.zeros((time.size, 3)), angular_velocity=-gyro,
+                             angle_cutoffs=None)  # fmt: skip
+    assert len(still) == time.size
+
+
 def test_inconsistent_angular_acceleration_is_rejected():
     motion = harmonic_motion()
     with pytest.raises(DataFormatError) as error:
@@ -192,6 +234,24 @@ def test_fill_derivatives_recovers_exact_rates_away_from_the_ends():
     scale_a = np.abs(motion.angular_acceleration).max()
     assert np.abs(filled.angular_velocity - motion.angular_velocity)[inner].max() < 1e-3 * scale_w
     assert np.abs(filled.angular_acceleration - motion.angular_acceleration)[inner].max() < 1e-3 * scale_a
+
+
+def test_fill_derivatives_filters_the_angular_acceleration_after_differentiation():
+    """The rule of process_ahrs: alpha = lowpass(O(h^4) derivative of w), w's cutoffs."""
+    motion = generate_ship_motion(SeaState(3.0, 9.5), SmallShipParticulars(), 120.0, 100.0,
+                                  speed=4.0, heading=np.radians(120), seed=7)  # fmt: skip
+    rng = np.random.default_rng(2)
+    gyro = lowpass(motion.angular_velocity + 2e-3 * rng.standard_normal(motion.angles.shape),
+                   100.0, SHIP_IMU_CUTOFFS.angular_velocity)  # fmt: skip
+    filled = fill_derivatives(motion.time, motion.angles, motion.acceleration,
+                              angular_velocity=gyro, angle_cutoffs=None)  # fmt: skip
+    expected = lowpass(central_difference(gyro, 0.01), 100.0, SHIP_IMU_CUTOFFS.angular_velocity)
+    np.testing.assert_allclose(filled.angular_acceleration, expected, rtol=0, atol=1e-12)
+    unfiltered = fill_derivatives(motion.time, motion.angles, motion.acceleration,
+                                  angular_velocity=gyro, angle_cutoffs=None,
+                                  angular_velocity_cutoffs=None)  # fmt: skip
+    np.testing.assert_allclose(unfiltered.angular_acceleration, central_difference(gyro, 0.01),
+                               rtol=0, atol=1e-12)  # fmt: skip
 
 
 def test_time_must_increase():
@@ -265,6 +325,46 @@ def test_bad_header_and_bad_values_name_the_line(tmp_path):
     with pytest.raises(DataFormatError) as error:
         ShipMotion.load_csv(path)
     assert error.value.line == 1
+
+
+def test_trailing_and_inner_blank_lines_are_skipped(tmp_path):
+    """A valid file with an extra newline at the end used to fail with "1 fields"."""
+    path = tmp_path / "blank.csv"
+    motion = harmonic_motion(duration=2.0)
+    motion.save_csv(path)
+    text = path.read_text()
+    path.write_text(text + "\n\n")
+    loaded = ShipMotion.load_csv(path)
+    assert np.array_equal(loaded.angles, motion.angles)
+    # a blank line inside the data: skipped, and later errors still name their file line
+    lines = text.splitlines()
+    header = next(i for i, line in enumerate(lines) if line.startswith("time_s"))
+    lines.insert(header + 3, "")
+    fields = lines[header + 8].split(",")
+    fields[0] = "0"  # time goes back on file line header + 9
+    lines[header + 8] = ",".join(fields)
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(DataFormatError) as error:
+        ShipMotion.load_csv(path)
+    assert (error.value.line, error.value.field) == (header + 9, "time")
+
+
+def test_file_with_another_gravity_is_refused(tmp_path):
+    """ShipMotion keeps no gravity: a file's 9.81 would read back as a specific force with
+    9.807 (z 9.7580 instead of the file's 9.7610), so such a file is refused."""
+    motion = harmonic_motion(duration=2.0)
+    path = tmp_path / "g981.csv"
+    motion.save_csv(path, include_gravity=True, gravity=9.81)
+    with pytest.raises(DataFormatError, match="gravity") as error:
+        ShipMotion.load_csv(path)
+    e = error.value
+    assert (e.file, e.field) == (str(path), "gravity_m_s2")
+    assert "9.807" in e.expected
+    assert e.line == next(i + 1 for i, line in enumerate(path.read_text().splitlines())
+                          if line.startswith("# gravity_m_s2"))  # fmt: skip
+    motion.save_csv(path, include_gravity=True)  # GRAVITY: read back, specific force as written
+    np.testing.assert_allclose(ShipMotion.load_csv(path).specific_force, motion.specific_force,
+                               rtol=0, atol=1e-13)  # fmt: skip
 
 
 def test_bundled_sample_is_six_minutes_at_100_hz_with_sea_trial_roll():

@@ -126,6 +126,25 @@ def test_detect_stomp_rejects_irregular_time():
         detect_stomp(np.zeros(t.size), t)
 
 
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_detect_stomp_rejects_a_non_finite_sample_naming_its_frame(bad):
+    """One NaN used to make the noise scale NaN, the SNR infinite and sample 0 "the stomp"."""
+    rng = np.random.default_rng(3)
+    t = np.arange(0.0, 40.0, 0.01)
+    values = _head_imu(t, STOMP, rng)
+    values[1234] = bad
+    with pytest.raises(DataFormatError, match="frame 1234, field 'values'") as error:
+        detect_stomp(values, t)
+    assert (error.value.frame, error.value.field) == (1234, "values")
+
+
+def test_flat_signal_has_no_stomp():
+    """Zero noise and zero peak give an SNR of 0 / 0: no stomp, not sample 0."""
+    t = np.arange(0.0, 40.0, 0.01)
+    with pytest.raises(ValueError, match="no clear stomp"):
+        detect_stomp(np.full(t.size, 9.81), t)
+
+
 # --- cross-correlation ---------------------------------------------------------
 
 
@@ -181,6 +200,16 @@ def test_ambiguity_rule_at_the_stated_ratio():
         assert result.second_peak_ratio == pytest.approx(target_r, abs=0.02)
         assert result.ambiguous is ambiguous
     assert AMBIGUITY_RATIO == 0.95
+
+
+def test_peak_at_the_edge_of_the_search_names_the_offset_plainly():
+    reference_time = np.arange(0.0, 700.0, 1.0)
+    time = np.arange(20.0, 620.0, 1.0)
+    values = _band_limited(time + 40.0, 0)  # 40 s off, searched within +-10 s
+    with pytest.raises(ValueError, match="edge") as error:
+        estimate_time_offset(reference_time, _band_limited(reference_time, 0), time, values,
+                             max_lag=10.0)  # fmt: skip
+    assert "np." not in str(error.value)
 
 
 def test_periodic_signal_is_ambiguous():
