@@ -262,6 +262,10 @@ def _check_finite(x: np.ndarray, axis: int, what: str) -> None:
         )
 
 
+#: End padding of :func:`lowpass`, in periods of the (lowest) cutoff.
+END_PAD_PERIODS = 3.0
+
+
 def lowpass(
     x: np.ndarray,
     sample_rate: float,
@@ -275,8 +279,9 @@ def lowpass(
     Designs a digital Butterworth low-pass of ``order`` with its -3 dB point at
     ``cutoff`` (``scipy.signal.butter(order, cutoff, fs=sample_rate,
     output="sos")``) and runs it forward and backward along ``axis``
-    (``scipy.signal.sosfiltfilt``, odd extension of the ends by the default
-    pad length) so the output has no phase lag.
+    (``scipy.signal.sosfiltfilt``, odd extension of the ends over
+    ``END_PAD_PERIODS`` periods of the cutoff, or as much as the signal
+    allows) so the output has no phase lag and short end transients.
 
     Effective filter. ``order`` and ``cutoff`` are *design* values, as in the
     thesis' "ninth-order zero-phase Butterworth filter" with the cutoffs of
@@ -334,12 +339,20 @@ def lowpass(
             field="samples",
             expected=f"more than {padlen} samples",
         )
+    # End padding: odd extension over three periods of the lowest cutoff (as much as
+    # the signal allows).  scipy's default of a few dozen samples leaves an end
+    # transient of the order of the signal itself at these low cutoffs (a 0.1 Hz
+    # sine at 100 Hz and 0.5 Hz: 0.91 of its amplitude at the last sample, 6e-5
+    # with this pad).
+    def pad(c):
+        return min(n - 1, max(padlen, int(np.ceil(END_PAD_PERIODS * sample_rate / c))))
+
     if len(sos_list) == 1:
-        return signal.sosfiltfilt(sos_list[0], x, axis=axis)
+        return signal.sosfiltfilt(sos_list[0], x, axis=axis, padlen=pad(cutoffs[0]))
     out = np.empty_like(x)
-    for column, sos in enumerate(sos_list):
+    for column, (sos, c) in enumerate(zip(sos_list, cutoffs)):
         index = (slice(None), column) if axis == 0 else (column, slice(None))
-        out[index] = signal.sosfiltfilt(sos, x[index])
+        out[index] = signal.sosfiltfilt(sos, x[index], padlen=pad(c))
     return out
 
 

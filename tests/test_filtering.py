@@ -262,7 +262,8 @@ def test_residual_analysis_fit_range_is_honoured():
     assert (result.slope, result.intercept) == pytest.approx((slope, intercept), rel=1e-12)
     assert result.intercept == pytest.approx(0.1, rel=0.05)  # the noise RMS
     # the chosen cutoff keeps the 0.5 Hz tone (|H|^2 > 0.99) without reaching far into the noise
-    assert 0.8 < result.cutoff < 2.5
+    keeps_tone = 0.5 / (0.01 / 0.99) ** (1 / 18)  # |H(0.5 Hz)|^2 = 0.99 for the 9th-order double pass
+    assert keeps_tone < result.cutoff < 2.5
     with pytest.raises(ValueError, match="fewer than 2"):
         residual_analysis(x, SAMPLE_RATE, np.linspace(0.1, 8.0, 80), fit_range=(9.0, 10.0))
 
@@ -283,3 +284,13 @@ def test_cutoff_tables_hold_the_thesis_values_and_are_overridable():
         SHIP_IMU_CUTOFFS.roll = 1.0
     custom = replace(SHIP_IMU_CUTOFFS, roll=0.3)
     assert custom.angles == (0.3, 0.7, 0.6) and SHIP_IMU_CUTOFFS.roll == 0.5
+
+
+def test_lowpass_ends_carry_no_transient():
+    """A slow sine well inside the pass band comes out unchanged up to the last sample."""
+    from data_io.filtering import lowpass
+    fs = 100.0
+    t = np.arange(0, 60, 1 / fs)
+    x = np.sin(2 * np.pi * 0.1 * t + 0.7)
+    y = lowpass(x, fs, 0.5)
+    assert abs(y[-1] - x[-1]) < 1e-3 and abs(y[0] - x[0]) < 1e-2  # scipy's default pad: 0.91 at the end
