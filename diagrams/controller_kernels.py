@@ -90,6 +90,18 @@ def link_kinematics(z, n, free, mode, mass, com, qvec, R2k, w2, pc2, thetadot):
 
 
 @numba.njit(cache=True)
+def _link_state(z, n, free, mode, mass, com, qvec):
+    """`link_kinematics` into fresh arrays of z's element type: (R2k, w2, pc2, thetadot)."""
+    dt = z.dtype
+    R2k = np.empty((4, 3, 3), dt)
+    w2 = np.empty((4, 3), dt)
+    pc2 = np.empty(3, dt)
+    thetadot = np.empty(12, dt)
+    link_kinematics(z, n, free, mode, mass, com, qvec, R2k, w2, pc2, thetadot)
+    return R2k, w2, pc2, thetadot
+
+
+@numba.njit(cache=True)
 def _specific_force_frame2(ship, gravity, R12, translational, f2, R02):
     """Deck specific force f = a_O - g in frame 2 (eqs. 5.15-5.16's a), and R_02."""
     dt = ship.dtype
@@ -124,11 +136,7 @@ def _angles_and_link_rates(z, n, free, mode, mass, com, qvec, gravity, R12, dire
     velocities relative to the ship in frame 2 (4, 3)."""
     dt = z.dtype
     ship = z[2 * n:2 * n + 12]
-    R2k = np.empty((4, 3, 3), dt)
-    w2 = np.empty((4, 3), dt)
-    pc2 = np.empty(3, dt)
-    thetadot = np.empty(12, dt)
-    link_kinematics(z, n, free, mode, mass, com, qvec, R2k, w2, pc2, thetadot)
+    R2k, w2, pc2, thetadot = _link_state(z, n, free, mode, mass, com, qvec)
     f2 = np.empty(3, dt)
     R02 = np.empty((3, 3), dt)
     _specific_force_frame2(ship, gravity, R12, translational, f2, R02)
@@ -222,11 +230,7 @@ def psm3d_control(z, n, free, mode, mass, com, qvec, R12, gains, out):
     """
     dt = z.dtype
     ship = z[2 * n:2 * n + 12]
-    R2k = np.empty((4, 3, 3), dt)
-    w2 = np.empty((4, 3), dt)
-    pc2 = np.empty(3, dt)
-    thetadot = np.empty(12, dt)
-    link_kinematics(z, n, free, mode, mass, com, qvec, R2k, w2, pc2, thetadot)
+    R2k, w2, pc2, thetadot = _link_state(z, n, free, mode, mass, com, qvec)
     R01 = np.empty((3, 3), dt)
     _bryant_matrix(ship[0], ship[1], ship[2], R01)
     R02 = np.empty((3, 3), dt)
@@ -255,12 +259,7 @@ def psm3d_control(z, n, free, mode, mass, com, qvec, R12, gains, out):
 def spring_damper_control(z, n, free, mode, mass, com, qvec, stiffness, damping, out):
     """Joint springs and dampers on the Bryant angles: tau_a = -k_a theta_a - c_a theta_a_dot,
     about the child-frame axis a of each free angle (Table 4.5 for the planar case)."""
-    dt = z.dtype
-    R2k = np.empty((4, 3, 3), dt)
-    w2 = np.empty((4, 3), dt)
-    pc2 = np.empty(3, dt)
-    thetadot = np.empty(12, dt)
-    link_kinematics(z, n, free, mode, mass, com, qvec, R2k, w2, pc2, thetadot)
+    R2k, w2, pc2, thetadot = _link_state(z, n, free, mode, mass, com, qvec)
     k = 0
     for i in range(12):
         if free[i]:

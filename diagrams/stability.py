@@ -106,6 +106,15 @@ def _closed_loop_outputs(model: KaneModel, controller, x, ship):
     return out
 
 
+def _operating_point(params, controller, state, ship_motion):
+    """The packed model, float state and ship vector, kernel outputs and mass matrix at a point."""
+    model = KaneModel(params)
+    x = np.asarray(state, float)
+    ship = np.asarray(ship_motion, float)
+    base = _closed_loop_outputs(model, controller, x, ship)
+    return model, x, ship, base, base[model.slices["mass_matrix"]].reshape(model.n, model.n)
+
+
 def thesis_linearization(params: PendulumParameters, controller, state, ship_motion, *, epsilon: float = 1e-7,
                          difference: str = "forward") -> np.ndarray:
     """Eqs. 5.28-5.34: companion matrix from A(x_p) and finite differences of f.
@@ -113,13 +122,8 @@ def thesis_linearization(params: PendulumParameters, controller, state, ship_mot
     ``difference="forward"`` is the thesis' (x_i + epsilon); ``"central"``
     halves the truncation error's order.
     """
-    model = KaneModel(params)
-    n = model.n
-    s = model.slices
-    x = np.asarray(state, float)
-    ship = np.asarray(ship_motion, float)
-    base = _closed_loop_outputs(model, controller, x, ship)
-    A = base[s["mass_matrix"]].reshape(n, n)
+    model, x, ship, base, A = _operating_point(params, controller, state, ship_motion)
+    n, s = model.n, model.slices
     f_p = base[s["active_forces"]]
     D = np.empty((n, 2 * n))
     for i in range(2 * n):
@@ -145,13 +149,8 @@ def linearization_terms(params: PendulumParameters, controller, state, ship_moti
     Keys: ``thesis`` (eq. 5.34 with exact derivatives of f), ``mass_matrix``,
     ``bryant_rate``, ``bias``, and ``full`` (their sum).
     """
-    model = KaneModel(params)
-    n = model.n
-    s = model.slices
-    x = np.asarray(state, float)
-    ship = np.asarray(ship_motion, float)
-    base = _closed_loop_outputs(model, controller, x, ship)
-    A = base[s["mass_matrix"]].reshape(n, n)
+    model, x, ship, base, A = _operating_point(params, controller, state, ship_motion)
+    n, s = model.n, model.slices
     vdot = base[s["vdot"]]
     dq, dv, dA, df, db = (np.empty((n, 2 * n)), np.empty((n, 2 * n)), np.empty((2 * n, n, n)),
                           np.empty((n, 2 * n)), np.empty((n, 2 * n)))
