@@ -14,7 +14,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .kane_kernel import MODE_FREE, TRANSLATIONAL_SPECIFIC_FORCE, _bryant_matrix, _matmul3
+from .kane_kernel import TRANSLATIONAL_SPECIFIC_FORCE, _bryant_matrix, _joint_kinematics, _matmul3
 
 # outputs of `sensory_control`
 SENSORY_OUTPUTS = 12 + 2 + 2 + 2 + 2  # moments | com angles | accel angles | com angles inertial | accel inertial
@@ -46,38 +46,14 @@ def link_kinematics(z, n, free, mode, mass, com, qvec, R2k, w2, pc2, thetadot):
         pc2[a] = 0.0
     off = 0
     theta = np.empty(3, dt)
+    rates = np.empty(3, dt)
     for j in range(4):
-        k = 0
-        for a in range(3):
-            if free[3 * j + a]:
-                theta[a] = q[off + k]
-                k += 1
-            else:
-                theta[a] = 0.0
-        _bryant_matrix(theta[0], theta[1], theta[2], Rpk)
+        wr0, wr1, wr2, nj, _, _, _, _ = _joint_kinematics(q, v, off, j, free, mode, theta, rates, Rpk)
+        off += nj
         R = R2k[j]
         _matmul3(Rp, Rpk, R)
-        c2, s2 = np.cos(theta[1]), np.sin(theta[1])
-        c3, s3 = np.cos(theta[2]), np.sin(theta[2])
-        if mode[j] == MODE_FREE:
-            wr0, wr1, wr2 = v[off], v[off + 1], v[off + 2]
-            thetadot[3 * j] = (c3 * wr0 - s3 * wr1) / c2
-            thetadot[3 * j + 1] = s3 * wr0 + c3 * wr1
-            thetadot[3 * j + 2] = (-c3 * s2 * wr0 + s3 * s2 * wr1) / c2 + wr2
-            off += 3
-        else:
-            k = 0
-            for a in range(3):
-                if free[3 * j + a]:
-                    thetadot[3 * j + a] = v[off + k]
-                    k += 1
-                else:
-                    thetadot[3 * j + a] = 0.0
-            off += k
-            td1, td2, td3 = thetadot[3 * j], thetadot[3 * j + 1], thetadot[3 * j + 2]
-            wr0 = c2 * c3 * td1 + s3 * td2
-            wr1 = -c2 * s3 * td1 + c3 * td2
-            wr2 = s2 * td1 + td3
+        for a in range(3):
+            thetadot[3 * j + a] = rates[a]
         for a in range(3):
             wp[a] = wp[a] + R[a, 0] * wr0 + R[a, 1] * wr1 + R[a, 2] * wr2
             w2[j, a] = wp[a]

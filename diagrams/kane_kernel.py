@@ -95,6 +95,46 @@ def _matmul3(A, B, C):
 
 
 @numba.njit(cache=True)
+def _joint_kinematics(q, v, off, j, free, mode, theta, thetadot, Rpk):
+    """One joint's angles and rates from the state (eqs. 4.58-4.60).
+
+    Fills theta (its three Bryant angles, zero where locked), thetadot (their
+    rates) and Rpk (child to parent, eqs. 4.1-4.4).  Returns the relative
+    angular velocity in the child frame, the joint's number of speeds, and
+    cos/sin of its pitch and yaw: (wr0, wr1, wr2, nj, c2, s2, c3, s3).
+    """
+    nj = 0
+    for a in range(3):
+        if free[3 * j + a]:
+            theta[a] = q[off + nj]
+            nj += 1
+        else:
+            theta[a] = 0.0
+    _bryant_matrix(theta[0], theta[1], theta[2], Rpk)
+    c2, s2 = np.cos(theta[1]), np.sin(theta[1])
+    c3, s3 = np.cos(theta[2]), np.sin(theta[2])
+    if mode[j] == MODE_FREE:
+        # the thesis' speeds; eq. 4.60: Bryant rates from body-fixed relative angular velocity
+        wr0, wr1, wr2 = v[off], v[off + 1], v[off + 2]
+        thetadot[0] = (c3 * wr0 - s3 * wr1) / c2
+        thetadot[1] = s3 * wr0 + c3 * wr1
+        thetadot[2] = (-c3 * s2 * wr0 + s3 * s2 * wr1) / c2 + wr2
+    else:
+        # the free angles' rates; omega_rel = E(theta) theta_dot (inverse of eq. 4.60)
+        k = 0
+        for a in range(3):
+            if free[3 * j + a]:
+                thetadot[a] = v[off + k]
+                k += 1
+            else:
+                thetadot[a] = 0.0
+        wr0 = c2 * c3 * thetadot[0] + s3 * thetadot[1]
+        wr1 = -c2 * s3 * thetadot[0] + c3 * thetadot[1]
+        wr2 = s2 * thetadot[0] + thetadot[2]
+    return wr0, wr1, wr2, nj, c2, s2, c3, s3
+
+
+@numba.njit(cache=True)
 def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational,
              prescribed, vdot_given, out):
     """Evaluate the pendulum for one state; see the module docstring for layouts.
@@ -144,51 +184,30 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
         J[0, i] = 0.0
     off = 0
     for j in range(4):
-        # Bryant angles of joint j, zero where locked (locking is exact)
-        nj = 0
-        for a in range(3):
-            if free[3 * j + a]:
-                theta[a] = q[off + nj]
-                nj += 1
-            else:
-                theta[a] = 0.0
-        _bryant_matrix(theta[0], theta[1], theta[2], Rpk)
+        # Bryant angles of joint j, zero where locked (locking is exact), and its rates
+        wr0, wr1, wr2, nj, c2, s2, c3, s3 = _joint_kinematics(q, v, off, j, free, mode, theta, thetadot, Rpk)
         R = R1k[j]
         _matmul3(Rp, Rpk, R)
-        c2, s2 = np.cos(theta[1]), np.sin(theta[1])
-        c3, s3 = np.cos(theta[2]), np.sin(theta[2])
-        # relative angular velocity in the child frame, wr = H u (+ hdot = Hdot u)
+        k = 0
+        for a in range(3):
+            if free[3 * j + a]:
+                out[off + k] = thetadot[a]  # qdot
+                k += 1
+        # partial angular velocities H (child frame) and hdot = Hdot u
         if mode[j] == MODE_FREE:
-            wr0, wr1, wr2 = v[off], v[off + 1], v[off + 2]
-            # eq. 4.60: Bryant rates from body-fixed relative angular velocity
-            out[off] = (c3 * wr0 - s3 * wr1) / c2
-            out[off + 1] = s3 * wr0 + c3 * wr1
-            out[off + 2] = (-c3 * s2 * wr0 + s3 * s2 * wr1) / c2 + wr2
             for a in range(3):
                 for b in range(3):
                     H[a, b] = 1.0 if a == b else 0.0
                 hdot[a] = 0.0
         else:
-            k = 0
-            for a in range(3):
-                if free[3 * j + a]:
-                    thetadot[a] = v[off + k]
-                    out[off + k] = v[off + k]
-                    k += 1
-                else:
-                    thetadot[a] = 0.0
-            # E(theta): omega_rel = E theta_dot (inverse of eq. 4.60); its columns
-            # are the joint-specific partial angular velocities of the free angles.
-            E00, E01 = c2 * c3, s3
-            E10, E11 = -c2 * s3, c3
-            E20 = s2
+            # the columns of E(theta) of the free angles: joint-specific partial angular velocities
             k = 0
             for a in range(3):
                 if free[3 * j + a]:
                     if a == 0:
-                        H[0, k], H[1, k], H[2, k] = E00, E10, E20
+                        H[0, k], H[1, k], H[2, k] = c2 * c3, -c2 * s3, s2
                     elif a == 1:
-                        H[0, k], H[1, k], H[2, k] = E01, E11, 0.0
+                        H[0, k], H[1, k], H[2, k] = s3, c3, 0.0
                     else:
                         H[0, k], H[1, k], H[2, k] = 0.0, 0.0, 1.0
                     k += 1
@@ -196,9 +215,6 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
             hdot[0] = (-s2 * c3 * td2 - c2 * s3 * td3) * td1 + c3 * td3 * td2
             hdot[1] = (s2 * s3 * td2 - c2 * c3 * td3) * td1 - s3 * td3 * td2
             hdot[2] = c2 * td2 * td1
-            wr0 = E00 * td1 + E01 * td2
-            wr1 = E10 * td1 + E11 * td2
-            wr2 = E20 * td1 + td3
         # to frame 1
         w0 = R[0, 0] * wr0 + R[0, 1] * wr1 + R[0, 2] * wr2
         w1 = R[1, 0] * wr0 + R[1, 1] * wr1 + R[1, 2] * wr2
