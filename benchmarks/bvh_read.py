@@ -3,7 +3,7 @@
 Builds, in a temporary directory, a 6-minute recording at 30 Hz (10,800
 frames) of the 22-joint iPi Studio skeleton (Table 3.2 names, centimetres,
 tab-separated, 4 decimals, as iPi writes), then times
-:func:`data_io.bvh.read_bvh` + :func:`data_io.bvh.forward_kinematics`
+:func:`data_io.instruments.bvh.read_bvh` + :func:`data_io.instruments.bvh.forward_kinematics`
 (and, separately, the eq. 3.11 axis change) over a few repeats.
 
 Run: ``python benchmarks/bvh_read.py``. The last line reads
@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from data_io.bvh import IPI_LENGTH_UNIT, MotionCapture, Skeleton, forward_kinematics, read_bvh, to_model_axes, write_bvh
+from data_io.instruments.bvh import IPI_LENGTH_UNIT, MotionCapture, Skeleton, forward_kinematics, read_bvh, to_model_axes, write_bvh
 
 DURATION_S = 6 * 60.0  # s, one long sea-trial take
 SAMPLE_RATE_HZ = 30.0  # Hz, Kinect/iPi frame rate

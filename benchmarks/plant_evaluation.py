@@ -11,8 +11,8 @@ import time
 import numpy as np
 from pydrake.autodiffutils import InitializeAutoDiff
 
-from diagrams.kane_plant import KanePlant
-from diagrams.multibody_twin import MultibodyTwin
+from diagrams.systems.kane_plant import KanePlant
+from diagrams.systems.multibody_twin import MultibodyTwin
 from diagrams.parameters import CONTROLLED, human_like
 
 

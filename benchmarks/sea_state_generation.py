@@ -18,7 +18,7 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from data_io.sea_state import HarmonicMotion, SeaState, SmallShipParticulars, generate_ship_motion
-from diagrams.ship_motion_source import ShipMotionSource
+from diagrams.systems.ship_motion_source import ShipMotionSource
 
 DURATION = 360.0  # s
 SAMPLE_RATE = 100.0  # Hz

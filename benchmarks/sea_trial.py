@@ -11,7 +11,7 @@ ratio is Kane wall time over the twin's.
 import numpy as np
 
 from data_io.ship_motion import load_sample_ship_motion
-from diagrams.controllers import SensoryControllerParameters
+from diagrams.systems.controllers import SensoryControllerParameters
 from diagrams.parameters import human_like
 from diagrams.sea_trial import IntegratorSettings, simulate_trial
 

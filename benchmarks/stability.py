@@ -11,10 +11,10 @@ import time
 import numpy as np
 
 from data_io.ship_motion import load_sample_ship_motion
-from diagrams.controllers import SensoryController, SensoryControllerParameters
+from diagrams.systems.controllers import SensoryController, SensoryControllerParameters
 from diagrams.parameters import human_like
 from diagrams.sea_trial import simulate_trial
-from diagrams.stability import ClosedLoopLinearizer, stability_along_trial
+from diagrams.studies.stability import ClosedLoopLinearizer, stability_along_trial
 
 
 def main():

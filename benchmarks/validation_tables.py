@@ -1,6 +1,6 @@
 """Benchmark: the validation tables of thesis section 4.5 at the thesis' record lengths.
 
-Runs `diagrams.validation.run_all(full=True)`: GRM3D on the six-minute Test 1
+Runs `diagrams.studies.validation.run_all(full=True)`: GRM3D on the six-minute Test 1
 motion (Table 4.2); PSM3D, SIM3D and the one-link Kane model on Tests 1-3 (six
 minutes each), Test 4 (forty minutes, NRMSE over its last ten) and the whole
 NBP1406 Seapath record (624 s) (Tables 4.3-4.4); CARTIP and SIM3D (Table 4.6)
@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from diagrams.validation import run_all
+from diagrams.studies.validation import run_all
 
 
 def worst_nonlinear(results: dict) -> float:

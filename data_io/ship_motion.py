@@ -91,7 +91,7 @@ SHIP_MOTION_VECTOR_NAMES = (
 """Names of the 12 entries of the ship-motion vector (plants' input port layout):
 angles (rad), angular velocity w_0S_S (rad/s), angular acceleration (rad/s^2),
 deck-point acceleration a_0P_S without gravity (m/s^2). Same names as
-``diagrams.kane_plant.SHIP_MOTION_NAMES``."""
+``diagrams.systems.kane_plant.SHIP_MOTION_NAMES``."""
 
 ANGLE_DEGREES_LIMITS = (np.pi / 2, np.pi / 2, 4 * np.pi)
 """Largest |roll|, |pitch|, |yaw| in rad accepted; larger values can only be degrees.
@@ -732,7 +732,7 @@ def fill_derivatives(
     velocity (given or derived), low-passed. Each derivative is filtered after
     differentiation with the ``angular_velocity_cutoffs``, the rule stated at
     :class:`data_io.filtering.ShipImuCutoffs` that
-    :func:`data_io.ship_imu.process_ahrs` follows too.
+    :func:`data_io.instruments.ship_imu.process_ahrs` follows too.
 
     Given derivatives are used as they are. The returned angles are the
     filtered ones (so that the derivatives are consistent with them).

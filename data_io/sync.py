@@ -6,8 +6,8 @@ Two tools:
   recordings of the same quantity on different clocks, with sub-sample
   resolution, and a rule for when the answer is ambiguous
   (:data:`AMBIGUITY_RATIO`). Used for the NAV/AHRS alignment (section 3.2.2,
-  :func:`data_io.ship_imu.align_to_reference`) and the two Seapath units
-  (:mod:`data_io.seapath`).
+  :func:`data_io.instruments.ship_imu.align_to_reference`) and the two Seapath units
+  (:mod:`data_io.instruments.seapath`).
 - Foot stomps (:func:`detect_stomp`, :func:`offsets_to_ahrs_clock`): at the
   start of each recording the participant stomped the left foot on the load
   cell (section 2.13.1, method 2), a marker in the head IMU's vertical

@@ -34,9 +34,9 @@ REFERENCES = ("ship_vertical", "acceleration_vector")
 def run_study(ship_motion, *, duration=None, height=1.75, mass=78.0, gain=950.0, directions=DIRECTIONS_DEG,
               references=REFERENCES):
     """Simulate every direction and reference; returns {(reference, direction_deg): TrialResult}."""
-    from .controllers import SensoryControllerParameters
-    from .parameters import human_like
-    from .sea_trial import simulate_trial
+    from diagrams.systems.controllers import SensoryControllerParameters
+    from diagrams.parameters import human_like
+    from diagrams.sea_trial import simulate_trial
 
     results = {}
     for reference in references:

@@ -2,8 +2,8 @@
 
 One frozen dataclass per link (`LinkParameters`) and one for the whole model
 (`PendulumParameters`).  The same object builds the matrix-Kane plant
-(`diagrams.kane_plant.KanePlant`) and its MultibodyPlant twin
-(`diagrams.multibody_twin.MultibodyTwin`), so their numbers cannot drift apart.
+(`diagrams.systems.kane_plant.KanePlant`) and its MultibodyPlant twin
+(`diagrams.systems.multibody_twin.MultibodyTwin`), so their numbers cannot drift apart.
 
 Frames (thesis Figure 4.1, section 4.3)
 ---------------------------------------

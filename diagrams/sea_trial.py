@@ -28,11 +28,11 @@ from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import LogVectorOutput
 
-from . import controller_kernels as ck
-from . import kane_kernel as kk
-from .controllers import SensoryController, SensoryControllerParameters
-from .kane_plant import KaneModel, KanePlant
-from .parameters import PendulumParameters
+import diagrams.systems.controller_kernels as ck
+import diagrams.systems.kane_kernel as kk
+from diagrams.systems.controllers import SensoryController, SensoryControllerParameters
+from diagrams.systems.kane_plant import KaneModel, KanePlant
+from diagrams.parameters import PendulumParameters
 
 PLANT_KINDS = ("kane", "multibody")
 
@@ -41,13 +41,13 @@ def _make_plant(params: PendulumParameters, plant: str, translational_input: str
     if plant == "kane":
         return KanePlant(params, translational_input)
     if plant == "multibody":
-        from .multibody_twin import MultibodyTwin
+        from diagrams.systems.multibody_twin import MultibodyTwin
         return MultibodyTwin(params, translational_input=translational_input)
     raise ValueError(f"plant must be one of {PLANT_KINDS}, got {plant!r}")
 
 
 def _make_source(ship_motion):
-    from .ship_motion_source import ShipMotionSource
+    from diagrams.systems.ship_motion_source import ShipMotionSource
     if hasattr(ship_motion, "get_output_port"):
         return ship_motion
     return ShipMotionSource(ship_motion)
@@ -127,7 +127,7 @@ class TrialResult:
 
     time: np.ndarray  # (N,) s
     positions: np.ndarray  # (N, n) free Bryant angles
-    velocities: np.ndarray  # (N, n) generalized speeds (see diagrams.kane_plant)
+    velocities: np.ndarray  # (N, n) generalized speeds (see diagrams.systems.kane_plant)
     position_names: tuple
     velocity_names: tuple
     control_moments: np.ndarray  # (N, 12) child-link frames
@@ -205,7 +205,7 @@ def _evaluate_samples(params, plant_kind, controller, translational_input, times
 
 
 def _twin_reactions(params, translational_input, states, ships, taus):
-    from .multibody_twin import MultibodyTwin
+    from diagrams.systems.multibody_twin import MultibodyTwin
     twin = MultibodyTwin(params, translational_input=translational_input)
     context = twin.CreateDefaultContext()
     names = ("ankle_moment", "reaction_force", "com_position")

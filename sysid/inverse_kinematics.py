@@ -1,7 +1,7 @@
 """Four-link pendulum kinematics from measured link centres of mass (thesis section 5.2).
 
 Given the CoM of each link relative to the ankle in the person's frame 2
-(for example `data_io.body_com` link CoMs, rotated into frame 2), find the
+(for example `data_io.analysis.body_com` link CoMs, rotated into frame 2), find the
 roll and pitch Bryant angles of every joint (eqs. 5.1-5.14), then their rates
 and accelerations by the package's zero-phase filter and O(h^4) differences
 with Table 5.2's cutoffs.
@@ -15,7 +15,7 @@ measured ``a`` is scaled to ``|b|`` first (a real link's CoM is not exactly at
 the model's distance).
 
 Speeds: the controlled model's partly locked joints use the Bryant rates of
-their free angles as generalized speeds (`diagrams.kane_plant`), so no
+their free angles as generalized speeds (`diagrams.systems.kane_plant`), so no
 conversion is needed.  The thesis' remark that "for only two rotations these
 values are actually equivalent" to body-fixed angular velocity components is
 false: for (theta_x, theta_y, 0) the body-fixed angular velocity is

@@ -1,9 +1,9 @@
-"""Tests of data_io.base_of_support: insoles placed at the ankles, BoS polygon, CoF, CoM projection, moment."""
+"""Tests of data_io.analysis.base_of_support: insoles placed at the ankles, BoS polygon, CoF, CoM projection, moment."""
 
 import numpy as np
 import pytest
 
-from data_io.base_of_support import (
+from data_io.analysis.base_of_support import (
     CONNECTOR_SPACING,
     base_of_support,
     foot_heading,
@@ -14,7 +14,7 @@ from data_io.base_of_support import (
     polygon_centroid,
 )
 from data_io.errors import DataFormatError
-from data_io.insoles import (
+from data_io.instruments.insoles import (
     estimate_ankle_location,
     fill_convex_hull,
     force_centre,
@@ -25,7 +25,7 @@ from data_io.insoles import (
     synthetic_insole_recording,
 )
 from data_io.ship_motion import ShipMotion, load_sample_ship_motion
-from data_io.subject_mass import synthetic_standing_subject
+from data_io.analysis.subject_mass import synthetic_standing_subject
 
 MASS = 78.0
 

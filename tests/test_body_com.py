@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from data_io.body_com import (
+from data_io.recordings import recordings_folder
+from data_io.analysis.body_com import (
     BODY_SEGMENTS,
     CMU_JOINT_MAP,
     CMU_MOTIONBUILDER_JOINT_MAP,
@@ -17,7 +17,7 @@ from data_io.body_com import (
     center_of_mass_kinematics,
     centers_of_mass,
 )
-from data_io.bvh import (
+from data_io.instruments.bvh import (
     CMU_LENGTH_UNIT,
     IPI_LENGTH_UNIT,
     MotionCapture,
@@ -29,7 +29,7 @@ from data_io.bvh import (
 )
 from data_io.errors import DataFormatError
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+DATA = recordings_folder()
 CM = IPI_LENGTH_UNIT
 
 # ---------------------------------------------------------------------------

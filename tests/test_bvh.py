@@ -1,4 +1,5 @@
-"""BVH reader and forward kinematics against the recorded facts of ../shared/data/README.md.
+"""BVH reader and forward kinematics against the recorded facts of the bundled recordings'
+READMEs (data_io/data/recordings/<source>/README.md).
 
 Independent paths: the mocapbank facts (read off the file by the README's
 authors), bvh-toolbox's own forward kinematics of walk01.bvh
@@ -9,12 +10,12 @@ decompositions and length units.
 from __future__ import annotations
 
 import hashlib
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from data_io.bvh import (
+from data_io.recordings import recordings_folder
+from data_io.instruments.bvh import (
     CMU_LENGTH_UNIT,
     IPI_BVH_TO_MODEL,
     IPI_LENGTH_UNIT,
@@ -28,7 +29,7 @@ from data_io.bvh import (
 )
 from data_io.errors import DataFormatError
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+DATA = recordings_folder()
 MOCAPBANK = DATA / "mocapbank" / "test_mocapbank.bvh"
 WALK01 = DATA / "bvhtoolbox" / "walk01.bvh"
 WALK01_POS = DATA / "bvhtoolbox" / "walk01_pos.csv"

@@ -5,10 +5,10 @@ import pytest
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Linearize
 
-from diagrams import controller_kernels as ck
-from diagrams.controllers import (JointSpringDamperController, PSM3DController, SensoryController,
+from diagrams.systems import controller_kernels as ck
+from diagrams.systems.controllers import (JointSpringDamperController, PSM3DController, SensoryController,
                                   SensoryControllerParameters, distribution_from_inertia, table_4_5_gains)
-from diagrams.kane_plant import KaneModel, KanePlant
+from diagrams.systems.kane_plant import KaneModel, KanePlant
 from diagrams.parameters import PLANAR, PSM3D, four_equal_links, human_like, single_segment
 
 G = 9.807

@@ -1,11 +1,11 @@
-"""Tests of data_io.insoles: Tekscan ASCII format, units, bad input, calibration, masks, outlines, force centres."""
+"""Tests of data_io.instruments.insoles: Tekscan ASCII format, units, bad input, calibration, masks, outlines, force centres."""
 
 import numpy as np
 import pytest
 
-import data_io.insoles as insoles
+import data_io.instruments.insoles as insoles
 from data_io.errors import DataFormatError
-from data_io.insoles import (
+from data_io.instruments.insoles import (
     F_SCAN_SPACING,
     REQUIRED_HEADER_KEYS,
     AnkleLocation,

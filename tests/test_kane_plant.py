@@ -5,7 +5,7 @@ import pytest
 from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
 from scipy.integrate import solve_ivp
 
-from diagrams.kane_plant import KaneModel, KanePlant, KanePlant_, inverse_dynamics
+from diagrams.systems.kane_plant import KaneModel, KanePlant, KanePlant_, inverse_dynamics
 from diagrams.parameters import (ALL_FREE, CONTROLLED, GRM3D, PLANAR, PSM3D, four_equal_links, human_like,
                                  single_segment)
 from tests.kinematics_reference import HarmonicShip, bryant, rate_matrix, rot_z

@@ -8,8 +8,8 @@ locking pattern, several standing directions; physical results agree to 1e-8.
 import numpy as np
 import pytest
 
-from diagrams.kane_plant import KanePlant
-from diagrams.multibody_twin import MultibodyTwin
+from diagrams.systems.kane_plant import KanePlant
+from diagrams.systems.multibody_twin import MultibodyTwin
 from diagrams.parameters import ALL_FREE, CONTROLLED, GRM3D, PLANAR, PSM3D, four_equal_links, human_like
 
 PATTERNS = {"all_free": ALL_FREE, "controlled": CONTROLLED, "psm3d": PSM3D, "grm3d": GRM3D, "planar": PLANAR}

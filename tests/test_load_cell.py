@@ -1,12 +1,12 @@
-"""Tests of data_io.load_cell: eq. 3.14-3.15 rotation, CSV format and units, Table 3.4 filtering, clocks."""
+"""Tests of data_io.instruments.load_cell: eq. 3.14-3.15 rotation, CSV format and units, Table 3.4 filtering, clocks."""
 
 import numpy as np
 import pytest
 
-import data_io.load_cell as load_cell
+import data_io.instruments.load_cell as load_cell
 from data_io.errors import DataFormatError
 from data_io.filtering import LOAD_CELL_CUTOFFS
-from data_io.load_cell import (
+from data_io.instruments.load_cell import (
     LoadCellRecording,
     filter_load_cell,
     load_cell_rotation,

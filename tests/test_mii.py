@@ -1,11 +1,11 @@
-"""Tests of data_io.mii: CoM distance from the BoS centre and its rate, MII values, stepping events."""
+"""Tests of data_io.analysis.mii: CoM distance from the BoS centre and its rate, MII values, stepping events."""
 
 import numpy as np
 import pytest
 
-from data_io.base_of_support import BaseOfSupport
+from data_io.analysis.base_of_support import BaseOfSupport
 from data_io.errors import DataFormatError
-from data_io.mii import (
+from data_io.analysis.mii import (
     com_distance_from_centre,
     detect_stepping_events,
     plot_mii,

@@ -13,7 +13,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Linearize
 
 from diagrams import parameters as P
-from diagrams.multibody_twin import MultibodyTwin, MultibodyTwin_, bryant_rate_matrix, bryant_rotation
+from diagrams.systems.multibody_twin import MultibodyTwin, MultibodyTwin_, bryant_rate_matrix, bryant_rotation
 
 G = P.THESIS_GRAVITY
 MIXED = (True, False, True, False, True, True, True, True, True, False, False, False)

@@ -1,10 +1,10 @@
-"""Motion-induced interruptions from the ankle reaction (diagrams.operability)."""
+"""Motion-induced interruptions from the ankle reaction (diagrams.studies.operability)."""
 
 import numpy as np
 import pytest
 from pydrake.systems.primitives import ConstantVectorSource
 
-from diagrams.operability import (BaseOfSupportRectangle, OperabilityCase, assess_case, centre_of_force,
+from diagrams.studies.operability import (BaseOfSupportRectangle, OperabilityCase, assess_case, centre_of_force,
                                   count_interruptions, operability_map)
 from diagrams.parameters import GRM3D, human_like
 from diagrams.sea_trial import simulate_trial

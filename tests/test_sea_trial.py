@@ -5,7 +5,7 @@ import pytest
 from pydrake.systems.primitives import ConstantVectorSource
 
 from data_io.ship_motion import load_sample_ship_motion
-from diagrams.controllers import SensoryControllerParameters
+from diagrams.systems.controllers import SensoryControllerParameters
 from diagrams.parameters import human_like
 from diagrams.sea_trial import IntegratorSettings, MakeSeaTrialDiagram, simulate_trial
 

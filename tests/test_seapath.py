@@ -1,13 +1,13 @@
-"""Tests of data_io.seapath against the NBP1406 recordings and their README facts."""
+"""Tests of data_io.instruments.seapath against the NBP1406 recordings and their README facts."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from data_io.recordings import recordings_folder
 from data_io.errors import DataFormatError
 from data_io.filtering import central_difference, lowpass, residual_analysis
-from data_io.seapath import (
+from data_io.instruments.seapath import (
     SEAPATH_CUTOFFS,
     nmea_checksum,
     read_seapath,
@@ -15,7 +15,7 @@ from data_io.seapath import (
     seapath_time_offset,
 )
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "nbp1406"
+DATA = recordings_folder() / "nbp1406"
 S330 = DATA / "NBP1406_s330-2014-08-01.txt"
 SEAP = DATA / "NBP1406_seap-2014-08-01.txt"
 
@@ -30,7 +30,7 @@ def seap():
     return read_seapath(SEAP)
 
 
-# --- the parser against the recorded facts (../shared/data/README.md) ----------
+# --- the parser against the recorded facts (data_io/data/recordings/nbp1406/README.md)
 
 
 def test_s330_log_matches_the_readme(s330):

@@ -1,4 +1,4 @@
-"""Tests of data_io.ship_imu: AHRS processing (thesis section 3.2.1) and NAV substitution (3.2.2)."""
+"""Tests of data_io.instruments.ship_imu: AHRS processing (thesis section 3.2.1) and NAV substitution (3.2.2)."""
 
 import numpy as np
 import pytest
@@ -6,7 +6,7 @@ from scipy.spatial.transform import Rotation
 
 from data_io.errors import DataFormatError
 from data_io.filtering import UNIFORM_TIME_RTOL, sample_interval
-from data_io.ship_imu import (
+from data_io.instruments.ship_imu import (
     G_TO_METRES_PER_SECOND_SQUARED,
     JOIN_YAW_STEP_TOLERANCE,
     STANDARD_GRAVITY,

@@ -12,7 +12,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from data_io.sea_state import HarmonicMotion, SeaState, SmallShipParticulars, generate_ship_motion
 from data_io.ship_motion import ShipMotion, load_sample_ship_motion
-from diagrams.ship_motion_source import (
+from diagrams.systems.ship_motion_source import (
     OutsideTimeSpanError,
     ShipMotionSource,
     ShipMotionSource_,
@@ -192,7 +192,7 @@ def test_scalar_types_and_autodiff_time_gradient(recorded):
 def test_closed_loop_style_diagram_converts_and_linearizes(recorded):
     """ToAutoDiffXd on a diagram with the source driving the Kane plant; Linearize of that
     diagram equals Linearize of the plant with its ship input fixed to the source's value."""
-    from diagrams.kane_plant import KanePlant
+    from diagrams.systems.kane_plant import KanePlant
     from diagrams.parameters import single_segment
 
     params = single_segment()

@@ -5,10 +5,10 @@ import pytest
 from scipy.optimize import linear_sum_assignment
 
 from data_io.ship_motion import load_sample_ship_motion
-from diagrams.controllers import PSM3DController, SensoryController, SensoryControllerParameters
+from diagrams.systems.controllers import PSM3DController, SensoryController, SensoryControllerParameters
 from diagrams.parameters import PSM3D, human_like, single_segment
 from diagrams.sea_trial import simulate_trial
-from diagrams.stability import (ClosedLoopLinearizer, compare_with_thesis_method, design_lqr, linearization_terms,
+from diagrams.studies.stability import (ClosedLoopLinearizer, compare_with_thesis_method, design_lqr, linearization_terms,
                                 linearize_closed_loop, stability_along_trial, thesis_linearization,
                                 track_eigenvalues)
 

@@ -1,4 +1,4 @@
-"""Tests of data_io.subject_mass: eqs. 3.23, 3.27, 3.30, 3.32, 3.33 on subjects of known mass."""
+"""Tests of data_io.analysis.subject_mass: eqs. 3.23, 3.27, 3.30, 3.32, 3.33 on subjects of known mass."""
 
 import numpy as np
 import pytest
@@ -11,7 +11,7 @@ from data_io.ship_motion import (
     bryant_rate_matrix_derivative,
     load_sample_ship_motion,
 )
-from data_io.subject_mass import (
+from data_io.analysis.subject_mass import (
     THESIS_PRINTED_INERTIA_RATIOS,
     DegenerateMassEstimateError,
     InertiaRatios,

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from diagrams.kane_plant import inverse_dynamics
+from diagrams.systems.kane_plant import inverse_dynamics
 from diagrams.parameters import human_like
 from sysid.gains import identify_gain, weighted_gain
 from sysid.inverse_kinematics import link_angles_from_coms, pendulum_kinematics, solve_roll_pitch

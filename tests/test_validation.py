@@ -1,7 +1,7 @@
 """Validation of the four-link model against independent references (thesis section 4.5).
 
 Short records (60-120 s) keep this file under a minute; `python -m
-diagrams.validation --full` and `benchmarks/validation_tables.py` run the
+diagrams.studies.validation --full` and `benchmarks/validation_tables.py` run the
 thesis' lengths.  The bars: the nonlinear references are the same physics,
 so every NRMSE is below 0.01 % (the thesis got 0.1-4 % from independent
 codes); the linear CARTIP differs by O(amplitude^2).
@@ -14,10 +14,10 @@ import inspect
 import numpy as np
 import pytest
 
-from diagrams import validation as V
-from diagrams import validation_models as VM
-from diagrams.controllers import PSM3DController
-from diagrams.kane_plant import KaneModel
+from diagrams.studies import validation as V
+from diagrams.studies import reference_models as VM
+from diagrams.systems.controllers import PSM3DController
+from diagrams.systems.kane_plant import KaneModel
 from diagrams.parameters import GRM3D, PSM3D, SINGLE_SEGMENT_INERTIA, SINGLE_SEGMENT_MASS, four_equal_links
 
 #: Bar for every nonlinear reference (percent NRMSE).
@@ -57,7 +57,7 @@ def test_reference_models_import_no_dynamics_code():
 
 def test_both_sides_see_the_same_ship_motion():
     """The references' scipy spline equals the Drake ShipMotionSource between and at the samples."""
-    from diagrams.ship_motion_source import ShipMotionSource
+    from diagrams.systems.ship_motion_source import ShipMotionSource
     motion = V.truncated(V.seapath_validation_motion(), 30.0)
     source = ShipMotionSource(motion)
     context = source.CreateDefaultContext()

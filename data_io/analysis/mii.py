@@ -1,0 +1,197 @@
+"""Motion-induced interruptions (MIIs) and CoM kinematics against the base of support (thesis 3.6).
+
+Section 3.6 plots, at each MII, the CoM's position and velocity relative to
+the base of support: "the position is defined as the absolute distance
+measured from the BoS centre, and the velocity is the rate of change of that
+magnitude" (Figures 3.38-3.40). MIIs were found "by analyzing the foot
+position data" and then confirmed by hand; :func:`detect_stepping_events`
+gives the candidates, and the confirmed times go to
+:func:`values_at_times`.
+
+Deck coordinates in the ship frame S, m; time in s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from data_io.analysis.base_of_support import BaseOfSupport
+from data_io.errors import DataFormatError
+from data_io.filtering import central_difference, lowpass, sample_interval
+
+__all__ = [
+    "STEP_MIN_DISPLACEMENT",
+    "STEP_MIN_DURATION",
+    "STEP_SPEED_CUTOFF",
+    "STEP_SPEED_THRESHOLD",
+    "ComBosKinematics",
+    "MiiValues",
+    "SteppingEvent",
+    "com_distance_from_centre",
+    "detect_stepping_events",
+    "plot_mii",
+    "values_at_times",
+]
+
+STEP_SPEED_THRESHOLD = 0.10  # m/s, horizontal ankle speed in S above which a foot is moving
+STEP_MIN_DISPLACEMENT = 0.03  # m, net horizontal displacement of a foot over a stepping event
+STEP_MIN_DURATION = 0.10  # s, shortest motion counted (shorter runs are motion-capture jitter)
+STEP_SPEED_CUTOFF = 3.0  # Hz, low-pass on ankle positions before differentiating (a step lasts ~0.3-0.6 s)
+
+
+@dataclass(frozen=True)
+class ComBosKinematics:
+    """CoM distance from the BoS centre and its rate (section 3.6).
+
+    Attributes:
+        time: (N,) s.
+        distance: (N,) m, ``|com - centre|`` on the deck.
+        rate: (N,) m/s, d(distance)/dt (O(h^4) differences).
+    """
+
+    time: np.ndarray
+    distance: np.ndarray
+    rate: np.ndarray
+
+
+def com_distance_from_centre(bos: BaseOfSupport, *, cutoff: float | None = None) -> ComBosKinematics:
+    """CoM distance from the BoS polygon's centroid and its rate of change, every instant.
+
+    Args:
+        bos: From :func:`data_io.analysis.base_of_support.base_of_support`.
+        cutoff: Hz, low-pass the distance before differentiating (the
+            inputs are already filtered in the thesis; default none).
+    """
+    distance = np.linalg.norm(bos.com - bos.centre(), axis=1)
+    dt = sample_interval(bos.time)
+    if cutoff is not None:
+        distance = lowpass(distance, 1.0 / dt, cutoff)
+    return ComBosKinematics(time=bos.time.copy(), distance=distance, rate=central_difference(distance, dt))
+
+
+@dataclass(frozen=True)
+class MiiValues:
+    """Distance and rate at MII times (one point each of Figure 3.38)."""
+
+    times: np.ndarray
+    distance: np.ndarray
+    rate: np.ndarray
+
+
+def values_at_times(kinematics: ComBosKinematics, mii_times: np.ndarray) -> MiiValues:
+    """Distance and rate linearly interpolated at ``mii_times`` (s, same clock).
+
+    Raises:
+        DataFormatError: an MII time outside the recording.
+    """
+    times = np.atleast_1d(np.asarray(mii_times, dtype=float))
+    t = kinematics.time
+    outside = np.flatnonzero((times < t[0]) | (times > t[-1]))
+    if outside.size:
+        k = int(outside[0])
+        raise DataFormatError(f"MII time {times[k]:.3f} s is outside the recording {t[0]:.3f}..{t[-1]:.3f} s",
+                              frame=k, field="mii_times", expected="times within the recording")
+    return MiiValues(times=times, distance=np.interp(times, t, kinematics.distance),
+                     rate=np.interp(times, t, kinematics.rate))
+
+
+@dataclass(frozen=True)
+class SteppingEvent:
+    """One candidate MII: a foot moving across the deck.
+
+    Attributes:
+        foot: ``"left"`` or ``"right"``.
+        start, stop: s, first and last instant above the speed threshold.
+        time: s, the instant of peak speed (the candidate MII time stamp).
+        displacement: m, horizontal distance from the foot's position at
+            ``start`` to that at ``stop``.
+        peak_speed: m/s.
+    """
+
+    foot: str
+    start: float
+    stop: float
+    time: float
+    displacement: float
+    peak_speed: float
+
+
+def detect_stepping_events(
+    time: np.ndarray,
+    left_ankle: np.ndarray,
+    right_ankle: np.ndarray,
+    *,
+    speed_threshold: float = STEP_SPEED_THRESHOLD,
+    min_displacement: float = STEP_MIN_DISPLACEMENT,
+    min_duration: float = STEP_MIN_DURATION,
+    cutoff: float | None = STEP_SPEED_CUTOFF,
+) -> list[SteppingEvent]:
+    """Stepping events from foot positions: candidates for MII time stamps (section 3.6).
+
+    Rule: each ankle's horizontal position in S is low-passed at ``cutoff``
+    (none if None) and differentiated (O(h^4)); an event is a run of
+    instants whose horizontal speed exceeds ``speed_threshold``, lasting at
+    least ``min_duration``, over which the ankle moves at least
+    ``min_displacement``. Whether an event is an MII, a recovery or a
+    repositioning was judged by hand in the thesis; this gives the list to
+    judge.
+
+    Args:
+        time: (N,) s, uniform.
+        left_ankle, right_ankle: (N, 3) or (N, 2) ankle positions in S, m.
+        cutoff: Hz, strictly between 0 and the Nyquist frequency of ``time``;
+            None for no low-pass.
+
+    Returns:
+        Events of both feet, sorted by ``time``.
+
+    Raises:
+        ValueError: ``cutoff`` at or above the Nyquist frequency (or not
+            positive); it is not silently skipped.
+    """
+    time = np.asarray(time, dtype=float)
+    dt = sample_interval(time)
+    if cutoff is not None and not 0 < cutoff < 0.5 / dt:
+        raise ValueError(f"cutoff {cutoff!r} Hz is not between 0 and the Nyquist frequency {0.5 / dt:g} Hz "
+                         f"of the ankle positions sampled at {1 / dt:g} Hz; lower it, or pass cutoff=None "
+                         f"for no low-pass")
+    events = []
+    for foot, ankle in (("left", left_ankle), ("right", right_ankle)):
+        xy = np.asarray(ankle, dtype=float)[:, :2]
+        if xy.shape[0] != time.size:
+            raise DataFormatError(f"{foot}_ankle has {xy.shape[0]} samples, time {time.size}",
+                                  field=f"{foot}_ankle", expected=f"{time.size} samples")
+        if cutoff is not None:
+            xy = lowpass(xy, 1.0 / dt, cutoff)
+        speed = np.linalg.norm(central_difference(xy, dt), axis=1)
+        moving = np.concatenate([[False], speed > speed_threshold, [False]])
+        edges = np.flatnonzero(np.diff(moving.astype(int)))
+        for first, after in zip(edges[::2], edges[1::2]):
+            last = after - 1
+            if time[last] - time[first] < min_duration:
+                continue
+            displacement = float(np.linalg.norm(xy[last] - xy[first]))
+            if displacement < min_displacement:
+                continue
+            peak = first + int(np.argmax(speed[first:after]))
+            events.append(SteppingEvent(foot=foot, start=float(time[first]), stop=float(time[last]),
+                                        time=float(time[peak]), displacement=displacement,
+                                        peak_speed=float(speed[peak])))
+    return sorted(events, key=lambda e: e.time)
+
+
+def plot_mii(values: MiiValues, *, ax=None, label: str | None = None, marker: str = "o"):
+    """Figure 3.38: CoM distance from the BoS centre (x) against its rate (y) at each MII. Returns the axes."""
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(5, 4))
+    ax.plot(values.distance, values.rate, marker, linestyle="none", label=label)
+    ax.axhline(0.0, color="0.7", lw=0.8)
+    ax.set_xlabel("CoM distance from BoS centre, m")
+    ax.set_ylabel("rate of change, m/s")
+    if label is not None:
+        ax.legend(loc="best", fontsize="small")
+    return ax

@@ -1,0 +1,413 @@
+"""Stability of the closed loop along a simulated trial (thesis section 5.7).
+
+Two linearizations of plant + controller, with the ship-motion input held at
+its value at each operating point:
+
+- `linearize_closed_loop`: Drake's ``FirstOrderTaylorApproximation`` of the
+  closed-loop diagram (either plant), exact (AutoDiffXd).
+- `thesis_linearization`: eqs. 5.28-5.34: the mass matrix A at the point,
+  K and C by forward differences of the active forces f (gravity and control
+  moments) in the angles and in the speeds, and the companion matrix
+  ``[[0, I], [A^-1 K, A^-1 C]]``.
+
+At an upright equilibrium on a still, level ship the two agree (every term
+the thesis drops vanishes there).  Along a moving trajectory they differ,
+because eq. 5.34 drops three terms of the exact Jacobian of
+``[qdot; vdot] = [T(q) v; A(q)^-1 (f + b)]``:
+
+- ``mass_matrix``: the state dependence of A times the accelerations,
+  ``-A^-1 (dA/dq_i) vdot``;
+- ``bryant_rate``: that of the Bryant-rate map, ``d(T v)/dq`` and ``T - I``;
+- ``bias``: the velocity and ship-acceleration terms b outside f,
+  ``A^-1 db/dx``.
+
+`linearization_terms` computes each exactly (complex step through plant and
+controller kernels); their sum with the thesis' part equals Drake's
+linearization, which the tests check.
+
+`stability_along_trial` linearizes every ``interval`` seconds (0.5 s, the
+thesis' choice), tracks eigenvalues from point to point by minimum-distance
+assignment (not by sort order), pairs complex conjugates explicitly, and
+offers the Table 5.4 summary, the stability margin (largest real part) over
+time, the least-damped mode's joint participation, and a Figure 5.13 plot.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder, InputPortSelection, OutputPortSelection
+from pydrake.systems.primitives import ConstantVectorSource, FirstOrderTaylorApproximation
+from scipy.optimize import linear_sum_assignment
+
+from diagrams.systems.kane_plant import KaneModel
+from diagrams.parameters import PendulumParameters
+from diagrams.systems.scalar_generic import COMPLEX_STEP
+
+
+def MakeClosedLoopDiagram(params: PendulumParameters, controller, *, plant: str = "kane",
+                          ship_motion=np.zeros(12)):
+    """Plant + controller driven by a constant ship-motion vector (a parameter of the
+    ``ship_motion`` ConstantVectorSource, settable per context)."""
+    from diagrams.sea_trial import _make_plant
+    builder = DiagramBuilder()
+    source = builder.AddNamedSystem("ship_motion", ConstantVectorSource(np.asarray(ship_motion, float)))
+    plant_system = builder.AddNamedSystem("plant", _make_plant(params, plant, "acceleration"))
+    builder.Connect(source.get_output_port(), plant_system.GetInputPort("ship_motion"))
+    if controller is not None:
+        # a copy, so that one controller object can serve many diagrams
+        ctrl = builder.AddNamedSystem("controller", controller.copy() if hasattr(controller, "copy") else controller)
+        builder.Connect(source.get_output_port(), ctrl.GetInputPort("ship_motion"))
+        builder.Connect(plant_system.GetOutputPort("state"), ctrl.GetInputPort("state"))
+        builder.Connect(ctrl.GetOutputPort("control_moments"), plant_system.GetInputPort("control_moments"))
+    builder.ExportOutput(plant_system.GetOutputPort("state"), "state")
+    diagram = builder.Build()
+    diagram.set_name("closed_loop")
+    return diagram
+
+
+class ClosedLoopLinearizer:
+    """Linearizes one closed-loop diagram at many operating points (state, ship vector)."""
+
+    def __init__(self, params: PendulumParameters, controller, *, plant: str = "kane"):
+        self.params = params
+        self.diagram = MakeClosedLoopDiagram(params, controller, plant=plant)
+        self.context = self.diagram.CreateDefaultContext()
+        self._source = self.diagram.GetSubsystemByName("ship_motion")
+        self._plant = self.diagram.GetSubsystemByName("plant")
+
+    def __call__(self, state, ship_motion) -> np.ndarray:
+        """The closed loop's state matrix (2n x 2n) at this state and ship-motion value."""
+        src_ctx = self._source.GetMyMutableContextFromRoot(self.context)
+        self._source.get_mutable_source_value(src_ctx).SetFromVector(np.asarray(ship_motion, float))
+        self._plant.GetMyMutableContextFromRoot(self.context).SetContinuousState(np.asarray(state, float))
+        lin = FirstOrderTaylorApproximation(self.diagram, self.context,
+                                            input_port_index=InputPortSelection.kNoInput,
+                                            output_port_index=OutputPortSelection.kNoOutput)
+        return np.array(lin.A())
+
+
+def linearize_closed_loop(params, controller, state, ship_motion, *, plant: str = "kane") -> np.ndarray:
+    """Drake's linearization of plant + controller at one operating point."""
+    return ClosedLoopLinearizer(params, controller, plant=plant)(state, ship_motion)
+
+
+def _closed_loop_outputs(model: KaneModel, controller, x, ship):
+    """Plant kernel outputs with the controller's moments, for float or complex x."""
+    n = model.n
+    z_ctrl = np.concatenate((x, ship.astype(x.dtype)))
+    tau = controller.moments(z_ctrl) if controller is not None else np.zeros(12, x.dtype)
+    z = np.concatenate((x, ship.astype(x.dtype), tau))
+    out = np.empty(model.num_outputs, x.dtype)
+    import diagrams.systems.kane_kernel as kk
+    vd = np.zeros(max(n, 1), x.dtype)
+    kk.evaluate(z, *model._args(), 0, vd, out)
+    return out
+
+
+def _operating_point(params, controller, state, ship_motion):
+    """The packed model, float state and ship vector, kernel outputs and mass matrix at a point."""
+    model = KaneModel(params)
+    x = np.asarray(state, float)
+    ship = np.asarray(ship_motion, float)
+    base = _closed_loop_outputs(model, controller, x, ship)
+    return model, x, ship, base, base[model.slices["mass_matrix"]].reshape(model.n, model.n)
+
+
+def thesis_linearization(params: PendulumParameters, controller, state, ship_motion, *, epsilon: float = 1e-7,
+                         difference: str = "forward") -> np.ndarray:
+    """Eqs. 5.28-5.34: companion matrix from A(x_p) and finite differences of f.
+
+    ``difference="forward"`` is the thesis' (x_i + epsilon); ``"central"``
+    halves the truncation error's order.
+    """
+    model, x, ship, base, A = _operating_point(params, controller, state, ship_motion)
+    n, s = model.n, model.slices
+    f_p = base[s["active_forces"]]
+    D = np.empty((n, 2 * n))
+    for i in range(2 * n):
+        e = np.zeros(2 * n)
+        e[i] = epsilon
+        f_plus = _closed_loop_outputs(model, controller, x + e, ship)[s["active_forces"]]
+        if difference == "forward":
+            D[:, i] = (f_plus - f_p) / epsilon
+        elif difference == "central":
+            f_minus = _closed_loop_outputs(model, controller, x - e, ship)[s["active_forces"]]
+            D[:, i] = (f_plus - f_minus) / (2 * epsilon)
+        else:
+            raise ValueError(f"difference must be 'forward' or 'central', got {difference!r}")
+    K, C = D[:, :n], D[:, n:]  # eqs. 5.31-5.33
+    Ainv = np.linalg.inv(A)
+    return np.block([[np.zeros((n, n)), np.eye(n)], [Ainv @ K, Ainv @ C]])  # eq. 5.34
+
+
+def linearization_terms(params: PendulumParameters, controller, state, ship_motion) -> dict[str, np.ndarray]:
+    """The exact Jacobian of the closed loop split into the thesis' part and the three
+    terms eq. 5.34 drops (see the module docstring); each (2n x 2n), exact by complex step.
+
+    Keys: ``thesis`` (eq. 5.34 with exact derivatives of f), ``mass_matrix``,
+    ``bryant_rate``, ``bias``, and ``full`` (their sum).
+    """
+    model, x, ship, base, A = _operating_point(params, controller, state, ship_motion)
+    n, s = model.n, model.slices
+    vdot = base[s["vdot"]]
+    dq, dv, dA, df, db = (np.empty((n, 2 * n)), np.empty((n, 2 * n)), np.empty((2 * n, n, n)),
+                          np.empty((n, 2 * n)), np.empty((n, 2 * n)))
+    for i in range(2 * n):
+        xc = x.astype(complex)
+        xc[i] += 1j * COMPLEX_STEP
+        out = _closed_loop_outputs(model, controller, xc, ship).imag / COMPLEX_STEP
+        dq[:, i], dv[:, i] = out[s["qdot"]], out[s["vdot"]]
+        dA[i] = out[s["mass_matrix"]].reshape(n, n)
+        df[:, i], db[:, i] = out[s["active_forces"]], out[s["bias_forces"]]
+    Ainv = np.linalg.inv(A)
+    Z, I = np.zeros((n, n)), np.eye(n)
+    thesis = np.block([[Z, I], [Ainv @ df[:, :n], Ainv @ df[:, n:]]])
+    mass = np.zeros((2 * n, 2 * n))
+    for i in range(n):
+        mass[n:, i] = -Ainv @ (dA[i] @ vdot)
+    bryant = np.block([[dq[:, :n], dq[:, n:] - I], [Z, Z]])
+    bias = np.block([[Z, Z], [Ainv @ db[:, :n], Ainv @ db[:, n:]]])
+    full = thesis + mass + bryant + bias
+    return {"thesis": thesis, "mass_matrix": mass, "bryant_rate": bryant, "bias": bias, "full": full,
+            "direct": np.vstack((dq, dv))}
+
+
+# --------------------------------------------------------------------------
+# eigenvalues along a trial
+# --------------------------------------------------------------------------
+
+def track_eigenvalues(eigenvalues: np.ndarray) -> np.ndarray:
+    """Reorder each row so that column j follows one eigenvalue branch in time.
+
+    Each branch's next value is predicted by linear extrapolation of its last
+    two, and the new eigenvalues are assigned to the predictions by the
+    assignment that minimises the total distance (scipy's
+    linear_sum_assignment), so branches that cross, and changes of sort order,
+    do not swap branches.
+    """
+    ev = np.asarray(eigenvalues, complex)
+    tracked = np.empty_like(ev)
+    order = np.argsort(ev[0].real + 1e-9 * ev[0].imag)
+    tracked[0] = ev[0][order]
+    for k in range(1, ev.shape[0]):
+        predicted = tracked[k - 1] if k == 1 else 2 * tracked[k - 1] - tracked[k - 2]
+        cost = np.abs(predicted[:, None] - ev[k][None, :])
+        rows, cols = linear_sum_assignment(cost)
+        tracked[k, rows] = ev[k, cols]
+    return tracked
+
+
+def conjugate_partners(tracked: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:
+    """For each branch, the branch holding its complex conjugate most of the time (itself if real)."""
+    K, m = tracked.shape
+    partners = np.arange(m)
+    for j in range(m):
+        if np.median(np.abs(tracked[:, j].imag)) <= tolerance:
+            continue
+        votes = np.zeros(m)
+        for k in range(K):
+            d = np.abs(tracked[k] - np.conj(tracked[k, j]))
+            d[j] = np.inf
+            votes[np.argmin(d)] += 1
+        partners[j] = int(np.argmax(votes))
+    return partners
+
+
+@dataclass(frozen=True)
+class StabilityAnalysis:
+    """Closed-loop linearizations along a trial."""
+
+    time: np.ndarray  # (K,) s, operating points
+    state_matrices: np.ndarray  # (K, 2n, 2n)
+    eigenvalues: np.ndarray  # (K, 2n) tracked branches
+    partners: np.ndarray  # (2n,) conjugate branch of each branch
+    com_angle: np.ndarray  # (K,) rad, CoM angle from the ship vertical
+    state_names: tuple
+
+    @property
+    def margin(self) -> np.ndarray:
+        """Largest real part at each point (1/s): negative means stable."""
+        return self.eigenvalues.real.max(axis=1)
+
+    @property
+    def stable_throughout(self) -> bool:
+        return bool(np.all(self.margin < 0))
+
+    def summary(self) -> list[dict]:
+        """Table 5.4: mean, RMS, min and max of the real and imaginary parts per branch.
+
+        Imaginary parts keep the branch's sign; ``pair`` names the conjugate
+        branch (itself for real eigenvalues).
+        """
+        rows = []
+        for j in range(self.eigenvalues.shape[1]):
+            lam = self.eigenvalues[:, j]
+            re, im = lam.real, lam.imag
+            rows.append(dict(branch=j, pair=int(self.partners[j]), mean_re=re.mean(), mean_im=im.mean(),
+                             rms_re=np.sqrt(np.mean(re**2)), rms_im=np.sign(im.mean() or 1.0) * np.sqrt(np.mean(im**2)),
+                             min_re=re.min(), min_im=im.min(), max_re=re.max(), max_im=im.max()))
+        return sorted(rows, key=lambda r: r["mean_re"])
+
+    def summary_text(self) -> str:
+        lines = [f"{'branch':>6} {'pair':>4} {'mean Re':>9} {'mean Im':>9} {'RMS Re':>9} {'RMS Im':>9} "
+                 f"{'min Re':>9} {'min Im':>9} {'max Re':>9} {'max Im':>9}"]
+        for r in self.summary():
+            lines.append(f"{r['branch']:>6} {r['pair']:>4} " + " ".join(
+                f"{r[k]:>9.3g}" for k in ("mean_re", "mean_im", "rms_re", "rms_im", "min_re", "min_im",
+                                          "max_re", "max_im")))
+        return "\n".join(lines)
+
+    def least_damped_mode(self, index: int | None = None) -> dict:
+        """The mode with the largest real part at point `index` (default: where the margin is
+        largest) and how much each joint angle takes part (normalised eigenvector magnitudes)."""
+        k = int(np.argmax(self.margin)) if index is None else index
+        w, V = np.linalg.eig(self.state_matrices[k])
+        j = int(np.argmax(w.real))
+        n = len(self.state_names) // 2
+        mag = np.abs(V[:n, j])
+        mag = mag / mag.max()
+        return {"time": float(self.time[k]), "eigenvalue": complex(w[j]),
+                "participation": dict(zip(self.state_names[:n], mag))}
+
+    def plot(self, ax_eigen=None, ax_angle=None, branches=None):
+        """Figure 5.13: CoM angle (top) and eigenvalue real parts (bottom) over time."""
+        import matplotlib.pyplot as plt
+        if ax_eigen is None:
+            fig, (ax_angle, ax_eigen) = plt.subplots(2, 1, sharex=True, figsize=(9, 6))
+        if ax_angle is not None:
+            ax_angle.plot(self.time, np.degrees(self.com_angle))
+            ax_angle.set_ylabel("CoM angle from ship vertical (deg)")
+            ax_angle.grid(alpha=0.3)
+        idx = range(self.eigenvalues.shape[1]) if branches is None else branches
+        for j in idx:
+            ax_eigen.plot(self.time, self.eigenvalues[:, j].real, lw=0.8)
+        ax_eigen.axhline(0.0, color="k", lw=0.8)
+        ax_eigen.set_xlabel("time (s)")
+        ax_eigen.set_ylabel("Re(lambda) (1/s)")
+        ax_eigen.grid(alpha=0.3)
+        return ax_eigen
+
+
+def _operating_points(times, interval):
+    """Indices of the samples nearest below each multiple of `interval` from the start."""
+    picks = np.unique(np.searchsorted(times, np.arange(times[0], times[-1] + 1e-9, interval) - 1e-9))
+    return picks[picks < times.size]
+
+
+def stability_along_trial(result, controller, *, interval: float = 0.5, plant: str = "kane",
+                          linearizer: ClosedLoopLinearizer | None = None) -> StabilityAnalysis:
+    """Linearize the closed loop of a `TrialResult` every `interval` seconds."""
+    params = result.params
+    times = result.time
+    picks = _operating_points(times, interval)
+    lin = linearizer or ClosedLoopLinearizer(params, controller, plant=plant)
+    states = np.concatenate((result.positions, result.velocities), axis=1)
+    mats = np.array([lin(states[k], result.ship_motion[k]) for k in picks])
+    ev = np.linalg.eigvals(mats)
+    tracked = track_eigenvalues(ev)
+    p = result.com_position[picks]
+    com_angle = np.arccos(np.clip(p[:, 2] / np.linalg.norm(p, axis=1), -1, 1))
+    names = tuple(result.position_names) + tuple(result.velocity_names)
+    return StabilityAnalysis(time=times[picks], state_matrices=mats, eigenvalues=tracked,
+                             partners=conjugate_partners(tracked), com_angle=com_angle, state_names=names)
+
+
+def compare_with_thesis_method(result, controller, *, interval: float = 0.5) -> dict:
+    """Along a trial: how far eq. 5.34 is from the exact linearization, and which dropped
+    term accounts for it.
+
+    Returns per-point arrays: ``thesis_vs_exact`` (largest eigenvalue
+    difference relative to the largest eigenvalue magnitude, thesis' finite
+    differences vs exact), and for each dropped term the same figure when only
+    that term is added to the thesis' matrix (``with_<term>``), plus the norm of
+    each term (``norm_<term>``).
+    """
+    params = result.params
+    times = result.time
+    picks = _operating_points(times, interval)
+    states = np.concatenate((result.positions, result.velocities), axis=1)
+    out = {"time": times[picks], "thesis_vs_exact": []}
+    for term in ("mass_matrix", "bryant_rate", "bias"):
+        out[f"with_{term}"] = []
+        out[f"norm_{term}"] = []
+
+    def eig_distance(M, exact_eigs):
+        e = np.linalg.eigvals(M)
+        rows, cols = linear_sum_assignment(np.abs(e[:, None] - exact_eigs[None, :]))
+        return np.max(np.abs(e[rows] - exact_eigs[cols])) / np.max(np.abs(exact_eigs))
+
+    for k in picks:
+        terms = linearization_terms(params, controller, states[k], result.ship_motion[k])
+        exact = np.linalg.eigvals(terms["full"])
+        out["thesis_vs_exact"].append(eig_distance(thesis_linearization(params, controller, states[k],
+                                                                         result.ship_motion[k]), exact))
+        for term in ("mass_matrix", "bryant_rate", "bias"):
+            out[f"with_{term}"].append(eig_distance(terms["thesis"] + terms[term], exact))
+            out[f"norm_{term}"].append(np.linalg.norm(terms[term]))
+    return {k: np.asarray(v) for k, v in out.items()}
+
+
+# --------------------------------------------------------------------------
+# controller design with Drake's tools
+# --------------------------------------------------------------------------
+
+def free_moment_slots(params: PendulumParameters) -> np.ndarray:
+    """Indices (into the 12 joint-moment inputs) of the axes of the free DOF."""
+    return np.flatnonzero(np.asarray(params.free))
+
+
+def open_loop_linearization(params: PendulumParameters, *, plant: str = "kane", state=None,
+                            ship_motion=np.zeros(12)):
+    """(A, B) of the plant alone at a state, inputs the moments about the free axes."""
+    from diagrams.sea_trial import _make_plant
+    from pydrake.systems.primitives import FirstOrderTaylorApproximation as Taylor
+    builder = DiagramBuilder()
+    source = builder.AddNamedSystem("ship_motion", ConstantVectorSource(np.asarray(ship_motion, float)))
+    plant_system = builder.AddNamedSystem("plant", _make_plant(params, plant, "acceleration"))
+    builder.Connect(source.get_output_port(), plant_system.GetInputPort("ship_motion"))
+    builder.ExportInput(plant_system.GetInputPort("control_moments"), "control_moments")
+    diagram = builder.Build()
+    ctx = diagram.CreateDefaultContext()
+    n = params.num_free
+    x = np.zeros(2 * n) if state is None else np.asarray(state, float)
+    diagram.GetSubsystemByName("plant").GetMyMutableContextFromRoot(ctx).SetContinuousState(x)
+    diagram.get_input_port(0).FixValue(ctx, np.zeros(12))
+    lin = Taylor(diagram, ctx, input_port_index=diagram.get_input_port(0).get_index(),
+                 output_port_index=OutputPortSelection.kNoOutput)
+    return np.array(lin.A()), np.array(lin.B())[:, free_moment_slots(params)]
+
+
+@dataclass(frozen=True)
+class LqrDesign:
+    """An LQR balance controller for the upright person on a still, level deck."""
+
+    controller: object  # LinearStateFeedbackController
+    gain: np.ndarray  # (12, 2n)
+    controllability_rank: int
+    closed_loop_eigenvalues: np.ndarray
+
+
+def design_lqr(params: PendulumParameters, *, angle_scale: float = 0.05, rate_scale: float = 0.5,
+               moment_scale: float = 200.0, plant: str = "kane") -> LqrDesign:
+    """Drake's LinearQuadraticRegulator on the open-loop plant, Bryson's rule weights.
+
+    Q = diag(1/angle_scale^2 (rad), 1/rate_scale^2 (rad/s)), R = 1/moment_scale^2 (N m)
+    per free axis.  Checks controllability with Drake's ControllabilityMatrix.
+    """
+    from pydrake.systems.controllers import LinearQuadraticRegulator
+    from pydrake.systems.primitives import ControllabilityMatrix, LinearSystem
+    from diagrams.systems.controllers import LinearStateFeedbackController
+
+    A, B = open_loop_linearization(params, plant=plant)
+    n = params.num_free
+    rank = int(np.linalg.matrix_rank(ControllabilityMatrix(LinearSystem(A, B, np.zeros((0, 2 * n)),
+                                                                        np.zeros((0, B.shape[1]))))))
+    Q = np.diag(np.r_[np.full(n, angle_scale**-2), np.full(n, rate_scale**-2)])
+    R = np.eye(B.shape[1]) / moment_scale**2
+    K, _ = LinearQuadraticRegulator(A, B, Q, R)
+    gain = np.zeros((12, 2 * n))
+    gain[free_moment_slots(params)] = K
+    return LqrDesign(controller=LinearStateFeedbackController(params, gain), gain=gain,
+                     controllability_rank=rank, closed_loop_eigenvalues=np.linalg.eigvals(A - B @ K))
