@@ -5,25 +5,43 @@ One frozen dataclass per link (`LinkParameters`) and one for the whole model
 (`diagrams.systems.kane_plant.KanePlant`) and its MultibodyPlant twin
 (`diagrams.systems.multibody_twin.MultibodyTwin`), so their numbers cannot drift apart.
 
-Frames (thesis Figure 4.1, section 4.3)
----------------------------------------
-- 0: inertial, Z up.
-- 1 (S, ship): body-fixed, origin at the deck point where the person stands
-  (the ankle), X to the bow, Y to port, Z up.
-- 2 (P, person): fixed to the ship, rotated from frame 1 by ``direction``
-  about +Z.  ``direction = 0`` faces the bow, ``pi/2`` faces port (+Y).
-- 3..6 (links 1..4: shank, thigh, trunk with arms, head): each rotated from
-  its parent (2 for the shank, the previous link otherwise) by Bryant angles
-  (theta_1, theta_2, theta_3) about X, Y', Z'' (thesis eqs. 4.1-4.4).
+Symbols: the one table of frames and points
+-------------------------------------------
+Every module of the package refers to this table instead of restating it.
+Thesis numbers (Figure 4.1, section 4.3) first, then the monogram letter used
+in code and docstrings (Drake's notation: ``R_WS`` is the orientation of S in
+W, ``p_OG_S`` the position of G from O expressed in S, ``w_WS_S`` an angular
+velocity):
 
-Rotation matrices: ``R_JK = Rx(theta_1) @ Ry(theta_2) @ Rz(theta_3)`` maps
-column vectors expressed in K to J (``v_J = R_JK @ v_K``).  The thesis writes
-the same matrix as R^{JK} acting on row vectors, ``v_K = v_J R^{JK}``
-(eq. 4.5); the entries are identical.
+=========  ======  ==========================================================
+thesis     code    meaning
+=========  ======  ==========================================================
+0          W       inertial frame, Z up; gravity ``(0, 0, -gravity)``
+1          S       ship frame, body-fixed, origin O; X to the bow, Y to port,
+                   Z up; ``R_WS`` from the ship's Bryant angles theta^1
+2          P       person frame, fixed to the ship, origin O, turned from S
+                   by ``direction`` about +Z (0 faces the bow, pi/2 faces port)
+3..6       L1..L4  link frames: shank, thigh, trunk with arms, head; origin at
+                   the link's proximal joint, turned from the parent (P for
+                   the shank) by the joint's Bryant angles
+O          O       deck point where the person stands = the ankle joint (the
+                   plants' reaction force acts at O, moments are about O)
+--         J1..J4  joint points: ankle (= O), knee, hip, neck; J5 the top of
+                   the head
+r^k        com     link k's proximal joint to its CoM G_k, in L_k
+q^k        joint_to_joint  link k's proximal to distal joint, in L_k
+G          G       whole-body centre of mass (``com_position``: p_OG in P)
+=========  ======  ==========================================================
 
-Each link's vectors are in its own frame: ``com`` is r^k (proximal joint to
-the link's centre of mass), ``joint_to_joint`` is q^k (proximal to distal
-joint), ``inertia`` the principal moments about the CoM along the link axes.
+Rotation matrices: ``R_JK = Rx(theta_1) @ Ry(theta_2) @ Rz(theta_3)`` (Bryant
+angles about X, Y', Z'', eqs. 4.1-4.4) maps column vectors expressed in K to
+J (``v_J = R_JK @ v_K``).  The thesis writes the same matrix as R^{JK} acting
+on row vectors, ``v_K = v_J R^{JK}`` (eq. 4.5); the entries are identical.
+The formulas (R, E(theta) with ``w_rel = E theta_dot``, T = E^-1 of eq. 4.60)
+are written once, in `data_io.kinematics`.
+
+Each link's vectors are in its own frame: ``com`` is r^k, ``joint_to_joint``
+is q^k, ``inertia`` the principal moments about the CoM along the link axes.
 """
 
 from __future__ import annotations

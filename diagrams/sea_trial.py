@@ -1,21 +1,30 @@
 """Closed-loop sea-trial diagrams and their simulation (thesis chapter 5.6).
 
-`MakeSeaTrialDiagram` wires a ship-motion source, a plant (the matrix-Kane
-plant or its MultibodyPlant twin) and a controller into a Drake Diagram with
-named systems (``ship_motion``, ``plant``, ``controller``) and exported ports
-(``state``, ``control_moments``, ``reaction_force``, ``ankle_moment``,
-``com_position``, ``ship_motion``).  `simulate_trial` runs it and returns a
-`TrialResult`.
+The wiring and the runner, written once:
+
+- `make_plant`, `make_ship_motion_source`: the plant (matrix-Kane or its
+  MultibodyPlant twin) and a ship-motion source producing what that plant
+  reads (deck acceleration a_O or specific force).
+- `MakeSeaTrialDiagram`: source + plant + controller as a Drake Diagram with
+  named systems (``ship_motion``, ``plant``, ``controller``) and exported
+  ports; the stability studies linearize the same diagram with a constant
+  ship-motion source.
+- `simulate_trial`: runs it and returns a `TrialResult`; the main job, the
+  studies and the validation tables all use it.
+- `evaluate_plant_outputs`: the plant's own accelerations and reactions at
+  logged samples, for either plant.
 
 A fall (the CoM angle from the ship's vertical passing ``fall_angle``, 60
-degrees by default, or the integrator failing) ends the run: the result holds
-everything up to that time and a `Fall` record; nothing is raised.
+degrees by default, a user's ``stop_condition``, or the integrator failing)
+ends the run: the result holds everything up to that time and a `Fall`
+record; nothing is raised.
 
-Reaction quantities (ankle moment, reaction force, CoM angles) are computed
-after the run from the logged states, by the compiled kernels vectorised over
-samples for the Kane plant (far cheaper than evaluating output ports at every
-sample) and by the twin itself for the MultibodyPlant twin.  States are
-logged at the output rate from the first time of the ship motion.
+Reaction quantities (accelerations, ankle moment, reaction force, CoM angles)
+are computed after the run from the logged states, by the compiled kernels
+vectorised over samples for the Kane plant (far cheaper than evaluating output
+ports at every sample) and by the twin itself for the MultibodyPlant twin.
+States are logged at the output rate from the first time of the ship motion.
+Frames and symbols: `diagrams.parameters`.
 """
 
 from __future__ import annotations
@@ -29,15 +38,18 @@ from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import LogVectorOutput
 
 import diagrams.systems.controller_kernels as ck
-import diagrams.systems.kane_kernel as kk
 from diagrams.systems.controllers import SensoryController, SensoryControllerParameters
 from diagrams.systems.kane_plant import KaneModel, KanePlant
 from diagrams.parameters import PendulumParameters
 
 PLANT_KINDS = ("kane", "multibody")
+TRANSLATIONAL_INPUTS = ("acceleration", "specific_force")
 
 
-def _make_plant(params: PendulumParameters, plant: str, translational_input: str):
+def make_plant(params: PendulumParameters, plant: str = "kane", translational_input: str = "acceleration"):
+    """The pendulum plant: ``"kane"`` (`KanePlant`) or ``"multibody"`` (`MultibodyTwin`), same ports."""
+    if translational_input not in TRANSLATIONAL_INPUTS:
+        raise ValueError(f"translational_input must be one of {TRANSLATIONAL_INPUTS}, got {translational_input!r}")
     if plant == "kane":
         return KanePlant(params, translational_input)
     if plant == "multibody":
@@ -46,11 +58,21 @@ def _make_plant(params: PendulumParameters, plant: str, translational_input: str
     raise ValueError(f"plant must be one of {PLANT_KINDS}, got {plant!r}")
 
 
-def _make_source(ship_motion):
-    from diagrams.systems.ship_motion_source import ShipMotionSource
+def make_ship_motion_source(ship_motion, params: PendulumParameters, translational_input: str = "acceleration"):
+    """A ship-motion source whose output is what a plant with `translational_input` reads.
+
+    ship_motion: a `data_io.ship_motion.ShipMotion` or harmonic motion (a
+    `ShipMotionSource` is built, producing the deck acceleration a_O or the
+    specific force f = a_O - g in the ship frame, with ``params.gravity``), or
+    a ready system with a 12-vector output (used as is: it must already
+    produce what the plant reads).
+    """
     if hasattr(ship_motion, "get_output_port"):
         return ship_motion
-    return ShipMotionSource(ship_motion)
+    from diagrams.systems.ship_motion_source import ShipMotionSource
+    if translational_input == "acceleration":
+        return ShipMotionSource(ship_motion)
+    return ShipMotionSource(ship_motion, translational_output=translational_input, gravity=params.gravity)
 
 
 def _local_time(ship_motion):
@@ -65,17 +87,33 @@ def _local_time(ship_motion):
 
 def MakeSeaTrialDiagram(params: PendulumParameters, ship_motion, controller=None, *, plant: str = "kane",
                         translational_input: str = "acceleration"):
-    """Ship-motion source + plant + controller, as a Diagram.
+    """Ship-motion source + plant + controller, as a Diagram: the one place they are wired.
 
-    ship_motion: a `data_io.ship_motion.ShipMotion`, a harmonic motion, or a
-    ready source system with a 12-vector output.  controller: a
-    `SensoryControllerParameters` (builds a `SensoryController`), a
-    controller system with ``state`` and ``ship_motion`` inputs and a
-    ``control_moments`` output, or None (no control).
+    .. pydrake_system::
+
+        name: sea_trial
+        input_ports:
+        - control_moments (only without a controller)
+        output_ports:
+        - state (when any DOF is free)
+        - control_moments (only with a controller)
+        - reaction_force
+        - ankle_moment
+        - com_position
+        - ship_motion
+
+    Subsystems are named ``ship_motion``, ``plant`` and ``controller``.
+    ship_motion: see `make_ship_motion_source` (a `ConstantVectorSource`
+    gives the fixed-input closed loop that the stability studies linearize).
+    controller: a `SensoryControllerParameters` (builds a
+    `SensoryController`), a controller system with ``state`` and
+    ``ship_motion`` inputs and a ``control_moments`` output, or None (no
+    controller: the plant's ``control_moments`` input is exported, unconnected
+    it is zero).  plant: ``"kane"`` or ``"multibody"`` (`make_plant`).
     """
     builder = DiagramBuilder()
-    source = builder.AddNamedSystem("ship_motion", _make_source(ship_motion))
-    plant_system = builder.AddNamedSystem("plant", _make_plant(params, plant, translational_input))
+    source = builder.AddNamedSystem("ship_motion", make_ship_motion_source(ship_motion, params, translational_input))
+    plant_system = builder.AddNamedSystem("plant", make_plant(params, plant, translational_input))
     ship_port = source.get_output_port(0)
     builder.Connect(ship_port, plant_system.GetInputPort("ship_motion"))
     if isinstance(controller, SensoryControllerParameters):
@@ -88,6 +126,8 @@ def MakeSeaTrialDiagram(params: PendulumParameters, ship_motion, controller=None
         builder.ExportOutput(ctrl.GetOutputPort("control_moments"), "control_moments")
         if params.num_free:
             builder.Connect(plant_system.GetOutputPort("state"), ctrl.GetInputPort("state"))
+    else:
+        builder.ExportInput(plant_system.GetInputPort("control_moments"), "control_moments")
     if params.num_free:
         builder.ExportOutput(plant_system.GetOutputPort("state"), "state")
     for name in ("reaction_force", "ankle_moment", "com_position"):
@@ -113,7 +153,7 @@ class Fall:
     """Why and when a trial ended early."""
 
     time: float  # s
-    reason: str  # "com_angle" or "integrator_failure"
+    reason: str  # "com_angle", "stop_condition" or "integrator_failure"
     com_angle: float  # rad, CoM angle from the ship's vertical at that time (nan if unknown)
     message: str = ""
 
@@ -128,6 +168,7 @@ class TrialResult:
     time: np.ndarray  # (N,) s
     positions: np.ndarray  # (N, n) free Bryant angles
     velocities: np.ndarray  # (N, n) generalized speeds (see diagrams.systems.kane_plant)
+    accelerations: np.ndarray  # (N, n) their time derivatives, from the plant's own equations
     position_names: tuple
     velocity_names: tuple
     control_moments: np.ndarray  # (N, 12) child-link frames
@@ -138,9 +179,10 @@ class TrialResult:
     acceleration_angles: np.ndarray  # (N, 2) eqs. 5.15-5.16, frame 2
     com_angles_inertial: np.ndarray  # (N, 2) from the inertial vertical (Appendix C)
     acceleration_angles_inertial: np.ndarray  # (N, 2)
-    ship_motion: np.ndarray  # (N, 12) the plant's input
+    ship_motion: np.ndarray  # (N, 12) the plant's input (last three: a_O or specific force, as it reads)
     fall: Fall | None
     plant: str
+    translational_input: str
     params: PendulumParameters = field(repr=False)
     wall_time: float = 0.0  # s spent in the simulator
     num_steps: int = 0
@@ -176,43 +218,28 @@ class TrialResult:
         return out
 
 
-def _evaluate_samples(params, plant_kind, controller, translational_input, times, states, ships):
-    """Post-process logged states: controller outputs and plant reactions per sample."""
-    model = KaneModel(params, translational_input)
-    n = model.n
-    N = len(times)
-    if controller is not None:
-        if hasattr(controller, "evaluate_batch"):
-            ctrl_out = controller.evaluate_batch(states, ships)
-        else:
-            raise TypeError("controller needs an evaluate_batch(states, ships) method for post-processing")
-    else:
-        ctrl_out = np.zeros((N, 12))
-    tau = ctrl_out[:, :12]
-    Z = np.concatenate((states, ships, tau), axis=1)
-    OUT = np.empty((N, model.num_outputs))
-    kk.evaluate_batch(Z, *model._args(), 0, np.zeros((N, max(n, 1))), OUT)
-    s = model.slices
-    reactions = {name: OUT[:, s[name]] for name in ("ankle_moment", "reaction_force", "com_position")}
-    if plant_kind == "multibody":  # the twin's own reactions, not the Kane kernel's
-        reactions = _twin_reactions(params, translational_input, states, ships, tau)
-    angles = np.empty((N, 8))
-    ck.person_angles_batch(np.concatenate((states, ships), axis=1), n, model.free, model.mode, model.mass,
-                           model.com, model.qvec, params.gravity, model.R12, params.direction,
-                           model.translational, angles)
-    return dict(control_moments=tau, **reactions, com_angles=angles[:, 0:2], acceleration_angles=angles[:, 2:4],
-                com_angles_inertial=angles[:, 4:6], acceleration_angles_inertial=angles[:, 6:8])
+def evaluate_plant_outputs(params: PendulumParameters, states, ships, taus, *, plant: str = "kane",
+                           translational_input: str = "acceleration") -> dict[str, np.ndarray]:
+    """The plant's own accelerations and reactions at N samples (float), the one post-processing of both plants.
 
-
-def _twin_reactions(params, translational_input, states, ships, taus):
-    from diagrams.systems.multibody_twin import MultibodyTwin
-    twin = MultibodyTwin(params, translational_input=translational_input)
+    states (N, 2n), ships (N, 12), taus (N, 12) in the plants' port layouts.
+    Returns ``vdot`` (N, n), ``reaction_force``, ``ankle_moment`` (N, 3, ship
+    frame) and ``com_position`` (N, 3, frame 2): from the compiled Kane kernel
+    in one vectorised call for ``"kane"``, from the MultibodyPlant twin's own
+    equations (`MultibodyTwin.EvalAll`, sample by sample) for ``"multibody"``.
+    """
+    names = ("vdot", "reaction_force", "ankle_moment", "com_position")
+    states, ships, taus = (np.asarray(a, float) for a in (states, ships, taus))
+    if plant == "kane":
+        out = KaneModel(params, translational_input).evaluate_batch(states, ships, taus)
+        return {name: out[name] for name in names}
+    twin = make_plant(params, plant, translational_input)
     context = twin.CreateDefaultContext()
-    names = ("ankle_moment", "reaction_force", "com_position")
-    out = {name: np.empty((len(ships), 3)) for name in names}
+    ship_port, control_port = twin.get_ship_motion_input_port(), twin.get_control_input_port()
+    out = {name: np.empty((len(ships), params.num_free if name == "vdot" else 3)) for name in names}
     for i in range(len(ships)):
-        twin.get_input_port(0).FixValue(context, ships[i])
-        twin.get_input_port(1).FixValue(context, taus[i])
+        ship_port.FixValue(context, ships[i])
+        control_port.FixValue(context, taus[i])
         if params.num_free:
             context.SetContinuousState(states[i])
         values = twin.EvalAll(context)
@@ -221,16 +248,46 @@ def _twin_reactions(params, translational_input, states, ships, taus):
     return out
 
 
+def _evaluate_samples(params, plant_kind, controller, translational_input, states, ships):
+    """Post-process logged states: controller outputs, plant reactions and angles per sample."""
+    model = KaneModel(params, translational_input)
+    n = model.n
+    N = len(ships)
+    if controller is not None:
+        if not hasattr(controller, "evaluate_batch"):
+            raise TypeError("controller needs an evaluate_batch(states, ships) method for post-processing")
+        tau = controller.evaluate_batch(states, ships)[:, :12]
+    else:
+        tau = np.zeros((N, 12))
+    plant_out = evaluate_plant_outputs(params, states, ships, tau, plant=plant_kind,
+                                       translational_input=translational_input)
+    angles = np.empty((N, 8))
+    ck.person_angles_batch(np.concatenate((states, ships), axis=1), n, model.free, model.mode, model.mass,
+                           model.com, model.qvec, params.gravity, model.R12, params.direction,
+                           model.translational, angles)
+    return dict(control_moments=tau, accelerations=plant_out.pop("vdot"), **plant_out,
+                com_angles=angles[:, 0:2], acceleration_angles=angles[:, 2:4],
+                com_angles_inertial=angles[:, 4:6], acceleration_angles_inertial=angles[:, 6:8])
+
+
 def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryControllerParameters(), *,
                    duration: float | None = None, plant: str = "kane",
                    integrator: IntegratorSettings = IntegratorSettings(), output_rate: float = 100.0,
-                   fall_angle: float = np.radians(60.0), initial_state=None,
+                   fall_angle: float | None = np.radians(60.0), stop_condition=None, initial_state=None,
                    translational_input: str = "acceleration") -> TrialResult:
     """Simulate a person on the deck and return a `TrialResult` (never raises on a fall).
 
-    ship_motion: see `MakeSeaTrialDiagram`.  duration: s from the start of
-    the motion (default: all of it).  initial_state: (2n,) or None (upright,
-    at rest).
+    The one runner of the package: the main job, the studies and the
+    validation tables all simulate through it.
+
+    ship_motion, controller, plant, translational_input: see
+    `MakeSeaTrialDiagram`.  duration: s from the start of the motion
+    (default: all of it).  output_rate: Hz of the logged samples, from the
+    motion's first time.  fall_angle: rad, the run ends with a ``com_angle``
+    `Fall` when the CoM angle from the ship's vertical passes it (None: no
+    such check).  stop_condition: None or a callable of the state vector
+    (q, v) that returns True to end the run (a ``stop_condition`` `Fall`).
+    initial_state: (2n,) or None (upright, at rest).
     """
     import time as _time
 
@@ -254,8 +311,7 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
     n = params.num_free
     model = KaneModel(params, translational_input)
     # log the state at the output rate
-    from pydrake.systems.framework import DiagramBuilder as _DB
-    builder = _DB()
+    builder = DiagramBuilder()
     trial = builder.AddNamedSystem("trial", diagram)
     logger = LogVectorOutput(trial.GetOutputPort("state"), builder, 1.0 / output_rate) if n else None
     root = builder.Build()
@@ -275,17 +331,22 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
         integ.set_fixed_step_mode(True)
     else:
         integ.set_target_accuracy(integrator.accuracy)
-    cos_limit = np.cos(fall_angle)
+    cos_limit = -np.inf if fall_angle is None else np.cos(fall_angle)
     fall = None
     args = (n, model.free, model.mode, model.mass, model.com, model.qvec)
+    stopped_by = []
 
-    if n:
+    if n and (fall_angle is not None or stop_condition is not None):
         state_vector = plant_context.get_continuous_state_vector()
 
         def monitor(root_context):
             x = state_vector.CopyToVector()
-            if ck.com_tilt_cosine(x, *args) < cos_limit:
+            if fall_angle is not None and ck.com_tilt_cosine(x, *args) < cos_limit:
+                stopped_by.append("com_angle")
                 return EventStatus.ReachedTermination(root, "fall: CoM angle passed the limit")
+            if stop_condition is not None and stop_condition(x):
+                stopped_by.append("stop_condition")
+                return EventStatus.ReachedTermination(root, "the stop condition holds")
             return EventStatus.Succeeded()
 
         simulator.set_monitor(monitor)
@@ -296,8 +357,8 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
     try:
         status = simulator.AdvanceTo(t0 + duration)
         if n and status.reason() == status.ReturnReason.kReachedTerminationCondition:
-            x = state_vector.CopyToVector()
-            fall = Fall(time=context.get_time(), reason="com_angle",
+            x = plant_context.get_continuous_state_vector().CopyToVector()
+            fall = Fall(time=context.get_time(), reason=stopped_by[-1],
                         com_angle=float(np.arccos(np.clip(ck.com_tilt_cosine(x, *args), -1, 1))))
     except RuntimeError as err:  # the integrator could not go on: a fall too
         failed = True
@@ -322,11 +383,12 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
         first_bad = int(np.argmin(good))
         times, states = times[:first_bad], states[:first_bad]
     ships = _sample_source(source, times)
-    post = _evaluate_samples(params, plant, controller, translational_input, times, states, ships)
+    post = _evaluate_samples(params, plant, controller, translational_input, states, ships)
     if fall is not None and time_offset:
         fall = dataclasses.replace(fall, time=fall.time + time_offset)
-    return TrialResult(time=times + time_offset, positions=states[:, :n], velocities=states[:, n:], position_names=model.position_names,
-                       velocity_names=model.velocity_names, ship_motion=ships, fall=fall, plant=plant,
+    return TrialResult(time=times + time_offset, positions=states[:, :n], velocities=states[:, n:],
+                       position_names=model.position_names, velocity_names=model.velocity_names,
+                       ship_motion=ships, fall=fall, plant=plant, translational_input=translational_input,
                        params=params, wall_time=wall, num_steps=num_steps, **post)
 
 

@@ -243,3 +243,69 @@ def test_autodiff_derivatives_match_finite_differences(free):
     J_fd = np.column_stack([(f(x + h * e) - f(x - h * e)) / (2 * h) for e in np.eye(2 * n)])
     np.testing.assert_allclose(ExtractValue(xdot).ravel(), f(x), rtol=1e-14, atol=1e-12)
     np.testing.assert_allclose(J, J_fd, rtol=1e-6, atol=1e-6 * np.abs(J_fd).max())
+
+
+@pytest.mark.parametrize("free", [ALL_FREE, CONTROLLED, PLANAR])
+def test_mass_matrix_active_and_bias_forces_are_the_pieces_of_the_equations(free):
+    """A4 vdot = f + b (eq. 4.50) with A4 symmetric positive definite, and on a still ship the
+    kinetic energy is v^T A4 v / 2: the pieces the stability study reads are the plant's own."""
+    params = human_like(free=free)
+    plant = KanePlant(params)
+    context = plant.CreateDefaultContext()
+    n = plant.num_free
+    rng = np.random.default_rng(11)
+    ship = np.concatenate((0.1 * rng.standard_normal(3), 0.2 * rng.standard_normal(3),
+                           0.3 * rng.standard_normal(3), rng.standard_normal(3)))
+    plant.get_ship_motion_input_port().FixValue(context, ship)
+    plant.get_control_input_port().FixValue(context, 20.0 * rng.standard_normal(12))
+    x = np.concatenate((0.2 * rng.standard_normal(n), 0.5 * rng.standard_normal(n)))
+    context.SetContinuousState(x)
+    A = plant.CalcMassMatrix(context)
+    f, b = plant.CalcActiveForces(context), plant.CalcBiasForces(context)
+    vdot = plant.EvalTimeDerivatives(context).CopyToVector()[n:]
+    np.testing.assert_allclose(A, A.T, rtol=0, atol=1e-14 * np.abs(A).max())
+    assert np.linalg.eigvalsh(A).min() > 0
+    np.testing.assert_allclose(A @ vdot, f + b, rtol=0, atol=1e-11 * np.abs(f + b).max())
+    # kinetic energy on a still ship, from the energy output (potential energy depends on q only)
+    plant.get_ship_motion_input_port().FixValue(context, np.zeros(12))
+    energy = plant.GetOutputPort("energy").Eval(context)[0]
+    context.SetContinuousState(np.concatenate((x[:n], np.zeros(n))))
+    potential = plant.GetOutputPort("energy").Eval(context)[0]
+    context.SetContinuousState(x)
+    v = x[n:]
+    A_still = plant.CalcMassMatrix(context)
+    np.testing.assert_allclose(A_still, A, rtol=1e-14)  # A4 depends on the angles only
+    assert energy - potential == pytest.approx(0.5 * v @ A @ v, rel=1e-12)
+
+
+def test_the_kernel_runs_once_per_context_for_every_output(monkeypatch):
+    """One cache entry: derivatives, every output port and the Calc methods share one kernel call."""
+    import diagrams.systems.kane_plant as kp
+
+    calls = []
+    real = kp.kk.evaluate
+
+    class CountingKernel:
+        def __getattr__(self, name):
+            return getattr(kp.kk_real, name)
+
+        def evaluate(self, *args):
+            calls.append(1)
+            return real(*args)
+
+    monkeypatch.setattr(kp, "kk_real", kp.kk, raising=False)
+    monkeypatch.setattr(kp, "kk", CountingKernel())
+    plant = KanePlant(human_like())
+    context = plant.CreateDefaultContext()
+    plant.get_ship_motion_input_port().FixValue(context, np.zeros(12))
+    context.SetContinuousState(np.full(14, 0.01))
+    plant.EvalTimeDerivatives(context)
+    for k in range(plant.num_output_ports()):
+        plant.get_output_port(k).Eval(context)
+    plant.CalcMassMatrix(context), plant.CalcActiveForces(context), plant.CalcBiasForces(context)
+    plant.EvalAll(context)
+    assert len(calls) == 1
+    context.SetContinuousState(np.full(14, 0.02))  # a new state: one more evaluation, then cached again
+    plant.GetOutputPort("ankle_moment").Eval(context)
+    plant.EvalTimeDerivatives(context)
+    assert len(calls) == 2

@@ -41,7 +41,7 @@ def test_nrmse_is_eq_4_68_with_the_validated_range():
 
 
 def test_reference_models_import_no_dynamics_code():
-    """validation_models shares parameters only: no Kane plant, kernel, controller or MultibodyPlant twin."""
+    """reference_models shares parameters only: no Kane plant, kernel, controller or MultibodyPlant twin."""
     tree = ast.parse(inspect.getsource(VM))
     imported = set()
     for node in ast.walk(tree):
@@ -52,7 +52,7 @@ def test_reference_models_import_no_dynamics_code():
     forbidden = {"kane_plant", "kane_kernel", "controllers", "controller_kernels", "multibody_twin", "sea_trial",
                  "ship_motion_source", "scalar_generic"}
     assert not {m for m in imported if m.split(".")[-1] in forbidden}
-    assert {m for m in imported if m.endswith("parameters")} == {"parameters"}
+    assert {m for m in imported if m.endswith("parameters")} == {"diagrams.parameters"}
 
 
 def test_both_sides_see_the_same_ship_motion():

@@ -21,9 +21,11 @@ because eq. 5.34 drops three terms of the exact Jacobian of
 - ``bias``: the velocity and ship-acceleration terms b outside f,
   ``A^-1 db/dx``.
 
-`linearization_terms` computes each exactly (complex step through plant and
-controller kernels); their sum with the thesis' part equals Drake's
-linearization, which the tests check.
+`linearization_terms` computes each exactly: `ClosedLoopEquations` reads A, f
+and b from the closed-loop diagram's `KanePlant` (`CalcMassMatrix`,
+`CalcActiveForces`, `CalcBiasForces`) in AutoDiffXd (the plant and controller
+kernels are differentiated by complex step inside); their sum with the
+thesis' part equals Drake's linearization, which the tests check.
 
 `stability_along_trial` linearizes every ``interval`` seconds (0.5 s, the
 thesis' choice), tracks eigenvalues from point to point by minimum-distance
@@ -37,32 +39,22 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder, InputPortSelection, OutputPortSelection
+from pydrake.systems.framework import InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import ConstantVectorSource, FirstOrderTaylorApproximation
 from scipy.optimize import linear_sum_assignment
 
-from diagrams.systems.kane_plant import KaneModel
+from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
+
 from diagrams.parameters import PendulumParameters
-from diagrams.systems.scalar_generic import COMPLEX_STEP
+from diagrams.sea_trial import MakeSeaTrialDiagram
 
 
 def MakeClosedLoopDiagram(params: PendulumParameters, controller, *, plant: str = "kane",
                           ship_motion=np.zeros(12)):
-    """Plant + controller driven by a constant ship-motion vector (a parameter of the
+    """`MakeSeaTrialDiagram` driven by a constant ship-motion vector (the value of its
     ``ship_motion`` ConstantVectorSource, settable per context)."""
-    from diagrams.sea_trial import _make_plant
-    builder = DiagramBuilder()
-    source = builder.AddNamedSystem("ship_motion", ConstantVectorSource(np.asarray(ship_motion, float)))
-    plant_system = builder.AddNamedSystem("plant", _make_plant(params, plant, "acceleration"))
-    builder.Connect(source.get_output_port(), plant_system.GetInputPort("ship_motion"))
-    if controller is not None:
-        # a copy, so that one controller object can serve many diagrams
-        ctrl = builder.AddNamedSystem("controller", controller.copy() if hasattr(controller, "copy") else controller)
-        builder.Connect(source.get_output_port(), ctrl.GetInputPort("ship_motion"))
-        builder.Connect(plant_system.GetOutputPort("state"), ctrl.GetInputPort("state"))
-        builder.Connect(ctrl.GetOutputPort("control_moments"), plant_system.GetInputPort("control_moments"))
-    builder.ExportOutput(plant_system.GetOutputPort("state"), "state")
-    diagram = builder.Build()
+    source = ConstantVectorSource(np.asarray(ship_motion, float))
+    diagram = MakeSeaTrialDiagram(params, source, controller, plant=plant)
     diagram.set_name("closed_loop")
     return diagram
 
@@ -93,85 +85,125 @@ def linearize_closed_loop(params, controller, state, ship_motion, *, plant: str 
     return ClosedLoopLinearizer(params, controller, plant=plant)(state, ship_motion)
 
 
-def _closed_loop_outputs(model: KaneModel, controller, x, ship):
-    """Plant kernel outputs with the controller's moments, for float or complex x."""
-    n = model.n
-    z_ctrl = np.concatenate((x, ship.astype(x.dtype)))
-    tau = controller.moments(z_ctrl) if controller is not None else np.zeros(12, x.dtype)
-    z = np.concatenate((x, ship.astype(x.dtype), tau))
-    out = np.empty(model.num_outputs, x.dtype)
-    import diagrams.systems.kane_kernel as kk
-    vd = np.zeros(max(n, 1), x.dtype)
-    kk.evaluate(z, *model._args(), 0, vd, out)
-    return out
+class ClosedLoopEquations:
+    """The pieces of the closed loop's equations, A4 vdot = f + b (eq. 4.50), at operating points.
 
+    Reads them from the `KanePlant` of a closed-loop diagram
+    (`KanePlant.CalcMassMatrix`, `CalcActiveForces`, `CalcBiasForces`, its
+    time derivatives), with the controller's moments in f: in float for the
+    thesis' finite differences, and in AutoDiffXd (derivatives in every state
+    component, exact: the plant and controller kernels are differentiated by
+    complex step) for the exact split.
+    """
 
-def _operating_point(params, controller, state, ship_motion):
-    """The packed model, float state and ship vector, kernel outputs and mass matrix at a point."""
-    model = KaneModel(params)
-    x = np.asarray(state, float)
-    ship = np.asarray(ship_motion, float)
-    base = _closed_loop_outputs(model, controller, x, ship)
-    return model, x, ship, base, base[model.slices["mass_matrix"]].reshape(model.n, model.n)
+    def __init__(self, params: PendulumParameters, controller):
+        self.params = params
+        self.n = params.num_free
+        self._float = self._Parts(MakeClosedLoopDiagram(params, controller))
+        self._autodiff = self._Parts(self._float.diagram.ToAutoDiffXd())
+
+    class _Parts:
+        def __init__(self, diagram):
+            self.diagram = diagram
+            self.context = diagram.CreateDefaultContext()
+            self.plant = diagram.GetSubsystemByName("plant")
+            self.source = diagram.GetSubsystemByName("ship_motion")
+            self.plant_context = self.plant.GetMyMutableContextFromRoot(self.context)
+            self.source_context = self.source.GetMyMutableContextFromRoot(self.context)
+
+    def _float_at(self, state, ship_motion):
+        parts = self._float
+        parts.source.get_mutable_source_value(parts.source_context).SetFromVector(np.asarray(ship_motion, float))
+        parts.plant_context.SetContinuousState(np.asarray(state, float))
+        return parts
+
+    def mass_matrix(self, state, ship_motion) -> np.ndarray:
+        parts = self._float_at(state, ship_motion)
+        return np.array(parts.plant.CalcMassMatrix(parts.plant_context), float)
+
+    def active_forces(self, state, ship_motion) -> np.ndarray:
+        parts = self._float_at(state, ship_motion)
+        return np.array(parts.plant.CalcActiveForces(parts.plant_context), float)
+
+    def derivatives(self, state, ship_motion) -> dict[str, np.ndarray]:
+        """Values and exact state Jacobians of qdot, vdot, A4, f and b at one point.
+
+        Keys: ``vdot`` (n), ``A`` (n, n); ``d_qdot``, ``d_vdot``, ``d_f``,
+        ``d_b`` (n, 2n); ``d_A`` (2n, n, n), the derivative of A4 in each state.
+        """
+        parts = self._autodiff
+        n = self.n
+        ship = np.array([AutoDiffXd(float(v)) for v in np.asarray(ship_motion, float)], dtype=object)
+        parts.source.get_mutable_source_value(parts.source_context).SetFromVector(ship)
+        parts.plant_context.SetContinuousState(InitializeAutoDiff(np.asarray(state, float)).reshape(-1))
+        xdot = parts.plant.EvalTimeDerivatives(parts.plant_context).CopyToVector()
+        A = parts.plant.CalcMassMatrix(parts.plant_context)
+        f = parts.plant.CalcActiveForces(parts.plant_context)
+        b = parts.plant.CalcBiasForces(parts.plant_context)
+
+        def jacobian(values):
+            return np.asarray(ExtractGradient(np.asarray(values).reshape(-1)), float).reshape(-1, 2 * n)
+
+        dA = jacobian(A).reshape(n, n, 2 * n).transpose(2, 0, 1)
+        dx = jacobian(xdot)
+        return {"vdot": np.asarray(ExtractValue(xdot[n:]), float).reshape(-1),
+                "A": np.asarray(ExtractValue(A), float).reshape(n, n),
+                "d_qdot": dx[:n], "d_vdot": dx[n:], "d_A": dA, "d_f": jacobian(f), "d_b": jacobian(b)}
 
 
 def thesis_linearization(params: PendulumParameters, controller, state, ship_motion, *, epsilon: float = 1e-7,
-                         difference: str = "forward") -> np.ndarray:
+                         difference: str = "forward", equations: ClosedLoopEquations | None = None) -> np.ndarray:
     """Eqs. 5.28-5.34: companion matrix from A(x_p) and finite differences of f.
 
     ``difference="forward"`` is the thesis' (x_i + epsilon); ``"central"``
-    halves the truncation error's order.
+    halves the truncation error's order.  equations: a `ClosedLoopEquations`
+    to reuse across points.
     """
-    model, x, ship, base, A = _operating_point(params, controller, state, ship_motion)
-    n, s = model.n, model.slices
-    f_p = base[s["active_forces"]]
+    if difference not in ("forward", "central"):
+        raise ValueError(f"difference must be 'forward' or 'central', got {difference!r}")
+    eq = equations or ClosedLoopEquations(params, controller)
+    n = params.num_free
+    x = np.asarray(state, float)
+    A = eq.mass_matrix(x, ship_motion)
+    f_p = eq.active_forces(x, ship_motion)
     D = np.empty((n, 2 * n))
     for i in range(2 * n):
         e = np.zeros(2 * n)
         e[i] = epsilon
-        f_plus = _closed_loop_outputs(model, controller, x + e, ship)[s["active_forces"]]
+        f_plus = eq.active_forces(x + e, ship_motion)
         if difference == "forward":
             D[:, i] = (f_plus - f_p) / epsilon
-        elif difference == "central":
-            f_minus = _closed_loop_outputs(model, controller, x - e, ship)[s["active_forces"]]
-            D[:, i] = (f_plus - f_minus) / (2 * epsilon)
         else:
-            raise ValueError(f"difference must be 'forward' or 'central', got {difference!r}")
+            D[:, i] = (f_plus - eq.active_forces(x - e, ship_motion)) / (2 * epsilon)
     K, C = D[:, :n], D[:, n:]  # eqs. 5.31-5.33
     Ainv = np.linalg.inv(A)
     return np.block([[np.zeros((n, n)), np.eye(n)], [Ainv @ K, Ainv @ C]])  # eq. 5.34
 
 
-def linearization_terms(params: PendulumParameters, controller, state, ship_motion) -> dict[str, np.ndarray]:
+def linearization_terms(params: PendulumParameters, controller, state, ship_motion, *,
+                        equations: ClosedLoopEquations | None = None) -> dict[str, np.ndarray]:
     """The exact Jacobian of the closed loop split into the thesis' part and the three
-    terms eq. 5.34 drops (see the module docstring); each (2n x 2n), exact by complex step.
+    terms eq. 5.34 drops (see the module docstring); each (2n x 2n), exact (AutoDiffXd).
 
     Keys: ``thesis`` (eq. 5.34 with exact derivatives of f), ``mass_matrix``,
-    ``bryant_rate``, ``bias``, and ``full`` (their sum).
+    ``bryant_rate``, ``bias``, ``full`` (their sum) and ``direct`` (the
+    Jacobian of the time derivatives themselves).
     """
-    model, x, ship, base, A = _operating_point(params, controller, state, ship_motion)
-    n, s = model.n, model.slices
-    vdot = base[s["vdot"]]
-    dq, dv, dA, df, db = (np.empty((n, 2 * n)), np.empty((n, 2 * n)), np.empty((2 * n, n, n)),
-                          np.empty((n, 2 * n)), np.empty((n, 2 * n)))
-    for i in range(2 * n):
-        xc = x.astype(complex)
-        xc[i] += 1j * COMPLEX_STEP
-        out = _closed_loop_outputs(model, controller, xc, ship).imag / COMPLEX_STEP
-        dq[:, i], dv[:, i] = out[s["qdot"]], out[s["vdot"]]
-        dA[i] = out[s["mass_matrix"]].reshape(n, n)
-        df[:, i], db[:, i] = out[s["active_forces"]], out[s["bias_forces"]]
-    Ainv = np.linalg.inv(A)
+    eq = equations or ClosedLoopEquations(params, controller)
+    n = params.num_free
+    d = eq.derivatives(state, ship_motion)
+    Ainv = np.linalg.inv(d["A"])
     Z, I = np.zeros((n, n)), np.eye(n)
+    df, db = d["d_f"], d["d_b"]
     thesis = np.block([[Z, I], [Ainv @ df[:, :n], Ainv @ df[:, n:]]])
     mass = np.zeros((2 * n, 2 * n))
     for i in range(n):
-        mass[n:, i] = -Ainv @ (dA[i] @ vdot)
-    bryant = np.block([[dq[:, :n], dq[:, n:] - I], [Z, Z]])
+        mass[n:, i] = -Ainv @ (d["d_A"][i] @ d["vdot"])
+    bryant = np.block([[d["d_qdot"][:, :n], d["d_qdot"][:, n:] - I], [Z, Z]])
     bias = np.block([[Z, Z], [Ainv @ db[:, :n], Ainv @ db[:, n:]]])
     full = thesis + mass + bryant + bias
     return {"thesis": thesis, "mass_matrix": mass, "bryant_rate": bryant, "bias": bias, "full": full,
-            "direct": np.vstack((dq, dv))}
+            "direct": np.vstack((d["d_qdot"], d["d_vdot"]))}
 
 
 # --------------------------------------------------------------------------
@@ -338,11 +370,13 @@ def compare_with_thesis_method(result, controller, *, interval: float = 0.5) -> 
         rows, cols = linear_sum_assignment(np.abs(e[:, None] - exact_eigs[None, :]))
         return np.max(np.abs(e[rows] - exact_eigs[cols])) / np.max(np.abs(exact_eigs))
 
+    equations = ClosedLoopEquations(params, controller)
     for k in picks:
-        terms = linearization_terms(params, controller, states[k], result.ship_motion[k])
+        terms = linearization_terms(params, controller, states[k], result.ship_motion[k], equations=equations)
         exact = np.linalg.eigvals(terms["full"])
         out["thesis_vs_exact"].append(eig_distance(thesis_linearization(params, controller, states[k],
-                                                                         result.ship_motion[k]), exact))
+                                                                         result.ship_motion[k], equations=equations),
+                                                    exact))
         for term in ("mass_matrix", "bryant_rate", "bias"):
             out[f"with_{term}"].append(eig_distance(terms["thesis"] + terms[term], exact))
             out[f"norm_{term}"].append(np.linalg.norm(terms[term]))
@@ -361,21 +395,15 @@ def free_moment_slots(params: PendulumParameters) -> np.ndarray:
 def open_loop_linearization(params: PendulumParameters, *, plant: str = "kane", state=None,
                             ship_motion=np.zeros(12)):
     """(A, B) of the plant alone at a state, inputs the moments about the free axes."""
-    from diagrams.sea_trial import _make_plant
-    from pydrake.systems.primitives import FirstOrderTaylorApproximation as Taylor
-    builder = DiagramBuilder()
-    source = builder.AddNamedSystem("ship_motion", ConstantVectorSource(np.asarray(ship_motion, float)))
-    plant_system = builder.AddNamedSystem("plant", _make_plant(params, plant, "acceleration"))
-    builder.Connect(source.get_output_port(), plant_system.GetInputPort("ship_motion"))
-    builder.ExportInput(plant_system.GetInputPort("control_moments"), "control_moments")
-    diagram = builder.Build()
+    diagram = MakeSeaTrialDiagram(params, ConstantVectorSource(np.asarray(ship_motion, float)), None, plant=plant)
     ctx = diagram.CreateDefaultContext()
     n = params.num_free
     x = np.zeros(2 * n) if state is None else np.asarray(state, float)
     diagram.GetSubsystemByName("plant").GetMyMutableContextFromRoot(ctx).SetContinuousState(x)
-    diagram.get_input_port(0).FixValue(ctx, np.zeros(12))
-    lin = Taylor(diagram, ctx, input_port_index=diagram.get_input_port(0).get_index(),
-                 output_port_index=OutputPortSelection.kNoOutput)
+    control = diagram.GetInputPort("control_moments")
+    control.FixValue(ctx, np.zeros(12))
+    lin = FirstOrderTaylorApproximation(diagram, ctx, input_port_index=control.get_index(),
+                                        output_port_index=OutputPortSelection.kNoOutput)
     return np.array(lin.A()), np.array(lin.B())[:, free_moment_slots(params)]
 
 

@@ -83,9 +83,6 @@ import time as _time
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
-from pydrake.systems.framework import DiagramBuilder, EventStatus
-from pydrake.systems.primitives import LogVectorOutput
 
 from data_io.sea_state import (HarmonicMotion, SeaState, SmallShipParticulars, generate_ship_motion,
                                ship_motion_harmonics)
@@ -93,9 +90,8 @@ from data_io.recordings import recording_path
 from data_io.ship_motion import ShipMotion
 
 from diagrams.systems.controllers import JointSpringDamperController, PSM3DController, table_4_5_gains
-from diagrams.systems.kane_plant import KaneModel
 from diagrams.parameters import GRM3D, PLANAR, PSM3D, PendulumParameters, four_equal_links, single_segment
-from diagrams.sea_trial import IntegratorSettings, MakeSeaTrialDiagram
+from diagrams.sea_trial import IntegratorSettings, TrialResult, evaluate_plant_outputs, simulate_trial
 from diagrams.studies.reference_models import (CartInvertedPendulumModel, CartPendulumParameters, RigidPersonModel, RigidSegment,
                                 ShipMotionSpline, SpatialInvertedPendulumModel)
 
@@ -247,104 +243,34 @@ def psm3d_gains(params: PendulumParameters, stiffness_factor: float = PSM3D_STIF
     return tuple(out_k), tuple(out_c)
 
 
-def _multibody_outputs(params, states, ships, taus) -> dict[str, np.ndarray]:
-    """SIM3D's own reactions and accelerations at logged states (not the Kane post-processing)."""
-    from diagrams.systems.multibody_twin import MultibodyTwin
-    twin = MultibodyTwin(params)
-    context = twin.CreateDefaultContext()
-    n = params.num_free
-    ship_port, control_port = twin.get_ship_motion_input_port(), twin.get_control_input_port()
-    out = {"vdot": [], "reaction_force": [], "ankle_moment": []}
-    for i in range(len(ships)):
-        ship_port.FixValue(context, ships[i])
-        control_port.FixValue(context, taus[i])
-        if n:
-            context.SetContinuousState(states[i])
-        values = twin.EvalAll(context)
-        for key in out:
-            out[key].append(np.array(values[key], float))
-    return {k: np.array(v) for k, v in out.items()}
+def _run(motion: ShipMotion, params: PendulumParameters, controller, duration: float, *, plant: str = "kane",
+         stop_angle: float | None = None, integrator: IntegratorSettings = INTEGRATOR) -> TrialResult:
+    """`simulate_trial` as the validation runs it: upright at rest at the motion's first time,
+    sampled at `SAMPLE_RATE`, no CoM fall check.
 
-
-@dataclass(frozen=True)
-class DiagramRun:
-    """One run of the sea-trial diagram, sampled at `SAMPLE_RATE`; outputs from the plant's own equations."""
-
-    time: np.ndarray  # (N,) s
-    positions: np.ndarray  # (N, n) free Bryant angles
-    velocities: np.ndarray  # (N, n) the plant's speeds
-    accelerations: np.ndarray  # (N, n) their derivatives
-    ship_motion: np.ndarray  # (N, 12)
-    control_moments: np.ndarray  # (N, 12) child-link frames
-    reaction_force: np.ndarray  # (N, 3) ship frame
-    ankle_moment: np.ndarray  # (N, 3) ship frame
-    stopped: float | None  # s, when `stop_angle` was passed (None: ran to the end)
-    wall_time: float  # s
-    num_steps: int
-
-
-def run_diagram(motion: ShipMotion, params: PendulumParameters, controller, duration: float, *, plant: str = "kane",
-                stop_angle: float | None = None, integrator: IntegratorSettings = INTEGRATOR) -> DiagramRun:
-    """Simulate `MakeSeaTrialDiagram(params, motion, controller, plant=plant)` with `integrator`.
-
-    Starts upright at rest at the motion's first time.  Samples are at the
-    multiples of 1 / `SAMPLE_RATE` inside the run: Drake's periodic publish
-    counts from t = 0, so a record starting at 0.52 s (the Seapath's) is first
-    sampled at 0.55 s, and a reference must start at the motion's first time,
-    not at the first sample.  stop_angle: end the
-    run when a link's absolute pitch (the sum of the joint pitch angles)
-    passes it, rad (planar patterns).  Reactions and accelerations at the
-    samples come from the plant's own equations: the Kane kernel for
-    ``"kane"``, the MultibodyPlant twin's `EvalAll` for ``"multibody"``.
-    (`simulate_trial` post-processes with the Kane kernel whatever the plant,
-    and its acceleration-vector angles divide by zero without gravity, so it
-    is not used here.)
+    stop_angle: end the run when a link's absolute pitch (the sum of the joint
+    pitch angles) passes it, rad (planar patterns).  Accelerations and
+    reactions at the samples come from each plant's own equations
+    (`diagrams.sea_trial.evaluate_plant_outputs`).
     """
-    builder = DiagramBuilder()
-    diagram = builder.AddNamedSystem("trial", MakeSeaTrialDiagram(params, motion, controller, plant=plant))
-    logger = LogVectorOutput(diagram.GetOutputPort("state"), builder, 1.0 / SAMPLE_RATE)
-    root = builder.Build()
-    simulator = Simulator(root)
-    context = simulator.get_mutable_context()
-    t0 = float(motion.time[0])
-    context.SetTime(t0)
-    ResetIntegratorFromFlags(simulator, integrator.scheme, integrator.max_step)
-    drake_integrator = simulator.get_mutable_integrator()
-    drake_integrator.set_target_accuracy(integrator.accuracy)
-    plant_system = diagram.GetSubsystemByName("plant")
-    plant_context = plant_system.GetMyContextFromRoot(context)
+    stop = None if stop_angle is None else _link_pitch_passes(params, stop_angle)
+    return simulate_trial(motion, params, controller, duration=duration, plant=plant, integrator=integrator,
+                          output_rate=SAMPLE_RATE, fall_angle=None, stop_condition=stop)
+
+
+def _link_pitch_passes(params: PendulumParameters, angle: float):
+    """A stop condition: some link's absolute pitch (the sum of the joint pitch angles) passes `angle`."""
     pitch = np.array([i for i, name in enumerate(params.free_dof_names) if name.endswith("pitch")])
-    stopped = None
-    if stop_angle is not None:
-        state = plant_context.get_continuous_state_vector()
 
-        def monitor(root_context):
-            q = state.CopyToVector()[:params.num_free]
-            if np.max(np.abs(np.cumsum(q[pitch]))) > stop_angle:
-                return EventStatus.ReachedTermination(root, "a link passed the stop angle")
-            return EventStatus.Succeeded()
+    def passes(x) -> bool:
+        return bool(np.max(np.abs(np.cumsum(x[pitch]))) > angle)
 
-        simulator.set_monitor(monitor)
-    simulator.Initialize()
-    start = _time.perf_counter()
-    status = simulator.AdvanceTo(t0 + duration)
-    wall = _time.perf_counter() - start
-    if status.reason() == status.ReturnReason.kReachedTerminationCondition:
-        stopped = context.get_time()
-    log = logger.FindLog(context)
-    times = np.array(log.sample_times())
-    states = np.array(log.data()).T
-    ships = ShipMotionSpline(motion)(times)
-    taus = controller.evaluate_batch(states, ships)
-    n = params.num_free
-    if plant == "kane":
-        model = KaneModel(params)
-        outs = [model.evaluate_dict(x[:n], x[n:], s, u) for x, s, u in zip(states, ships, taus)]
-        out = {key: np.array([o[key] for o in outs]) for key in ("vdot", "reaction_force", "ankle_moment")}
-    else:
-        out = _multibody_outputs(params, states, ships, taus)
-    return DiagramRun(times, states[:, :n], states[:, n:], out["vdot"], ships, taus, out["reaction_force"],
-                      out["ankle_moment"], stopped, wall, drake_integrator.get_num_steps_taken())
+    return passes
+
+
+def _stop_time(run: TrialResult) -> float | None:
+    """When a run's stop condition ended it (s), or None."""
+    return run.fall.time if run.fall is not None else None
 
 
 # --------------------------------------------------------------------------
@@ -365,18 +291,17 @@ def grm3d_comparison(motion: ShipMotion) -> dict:
     """
     params = four_equal_links(free=GRM3D)
     ships = motion.as_vector_array()
-    model = KaneModel(params)
-    zero = np.zeros(12)
-    kane = np.array([np.concatenate([(o := model.evaluate_dict([], [], s, zero))["reaction_force"],
-                                     o["ankle_moment"]]) for s in ships])
+    no_state, zero = np.zeros((len(ships), 0)), np.zeros((len(ships), 12))
+
+    def reactions(p, plant="kane"):
+        out = evaluate_plant_outputs(p, no_state, ships, zero, plant=plant)
+        return np.hstack([out["reaction_force"], out["ankle_moment"]])
+
+    kane = reactions(params)
     grm = RigidPersonModel(RigidSegment.table_4_1(), gravity=params.gravity).reactions(ships)
-    references = {"GRM3D": np.hstack([grm["reaction_force"], grm["ankle_moment"]])}
-    twin = _multibody_outputs(params, np.zeros((len(ships), 0)), ships, np.zeros((len(ships), 12)))
-    references["SIM3D"] = np.hstack([twin["reaction_force"], twin["ankle_moment"]])
-    single = KaneModel(single_segment(free=GRM3D))
-    references["4BAR single segment"] = np.array(
-        [np.concatenate([(o := single.evaluate_dict([], [], s, zero))["reaction_force"], o["ankle_moment"]])
-         for s in ships])
+    references = {"GRM3D": np.hstack([grm["reaction_force"], grm["ankle_moment"]]),
+                  "SIM3D": reactions(params, "multibody"),
+                  "4BAR single segment": reactions(single_segment(free=GRM3D))}
     return {"time": np.asarray(motion.time), "4BAR": kane, "references": references,
             "nrmse": {name: nrmse(ref, kane) for name, ref in references.items()}}
 
@@ -418,7 +343,7 @@ def psm3d_comparison(motion: ShipMotion, *, duration: float | None = None, windo
         return _psm3d_columns(run.positions, run.velocities, run.accelerations, run.reaction_force,
                               run.control_moments[:, :2], run.ankle_moment)
 
-    kane = run_diagram(motion, params, PSM3DController(params, stiffness, damping), span)
+    kane = _run(motion, params, PSM3DController(params, stiffness, damping), span)
     wall = {"4BAR": kane.wall_time}
     validated = columns(kane)
     references = {}
@@ -430,12 +355,12 @@ def psm3d_comparison(motion: ShipMotion, *, duration: float | None = None, windo
     references["PSM3D"] = _psm3d_columns(ref["angles"], ref["rates"], ref["accelerations"], ref["reaction_force"],
                                          ref["control_moments"], ref["ankle_moment"])
     if sim3d:
-        twin = run_diagram(motion, params, PSM3DController(params, stiffness, damping), span, plant="multibody")
+        twin = _run(motion, params, PSM3DController(params, stiffness, damping), span, plant="multibody")
         wall["SIM3D"] = twin.wall_time
         references["SIM3D"] = columns(twin)
     if single:
         p1 = single_segment(free=PSM3D)
-        one = run_diagram(motion, p1, PSM3DController(p1, stiffness, damping), span)
+        one = _run(motion, p1, PSM3DController(p1, stiffness, damping), span)
         wall["4BAR single segment"] = one.wall_time
         references["4BAR single segment"] = columns(one)
     sel = slice(None) if window is None else (kane.time >= window[0] - 1e-9) & (kane.time <= window[1] + 1e-9)
@@ -476,7 +401,7 @@ def cartip_comparison(rms_acceleration: float = CARTIP_TABLE_ACCELERATION, durat
     params = dataclasses.replace(four_equal_links(free=PLANAR), gravity=0.0)
     k, c = table_4_5_gains(axis=1)
     motion = surge_motion(rms_acceleration, duration)
-    kane = run_diagram(motion, params, JointSpringDamperController(params, k, c), duration,
+    kane = _run(motion, params, JointSpringDamperController(params, k, c), duration,
                        integrator=CARTIP_INTEGRATOR)
     validated = np.hstack([_link_angles_cartip_sign(kane.positions), kane.reaction_force[:, :1]])
     spline = ShipMotionSpline(motion)
@@ -486,7 +411,7 @@ def cartip_comparison(rms_acceleration: float = CARTIP_TABLE_ACCELERATION, durat
         ref = cart.simulate(lambda t: spline(t)[..., 9], kane.time, start_time=float(motion.time[0]))
         references[name] = np.hstack([ref["angles"], ref["pendulum_force"][:, None]])
     if sim3d:
-        twin = run_diagram(motion, params, JointSpringDamperController(params, k, c), duration, plant="multibody",
+        twin = _run(motion, params, JointSpringDamperController(params, k, c), duration, plant="multibody",
                            integrator=CARTIP_INTEGRATOR)
         references["SIM3D"] = np.hstack([_link_angles_cartip_sign(twin.positions), twin.reaction_force[:, :1]])
     return {"time": kane.time, "4BAR": validated, "references": references,
@@ -527,8 +452,8 @@ def planar_gravity_comparison(duration: float = 20.0, *, stop_angle: float | Non
     params = four_equal_links(free=PLANAR)
     k, c = table_4_5_gains(axis=1)
     motion = surge_and_pitch_motion(duration)
-    kane = run_diagram(motion, params, JointSpringDamperController(params, k, c), duration, stop_angle=stop_angle)
-    twin = run_diagram(motion, params, JointSpringDamperController(params, k, c), duration, plant="multibody",
+    kane = _run(motion, params, JointSpringDamperController(params, k, c), duration, stop_angle=stop_angle)
+    twin = _run(motion, params, JointSpringDamperController(params, k, c), duration, plant="multibody",
                        stop_angle=stop_angle)
     N = min(kane.time.size, twin.time.size)
 
@@ -537,8 +462,8 @@ def planar_gravity_comparison(duration: float = 20.0, *, stop_angle: float | Non
 
     validated, reference = columns(kane), columns(twin)
     return {"time": kane.time[:N], "4BAR": validated, "references": {"SIM3D": reference},
-            "nrmse": {"SIM3D": nrmse(reference, validated)}, "stopped": kane.stopped,
-            "stopped_sim3d": twin.stopped}
+            "nrmse": {"SIM3D": nrmse(reference, validated)}, "stopped": _stop_time(kane),
+            "stopped_sim3d": _stop_time(twin)}
 
 
 # --------------------------------------------------------------------------

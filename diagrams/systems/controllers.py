@@ -2,7 +2,8 @@
 
 Each controller reads the plant's ``state`` and the ``ship_motion`` vector and
 writes ``control_moments`` (12: three per joint, child-link frame, +tau on the
-child), the plants' conventions (`diagrams.systems.kane_plant`).
+child), the plants' conventions (`diagrams.systems.kane_plant`; frames and
+symbols: `diagrams.parameters`).
 
 - `SensoryController`: the sensory-based controller of thesis section 5.5.
 - `PSM3DController`: the single-link ankle controller of eqs. 4.69-4.71.
@@ -148,7 +149,26 @@ def _declare_common_inputs(system, n):
 def SensoryController_(T):
 
     class Impl(_KernelController, LeafSystem_[T]):
-        """Sensory-based controller; see the module docstring."""
+        """Sensory-based controller (section 5.5); see the module docstring.
+
+        .. pydrake_system::
+
+            name: SensoryController
+            input_ports:
+            - state
+            - ship_motion
+            output_ports:
+            - control_moments
+            - com_angles
+            - acceleration_angles
+            - com_angles_inertial
+            - acceleration_angles_inertial
+
+        ``control_moments`` (12) as the plants read them; ``com_angles`` (2,
+        rad) roll and pitch of the CoM in frame P (eq. 5.23),
+        ``acceleration_angles`` (2) those of the acceleration vector (eqs.
+        5.15-5.16), and the same two from the inertial vertical.
+        """
 
         _kernel = staticmethod(ck.sensory_control)
         _num_outputs = ck.SENSORY_OUTPUTS
@@ -209,7 +229,17 @@ def PSM3DController_(T):
 
     class Impl(_KernelController, LeafSystem_[T]):
         """Ankle roll and pitch moments from the first link's inertial angles and rates
-        (eqs. 4.69-4.71): M_x = -(k_x theta_tot_x + c_x theta_tot_x_dot), likewise y."""
+        (eqs. 4.69-4.71): M_x = -(k_x theta_tot_x + c_x theta_tot_x_dot), likewise y.
+
+        .. pydrake_system::
+
+            name: PSM3DController
+            input_ports:
+            - state
+            - ship_motion
+            output_ports:
+            - control_moments
+        """
 
         _kernel = staticmethod(ck.psm3d_control)
 
@@ -259,6 +289,15 @@ def JointSpringDamperController_(T):
 
         For a planar (pitch-only) model this is an exact torsional spring and
         damper at each joint; spatially it acts on each Bryant angle's axis.
+
+        .. pydrake_system::
+
+            name: JointSpringDamperController
+            input_ports:
+            - state
+            - ship_motion
+            output_ports:
+            - control_moments
         """
 
         _kernel = staticmethod(ck.spring_damper_control)
@@ -295,6 +334,15 @@ def LinearStateFeedbackController_(T):
 
         K is (12, 2n) in the plant's state coordinates; the ship-motion input is
         accepted for wiring compatibility and not used.
+
+        .. pydrake_system::
+
+            name: LinearStateFeedbackController
+            input_ports:
+            - state
+            - ship_motion
+            output_ports:
+            - control_moments
         """
 
         def _construct(self, plant_params: PendulumParameters, gain, nominal_state=None, nominal_moments=None,

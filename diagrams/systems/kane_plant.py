@@ -1,15 +1,11 @@
 """The matrix-Kane four-link pendulum on a moving ship deck (thesis section 4.4).
 
-Bodies, frames and coordinates
+Frames, points and coordinates
 ------------------------------
-Frames as in `diagrams.parameters`: 0 inertial (Z up), 1 the ship (origin at
-the deck point O where the person stands, X bow, Y port, Z up), 2 the person
-(ship frame turned by ``direction`` about +Z: 90 degrees faces port), 3..6 the
-links (shank, thigh, trunk with arms, head).  ``R_JK = Rx Ry Rz`` of the Bryant
-angles maps column vectors expressed in K to J; the thesis writes the same
-matrix for row vectors, v_K = v_J R^{JK} (eq. 4.5).  In Drake's monogram
-notation the ship attitude is ``R_WS`` (thesis R^{10}), the person frame
-``P`` (2) and the links ``L1..L4`` (3..6).
+Frames and points are those of the symbol table in `diagrams.parameters`
+(W/0 inertial, S/1 the ship with origin at the deck point O, P/2 the person,
+L1..L4/3..6 the links); rotation matrices ``R_JK = Rx Ry Rz`` of the Bryant
+angles map K-expressed column vectors to J.
 
 The thesis' 18 generalized speeds (eq. 4.10) are the ship's body-fixed angular
 velocity (3), the ship's translational speeds (3) and three relative angular
@@ -87,7 +83,8 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.autodiffutils import InitializeAutoDiff
-from pydrake.systems.framework import ContinuousStateIndex, LeafSystem_
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import ContinuousStateIndex, LeafSystem_, ValueProducer
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from data_io.ship_motion import SHIP_MOTION_VECTOR_NAMES
@@ -146,7 +143,8 @@ class KaneModel:
                 names += [f"{n}_rate" for n, f in zip(DOF_NAMES[3 * j:3 * j + 3], params.free[3 * j:3 * j + 3]) if f]
         self.velocity_names = tuple(names)
 
-    def _args(self):
+    def kernel_args(self) -> tuple:
+        """The packed model arguments of every `diagrams.systems.kane_kernel` entry point."""
         return (self.n, self.mass, self.com, self.qvec, self.inertia, self.params.gravity, self.R12,
                 self.free, self.mode, self.translational)
 
@@ -159,10 +157,27 @@ class KaneModel:
                              f"got {z.size} numbers in all")
         out = np.empty(self.num_outputs)
         if vdot is None:
-            return kk.evaluate(z, *self._args(), 0, self._vdot0, out)
+            return kk.evaluate(z, *self.kernel_args(), 0, self._vdot0, out)
         vd = np.zeros(max(self.n, 1))
         vd[:self.n] = vdot
-        return kk.evaluate(z, *self._args(), 1, vd, out)
+        return kk.evaluate(z, *self.kernel_args(), 1, vd, out)
+
+    def evaluate_batch(self, states, ships, taus, vdot=None) -> dict[str, np.ndarray]:
+        """Every kernel output, by name, for N samples at once (float, compiled loop).
+
+        states: (N, 2n) = (q, v); ships: (N, 12); taus: (N, 12).  With `vdot`
+        (N, n) the accelerations are prescribed (inverse dynamics, eq. 4.55);
+        otherwise they are solved (eq. 4.50).
+        """
+        states = np.asarray(states, float).reshape(len(ships), 2 * self.n)
+        Z = np.concatenate((states, np.asarray(ships, float), np.asarray(taus, float)), axis=1)
+        N = Z.shape[0]
+        VD = np.zeros((N, max(self.n, 1)))
+        if vdot is not None:
+            VD[:, :self.n] = vdot
+        OUT = np.empty((N, self.num_outputs))
+        kk.evaluate_batch(Z, *self.kernel_args(), 0 if vdot is None else 1, VD, OUT)
+        return {name: OUT[:, sl] for name, sl in self.slices.items()}
 
     def evaluate_dict(self, q, v, ship, tau, vdot=None) -> dict[str, np.ndarray]:
         out = self.evaluate(q, v, ship, tau, vdot)
@@ -173,11 +188,41 @@ class KaneModel:
         return self.evaluate(q, v, np.zeros(12), np.zeros(12))[self.slices["qdot"]]
 
 
+class _KernelEvaluation:
+    """The value of `KanePlant`'s cache entry: every kernel output for one context."""
+
+    __slots__ = ("out",)
+
+    def __init__(self):
+        self.out = None
+
+
 @TemplateSystem.define("KanePlant_", T_list=SCALAR_TYPES)
 def KanePlant_(T):
 
     class Impl(LeafSystem_[T]):
-        """Matrix-Kane plant; see the module docstring for ports and equations."""
+        """Matrix-Kane plant of the four-link pendulum on a moving deck (thesis section 4.4).
+
+        .. pydrake_system::
+
+            name: KanePlant
+            input_ports:
+            - ship_motion
+            - control_moments (optional: zero when unconnected)
+            output_ports:
+            - state (when any DOF is free)
+            - reaction_force
+            - ankle_moment
+            - com_position
+            - joint_constraint_moments
+            - energy
+
+        See the module docstring for the ports' contents, the state and the
+        equations.  The kernel runs once per context: one cache entry (its
+        prerequisites the state and both inputs) holds every kernel output, and
+        the derivatives, every output port and `CalcMassMatrix`,
+        `CalcActiveForces`, `CalcBiasForces` and `EvalAll` read it.
+        """
 
         def _construct(self, params: PendulumParameters, translational_input: str = "acceleration",
                        converter=None):
@@ -193,8 +238,15 @@ def KanePlant_(T):
             if n > 0:
                 self.DeclareContinuousState(n, n, 0)
                 self.DeclareStateOutputPort("state", ContinuousStateIndex(0))
+            self._evaluation = self.DeclareCacheEntry(
+                "kernel evaluation",
+                ValueProducer(allocate=lambda: AbstractValue.Make(_KernelEvaluation()), calc=self._calc_evaluation),
+                prerequisites_of_calc={self.xc_ticket(), self.input_port_ticket(self._ship.get_index()),
+                                       self.input_port_ticket(self._tau.get_index())})
+            outputs = {self._evaluation.ticket()}
             for name, size in _OUTPUT_SIZES.items():
-                self.DeclareVectorOutputPort(name, size, self._make_output_calc(self.model.slices[name]))
+                self.DeclareVectorOutputPort(name, size, self._make_output_calc(self.model.slices[name]),
+                                             prerequisites_of_calc=outputs)
             self._zeros_tau = np.zeros(CONTROL_SIZE)
 
         def _construct_copy(self, other, converter=None):
@@ -209,30 +261,47 @@ def KanePlant_(T):
             parts.append(self._tau.Eval(context) if self._tau.HasValue(context) else self._zeros_tau)
             return parts
 
-        def _evaluate(self, context):
-            """All kernel outputs for this context, as an array of T."""
+        def _calc_evaluation(self, context, abstract_value):
+            """Every kernel output for this context, as an array of T (the cache entry's calc)."""
             m = self.model
             parts = self._z(context)
             if self._is_float:
-                z = np.concatenate(parts)
-                return kk.evaluate(z, *m._args(), 0, m._vdot0, np.empty(m.num_outputs))
-            z, dz = values_and_gradients(parts)
-            out = np.empty(m.num_outputs)
-            dout = np.empty((m.num_outputs, dz.shape[1]))
-            kk.evaluate_directional(z, dz, COMPLEX_STEP, *m._args(), 0, m._vdot0,
-                                    np.zeros((m._vdot0.size, dz.shape[1])), out, dout)
-            return InitializeAutoDiff(out, dout).reshape(-1)
+                out = kk.evaluate(np.concatenate(parts), *m.kernel_args(), 0, m._vdot0, np.empty(m.num_outputs))
+            else:
+                z, dz = values_and_gradients(parts)
+                value = np.empty(m.num_outputs)
+                dout = np.empty((m.num_outputs, dz.shape[1]))
+                kk.evaluate_directional(z, dz, COMPLEX_STEP, *m.kernel_args(), 0, m._vdot0,
+                                        np.zeros((m._vdot0.size, dz.shape[1])), value, dout)
+                out = InitializeAutoDiff(value, dout).reshape(-1)
+            abstract_value.get_mutable_value().out = out
+
+        def _evaluate(self, context):
+            return self._evaluation.Eval(context).out
 
         def DoCalcTimeDerivatives(self, context, derivatives):
-            out = self._evaluate(context)
-            derivatives.get_mutable_vector().SetFromVector(out[:2 * self._n])
+            derivatives.get_mutable_vector().SetFromVector(self._evaluate(context)[:2 * self._n])
 
         def _make_output_calc(self, sl):
             def calc(context, output):
                 output.SetFromVector(self._evaluate(context)[sl])
             return calc
 
-        # ---- conveniences for scripts and tests (float contexts)
+        # ---- the pieces of the equations, A4 vdot = f + b (eq. 4.50), for float or AutoDiffXd contexts
+        def CalcMassMatrix(self, context) -> np.ndarray:
+            """A4 (eq. 4.40's pendulum block), (n, n): symmetric positive definite."""
+            return self._evaluate(context)[self.model.slices["mass_matrix"]].reshape(self._n, self._n)
+
+        def CalcActiveForces(self, context) -> np.ndarray:
+            """f (n): the generalized active forces of gravity and the control moments (eqs. 4.43-4.47)."""
+            return self._evaluate(context)[self.model.slices["active_forces"]]
+
+        def CalcBiasForces(self, context) -> np.ndarray:
+            """b (n): minus the velocity terms (eqs. 4.41-4.42) and minus the ship-acceleration terms
+            A3 ydot1 (eq. 4.50), so that A4 vdot = f + b."""
+            return self._evaluate(context)[self.model.slices["bias_forces"]]
+
+        # ---- conveniences for scripts and tests
         def get_ship_motion_input_port(self):
             return self._ship
 
@@ -240,7 +309,7 @@ def KanePlant_(T):
             return self._tau
 
         def EvalAll(self, context) -> dict:
-            """Every kernel output for this context, by name."""
+            """Every kernel output for this context, by name (`kane_kernel.output_slices`)."""
             out = self._evaluate(context)
             return {name: out[s] for name, s in self.model.slices.items()}
 
@@ -294,12 +363,7 @@ def inverse_dynamics(params: PendulumParameters, ship_motion, q, v, vdot, *,
         arrays[name] = a
     if ship.shape[1] != 12 or not np.all(np.isfinite(ship)):
         raise ValueError(f"inverse_dynamics: ship_motion must be finite with shape ({N}, 12), got {ship.shape}")
-    Z = np.concatenate((arrays["q"], arrays["v"], ship, np.zeros((N, 12))), axis=1)
-    VD = np.zeros((N, max(n, 1)))
-    VD[:, :n] = arrays["vdot"]
-    OUT = np.empty((N, model.num_outputs))
-    kk.evaluate_batch(Z, *model._args(), 1, VD, OUT)
-    s = model.slices
-    return {"joint_moments": OUT[:, s["joint_moments"]], "reaction_force": OUT[:, s["reaction_force"]],
-            "ankle_moment": OUT[:, s["ankle_moment"]],
-            "link_angular_accelerations": OUT[:, s["link_angular_accelerations"]]}
+    out = model.evaluate_batch(np.concatenate((arrays["q"], arrays["v"]), axis=1), ship, np.zeros((N, 12)),
+                               vdot=arrays["vdot"])
+    return {name: out[name] for name in ("joint_moments", "reaction_force", "ankle_moment",
+                                         "link_angular_accelerations")}
