@@ -4,9 +4,9 @@ Builds, in a temporary directory, the left insole of a synthetic subject
 standing on the bundled sample ship motion
 (:func:`data_io.ship_motion.load_sample_ship_motion`,
 :func:`data_io.analysis.subject_mass.synthetic_standing_subject`,
-:func:`data_io.instruments.insoles.synthetic_insole_recording`), written as Tekscan
+:func:`data_io.synthetic.insoles.synthetic_insole_recording`), written as Tekscan
 writes it (KPa, one decimal, ``B`` outside the trimmed insole, CRLF), then
-times :func:`data_io.instruments.insoles.read_tekscan_ascii` over a few repeats (the
+times :func:`data_io.instruments.tekscan.read_tekscan_ascii` over a few repeats (the
 first call also loads the compiled parser from numba's cache, or compiles
 it; it is timed separately).
 
@@ -25,16 +25,11 @@ from pathlib import Path
 
 import numpy as np
 
-from data_io.instruments.insoles import (
-    estimate_ankle_location,
-    fill_convex_hull,
-    read_tekscan_ascii,
-    synthetic_footprint,
-    synthetic_insole_recording,
-    write_tekscan_ascii,
-)
-from data_io.ship_motion import ShipMotion, load_sample_ship_motion
+from data_io.analysis.insole_footprint import estimate_ankle_location, fill_convex_hull
 from data_io.analysis.subject_mass import synthetic_standing_subject
+from data_io.instruments.tekscan import read_tekscan_ascii, write_tekscan_ascii
+from data_io.ship_motion import ShipMotion, load_sample_ship_motion
+from data_io.synthetic.insoles import synthetic_footprint, synthetic_insole_recording
 
 FRAMES = 36_000  # 6 minutes at 100 Hz
 REPEATS = 3

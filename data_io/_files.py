@@ -1,4 +1,8 @@
-"""File helpers shared by the ``data_io`` writers."""
+"""File helpers shared by the ``data_io`` writers.
+
+The module is private to the package (not for users of ``data_io``); its
+names are public so that the writers in ``data_io.instruments`` import them.
+"""
 
 from __future__ import annotations
 
@@ -7,10 +11,10 @@ import tempfile
 from pathlib import Path
 from typing import Sequence
 
-__all__ = ["_atomic_write"]
+__all__ = ["atomic_write"]
 
 
-def _atomic_write(path: Path, chunks: Sequence[bytes]) -> None:
+def atomic_write(path: Path, chunks: Sequence[bytes]) -> None:
     """Write all of ``chunks`` to a temporary file beside ``path``, then rename it over ``path``.
 
     The temporary file is in the same folder, so ``os.replace`` is a rename on

@@ -13,19 +13,18 @@ from data_io.analysis.base_of_support import (
     plot_base_of_support_timelapse,
     polygon_centroid,
 )
-from data_io.errors import DataFormatError
-from data_io.instruments.insoles import (
+from data_io.analysis.insole_footprint import (
     estimate_ankle_location,
     fill_convex_hull,
-    force_centre,
     insole_mask,
     insole_outline,
     sensel_centres,
-    synthetic_footprint,
-    synthetic_insole_recording,
 )
-from data_io.ship_motion import ShipMotion, load_sample_ship_motion
+from data_io.analysis.insole_force_centre import force_centre
 from data_io.analysis.subject_mass import synthetic_standing_subject
+from data_io.errors import DataFormatError
+from data_io.ship_motion import ShipMotion, load_sample_ship_motion
+from data_io.synthetic.insoles import synthetic_footprint, synthetic_insole_recording
 
 MASS = 78.0
 

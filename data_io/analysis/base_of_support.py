@@ -4,13 +4,14 @@ Frames
 ------
 - Ship frame S: X bow, Y port, Z up (deck normal); the deck is the plane
   ``z = deck_height``. Results are deck coordinates ``(x, y)`` in S, m.
-- Foot frame F of each foot (:mod:`data_io.instruments.insoles`): origin at the ankle,
+- Foot frame F of each foot (:mod:`data_io.analysis.insole_footprint`): origin at the ankle,
   x_F to the toe, y_F to the person's left.
 
 Steps (section 3.5, for the outline points and the force centres alike)
 ------------------------------------------------------------------------
 1. Insole coordinates are taken about the ankle, x_F towards the toe
-   (:func:`data_io.instruments.insoles.sensel_centres`, :func:`data_io.instruments.insoles.insole_outline`).
+   (:func:`data_io.analysis.insole_footprint.sensel_centres`,
+   :func:`data_io.analysis.insole_footprint.insole_outline`).
 2. They are rotated by the foot's heading, the direction of the horizontal
    ankle-to-toe vector from motion capture (:func:`foot_heading`), and
 3. translated to the ankle's deck position (:func:`foot_to_ship`).
@@ -37,8 +38,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from data_io.analysis.insole_footprint import InsoleOutline
+from data_io.analysis.insole_force_centre import ForceCentre
 from data_io.errors import DataFormatError
-from data_io.instruments.insoles import ForceCentre, InsoleOutline
 from data_io.ship_motion import rotation_ship_to_inertial
 
 __all__ = [
@@ -195,11 +197,11 @@ def base_of_support(
         left_ankle, right_ankle, left_toe, right_toe: (N, 3) joint positions in S
             (:func:`data_io.analysis.body_com.ankle_positions` and the toe joints), m.
         left_outline, right_outline: Insole outlines in their foot frames
-            (:func:`data_io.instruments.insoles.insole_outline`, ``side`` left and right).
+            (:func:`data_io.analysis.insole_footprint.insole_outline`, ``side`` left and right).
         left_centre, right_centre: Force centres in the foot frames
-            (:func:`data_io.instruments.insoles.force_centre`), one per instant.
+            (:func:`data_io.analysis.insole_force_centre.force_centre`), one per instant.
         left_force, right_force: (N,) calibrated normal forces, N
-            (:func:`data_io.instruments.insoles.apply_calibration`); a foot counts as
+            (:func:`data_io.analysis.insole_calibration.apply_calibration`); a foot counts as
             loaded where its force centre is loaded and its force is > 0.
         com: (N, 3) CoM in S, m.
         connector_spacing: m, spacing of the front and back connector points.

@@ -65,7 +65,7 @@ from pathlib import Path
 
 import numpy as np
 
-from data_io._files import _atomic_write
+from data_io._files import atomic_write
 from data_io.errors import DataFormatError
 
 __all__ = [
@@ -682,7 +682,7 @@ def write_bvh(
     buffer.write("\n".join(out) + "\n")
     np.savetxt(buffer, values, fmt=f"%.{decimals}f", delimiter=delimiter)
     path = Path(path)
-    _atomic_write(path, [buffer.getvalue().encode("utf-8")])
+    atomic_write(path, [buffer.getvalue().encode("utf-8")])
     return path
 
 

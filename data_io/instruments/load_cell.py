@@ -58,7 +58,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from data_io._files import _atomic_write
+from data_io._files import atomic_write
 from data_io.errors import DataFormatError
 from data_io.filtering import LOAD_CELL_CUTOFFS, LoadCellCutoffs, lowpass, sample_interval
 
@@ -341,7 +341,7 @@ def write_load_cell_csv(path: str | os.PathLike, recording: LoadCellRecording, *
     buffer.write("time (s),Fx (N),Fy (N),Fz (N),Tx (N m),Ty (N m),Tz (N m)\n")
     data = np.column_stack([recording.time - recording.time[0], recording.force, recording.moment])
     np.savetxt(buffer, data, fmt=float_format, delimiter=",")
-    _atomic_write(path, [buffer.getvalue().encode("utf-8")])
+    atomic_write(path, [buffer.getvalue().encode("utf-8")])
 
 
 def synthetic_load_cell_recording(

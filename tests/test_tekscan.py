@@ -1,32 +1,13 @@
-"""Tests of data_io.instruments.insoles: Tekscan ASCII format, units, bad input, calibration, masks, outlines, force centres."""
+"""Tests of data_io.instruments.tekscan: Tekscan ASCII format, units, bad input, round trip."""
 
 import numpy as np
 import pytest
 
-import data_io.instruments.insoles as insoles
+import data_io.instruments.tekscan as tekscan
+from data_io.analysis.insole_footprint import estimate_ankle_location, fill_convex_hull
 from data_io.errors import DataFormatError
-from data_io.instruments.insoles import (
-    F_SCAN_SPACING,
-    REQUIRED_HEADER_KEYS,
-    AnkleLocation,
-    InsoleRecording,
-    apply_calibration,
-    calibrate_insole,
-    calibrate_trials,
-    estimate_ankle_location,
-    fill_convex_hull,
-    force_centre,
-    insole_mask,
-    insole_outline,
-    plot_mask_hull,
-    read_tekscan_ascii,
-    sensel_centres,
-    summed_pressure_map,
-    suppress_stuck_sensels,
-    synthetic_footprint,
-    synthetic_insole_recording,
-    write_tekscan_ascii,
-)
+from data_io.instruments.tekscan import REQUIRED_HEADER_KEYS, InsoleRecording, read_tekscan_ascii, write_tekscan_ascii
+from data_io.synthetic.insoles import synthetic_footprint, synthetic_insole_recording
 
 SENSEL_AREA = 0.258064e-4  # m^2, 0.508 cm x 0.508 cm
 
@@ -106,7 +87,7 @@ def test_failed_write_leaves_the_old_file_and_no_temporary(tmp_path, monkeypatch
     def fail(*args):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(insoles, "_format_frames", fail)
+    monkeypatch.setattr(tekscan, "_format_frames", fail)
     with pytest.raises(RuntimeError):
         write_tekscan_ascii(path, recording)
     assert path.read_text() == "old contents\n"
@@ -186,158 +167,6 @@ def test_unparseable_value_and_unknown_units(tmp_path):
     with pytest.raises(DataFormatError) as error:
         read_tekscan_ascii(_write(tmp_path, _header(units="furlongs") + _frames([FRAME, FRAME]), "u.asf"))
     assert error.value.field == "UNITS"
-
-
-def test_calibration_recovers_the_insoles_scale_and_offset():
-    rng = np.random.default_rng(3)
-    force = 350 + 120 * np.sin(np.linspace(0, 40, 3000)) + 20 * rng.standard_normal(3000)  # N
-    reading = 0.37 * force + 12.0  # the insole: reading = scale * F + offset
-    calibration = calibrate_insole(reading + 0.2 * rng.standard_normal(3000), force)
-    assert calibration.insole_scale == pytest.approx(0.37, rel=2e-3)
-    assert calibration.insole_offset == pytest.approx(12.0, abs=0.5)
-    assert calibration.correlation > 0.999
-    trials = calibrate_trials([(reading, force), (2 * reading, force)])  # per trial
-    assert trials[1].gain == pytest.approx(trials[0].gain / 2, rel=1e-9)
-
-
-def test_calibration_of_a_synthetic_raw_insole_and_its_applied_force():
-    _, footprint = synthetic_footprint()
-    ankle = estimate_ankle_location(fill_convex_hull(footprint))
-    force = 300 + 100 * np.sin(np.linspace(0, 20, 400))
-    centre = np.column_stack([np.full(400, 0.05), np.zeros(400)])
-    recording = synthetic_insole_recording(force, centre, footprint, ankle, scale=150.0, offset=2000.0, raw=True)
-    calibration = calibrate_insole(recording.total(), force)
-    assert calibration.gain == pytest.approx(1 / 150.0, rel=1e-9)
-    assert calibration.offset == pytest.approx(-2000.0 / 150.0, rel=1e-9)
-    assert np.abs(apply_calibration(recording, calibration) - force).max() < 1e-8
-
-
-def test_calibration_rejects_a_flat_reading_and_mismatched_lengths():
-    with pytest.raises(DataFormatError, match="does not vary"):
-        calibrate_insole(np.full(100, 5.0), np.linspace(0, 1, 100))
-    with pytest.raises(DataFormatError, match="differ"):
-        calibrate_insole(np.ones(10), np.ones(11))
-
-
-def test_force_centre_of_a_single_loaded_sensel_is_that_sensels_centre():
-    ankle = AnkleLocation(row=40.3, col=9.7)
-    centres = sensel_centres((60, 21), ankle, F_SCAN_SPACING, 4.9e-3)
-    values = np.zeros((3, 60, 21))
-    values[0, 12, 4] = 37.0
-    values[1, 55, 20] = 0.01
-    values[2, 12, 4] = values[2, 14, 4] = 5.0  # two equal sensels: their midpoint
-    result = force_centre(values, centres)
-    assert result.position[0] == pytest.approx([(40.3 - 12) * F_SCAN_SPACING, (9.7 - 4) * 4.9e-3], abs=1e-15)
-    assert result.position[1] == pytest.approx(centres[55, 20], abs=1e-15)
-    assert result.position[2] == pytest.approx(centres[13, 4], abs=1e-15)
-    assert result.total[2] == 10.0
-
-
-def test_unloaded_frame_is_flagged_not_silently_nan():
-    centres = sensel_centres((4, 3), AnkleLocation(1, 1), 5e-3, 5e-3)
-    result = force_centre(np.zeros((2, 4, 3)) + np.array([0.0, 1.0])[:, None, None], centres)
-    assert result.loaded.tolist() == [False, True]
-    assert np.isnan(result.position[0]).all() and np.isfinite(result.position[1]).all()
-
-
-def test_stuck_sensel_smoothing_restores_the_force_centre():
-    _, footprint = synthetic_footprint(arch_gap=False)
-    ankle = estimate_ankle_location(footprint)
-    centre = np.array([[0.06, 0.0]])
-    recording = synthetic_insole_recording(np.array([500.0]), centre, footprint, ankle)
-    values = recording.values.copy()
-    values[0, 8, 10] = 200 * values.max()  # a sensel in the toes stuck at a huge value
-    centres = sensel_centres(recording.shape, ankle, F_SCAN_SPACING, F_SCAN_SPACING)
-    stuck = force_centre(values, centres).position[0]
-    smoothed = force_centre(suppress_stuck_sensels(values, recording.valid), centres).position[0]
-    assert np.linalg.norm(stuck - centre[0]) > 0.03  # 4 cm off towards the toes
-    assert np.linalg.norm(smoothed - centre[0]) < 1e-3  # the smoothing itself moves it 0.4 mm
-    uniform = np.full((2, 5, 4), 3.0)
-    assert np.array_equal(suppress_stuck_sensels(uniform), uniform)  # the mean of equal neighbours
-
-
-def test_mask_is_the_or_over_frames_and_trials():
-    a = np.zeros((3, 4, 5))
-    b = np.zeros((2, 4, 5))
-    a[1, 0, 0] = 1.0
-    b[0, 3, 4] = 2.0
-    recordings = [InsoleRecording(x, np.ones((4, 5), bool), np.arange(len(x)), 0.01, 5e-3, 5e-3, 25e-6) for x in (a, b)]
-    mask = insole_mask(recordings)
-    assert mask.sum() == 2 and mask[0, 0] and mask[3, 4]
-    assert summed_pressure_map(recordings)[3, 4] == 2.0
-
-
-def test_hull_fill_fills_holes_and_nothing_outside():
-    ring = np.zeros((10, 8), bool)
-    ring[2:8, 1:6] = True
-    ring[3:7, 2:5] = False  # a hollow rectangle
-    filled = fill_convex_hull(ring)
-    expected = np.zeros_like(ring)
-    expected[2:8, 1:6] = True
-    assert np.array_equal(filled, expected)
-    corner = np.zeros((6, 6), bool)
-    corner[0, :] = corner[:, 0] = True  # an L: its hull is the triangle below the anti-diagonal
-    rows, cols = np.indices(corner.shape)
-    assert np.array_equal(fill_convex_hull(corner), rows + cols <= 5)
-    line = np.zeros((5, 5), bool)
-    line[0, 0] = line[4, 4] = True  # collinear: the segment between
-    assert np.array_equal(fill_convex_hull(line), np.eye(5, dtype=bool))
-    _, footprint = synthetic_footprint()
-    filled = fill_convex_hull(footprint)
-    assert filled.sum() > footprint.sum() and np.array_equal(fill_convex_hull(filled), filled)
-
-
-def test_outline_of_a_rectangular_mask_and_its_lateral_side():
-    mask = np.zeros((60, 21), bool)
-    mask[5:55, 3:18] = True  # 50 rows x 15 columns
-    ankle = estimate_ankle_location(mask)
-    assert ankle.row == pytest.approx(54.5 - 0.2 * 50) and ankle.col == 10.0
-    h = F_SCAN_SPACING
-    left = insole_outline(mask, ankle, h, h, side="left")
-    toe, heel = (ankle.row - 4.5) * h, (ankle.row - 54.5) * h
-    y_left, y_right = (ankle.col - 2.5) * h, (ankle.col - 17.5) * h
-    x, y = left.polygon.T
-    area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
-    assert area == pytest.approx(50 * 15 * h * h, rel=1e-12)  # counter-clockwise, sensel edges
-    assert left.lateral == pytest.approx(np.array([[toe, y_right], [toe, y_left], [heel, y_left], [heel, y_right]]))
-    right = insole_outline(mask, ankle, h, h, side="right")
-    assert right.lateral == pytest.approx(np.array([[toe, y_left], [toe, y_right], [heel, y_right], [heel, y_left]]))
-    limited = insole_outline(mask, ankle, h, h, side="left", row_limits=(10, 40))
-    assert limited.polygon[:, 0].max() == pytest.approx((ankle.row - 9.5) * h)
-
-
-def test_mask_hull_figure_shows_both_masks():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    _, footprint = synthetic_footprint()
-    filled = fill_convex_hull(footprint)
-    axes = plot_mask_hull(footprint, filled)
-    assert np.array_equal(axes[0].images[0].get_array(), footprint.astype(float))
-    assert np.array_equal(axes[1].images[0].get_array(), filled.astype(float))
-    plt.close("all")
-
-
-def test_stuck_sensel_smoothing_adds_no_force_where_nothing_was_measured():
-    values = np.array([[0.0, 0.0, 0.0, 0.0],  # an unloaded row beside loaded ones
-                       [8.0, 40.0, 8.0, 0.0],
-                       [6.0, 30.0, 6.0, 0.0],
-                       [0.0, 0.0, 0.0, 0.0]])
-    smoothed = suppress_stuck_sensels(values)
-    assert (smoothed[[0, 3]] == 0.0).all()
-    assert (smoothed <= values).all()  # a stuck-high sensel is lowered; nothing is raised
-    assert smoothed.sum() < values.sum()  # the peaks of rows 1 and 2 exceed their neighbours' mean
-    assert np.array_equal(suppress_stuck_sensels(np.zeros((2, 3, 4))), np.zeros((2, 3, 4)))
-
-
-def test_a_row_maximum_below_its_neighbours_mean_is_not_stuck():
-    values = np.array([[50.0, 50.0, 50.0],
-                       [1.0, 2.0, 1.0],  # row maximum 2, neighbours' mean (50 + 60 + 1 + 1) / 4
-                       [60.0, 60.0, 60.0]])
-    smoothed = suppress_stuck_sensels(values)
-    assert smoothed[1].tolist() == [1.0, 2.0, 1.0]
 
 
 ASYMMETRIC = [[0, 0, 90, 0], [0, 40, 20, 0], [10, 0, 0, 0]]  # toe to the right, heel to the left

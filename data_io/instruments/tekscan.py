@@ -1,4 +1,12 @@
-"""Tekscan F-Scan pressure insoles: file format, calibration, masks and force centres (thesis 3.4.3-3.4.6).
+"""Tekscan F-Scan pressure insoles: the recording type and the ASCII file format (thesis 3.4.3-3.4.4).
+
+What is done with a recording lives in :mod:`data_io.analysis`: calibration
+(:mod:`~data_io.analysis.insole_calibration`, section 3.4.3), masks, hull,
+outline, ankle location and sensel centres
+(:mod:`~data_io.analysis.insole_footprint`, 3.4.4-3.4.5) and the centre of
+force (:mod:`~data_io.analysis.insole_force_centre`, 3.4.6); synthetic
+recordings with a known centre of force are in
+:mod:`data_io.synthetic.insoles`.
 
 Instrument
 ----------
@@ -8,13 +16,14 @@ normal (deck-normal) force on its area. Insoles are trimmed to the shoe, so
 sensels outside the trimmed outline are *blank*: Tekscan writes ``B`` for
 them.
 
-Insole grid and foot frame
---------------------------
+Insole grid
+-----------
 Sensel ``(r, c)`` is row ``r``, column ``c`` of a frame as the file lists it,
 plotted as the thesis plots insoles (Figures 3.29-3.33): seen from above,
 toes up, origin above the top left of the foot. Row 0 is the toe end, rows
 increase towards the heel; columns increase towards the person's right,
-for both feet.
+for both feet. The foot frame F, about the ankle, is defined on this grid in
+:mod:`data_io.analysis.insole_footprint`.
 
 Tekscan's ``MIRROR_ROW`` and ``MIRROR_COL`` header keys say that the
 software mirrored the sensor's rows or columns, but not whether the values
@@ -23,15 +32,6 @@ written are the mirrored view or the sensor's own order, so the flip to undo
 they are absent or 0 and refuses a file where either is 1 with a
 :class:`~data_io.errors.DataFormatError` naming the key: export such a file
 again without mirroring.
-
-The *foot frame* F (section 3.5) has its origin at the ankle, x_F towards
-the toe, y_F to the person's left, z_F along the deck normal. With the ankle
-at fractional grid position ``(row_a, col_a)`` (:class:`AnkleLocation`), the
-centre of sensel ``(r, c)`` is at::
-
-    x_F = (row_a - r) * row_spacing        y_F = (col_a - c) * col_spacing
-
-:func:`sensel_centres` returns these for the whole grid.
 
 File format (:func:`read_tekscan_ascii`, :func:`write_tekscan_ascii`)
 -----------------------------------------------------------------------
@@ -79,45 +79,26 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Mapping, Sequence
+from typing import Mapping
 
 import numba
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
-from data_io._files import _atomic_write
+from data_io._files import atomic_write
 from data_io.errors import DataFormatError
 
 __all__ = [
-    "ANKLE_FROM_HEEL_FRACTION",
     "F_SCAN_COLS",
     "F_SCAN_ROWS",
     "F_SCAN_SPACING",
     "FORCE_UNITS",
     "MIRROR_HEADER_KEYS",
     "PRESSURE_UNITS",
+    "RAW_UNITS",
     "REQUIRED_HEADER_KEYS",
     "SENSEL_AREA_RTOL",
-    "AnkleLocation",
-    "ForceCentre",
-    "InsoleCalibration",
-    "InsoleOutline",
     "InsoleRecording",
-    "apply_calibration",
-    "calibrate_insole",
-    "calibrate_trials",
-    "estimate_ankle_location",
-    "fill_convex_hull",
-    "force_centre",
-    "insole_mask",
-    "insole_outline",
-    "plot_mask_hull",
     "read_tekscan_ascii",
-    "sensel_centres",
-    "summed_pressure_map",
-    "suppress_stuck_sensels",
-    "synthetic_footprint",
-    "synthetic_insole_recording",
     "write_tekscan_ascii",
 ]
 
@@ -144,20 +125,10 @@ REQUIRED_HEADER_KEYS = (
 )  # fmt: skip
 
 MIRROR_HEADER_KEYS = ("MIRROR_ROW", "MIRROR_COL")
-"""Header keys that must be absent or 0 (module docstring, "Insole grid and foot frame")."""
+"""Header keys that must be absent or 0 (module docstring, "Insole grid")."""
 
 SENSEL_AREA_RTOL = 0.05
 """SENSEL_AREA must be within 5 % of ROW_SPACING x COL_SPACING, or the header contradicts itself."""
-
-_TILT_ITERATIONS = 6  # Newton steps of synthetic_insole_recording's tilt
-
-ANKLE_FROM_HEEL_FRACTION = 0.20
-"""Default ankle position along the foot, as a fraction of the footprint's length from the heel.
-
-Thesis section 3.4.5 puts the ankle "approximately just in front of the heel" and
-read it manually off contour plots; this default (the ankle joint centre is about
-a fifth of the foot length in front of the heel in adult anthropometry) is an
-assumption for when no manual location is given."""
 
 
 # ---------------------------------------------------------------------------
@@ -726,538 +697,4 @@ def write_tekscan_ascii(
     size = recording.frame_count * (rows * (cols * width + 2) + 30)
     out = np.empty(size, dtype=np.uint8)
     length = _format_frames(counts, recording.valid, numbers, decimals, out, crlf)
-    _atomic_write(path, [text.encode("ascii"), out[:length].tobytes()])
-
-
-# ---------------------------------------------------------------------------
-# Calibration (section 3.4.3)
-# ---------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class InsoleCalibration:
-    """Linear calibration of an insole's summed reading, ``force = gain * sum + offset``.
-
-    Attributes:
-        gain: N per unit of the summed reading (N per count for raw data).
-        offset: N.
-        correlation: Pearson r between the summed reading and the reference.
-        residual_rms: RMS of reference - calibrated sum, N.
-        samples: Samples used.
-    """
-
-    gain: float
-    offset: float
-    correlation: float
-    residual_rms: float
-    samples: int
-
-    @property
-    def insole_scale(self) -> float:
-        """The insole's own sensitivity, reading per N: ``1 / gain``."""
-        return 1.0 / self.gain
-
-    @property
-    def insole_offset(self) -> float:
-        """The insole's own zero offset, in reading units: ``-offset / gain``."""
-        return -self.offset / self.gain
-
-
-def calibrate_insole(summed_reading: np.ndarray, reference_force: np.ndarray) -> InsoleCalibration:
-    """Best-fit line from an insole's summed reading to a reference normal force (thesis 3.4.3).
-
-    Left insole: the reference is the load cell's normal force (model-frame
-    z, :func:`data_io.instruments.load_cell.to_model_frame`). Right insole: the normal
-    component of eq. (3.33), :func:`data_io.analysis.subject_mass.right_foot_force`.
-    Least squares of the reference on the reading, so a reading that is
-    ``a * F + b`` gives ``gain = 1 / a``, ``offset = -b / a``. Both series
-    must be on one clock and of equal length (one trial; the thesis fits each
-    trial separately, see :func:`calibrate_trials`).
-
-    Raises:
-        DataFormatError: lengths differ, NaN/inf, fewer than 3 samples, or a
-            reading that does not vary (no line can be fitted).
-    """
-    x = np.asarray(summed_reading, dtype=float)
-    y = np.asarray(reference_force, dtype=float)
-    if x.ndim != 1 or x.shape != y.shape:
-        raise DataFormatError(f"summed reading {x.shape} and reference {y.shape} differ",
-                              field="reference_force", expected="two (N,) arrays on one clock")
-    for name, array in (("summed_reading", x), ("reference_force", y)):
-        bad = np.flatnonzero(~np.isfinite(array))
-        if bad.size:
-            raise DataFormatError(f"{name} holds NaN or infinity", frame=int(bad[0]), field=name,
-                                  expected="finite values")
-    if x.size < 3:
-        raise DataFormatError(f"{x.size} samples", field="summed_reading", expected="at least 3")
-    dx = x - x.mean()
-    sxx = float(dx @ dx)
-    if sxx <= (1e-12 * max(1.0, float(np.abs(x).max()))) ** 2 * x.size:
-        raise DataFormatError("the summed insole reading does not vary: no calibration line",
-                              field="summed_reading", expected="a reading that follows the load")
-    dy = y - y.mean()
-    gain = float(dx @ dy) / sxx
-    offset = float(y.mean() - gain * x.mean())
-    residual = y - (gain * x + offset)
-    syy = float(dy @ dy)
-    r = float(dx @ dy) / np.sqrt(sxx * syy) if syy > 0 else 0.0
-    return InsoleCalibration(gain, offset, r, float(np.sqrt(np.mean(residual**2))), int(x.size))
-
-
-def calibrate_trials(
-    trials: Sequence[tuple[np.ndarray, np.ndarray]],
-) -> list[InsoleCalibration]:
-    """:func:`calibrate_insole` for each ``(summed_reading, reference_force)`` trial."""
-    return [calibrate_insole(reading, reference) for reading, reference in trials]
-
-
-def apply_calibration(recording: InsoleRecording, calibration: InsoleCalibration) -> np.ndarray:
-    """(frames,) calibrated normal force of the foot, N: ``gain * total + offset``.
-
-    The offset belongs to the sum, not to single sensels, so sensel values
-    are not rescaled; force centres (:func:`force_centre`) depend only on
-    the sensels' relative values and need no calibration.
-    """
-    return calibration.gain * recording.total() + calibration.offset
-
-
-# ---------------------------------------------------------------------------
-# Masks, hull and outline (section 3.4.4)
-# ---------------------------------------------------------------------------
-
-
-def insole_mask(recordings: Sequence[InsoleRecording] | InsoleRecording, *, threshold: float = 0.0) -> np.ndarray:
-    """Sensels that read above ``threshold`` in any frame of any trial: the binary OR (thesis 3.4.4).
-
-    Args:
-        recordings: One foot's recordings of one subject (all trials).
-        threshold: Reading above which a sensel counts as active (N, or counts).
-
-    Returns:
-        (rows, cols) bool.
-    """
-    if isinstance(recordings, InsoleRecording):
-        recordings = [recordings]
-    if not recordings:
-        raise ValueError("no recordings")
-    shape = recordings[0].shape
-    mask = np.zeros(shape, dtype=bool)
-    for k, recording in enumerate(recordings):
-        if recording.shape != shape:
-            raise DataFormatError(f"recording {k} is {recording.shape}, the first {shape}",
-                                  file=recording.source, field="ROWS",
-                                  expected="one insole grid for all of a foot's trials")
-        mask |= (recording.values > threshold).any(axis=0)
-    return mask
-
-
-def _grid_points(shape: tuple[int, int]) -> np.ndarray:
-    rows, cols = np.indices(shape)
-    return np.column_stack([rows.ravel(), cols.ravel()]).astype(float)
-
-
-def fill_convex_hull(mask: np.ndarray) -> np.ndarray:
-    """The mask with every sensel whose centre lies in the active sensels' convex hull set (thesis 3.4.4).
-
-    The hull is scipy's (Qhull, :class:`scipy.spatial.ConvexHull`) of the
-    active sensel centres in (row, column) index space; a sensel is inside
-    when its centre satisfies every hull facet inequality to 1e-9 sensel,
-    so sensels on the hull's edges count. One or two active sensels, or
-    collinear ones, fill the segment between the extremes. Replaces the
-    thesis' three-pass scan with the same result: the filled footprint of
-    Figure 3.30.
-    """
-    mask = np.asarray(mask, dtype=bool)
-    points = np.argwhere(mask).astype(float)
-    if points.shape[0] == 0:
-        return mask.copy()
-    grid = _grid_points(mask.shape)
-    try:
-        hull = ConvexHull(points)
-    except (QhullError, ValueError):
-        # degenerate: all active sensels on one line (or one sensel)
-        centre = points.mean(axis=0)
-        _, _, vt = np.linalg.svd(points - centre)
-        direction = vt[0]
-        t = (points - centre) @ direction
-        rel = grid - centre
-        along = rel @ direction
-        across = np.linalg.norm(rel - np.outer(along, direction), axis=1)
-        inside = (across < 1e-9) & (along >= t.min() - 1e-9) & (along <= t.max() + 1e-9)
-        return inside.reshape(mask.shape) | mask
-    inside = (grid @ hull.equations[:, :2].T + hull.equations[:, 2]) <= 1e-9
-    return inside.all(axis=1).reshape(mask.shape) | mask
-
-
-def summed_pressure_map(recordings: Sequence[InsoleRecording] | InsoleRecording) -> np.ndarray:
-    """(rows, cols) sum of every frame of every trial: the contour data of Figure 3.33 (N s / s, or counts)."""
-    if isinstance(recordings, InsoleRecording):
-        recordings = [recordings]
-    return sum(recording.values.sum(axis=0) for recording in recordings)
-
-
-@dataclass(frozen=True)
-class AnkleLocation:
-    """Ankle position within the insole grid, in fractional (row, column) sensel indices (thesis 3.4.5)."""
-
-    row: float
-    col: float
-
-
-def estimate_ankle_location(
-    filled_mask: np.ndarray,
-    *,
-    from_heel_fraction: float = ANKLE_FROM_HEEL_FRACTION,
-) -> AnkleLocation:
-    """Ankle within the footprint: ``from_heel_fraction`` of its length in front of the heel, mid-width there.
-
-    The thesis located ankles manually on Figure 3.33's contour plots,
-    "just in front of the heel" (section 3.4.5); this is the automatic
-    stand-in (see :data:`ANKLE_FROM_HEEL_FRACTION`). The footprint's length
-    runs from its first to its last active row (sensel edges); the column is
-    the middle of the active sensels of the row at that level.
-    """
-    mask = np.asarray(filled_mask, dtype=bool)
-    rows = np.flatnonzero(mask.any(axis=1))
-    if rows.size == 0:
-        raise DataFormatError("empty insole mask: no ankle location", field="mask",
-                              expected="at least one active sensel")
-    toe_edge, heel_edge = rows[0] - 0.5, rows[-1] + 0.5
-    row = heel_edge - from_heel_fraction * (heel_edge - toe_edge)
-    nearest = int(rows[np.argmin(np.abs(rows - row))])  # the closest row with active sensels
-    cols = np.flatnonzero(mask[nearest])
-    return AnkleLocation(row=float(row), col=float(0.5 * (cols[0] + cols[-1])))
-
-
-def sensel_centres(
-    shape: tuple[int, int], ankle: AnkleLocation, row_spacing: float, col_spacing: float
-) -> np.ndarray:
-    """(rows, cols, 2) centre of each sensel in the foot frame F (x_F to the toe, y_F left), m."""
-    rows, cols = np.indices(shape, dtype=float)
-    return np.stack([(ankle.row - rows) * row_spacing, (ankle.col - cols) * col_spacing], axis=-1)
-
-
-@dataclass(frozen=True)
-class InsoleOutline:
-    """Outline of one insole in the foot frame F, m (thesis 3.4.4, Figure 3.31).
-
-    Attributes:
-        polygon: (P, 2) convex outline, counter-clockwise seen from above,
-            on the outer sensel edges of the filled mask within the limits.
-        lateral: (Q, 2) the part of ``polygon`` from the toe end round the
-            outside of the foot to the heel end, starting and ending at the
-            medial corners of the toe and heel edges: the piece the base of
-            support uses (the inside edge is not needed, section 3.4.4).
-        side: ``"left"`` or ``"right"``.
-    """
-
-    polygon: np.ndarray
-    lateral: np.ndarray
-    side: str
-
-
-def insole_outline(
-    filled_mask: np.ndarray,
-    ankle: AnkleLocation,
-    row_spacing: float,
-    col_spacing: float,
-    *,
-    side: str,
-    row_limits: tuple[int, int] | None = None,
-    col_limits: tuple[int, int] | None = None,
-) -> InsoleOutline:
-    """Outline of the filled mask within sensel limits, in the foot frame (thesis 3.4.4-3.5).
-
-    Args:
-        filled_mask: (rows, cols) bool, from :func:`fill_convex_hull`.
-        ankle: The ankle's grid location (:func:`estimate_ankle_location`).
-        row_spacing, col_spacing: m.
-        side: ``"left"`` or ``"right"`` foot (which side is lateral).
-        row_limits, col_limits: Inclusive (first, last) sensel indices to
-            keep, the thesis' manually chosen limits that drop outlier
-            sensels; default the whole grid.
-
-    Returns:
-        An :class:`InsoleOutline`; its polygon runs along the outer edges
-        (not centres) of the sensels, so it encloses their area.
-    """
-    if side not in ("left", "right"):
-        raise ValueError(f"side must be 'left' or 'right', got {side!r}")
-    mask = np.asarray(filled_mask, dtype=bool).copy()
-    rows, cols = mask.shape
-    r0, r1 = row_limits if row_limits is not None else (0, rows - 1)
-    c0, c1 = col_limits if col_limits is not None else (0, cols - 1)
-    limited = np.zeros_like(mask)
-    limited[r0:r1 + 1, c0:c1 + 1] = mask[r0:r1 + 1, c0:c1 + 1]
-    active = np.argwhere(limited).astype(float)
-    if active.shape[0] == 0:
-        raise DataFormatError("no active sensel within the limits: no outline", field="mask",
-                              expected="an active sensel within row_limits and col_limits")
-    corners = (active[:, None, :] + np.array([[-0.5, -0.5], [-0.5, 0.5], [0.5, -0.5], [0.5, 0.5]])).reshape(-1, 2)
-    foot = np.column_stack([(ankle.row - corners[:, 0]) * row_spacing, (ankle.col - corners[:, 1]) * col_spacing])
-    hull = ConvexHull(foot)
-    polygon = foot[hull.vertices]  # counter-clockwise (scipy, 2-D)
-    x, y = polygon[:, 0], polygon[:, 1]
-    tol = 1e-9
-    toe = np.flatnonzero(x >= x.max() - tol)
-    heel = np.flatnonzero(x <= x.min() + tol)
-    # medial side: -y for the left foot, +y for the right foot
-    medial = (lambda idx: idx[np.argmin(y[idx])]) if side == "left" else (lambda idx: idx[np.argmax(y[idx])])
-    start, stop = int(medial(toe)), int(medial(heel))
-    n = len(polygon)
-    # counter-clockwise from the toe goes round +y (left) first: the left foot's lateral side
-    step = 1 if side == "left" else -1
-    chain = [start]
-    k = start
-    while k != stop:
-        k = (k + step) % n
-        chain.append(k)
-    return InsoleOutline(polygon=polygon, lateral=polygon[chain], side=side)
-
-
-# ---------------------------------------------------------------------------
-# Force centre (section 3.4.6)
-# ---------------------------------------------------------------------------
-
-
-def suppress_stuck_sensels(values: np.ndarray, valid: np.ndarray | None = None) -> np.ndarray:
-    """Thesis 3.4.6 smoothing against sensels that always read very large values.
-
-    In each frame, the largest value of each row (longitudinal position) is
-    replaced by the mean of its four neighbours (up, down, left, right;
-    fewer at edges and corners; blank sensels excluded); then the same is
-    done for the largest value of each column (lateral position), on the
-    result of the first pass. A maximum is replaced only where it is stuck
-    high, i.e. above its neighbours' mean: a row or column that is all zero
-    (nothing measured) or whose maximum is below its neighbours' mean is
-    left as it is, so the smoothing lowers values and never adds force.
-
-    Args:
-        values: (frames, rows, cols) or (rows, cols). Not modified.
-        valid: (rows, cols) bool, False for blank sensels; default all valid.
-
-    Returns:
-        A new array of the shape of ``values``.
-    """
-    x = np.array(values, dtype=float, copy=True)
-    single = x.ndim == 2
-    if single:
-        x = x[None]
-    frames, rows, cols = x.shape
-    valid = np.ones((rows, cols), dtype=bool) if valid is None else np.asarray(valid, dtype=bool)
-    weight = np.pad(valid.astype(float), 1)
-
-    def neighbour_mean(a):
-        padded = np.pad(a * valid, ((0, 0), (1, 1), (1, 1)))
-        total = padded[:, :-2, 1:-1] + padded[:, 2:, 1:-1] + padded[:, 1:-1, :-2] + padded[:, 1:-1, 2:]
-        count = weight[:-2, 1:-1] + weight[2:, 1:-1] + weight[1:-1, :-2] + weight[1:-1, 2:]
-        return np.divide(total, count, out=np.zeros_like(total), where=count > 0)
-
-    f = np.arange(frames)[:, None]
-    # pass 1: largest of each row
-    mean = neighbour_mean(x)
-    r = np.arange(rows)[None, :]
-    c = np.argmax(np.where(valid, x, -np.inf), axis=2)
-    peak = x[f, r, c]
-    x[f, r, c] = np.where(valid[r, c] & (peak > 0) & (peak > mean[f, r, c]), mean[f, r, c], peak)
-    # pass 2: largest of each column
-    mean = neighbour_mean(x)
-    c = np.arange(cols)[None, :]
-    r = np.argmax(np.where(valid, x, -np.inf), axis=1)
-    peak = x[f, r, c]
-    x[f, r, c] = np.where(valid[r, c] & (peak > 0) & (peak > mean[f, r, c]), mean[f, r, c], peak)
-    return x[0] if single else x
-
-
-@dataclass(frozen=True)
-class ForceCentre:
-    """Per-frame centre of force of one insole (thesis 3.4.6).
-
-    Attributes:
-        total: (frames,) summed sensel values (N, or counts before calibration).
-        position: (frames, 2) centre of force in the frame of the ``centres``
-            passed (foot frame F: x to the toe, y left), m. NaN where not
-            ``loaded``; check the flag.
-        loaded: (frames,) bool, total above ``min_total``.
-    """
-
-    total: np.ndarray
-    position: np.ndarray
-    loaded: np.ndarray
-
-
-def force_centre(
-    values: np.ndarray,
-    centres: np.ndarray,
-    *,
-    min_total: float = 0.0,
-) -> ForceCentre:
-    """Value-weighted mean sensel centre of each frame: the foot's centre of force (thesis 3.4.6).
-
-    Args:
-        values: (frames, rows, cols) sensel values, >= 0 (optionally after
-            :func:`suppress_stuck_sensels`). Not modified.
-        centres: (rows, cols, 2) sensel centres, m (:func:`sensel_centres`).
-        min_total: Frames whose sum is not above this are flagged unloaded
-            (``loaded`` False, position NaN): an unloaded foot has no centre.
-    """
-    values = np.asarray(values, dtype=float)
-    centres = np.asarray(centres, dtype=float)
-    if values.ndim != 3 or centres.shape != values.shape[1:] + (2,):
-        raise ValueError(f"values {values.shape} and centres {centres.shape} do not match")
-    total = values.sum(axis=(1, 2))
-    moment = np.einsum("frc,rck->fk", values, centres)
-    loaded = total > min_total
-    position = np.full((values.shape[0], 2), np.nan)
-    position[loaded] = moment[loaded] / total[loaded, None]
-    return ForceCentre(total=total, position=position, loaded=loaded)
-
-
-# ---------------------------------------------------------------------------
-# Synthetic recordings
-# ---------------------------------------------------------------------------
-
-
-def synthetic_footprint(
-    shape: tuple[int, int] = (F_SCAN_ROWS, F_SCAN_COLS),
-    *,
-    spacing: float = F_SCAN_SPACING,
-    foot_length: float = 0.26,
-    foot_width: float = 0.095,
-    arch_gap: bool = True,
-) -> tuple[np.ndarray, np.ndarray]:
-    """A plausible adult footprint on an insole grid: (insole, footprint) bool masks (rows, cols).
-
-    ``insole`` is the trimmed insole (False sensels are written as ``B``):
-    a rounded outline ``foot_length`` x ``foot_width`` (m) starting two rows
-    from the top. ``footprint`` is the part that touches the shoe: heel and
-    forefoot pads joined along the lateral side, with a medial arch gap and
-    a few toe gaps, so that the convex-hull fill (Figure 3.30) has holes to
-    fill. The grid is symmetric in the columns, so it serves either foot.
-    """
-    rows, cols = shape
-    r, c = np.indices(shape, dtype=float)
-    x = (r - 2.0) * spacing  # from the toe end, m
-    y = (c - (cols - 1) / 2.0) * spacing  # across, m
-    u = x / foot_length  # 0 at the toe, 1 at the heel
-    half = 0.5 * foot_width * np.where(u < 0.75, 1.0 - 0.5 * (u - 0.35) ** 2, 0.85 - 1.8 * (u - 0.75) ** 2)
-    half = np.where(u < 0.1, half * np.sqrt(np.clip(u / 0.1, 0, 1)), half)
-    insole = (u >= 0) & (u <= 1) & (np.abs(y) <= half)
-    footprint = insole & (np.abs(y) <= half - 0.5 * spacing)
-    if arch_gap:
-        arch = (u > 0.4) & (u < 0.7) & (y < 0.0)
-        toes = (u < 0.1) & (np.abs(np.sin(np.pi * (c - 1) / 4.0)) < 0.3)
-        footprint &= ~arch & ~toes
-    return insole, footprint
-
-
-def synthetic_insole_recording(
-    normal_force: np.ndarray,
-    centre_of_force: np.ndarray,
-    footprint: np.ndarray,
-    ankle: AnkleLocation,
-    *,
-    insole: np.ndarray | None = None,
-    spacing: float = F_SCAN_SPACING,
-    seconds_per_frame: float = 0.01,
-    scale: float = 1.0,
-    offset: float = 0.0,
-    raw: bool = False,
-    noise: float = 0.0,
-    rng: np.random.Generator | None = None,
-    start_frame: int = 1,
-) -> InsoleRecording:
-    """Frames whose sum is ``scale * normal_force + offset`` and whose centre of force is ``centre_of_force``.
-
-    The pressure over ``footprint`` is a smooth base pattern (heel and
-    forefoot pads) times an exponential tilt ``exp(a . p)`` whose ``a`` is
-    solved (Newton) so that the value-weighted centre is the requested one,
-    to about 1e-6 m for centres inside the footprint (before ``offset``
-    and ``noise``, which move it). ``offset``
-    is spread evenly over the footprint; ``noise`` (reading units) is
-    Gaussian per sensel and clipped at zero.
-
-    Args:
-        normal_force: (frames,) N, the foot's normal force (>= 0).
-        centre_of_force: (frames, 2) m, in the foot frame F.
-        footprint: (rows, cols) bool, loaded sensels.
-        ankle: Ankle grid location (defines the foot frame).
-        insole: (rows, cols) bool, the trimmed insole (others blank); default all valid.
-        spacing: m, sensel pitch.
-        seconds_per_frame: s.
-        scale, offset: The insole's miscalibration: reading = scale * force + offset.
-        raw: Store as raw counts (``unit="raw"``) rather than N.
-        noise: Per-sensel noise standard deviation, reading units.
-        rng: Random generator for the noise.
-        start_frame: First Tekscan frame number.
-    """
-    force = np.asarray(normal_force, dtype=float)
-    target = np.asarray(centre_of_force, dtype=float)
-    footprint = np.asarray(footprint, dtype=bool)
-    if target.shape != force.shape + (2,):
-        raise ValueError(f"centre_of_force {target.shape} does not match normal_force {force.shape}")
-    centres = sensel_centres(footprint.shape, ankle, spacing, spacing)
-    x = centres[..., 0]
-    span = x[footprint].max() - x[footprint].min()
-    heel_x, fore_x = x[footprint].min() + 0.12 * span, x[footprint].min() + 0.72 * span
-    base = (np.exp(-0.5 * ((x - heel_x) / (0.12 * span)) ** 2)
-            + 0.8 * np.exp(-0.5 * ((x - fore_x) / (0.15 * span)) ** 2) + 0.15) * footprint
-    p = centres[footprint]  # (S, 2)
-    w0 = base[footprint] / base[footprint].sum()
-    p0 = p - w0 @ p
-    # exponential tilt w ~ w0 exp(a . p): positive, and its mean moves monotonically with a;
-    # Newton on a (the Jacobian of the mean is the tilted covariance)
-    tilt = np.zeros(target.shape)
-    goal = target - w0 @ p
-    products = np.column_stack([p0[:, 0] ** 2, p0[:, 0] * p0[:, 1], p0[:, 1] ** 2])  # (S, 3)
-    for _ in range(_TILT_ITERATIONS):
-        exponent = tilt @ p0.T
-        weights = w0 * np.exp(exponent - exponent.max(axis=1, keepdims=True))
-        weights /= weights.sum(axis=1, keepdims=True)
-        mean = weights @ p0
-        second = weights @ products
-        covariance = np.empty(target.shape + (2,))
-        covariance[:, 0, 0] = second[:, 0] - mean[:, 0] ** 2
-        covariance[:, 0, 1] = covariance[:, 1, 0] = second[:, 1] - mean[:, 0] * mean[:, 1]
-        covariance[:, 1, 1] = second[:, 2] - mean[:, 1] ** 2
-        tilt = tilt + np.linalg.solve(covariance, (goal - mean)[..., None])[..., 0]
-    exponent = tilt @ p0.T
-    weights = w0 * np.exp(exponent - exponent.max(axis=1, keepdims=True))
-    weights /= weights.sum(axis=1, keepdims=True)
-    values = np.zeros(force.shape + footprint.shape)
-    reading = scale * force[:, None] * weights + offset / footprint.sum()
-    values[:, footprint] = reading
-    if noise > 0:
-        rng = np.random.default_rng() if rng is None else rng
-        values[:, footprint] += noise * rng.standard_normal((force.size, int(footprint.sum())))
-    values = np.clip(values, 0.0, None)
-    valid = np.ones(footprint.shape, dtype=bool) if insole is None else np.asarray(insole, dtype=bool)
-    return InsoleRecording(values=values, valid=valid,
-                           frame_numbers=start_frame + np.arange(force.size),
-                           seconds_per_frame=seconds_per_frame, row_spacing=spacing,
-                           col_spacing=spacing, sensel_area=spacing * spacing,
-                           unit="raw" if raw else "N")
-
-
-# ---------------------------------------------------------------------------
-# Plot (Figure 3.30)
-# ---------------------------------------------------------------------------
-
-
-def plot_mask_hull(mask: np.ndarray, filled: np.ndarray, *, axes=None):
-    """Figure 3.30: the insole mask before and after the convex-hull fill, side by side.
-
-    Returns the two matplotlib axes (made in a new figure unless ``axes``,
-    a pair of axes, is given). Images are drawn toe up, as the thesis plots.
-    """
-    import matplotlib.pyplot as plt
-
-    if axes is None:
-        _, axes = plt.subplots(1, 2, figsize=(5, 6), sharey=True)
-    for ax, image, title in zip(axes, (mask, filled), ("mask", "convex hull")):
-        ax.imshow(np.asarray(image, dtype=float), cmap="Greys", vmin=0, vmax=1, origin="upper",
-                  interpolation="nearest")
-        ax.set_title(title)
-        ax.set_xlabel("column")
-    axes[0].set_ylabel("row (toe at the top)")
-    return axes
+    atomic_write(path, [text.encode("ascii"), out[:length].tobytes()])

@@ -1,0 +1,1 @@
+"""Generators of recordings with known truth, for tests, benchmarks and notebooks (``insoles``: Tekscan insoles)."""
