@@ -18,6 +18,9 @@ Frames and conventions (thesis sections 4.2 and 4.3):
            [ s2,     0, 1]]      (c2 = cos(pitch), s3 = sin(yaw), ...)
 
   whose inverse ``theta_dot = E^-1 w_0S_S`` is the thesis' ``T`` (eq. 4.60).
+  These formulas are written once, in :mod:`data_io.kinematics`; this module
+  re-exports its ``bryant_rate_matrix`` and ``bryant_rate_matrix_derivative``
+  and names its ``bryant_rotation`` :func:`rotation_ship_to_inertial`.
 - ``angular_acceleration`` is ``d/dt w_0S_S``, which equals the inertial
   angular acceleration expressed in S (the two differ by ``w x w = 0``).
 - ``acceleration`` is ``a_0P_S``: the inertial acceleration of the deck point P
@@ -61,6 +64,7 @@ from data_io.filtering import (
     lowpass,
     sample_interval,
 )
+from data_io.kinematics import bryant_rate_matrix, bryant_rate_matrix_derivative, bryant_rotation
 
 __all__ = [
     "ANGLE_DEGREES_LIMITS",
@@ -157,67 +161,19 @@ _SAMPLE_FILE = "sample_ship_motion.csv"
 
 
 # ---------------------------------------------------------------------------
-# Kinematics of Bryant angles (vectorised over samples)
+# Kinematics of Bryant angles (vectorised over samples): `data_io.kinematics`'
+# bryant_rate_matrix, bryant_rate_matrix_derivative and this alias
 # ---------------------------------------------------------------------------
 
 
-def rotation_ship_to_inertial(angles: np.ndarray) -> np.ndarray:
-    """``R_0S = Rx(roll) Ry(pitch) Rz(yaw)`` (eqs. 4.1-4.4), shape (..., 3, 3).
-
-    ``angles`` has shape (..., 3), rad. ``R_0S @ v_S`` is ``v`` expressed in 0.
-    """
-    angles = np.asarray(angles, dtype=float)
-    c1, c2, c3 = np.cos(angles[..., 0]), np.cos(angles[..., 1]), np.cos(angles[..., 2])
-    s1, s2, s3 = np.sin(angles[..., 0]), np.sin(angles[..., 1]), np.sin(angles[..., 2])
-    R = np.empty(angles.shape[:-1] + (3, 3))
-    R[..., 0, 0] = c2 * c3
-    R[..., 0, 1] = -c2 * s3
-    R[..., 0, 2] = s2
-    R[..., 1, 0] = s1 * s2 * c3 + c1 * s3
-    R[..., 1, 1] = -s1 * s2 * s3 + c1 * c3
-    R[..., 1, 2] = -s1 * c2
-    R[..., 2, 0] = -c1 * s2 * c3 + s1 * s3
-    R[..., 2, 1] = c1 * s2 * s3 + s1 * c3
-    R[..., 2, 2] = c1 * c2
-    return R
-
-
-def bryant_rate_matrix(angles: np.ndarray) -> np.ndarray:
-    """``E(theta)`` with ``w_0S_S = E theta_dot``, shape (..., 3, 3); inverse of eq. (4.60)."""
-    angles = np.asarray(angles, dtype=float)
-    c2, c3 = np.cos(angles[..., 1]), np.cos(angles[..., 2])
-    s2, s3 = np.sin(angles[..., 1]), np.sin(angles[..., 2])
-    E = np.zeros(angles.shape[:-1] + (3, 3))
-    E[..., 0, 0] = c2 * c3
-    E[..., 0, 1] = s3
-    E[..., 1, 0] = -c2 * s3
-    E[..., 1, 1] = c3
-    E[..., 2, 0] = s2
-    E[..., 2, 2] = 1.0
-    return E
-
-
-def bryant_rate_matrix_derivative(angles: np.ndarray, angle_rates: np.ndarray) -> np.ndarray:
-    """``dE/dt`` for angles and their rates (..., 3), so ``alpha = E theta_ddot + Edot theta_dot``."""
-    angles = np.asarray(angles, dtype=float)
-    rates = np.asarray(angle_rates, dtype=float)
-    c2, c3 = np.cos(angles[..., 1]), np.cos(angles[..., 2])
-    s2, s3 = np.sin(angles[..., 1]), np.sin(angles[..., 2])
-    d2, d3 = rates[..., 1], rates[..., 2]
-    Ed = np.zeros(angles.shape[:-1] + (3, 3))
-    Ed[..., 0, 0] = -s2 * d2 * c3 - c2 * s3 * d3
-    Ed[..., 0, 1] = c3 * d3
-    Ed[..., 1, 0] = s2 * d2 * s3 - c2 * c3 * d3
-    Ed[..., 1, 1] = -s3 * d3
-    Ed[..., 2, 0] = c2 * d2
-    return Ed
+#: ``R_0S = Rx(roll) Ry(pitch) Rz(yaw)`` (eqs. 4.1-4.4) of angles (..., 3), rad: shape
+#: (..., 3, 3); ``R_0S @ v_S`` is ``v`` expressed in 0 (`data_io.kinematics.bryant_rotation`).
+rotation_ship_to_inertial = bryant_rotation
 
 
 def _up_in_ship_frame(angles: np.ndarray) -> np.ndarray:
     """Inertial +Z expressed in S, ``R_0S^T e_z`` (last row of R_0S), shape (N, 3)."""
-    c1, c2, c3 = np.cos(angles[:, 0]), np.cos(angles[:, 1]), np.cos(angles[:, 2])
-    s1, s2, s3 = np.sin(angles[:, 0]), np.sin(angles[:, 1]), np.sin(angles[:, 2])
-    return np.stack([-c1 * s2 * c3 + s1 * s3, c1 * s2 * s3 + s1 * c3, c1 * c2], axis=1)
+    return rotation_ship_to_inertial(angles)[..., 2, :]
 
 
 def _derivative(x: np.ndarray, time: np.ndarray) -> np.ndarray:

@@ -10,6 +10,8 @@ Layout:
   (`simulate_trial`, `TrialResult`).
 - `diagrams.studies`: what uses them: stability (section 5.7), the validation
   tables and their independent reference models (section 4.5), operability.
+- `diagrams.visualization` (Meshcat) and `diagrams.opensim_export` (.osim,
+  .mot): seeing and exporting a trial.
 - `diagrams.main`: the ``shipbalance-run`` command.
 
 The names a script needs are importable from here, e.g.
@@ -50,6 +52,12 @@ _EXPORTS = {
     "stability_along_trial": "diagrams.studies.stability", "StabilityAnalysis": "diagrams.studies.stability",
     "linearize_closed_loop": "diagrams.studies.stability", "design_lqr": "diagrams.studies.stability",
     "operability_map": "diagrams.studies.operability", "OperabilityCase": "diagrams.studies.operability",
+    "Sweep": "diagrams.studies.sweep", "SweepCase": "diagrams.studies.sweep", "run_sweep": "diagrams.studies.sweep",
+    # batch and tools
+    "TrialSpec": "diagrams.sea_trial", "simulate_batch": "diagrams.sea_trial",
+    "publish_trial": "diagrams.visualization", "export_trial_html": "diagrams.visualization",
+    "start_meshcat": "diagrams.visualization", "AddPersonVisualizer": "diagrams.visualization",
+    "write_osim_model": "diagrams.opensim_export", "write_motion": "diagrams.opensim_export",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -121,6 +121,8 @@ def main(argv=None) -> int:
     parser.add_argument("--height", type=float, default=1.75, help="stature, m")
     parser.add_argument("--mass", type=float, default=78.0, help="body mass, kg")
     parser.add_argument("--gain", type=float, default=950.0, help="roll and pitch gains k1 = k2, N m/rad")
+    parser.add_argument("--meshcat", action="store_true",
+                        help="show a trial in Meshcat (URL printed) and write it to OUTPUT_DIR/meshcat_trial.html")
     args = parser.parse_args(argv)
 
     from data_io.ship_motion import ShipMotion, load_sample_ship_motion
@@ -142,6 +144,13 @@ def main(argv=None) -> int:
             os.replace(item, args.output_dir / item.name)
     sys.stdout.write(text)
     sys.stdout.write(f"wrote {args.output_dir}/summary.txt and plots\n")
+    if args.meshcat:
+        from diagrams.visualization import export_trial_html, start_meshcat
+        page = export_trial_html(results[REFERENCES[-1], DIRECTIONS_DEG[0]], args.output_dir / "meshcat_trial.html",
+                                 meshcat=start_meshcat())
+        sys.stdout.write(f"wrote {page} (opens in a browser without Python)\n")
+        if sys.stdin.isatty():
+            input("Meshcat is serving the trial's animation; press Enter to quit ")
     return 0
 
 

@@ -274,7 +274,7 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
                    duration: float | None = None, plant: str = "kane",
                    integrator: IntegratorSettings = IntegratorSettings(), output_rate: float = 100.0,
                    fall_angle: float | None = np.radians(60.0), stop_condition=None, initial_state=None,
-                   translational_input: str = "acceleration") -> TrialResult:
+                   translational_input: str = "acceleration", engine: str = "auto", meshcat=None) -> TrialResult:
     """Simulate a person on the deck and return a `TrialResult` (never raises on a fall).
 
     The one runner of the package: the main job, the studies and the
@@ -288,34 +288,50 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
     such check).  stop_condition: None or a callable of the state vector
     (q, v) that returns True to end the run (a ``stop_condition`` `Fall`).
     initial_state: (2n,) or None (upright, at rest).
+
+    engine: ``"drake"`` runs the diagram in Drake's `Simulator` with the
+    integrator of `integrator` (the reference; any plant, source, controller
+    and scheme); ``"compiled"`` integrates the same kernels in one compiled
+    loop (`diagrams.systems.closed_loop_kernel`: an error-controlled RK3(2)
+    with the same accuracy, maximum step and sample landing; the Kane plant, a
+    recorded `ShipMotion`, the package's controllers, no `stop_condition`);
+    ``"auto"`` (default) takes the compiled engine whenever it applies and
+    the integrator is the default error-controlled ``runge_kutta3``.
+
+    meshcat: a `pydrake.geometry.Meshcat` to draw the person in while the
+    trial runs, at real time, on the Drake engine
+    (`diagrams.visualization.AddPersonVisualizer`; `publish_trial` replays a
+    finished trial instead).
     """
     import time as _time
 
-    if output_rate <= 0:
-        raise ValueError(f"output_rate must be positive (Hz), got {output_rate!r}")
-    if isinstance(controller, SensoryControllerParameters):
-        controller = SensoryController(params, controller, translational_input)
-    ship_motion, time_offset = _local_time(ship_motion)
-    diagram = MakeSeaTrialDiagram(params, ship_motion, controller, plant=plant,
-                                  translational_input=translational_input)
-    source = diagram.GetSubsystemByName("ship_motion")
-    plant_system = diagram.GetSubsystemByName("plant")
-    t0, t1 = getattr(source, "time_span", (0.0, np.inf))
-    t0 = t0 if np.isfinite(t0) else 0.0
-    if duration is None:
-        if not np.isfinite(t1):
-            raise ValueError("duration is required for a ship motion without an end")
-        duration = t1 - t0
-    if duration <= 0 or t0 + duration > t1 + 1e-9:
-        raise ValueError(f"duration {duration!r} s does not fit the ship motion's span [{t0}, {t1}] s")
+    trial = _prepare(ship_motion, params, controller, duration, output_rate, translational_input)
+    controller, source, t0, duration, time_offset = (trial.controller, trial.source, trial.t0, trial.duration,
+                                                     trial.time_offset)
     n = params.num_free
     model = KaneModel(params, translational_input)
+    if meshcat is not None:
+        if engine == "compiled":
+            raise ValueError("live Meshcat display needs engine='drake' (or 'auto')")
+        engine = "drake"
+    engine = _choose_engine(engine, trial.ship_motion, plant, controller, integrator, stop_condition, n)
+    if engine == "compiled":
+        spec = TrialSpec(ship_motion, params, controller, duration, output_rate, integrator, fall_angle,
+                         initial_state, translational_input)
+        return _simulate_compiled([spec], [trial])[0]
+    diagram = MakeSeaTrialDiagram(params, source, controller, plant=plant, translational_input=translational_input)
+    plant_system = diagram.GetSubsystemByName("plant")
     # log the state at the output rate
     builder = DiagramBuilder()
-    trial = builder.AddNamedSystem("trial", diagram)
-    logger = LogVectorOutput(trial.GetOutputPort("state"), builder, 1.0 / output_rate) if n else None
+    trial_system = builder.AddNamedSystem("trial", diagram)
+    logger = LogVectorOutput(trial_system.GetOutputPort("state"), builder, 1.0 / output_rate) if n else None
+    if meshcat is not None:
+        from diagrams.visualization import AddPersonVisualizer
+        AddPersonVisualizer(builder, trial_system, meshcat, params, translational_input=translational_input)
     root = builder.Build()
     simulator = Simulator(root)
+    if meshcat is not None:
+        simulator.set_target_realtime_rate(1.0)
     context = simulator.get_mutable_context()
     context.SetTime(t0)
     plant_context = plant_system.GetMyMutableContextFromRoot(context)
@@ -377,6 +393,43 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
         cosv = ck.com_tilt_cosine(states[-1], *args) if n and times.size else np.nan
         fall = Fall(time=last, reason="integrator_failure", com_angle=float(np.arccos(np.clip(cosv, -1, 1))),
                     message=message)
+    return _result(params, model, plant, translational_input, controller, source, times, states, fall, wall,
+                   num_steps, time_offset)
+
+
+@dataclass(frozen=True)
+class _PreparedTrial:
+    ship_motion: object  # moved to start at t = 0 when a ShipMotion
+    controller: object  # a controller system or None
+    source: object  # the ship-motion source system
+    t0: float
+    duration: float
+    time_offset: float  # s, added back to the result's times
+
+
+def _prepare(ship_motion, params, controller, duration, output_rate, translational_input) -> _PreparedTrial:
+    """What both engines need: the controller system, the source, the time span."""
+    if output_rate <= 0:
+        raise ValueError(f"output_rate must be positive (Hz), got {output_rate!r}")
+    if isinstance(controller, SensoryControllerParameters):
+        controller = SensoryController(params, controller, translational_input)
+    ship_motion, time_offset = _local_time(ship_motion)
+    source = make_ship_motion_source(ship_motion, params, translational_input)
+    t0, t1 = getattr(source, "time_span", (0.0, np.inf))
+    t0 = t0 if np.isfinite(t0) else 0.0
+    if duration is None:
+        if not np.isfinite(t1):
+            raise ValueError("duration is required for a ship motion without an end")
+        duration = t1 - t0
+    if duration <= 0 or t0 + duration > t1 + 1e-9:
+        raise ValueError(f"duration {duration!r} s does not fit the ship motion's span [{t0}, {t1}] s")
+    return _PreparedTrial(ship_motion, controller, source, float(t0), float(duration), time_offset)
+
+
+def _result(params, model, plant, translational_input, controller, source, times, states, fall, wall, num_steps,
+            time_offset) -> TrialResult:
+    """The `TrialResult` of logged states (either engine)."""
+    n = model.n
     # keep only finite samples (a failing integrator may have logged garbage)
     good = np.all(np.isfinite(states), axis=1)
     if not np.all(good):
@@ -392,6 +445,37 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
                        params=params, wall_time=wall, num_steps=num_steps, **post)
 
 
+ENGINES = ("auto", "compiled", "drake")
+
+
+def _choose_engine(engine, ship_motion, plant, controller, integrator, stop_condition, n) -> str:
+    """"compiled" or "drake" for this trial; a clear error when "compiled" cannot serve it."""
+    from data_io.ship_motion import ShipMotion
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    if engine == "drake":
+        return engine
+    reasons = []
+    if plant != "kane":
+        reasons.append(f"plant {plant!r} (the compiled engine integrates the Kane kernel)")
+    if not isinstance(ship_motion, ShipMotion):
+        reasons.append("a ship motion that is not a recorded ShipMotion")
+    if controller is not None and not hasattr(controller, "closed_loop_parameters"):
+        reasons.append(f"controller {type(controller).__name__} (no compiled kernel)")
+    if stop_condition is not None:
+        reasons.append("a Python stop_condition")
+    if n == 0:
+        reasons.append("no free DOF")
+    if engine == "compiled":
+        if reasons:
+            raise ValueError("engine='compiled' cannot run this trial: " + "; ".join(reasons))
+        if integrator.fixed_step:
+            raise ValueError("engine='compiled' is error-controlled; use engine='drake' for fixed steps")
+        return engine
+    default_scheme = integrator.scheme == IntegratorSettings.scheme and not integrator.fixed_step
+    return "compiled" if not reasons and default_scheme else "drake"
+
+
 def _sample_source(source, times) -> np.ndarray:
     """The source's 12-vector at each time (float)."""
     if hasattr(source, "sample"):
@@ -402,4 +486,140 @@ def _sample_source(source, times) -> np.ndarray:
     for i, t in enumerate(times):
         ctx.SetTime(float(t))
         out[i] = port.Eval(ctx)
+    return out
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """One trial of a batch: the arguments of `simulate_trial` that may differ between trials."""
+
+    ship_motion: object  # a data_io.ship_motion.ShipMotion
+    params: PendulumParameters
+    controller: object = SensoryControllerParameters()
+    duration: float | None = None  # s, default: all of the motion
+    output_rate: float = 100.0  # Hz
+    integrator: IntegratorSettings = IntegratorSettings()
+    fall_angle: float | None = np.radians(60.0)
+    initial_state: object = None
+    translational_input: str = "acceleration"
+
+
+def simulate_batch(trials, *, threads: int | None = None) -> list[TrialResult]:
+    """Simulate many independent trials in compiled code, in parallel threads.
+
+    trials: a sequence of `TrialSpec`.  Each trial gives the same
+    `TrialResult` as ``simulate_trial(..., engine="compiled")`` with the same
+    arguments (the same compiled integration, bitwise); trials are grouped
+    by locking pattern and controller kind and each group is integrated by
+    `closed_loop_kernel.integrate_batch` over ``threads`` threads (default:
+    numba's, one per core).  Falls end their trial only.
+    """
+    import numba
+
+    trials = list(trials)
+    prepared = []
+    for k, spec in enumerate(trials):
+        if not isinstance(spec, TrialSpec):
+            raise TypeError(f"trial {k}: expected a TrialSpec, got {type(spec).__name__}")
+        trial = _prepare(spec.ship_motion, spec.params, spec.controller, spec.duration, spec.output_rate,
+                         spec.translational_input)
+        _choose_engine("compiled", trial.ship_motion, "kane", trial.controller, spec.integrator, None,
+                       spec.params.num_free)
+        prepared.append(trial)
+    previous_threads = numba.get_num_threads()
+    if threads is not None:
+        numba.set_num_threads(int(threads))
+    try:
+        return _simulate_compiled(trials, prepared)
+    finally:
+        numba.set_num_threads(previous_threads)
+
+
+def _simulate_compiled(trials, prepared) -> list[TrialResult]:
+    """The compiled engine for prepared trials, grouped by locking pattern and controller kind."""
+    import time as _time
+
+    from diagrams.systems import closed_loop_kernel as clk
+
+    models = [KaneModel(spec.params, "acceleration") for spec in trials]  # the spline holds a_O
+    controls = [(clk.NO_CONTROLLER, np.zeros(1), np.zeros(1, np.int64)) if trial.controller is None
+                else trial.controller.closed_loop_parameters() for trial in prepared]
+    groups: dict = {}
+    for k, (model, control) in enumerate(zip(models, controls)):
+        groups.setdefault((tuple(model.free), control[0]), []).append(k)
+    raw = [None] * len(trials)
+    for (_, kind), members in groups.items():
+        raw_group = _integrate_group(clk, [trials[k] for k in members], [prepared[k] for k in members],
+                                     [models[k] for k in members], [controls[k] for k in members], kind, _time)
+        for k, r in zip(members, raw_group):
+            raw[k] = r
+    results = []
+    for spec, trial, (times, states, fall, wall, steps) in zip(trials, prepared, raw):
+        model = KaneModel(spec.params, spec.translational_input)
+        results.append(_result(spec.params, model, "kane", spec.translational_input, trial.controller, trial.source,
+                               times, states, fall, wall, steps, trial.time_offset))
+    return results
+
+
+def _integrate_group(clk, specs, prepared, models, controls, kind, timer):
+    """`integrate_batch` over trials of one locking pattern and controller kind."""
+    T = len(specs)
+    n = models[0].n
+    splines = [trial.source.spline_coefficients() for trial in prepared]
+    K = max(knots.size for knots, _ in splines)
+    knots = np.zeros((T, K))
+    coefficients = np.zeros((T, K - 1, 12, 4))
+    num_knots = np.empty(T, np.int64)
+    for j, (kn, co) in enumerate(splines):
+        num_knots[j] = kn.size
+        knots[j, :kn.size] = kn
+        knots[j, kn.size:] = kn[-1]
+        coefficients[j, :kn.size - 1] = co
+    width_f = max(c[1].size for c in controls)
+    width_i = max(c[2].size for c in controls)
+    cf = np.zeros((T, width_f))
+    ci = np.zeros((T, width_i), np.int64)
+    for j, (_, floats, flags) in enumerate(controls):
+        cf[j, :floats.size] = floats
+        ci[j, :flags.size] = flags
+    x0 = np.zeros((T, 2 * n))
+    for j, spec in enumerate(specs):
+        if spec.initial_state is not None:
+            x = np.asarray(spec.initial_state, float)
+            if x.shape != (2 * n,):
+                raise ValueError(f"trial {j}: initial_state must have {2 * n} entries, got shape {x.shape}")
+            x0[j] = x
+    num_samples = np.array([int(np.floor(t.duration * s.output_rate + 1e-9)) + 1 for t, s in zip(prepared, specs)],
+                           np.int64)
+    states = np.full((T, num_samples.max(), 2 * n), np.nan)
+    x_end = np.empty((T, 2 * n))
+    outcome, end_time = np.empty(T, np.int64), np.empty(T)
+    written, steps = np.empty(T, np.int64), np.empty(T, np.int64)
+    m0 = models[0]
+
+    def per_trial(f):
+        return np.array([f(m, s) for m, s in zip(models, specs)])
+
+    start = timer.perf_counter()
+    clk.integrate_batch(coefficients, knots, num_knots, n, per_trial(lambda m, s: m.mass),
+                        per_trial(lambda m, s: m.com), per_trial(lambda m, s: m.qvec),
+                        per_trial(lambda m, s: m.inertia), per_trial(lambda m, s: s.params.gravity),
+                        per_trial(lambda m, s: m.R12), m0.free, m0.mode, m0.translational,
+                        per_trial(lambda m, s: s.params.direction), kind, cf, ci, x0,
+                        np.array([t.t0 for t in prepared]), per_trial(lambda m, s: 1.0 / s.output_rate),
+                        num_samples, per_trial(lambda m, s: s.integrator.accuracy),
+                        per_trial(lambda m, s: s.integrator.max_step), np.full(T, 1e-10),
+                        per_trial(lambda m, s: -2.0 if s.fall_angle is None else np.cos(s.fall_angle)),
+                        states, x_end, outcome, end_time, written, steps)
+    wall = (timer.perf_counter() - start) / T
+    out = []
+    for j, (model, trial, spec) in enumerate(zip(models, prepared, specs)):
+        times = trial.t0 + np.arange(written[j]) * (1.0 / spec.output_rate)
+        fall = None
+        if outcome[j] != clk.FINISHED:
+            cosv = ck.com_tilt_cosine(x_end[j], n, model.free, model.mode, model.mass, model.com, model.qvec)
+            fall = Fall(time=float(end_time[j]), reason="com_angle" if outcome[j] == clk.FELL else "integrator_failure",
+                        com_angle=float(np.arccos(np.clip(cosv, -1, 1))),
+                        message="" if outcome[j] == clk.FELL else "the compiled integrator could not go on")
+        out.append((times, states[j, :written[j]], fall, wall, int(steps[j])))
     return out

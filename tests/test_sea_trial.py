@@ -124,14 +124,16 @@ def test_kane_and_multibody_diagrams_give_the_same_trajectories(sample_motion):
         assert nrmse_percent(mbp.positions[:, i], kane.positions[:, i]) < 1e-4, name
 
 
-@pytest.mark.parametrize("plant", ["kane", "multibody"])
-def test_specific_force_and_acceleration_conventions_give_the_same_trial(sample_motion, plant):
+@pytest.mark.parametrize("plant, engine", [("kane", "drake"), ("multibody", "drake"), ("kane", "compiled")])
+def test_specific_force_and_acceleration_conventions_give_the_same_trial(sample_motion, plant, engine):
     """The source produces what the plant reads: a specific-force plant fed by simulate_trial
-    sees f = a_O - g, so the person moves exactly as with the acceleration convention."""
+    sees f = a_O - g, so the person moves as with the acceleration convention (to the
+    integration error: the two sums round differently and the steps adapt to them)."""
     params = human_like(direction=np.radians(30.0))
     gains = SensoryControllerParameters(error_reference="acceleration_vector")
-    runs = {convention: simulate_trial(sample_motion, params, gains, duration=8.0, plant=plant,
-                                       translational_input=convention)
+    tight = IntegratorSettings(accuracy=1e-10)
+    runs = {convention: simulate_trial(sample_motion, params, gains, duration=8.0, plant=plant, engine=engine,
+                                       integrator=tight, translational_input=convention)
             for convention in ("acceleration", "specific_force")}
     a, f = runs["acceleration"], runs["specific_force"]
     assert a.fall is None and f.fall is None
@@ -142,7 +144,7 @@ def test_specific_force_and_acceleration_conventions_give_the_same_trial(sample_
     assert np.all(difference[:, 2] > 0.99 * params.gravity)  # mostly up: the deck tilts a few degrees
     # the trials agree to integration round-off (the angles swing by about a degree)
     assert np.ptp(a.positions[:, 0]) > 1e-3
-    np.testing.assert_allclose(f.positions, a.positions, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(f.positions, a.positions, rtol=0, atol=1e-8)
     np.testing.assert_allclose(f.ankle_moment, a.ankle_moment, rtol=0, atol=1e-6 * np.abs(a.ankle_moment).max())
-    np.testing.assert_allclose(f.com_angles, a.com_angles, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(f.acceleration_angles, a.acceleration_angles, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(f.com_angles, a.com_angles, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(f.acceleration_angles, a.acceleration_angles, rtol=0, atol=1e-8)

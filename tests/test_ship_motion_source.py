@@ -1,4 +1,4 @@
-"""ShipMotionSource: interpolation, analytic harmonics, span errors, AutoDiffXd and Linearize."""
+"""ShipMotionSource: interpolation, analytic harmonics, span errors, AutoDiffXd and Linearize, specific force."""
 
 from __future__ import annotations
 
@@ -12,12 +12,14 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from data_io.sea_state import HarmonicMotion, SeaState, SmallShipParticulars, generate_ship_motion
 from data_io.ship_motion import ShipMotion, load_sample_ship_motion
+from diagrams.parameters import THESIS_GRAVITY, PendulumParameters
 from diagrams.systems.ship_motion_source import (
     OutsideTimeSpanError,
     ShipMotionSource,
     ShipMotionSource_,
     ShipMotionVector,
 )
+from tests.kinematics_reference import bryant
 
 HARMONIC = HarmonicMotion(
     amplitude=np.array([[0.15, 0.03], [0.05, 0.02], [0.03, 0.01], [0.4, 0.1], [0.6, 0.2], [1.2, 0.3]]),
@@ -229,3 +231,96 @@ def test_generated_realisation_drives_the_source_over_its_whole_span():
     source = ShipMotionSource(motion)
     assert source.time_span == (0.0, 30.0)
     np.testing.assert_allclose(evaluate(source, 30.0), motion.as_vector_array()[-1], atol=1e-12)
+
+
+# --------------------------------------------------------------------------
+# Specific-force output (what a plant with translational_input="specific_force" reads)
+# --------------------------------------------------------------------------
+
+def _gravity_in_ship_frame(angles, gravity):
+    """g1 = R_S0 (0, 0, -g), with the tests' own Bryant matrix."""
+    return bryant(angles).T @ np.array([0.0, 0.0, -gravity])
+
+
+@pytest.mark.parametrize("kind", ["spline", "harmonic"])
+def test_specific_force_output_is_acceleration_minus_gravity(recorded, kind):
+    """f = a_O - g1 at several times, float and AutoDiffXd ports and the vectorised sample."""
+    motion = recorded if kind == "spline" else HARMONIC
+    default = ShipMotionSource(motion)
+    source = ShipMotionSource(motion, translational_output="specific_force")
+    assert source.gravity == THESIS_GRAVITY == PendulumParameters.__dataclass_fields__["gravity"].default
+    times = np.array([0.0, 3.21, 17.5, 42.0, 60.0])
+    sampled = source.sample(times)
+    for t, row in zip(times, sampled):
+        a = evaluate(default, t)
+        f = evaluate(source, t)
+        np.testing.assert_array_equal(f[:9], a[:9])
+        np.testing.assert_allclose(f[9:], a[9:] - _gravity_in_ship_frame(a[:3], THESIS_GRAVITY),
+                                   rtol=0, atol=1e-14 * THESIS_GRAVITY)
+        np.testing.assert_allclose(row, f, rtol=0, atol=1e-13)
+    autodiff = source.ToAutoDiffXd()
+    context = autodiff.CreateDefaultContext()
+    t = 23.456
+    context.SetTime(AutoDiffXd(t, np.array([1.0])))
+    output = autodiff.get_output_port().Eval(context)
+    np.testing.assert_allclose([y.value() for y in output], evaluate(source, t), rtol=0, atol=1e-13)
+    h = 1e-5
+    finite = (evaluate(source, t + h) - evaluate(source, t - h)) / (2 * h)
+    np.testing.assert_allclose([y.derivatives()[0] for y in output], finite, rtol=1e-6, atol=1e-7)
+
+
+def test_specific_force_of_a_ship_at_rest_is_plus_g_on_the_vertical():
+    rest = HarmonicMotion(amplitude=np.zeros((6, 1)), frequency=np.array([1.0]), phase=np.zeros((6, 1)))
+    source = ShipMotionSource(rest, translational_output="specific_force", gravity=9.81)
+    np.testing.assert_array_equal(evaluate(source, 2.0)[9:], [0.0, 0.0, 9.81])
+
+
+def test_translational_output_is_checked_and_carried_by_copies():
+    with pytest.raises(ValueError, match="translational_output must be one of"):
+        ShipMotionSource(HARMONIC, translational_output="specific force")
+    source = ShipMotionSource(HARMONIC, translational_output="specific_force", gravity=9.5)
+    for other in (source.ToAutoDiffXd(), source.ToAutoDiffXd().ToScalarType[float]()):
+        assert (other.translational_output, other.gravity) == ("specific_force", 9.5)
+    autodiff = source.ToAutoDiffXd()
+    autodiff_context = autodiff.CreateDefaultContext()
+    autodiff_context.SetTime(AutoDiffXd(4.0))
+    values = [y.value() for y in autodiff.get_output_port().Eval(autodiff_context)]
+    np.testing.assert_allclose(values, evaluate(source, 4.0), rtol=0, atol=1e-13)
+    assert ShipMotionSource(HARMONIC).translational_output == "acceleration"
+
+
+def test_default_sample_equals_the_port(recorded):
+    times = np.random.default_rng(5).uniform(0.0, 60.0, 50)
+    for motion in (recorded, HARMONIC):
+        source = ShipMotionSource(motion)
+        expected = np.array([evaluate(source, t) for t in times])
+        np.testing.assert_allclose(source.sample(times), expected, rtol=0, atol=1e-13)
+    with pytest.raises(OutsideTimeSpanError, match="outside the recorded span"):
+        ShipMotionSource(recorded).sample(np.array([1.0, 61.0]))
+
+
+@pytest.mark.parametrize("kind", ["spline", "harmonic"])
+def test_specific_force_plant_fed_by_specific_force_source_equals_acceleration_plant(recorded, kind):
+    """KanePlant("specific_force") + specific-force source gives the derivatives of
+    KanePlant("acceleration") + the default source, to 1e-12 relative."""
+    from diagrams.parameters import human_like, CONTROLLED
+    from diagrams.systems.kane_plant import KanePlant
+
+    motion = recorded if kind == "spline" else HARMONIC
+    params = human_like(free=CONTROLLED)
+    pairs = [(KanePlant(params), ShipMotionSource(motion)),
+             (KanePlant(params, "specific_force"), ShipMotionSource(motion, translational_output="specific_force",
+                                                                    gravity=params.gravity))]
+    rng = np.random.default_rng(11)
+    for t in (1.5, 12.25, 33.0, 58.9):
+        x = rng.normal(0.0, 0.2, 2 * params.num_free)
+        tau = rng.normal(0.0, 20.0, 12)
+        derivatives = []
+        for plant, source in pairs:
+            context = plant.CreateDefaultContext()
+            context.SetContinuousState(x)
+            plant.get_ship_motion_input_port().FixValue(context, evaluate(source, t))
+            plant.get_control_input_port().FixValue(context, tau)
+            derivatives.append(plant.EvalTimeDerivatives(context).CopyToVector())
+        reference, specific = derivatives
+        np.testing.assert_allclose(specific, reference, rtol=1e-12, atol=1e-12 * np.abs(reference).max())

@@ -115,7 +115,10 @@ REFERENCE_ATOL = 1e-13
 
 
 # --------------------------------------------------------------------------
-# Rotations, written from the elementary rotations
+# Rotations, written from the elementary rotations.  The package writes its
+# rotation kinematics once, in data_io.kinematics; these repeat them
+# deliberately, another way, so that the validation shares no code with the
+# plant and its kinematics.
 # --------------------------------------------------------------------------
 
 def rotation_x(a: float) -> np.ndarray:

@@ -6,7 +6,9 @@ Scalar-generic numba kernels (float64 and complex128, see
 pointing up), never ``arctan2``.
 
 Every kernel takes ``z = [q (n), v (n), ship_motion (12)]`` in the plants'
-conventions (`diagrams.systems.kane_plant`) and writes ``out``.
+conventions (`diagrams.systems.kane_plant`) and writes ``out``.  The rotation
+kinematics are the plant kernel's (`diagrams.systems.kane_kernel.bryant_matrix`,
+`joint_kinematics`), whose formulas are `data_io.kinematics`'.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from diagrams.systems.kane_kernel import TRANSLATIONAL_SPECIFIC_FORCE, _bryant_matrix, _joint_kinematics, _matmul3
+from diagrams.systems.kane_kernel import TRANSLATIONAL_SPECIFIC_FORCE, bryant_matrix, joint_kinematics, matmul3
 
 # outputs of `sensory_control`
 SENSORY_OUTPUTS = 12 + 2 + 2 + 2 + 2  # moments | com angles | accel angles | com angles inertial | accel inertial
@@ -48,10 +50,10 @@ def link_kinematics(z, n, free, mode, mass, com, qvec, R2k, w2, pc2, thetadot):
     theta = np.empty(3, dt)
     rates = np.empty(3, dt)
     for j in range(4):
-        wr0, wr1, wr2, nj, _, _, _, _ = _joint_kinematics(q, v, off, j, free, mode, theta, rates, Rpk)
+        wr0, wr1, wr2, nj, _, _, _, _ = joint_kinematics(q, v, off, j, free, mode, theta, rates, Rpk)
         off += nj
         R = R2k[j]
-        _matmul3(Rp, Rpk, R)
+        matmul3(Rp, Rpk, R)
         for a in range(3):
             thetadot[3 * j + a] = rates[a]
         for a in range(3):
@@ -82,14 +84,14 @@ def _specific_force_frame2(ship, gravity, R12, translational, f2, R02):
     """Deck specific force f = a_O - g in frame 2 (eqs. 5.15-5.16's a), and R_02."""
     dt = ship.dtype
     R01 = np.empty((3, 3), dt)
-    _bryant_matrix(ship[0], ship[1], ship[2], R01)
+    bryant_matrix(ship[0], ship[1], ship[2], R01)
     f1 = np.empty(3, dt)
     for i in range(3):
         g1 = -gravity * R01[2, i]
         f1[i] = ship[9 + i] - (0.0 if translational == TRANSLATIONAL_SPECIFIC_FORCE else g1)
     for i in range(3):
         f2[i] = R12[0, i] * f1[0] + R12[1, i] * f1[1] + R12[2, i] * f1[2]
-    _matmul3(R01, R12, R02)
+    matmul3(R01, R12, R02)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -208,9 +210,9 @@ def psm3d_control(z, n, free, mode, mass, com, qvec, R12, gains, out):
     ship = z[2 * n:2 * n + 12]
     R2k, w2, pc2, thetadot = _link_state(z, n, free, mode, mass, com, qvec)
     R01 = np.empty((3, 3), dt)
-    _bryant_matrix(ship[0], ship[1], ship[2], R01)
+    bryant_matrix(ship[0], ship[1], ship[2], R01)
     R02 = np.empty((3, 3), dt)
-    _matmul3(R01, R12, R02)
+    matmul3(R01, R12, R02)
     p2 = np.empty(3, dt)
     w_abs2 = np.empty(3, dt)
     for a in range(3):

@@ -54,6 +54,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
+import diagrams.systems.closed_loop_kernel as clk
 import diagrams.systems.controller_kernels as ck
 import diagrams.systems.scalar_generic as scalar_generic
 from diagrams.systems.scalar_generic import SCALAR_TYPES
@@ -205,6 +206,13 @@ def SensoryController_(T):
             """A new, identical controller (a System belongs to one Diagram only)."""
             return Impl(self.plant_params, self.gains, self.translational_input)
 
+        def closed_loop_parameters(self):
+            """(kind, float parameters, integer flags) for `closed_loop_kernel` (the compiled engine)."""
+            g = self.gains
+            floats = np.concatenate((g.per_output_gains(), np.array(g.output_scaling), [g.rate_factor]))
+            flags = np.array([g.error_reference == "acceleration_vector", g.error_rates == "absolute"], np.int64)
+            return clk.SENSORY, floats, flags
+
         def _calc(self, sl):
             def calc(context, output):
                 output.SetFromVector(self.evaluate(context)[sl])
@@ -261,6 +269,10 @@ def PSM3DController_(T):
 
         def copy(self):
             return Impl(self.plant_params, self.stiffness, self.damping)
+
+        def closed_loop_parameters(self):
+            """(kind, float parameters, integer flags) for `closed_loop_kernel` (the compiled engine)."""
+            return clk.PSM3D, np.array(tuple(self.stiffness) + tuple(self.damping), float), np.zeros(1, np.int64)
 
     return Impl
 
@@ -320,6 +332,10 @@ def JointSpringDamperController_(T):
         def copy(self):
             return Impl(self.plant_params, self.stiffness, self.damping)
 
+        def closed_loop_parameters(self):
+            """(kind, float parameters, integer flags) for `closed_loop_kernel` (the compiled engine)."""
+            return clk.SPRING_DAMPER, np.concatenate((self.stiffness, self.damping)), np.zeros(1, np.int64)
+
     return Impl
 
 
@@ -365,6 +381,11 @@ def LinearStateFeedbackController_(T):
 
         def copy(self):
             return Impl(self.plant_params, self.gain, self.nominal_state, self.nominal_moments)
+
+        def closed_loop_parameters(self):
+            """(kind, float parameters, integer flags) for `closed_loop_kernel` (the compiled engine)."""
+            floats = np.concatenate((self.nominal_moments, self.nominal_state, self.gain.ravel()))
+            return clk.STATE_FEEDBACK, floats, np.zeros(1, np.int64)
 
         def moments(self, z):
             x = z[:2 * self._n]

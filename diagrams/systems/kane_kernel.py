@@ -18,8 +18,14 @@ Every vector is expressed in the ship frame 1; velocities and positions of
 points are relative to the deck point O (translational ship velocity drops
 out of the dynamics: only O's acceleration enters).
 
+The rotation kinematics (Bryant matrices, E and T of eq. 4.60, Edot, the
+cross product) are `data_io.kinematics`'s, compiled in; this module adds the
+kernel-side helpers `bryant_matrix`, `matmul3` and `joint_kinematics` that the
+controllers' kernels share.
+
 Layout of ``z``: ``[q (n), v (n), ship_motion (12), control_moments (12)]``.
-Layout of the output (see `output_slices`)::
+Layout of the output, written once in `OUTPUT_LAYOUT` (`output_slices` and the
+kernel's write offsets both come from it)::
 
     qdot (n) | vdot (n) | reaction force F (3) | ankle moment M_O (3)
     | CoM position in frame 2 (3) | joint constraint moments (12)
@@ -37,6 +43,10 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+from numba.extending import register_jitable
+
+from data_io.kinematics import (bryant_entries, cross_entries, inverse_rate_matrix_entries, matrix_vector_entries,
+                                rate_matrix_derivative_entries, rate_matrix_entries)
 
 MODE_FREE = 0  # all three angles free: speeds are body-fixed relative angular velocity (thesis)
 MODE_PARTIAL = 1  # one or two angles free: speeds are their Bryant rates
@@ -45,57 +55,90 @@ MODE_LOCKED = 2  # no free angle
 TRANSLATIONAL_ACCELERATION = 0
 TRANSLATIONAL_SPECIFIC_FORCE = 1
 
-NUM_EXTRA_OUTPUTS = 3 + 3 + 3 + 12 + 12 + 12 + 1 + 3  # plus n * n + 2 n, see output_slices
+#: The kernel's outputs, in order: the one list of them.  Each size is
+#: ``per_nn * n * n + per_n * n + fixed`` for n free DOF.
+OUTPUT_LAYOUT = (
+    # name, per_nn, per_n, fixed
+    ("qdot", 0, 1, 0),
+    ("vdot", 0, 1, 0),
+    ("reaction_force", 0, 0, 3),
+    ("ankle_moment", 0, 0, 3),
+    ("com_position", 0, 0, 3),
+    ("joint_constraint_moments", 0, 0, 12),
+    ("joint_moments", 0, 0, 12),
+    ("link_angular_accelerations", 0, 0, 12),
+    ("energy", 0, 0, 1),
+    ("momentum", 0, 0, 3),
+    ("mass_matrix", 1, 0, 0),  # A4, row-major
+    ("active_forces", 0, 1, 0),
+    ("bias_forces", 0, 1, 0),
+)
 
 
-def num_outputs(n: int) -> int:
-    return 2 * n + NUM_EXTRA_OUTPUTS + n * n + 2 * n
+def _layout_starts():
+    """Start of every output, and the total, as (per_nn, per_n, fixed) coefficients."""
+    starts, at = {}, (0, 0, 0)
+    for name, *size in OUTPUT_LAYOUT:
+        starts[name] = at
+        at = tuple(a + b for a, b in zip(at, size))
+    return starts, at
+
+
+_STARTS, _TOTAL = _layout_starts()
+# Module-level tuples of ints: numba compiles them in as constants.
+_QDOT = _STARTS["qdot"]
+_VDOT = _STARTS["vdot"]
+_REACTION_FORCE = _STARTS["reaction_force"]
+_ANKLE_MOMENT = _STARTS["ankle_moment"]
+_COM_POSITION = _STARTS["com_position"]
+_JOINT_CONSTRAINT_MOMENTS = _STARTS["joint_constraint_moments"]
+_JOINT_MOMENTS = _STARTS["joint_moments"]
+_LINK_ANGULAR_ACCELERATIONS = _STARTS["link_angular_accelerations"]
+_ENERGY = _STARTS["energy"]
+_MOMENTUM = _STARTS["momentum"]
+_MASS_MATRIX = _STARTS["mass_matrix"]
+_ACTIVE_FORCES = _STARTS["active_forces"]
+_BIAS_FORCES = _STARTS["bias_forces"]
+
+
+@register_jitable(inline="always")
+def _start(start, n):
+    """Index of an output's first entry from its (per_nn, per_n, fixed) start."""
+    return start[0] * n * n + start[1] * n + start[2]
+
+
+@register_jitable
+def num_outputs(n):
+    """Length of the kernel's output for n free DOF (also callable from compiled code)."""
+    return _start(_TOTAL, n)
 
 
 def output_slices(n: int) -> dict[str, slice]:
-    """Where each quantity sits in the kernel's output for n free DOF."""
-    names = [("qdot", n), ("vdot", n), ("reaction_force", 3), ("ankle_moment", 3), ("com_position", 3),
-             ("joint_constraint_moments", 12), ("joint_moments", 12), ("link_angular_accelerations", 12),
-             ("energy", 1), ("momentum", 3), ("mass_matrix", n * n), ("active_forces", n),
-             ("bias_forces", n)]
-    slices, start = {}, 0
-    for name, size in names:
-        slices[name] = slice(start, start + size)
-        start += size
+    """Where each quantity sits in the kernel's output for n free DOF (`OUTPUT_LAYOUT`)."""
+    slices = {}
+    for name, per_nn, per_n, fixed in OUTPUT_LAYOUT:
+        start = _start(_STARTS[name], n)
+        slices[name] = slice(start, start + per_nn * n * n + per_n * n + fixed)
     return slices
 
 
-@numba.njit(cache=True, inline="always")
-def _cross(a0, a1, a2, b0, b1, b2):
-    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+@numba.njit(cache=True)
+def bryant_matrix(t1, t2, t3, R):
+    """Fills R = Rx(t1) Ry(t2) Rz(t3) (eqs. 4.1-4.4, column-vector form; `data_io.kinematics`)."""
+    (R[0, 0], R[0, 1], R[0, 2], R[1, 0], R[1, 1], R[1, 2], R[2, 0], R[2, 1], R[2, 2]) = bryant_entries(
+        np.cos(t1), np.sin(t1), np.cos(t2), np.sin(t2), np.cos(t3), np.sin(t3))
 
 
 @numba.njit(cache=True)
-def _bryant_matrix(t1, t2, t3, R):
-    """R = Rx(t1) Ry(t2) Rz(t3) (eqs. 4.1-4.4, column-vector form)."""
-    c1, s1 = np.cos(t1), np.sin(t1)
-    c2, s2 = np.cos(t2), np.sin(t2)
-    c3, s3 = np.cos(t3), np.sin(t3)
-    R[0, 0] = c2 * c3
-    R[0, 1] = -c2 * s3
-    R[0, 2] = s2
-    R[1, 0] = c1 * s3 + s1 * s2 * c3
-    R[1, 1] = c1 * c3 - s1 * s2 * s3
-    R[1, 2] = -s1 * c2
-    R[2, 0] = s1 * s3 - c1 * s2 * c3
-    R[2, 1] = s1 * c3 + c1 * s2 * s3
-    R[2, 2] = c1 * c2
-
-
-@numba.njit(cache=True)
-def _matmul3(A, B, C):
+def matmul3(A, B, C):
+    """Fills C = A B for 3x3 arrays."""
     for i in range(3):
         for j in range(3):
             C[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
 
 
 @numba.njit(cache=True)
-def _joint_kinematics(q, v, off, j, free, mode, theta, thetadot, Rpk):
+def joint_kinematics(q, v, off, j, free, mode, theta, thetadot, Rpk):
     """One joint's angles and rates from the state (eqs. 4.58-4.60).
 
     Fills theta (its three Bryant angles, zero where locked), thetadot (their
@@ -110,15 +153,16 @@ def _joint_kinematics(q, v, off, j, free, mode, theta, thetadot, Rpk):
             nj += 1
         else:
             theta[a] = 0.0
-    _bryant_matrix(theta[0], theta[1], theta[2], Rpk)
+    c1, s1 = np.cos(theta[0]), np.sin(theta[0])
     c2, s2 = np.cos(theta[1]), np.sin(theta[1])
     c3, s3 = np.cos(theta[2]), np.sin(theta[2])
+    (Rpk[0, 0], Rpk[0, 1], Rpk[0, 2], Rpk[1, 0], Rpk[1, 1], Rpk[1, 2],
+     Rpk[2, 0], Rpk[2, 1], Rpk[2, 2]) = bryant_entries(c1, s1, c2, s2, c3, s3)
     if mode[j] == MODE_FREE:
         # the thesis' speeds; eq. 4.60: Bryant rates from body-fixed relative angular velocity
         wr0, wr1, wr2 = v[off], v[off + 1], v[off + 2]
-        thetadot[0] = (c3 * wr0 - s3 * wr1) / c2
-        thetadot[1] = s3 * wr0 + c3 * wr1
-        thetadot[2] = (-c3 * s2 * wr0 + s3 * s2 * wr1) / c2 + wr2
+        thetadot[0], thetadot[1], thetadot[2] = matrix_vector_entries(
+            inverse_rate_matrix_entries(c2, s2, c3, s3), wr0, wr1, wr2)
     else:
         # the free angles' rates; omega_rel = E(theta) theta_dot (inverse of eq. 4.60)
         k = 0
@@ -128,9 +172,8 @@ def _joint_kinematics(q, v, off, j, free, mode, theta, thetadot, Rpk):
                 k += 1
             else:
                 thetadot[a] = 0.0
-        wr0 = c2 * c3 * thetadot[0] + s3 * thetadot[1]
-        wr1 = -c2 * s3 * thetadot[0] + c3 * thetadot[1]
-        wr2 = s2 * thetadot[0] + thetadot[2]
+        wr0, wr1, wr2 = matrix_vector_entries(rate_matrix_entries(c2, s2, c3, s3),
+                                              thetadot[0], thetadot[1], thetadot[2])
     return wr0, wr1, wr2, nj, c2, s2, c3, s3
 
 
@@ -147,10 +190,19 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
     v = z[n:2 * n]
     ship = z[2 * n:2 * n + 12]
     tau = z[2 * n + 12:2 * n + 24]
+    # where each output starts (OUTPUT_LAYOUT)
+    qdot_at, vdot_at = _start(_QDOT, n), _start(_VDOT, n)
+    reaction_force_at, ankle_moment_at = _start(_REACTION_FORCE, n), _start(_ANKLE_MOMENT, n)
+    com_position_at = _start(_COM_POSITION, n)
+    constraint_moments_at, joint_moments_at = _start(_JOINT_CONSTRAINT_MOMENTS, n), _start(_JOINT_MOMENTS, n)
+    link_accelerations_at = _start(_LINK_ANGULAR_ACCELERATIONS, n)
+    energy_at, momentum_at = _start(_ENERGY, n), _start(_MOMENTUM, n)
+    mass_matrix_at, active_forces_at, bias_forces_at = (_start(_MASS_MATRIX, n), _start(_ACTIVE_FORCES, n),
+                                                        _start(_BIAS_FORCES, n))
 
     # ---- ship: attitude, gravity and O's acceleration in frame 1
     R01 = np.empty((3, 3), dt)
-    _bryant_matrix(ship[0], ship[1], ship[2], R01)
+    bryant_matrix(ship[0], ship[1], ship[2], R01)
     g1 = np.empty(3, dt)
     for i in range(3):
         g1[i] = -gravity * R01[2, i]  # R_10 (0, 0, -g)
@@ -185,13 +237,13 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
     off = 0
     for j in range(4):
         # Bryant angles of joint j, zero where locked (locking is exact), and its rates
-        wr0, wr1, wr2, nj, c2, s2, c3, s3 = _joint_kinematics(q, v, off, j, free, mode, theta, thetadot, Rpk)
+        wr0, wr1, wr2, nj, c2, s2, c3, s3 = joint_kinematics(q, v, off, j, free, mode, theta, thetadot, Rpk)
         R = R1k[j]
-        _matmul3(Rp, Rpk, R)
+        matmul3(Rp, Rpk, R)
         k = 0
         for a in range(3):
             if free[3 * j + a]:
-                out[off + k] = thetadot[a]  # qdot
+                out[qdot_at + off + k] = thetadot[a]
                 k += 1
         # partial angular velocities H (child frame) and hdot = Hdot u
         if mode[j] == MODE_FREE:
@@ -201,20 +253,20 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
                 hdot[a] = 0.0
         else:
             # the columns of E(theta) of the free angles: joint-specific partial angular velocities
+            E = rate_matrix_entries(c2, s2, c3, s3)
             k = 0
             for a in range(3):
                 if free[3 * j + a]:
                     if a == 0:
-                        H[0, k], H[1, k], H[2, k] = c2 * c3, -c2 * s3, s2
+                        H[0, k], H[1, k], H[2, k] = E[0], E[3], E[6]
                     elif a == 1:
-                        H[0, k], H[1, k], H[2, k] = s3, c3, 0.0
+                        H[0, k], H[1, k], H[2, k] = E[1], E[4], E[7]
                     else:
-                        H[0, k], H[1, k], H[2, k] = 0.0, 0.0, 1.0
+                        H[0, k], H[1, k], H[2, k] = E[2], E[5], E[8]
                     k += 1
             td1, td2, td3 = thetadot[0], thetadot[1], thetadot[2]
-            hdot[0] = (-s2 * c3 * td2 - c2 * s3 * td3) * td1 + c3 * td3 * td2
-            hdot[1] = (s2 * s3 * td2 - c2 * c3 * td3) * td1 - s3 * td3 * td2
-            hdot[2] = c2 * td2 * td1
+            hdot[0], hdot[1], hdot[2] = matrix_vector_entries(
+                rate_matrix_derivative_entries(c2, s2, c3, s3, td2, td3), td1, td2, td3)  # Edot theta_dot
         # to frame 1
         w0 = R[0, 0] * wr0 + R[0, 1] * wr1 + R[0, 2] * wr2
         w1 = R[1, 0] * wr0 + R[1, 1] * wr1 + R[1, 2] * wr2
@@ -224,7 +276,7 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
                 Wcol[off + k, a] = R[a, 0] * H[0, k] + R[a, 1] * H[1, k] + R[a, 2] * H[2, k]
             joint_of[off + k] = j
         om0, om1, om2 = wp0 + w0, wp1 + w1, wp2 + w2
-        cx0, cx1, cx2 = _cross(om0, om1, om2, w0, w1, w2)
+        cx0, cx1, cx2 = cross_entries(om0, om1, om2, w0, w1, w2)
         al0 = ap0 + cx0 + R[0, 0] * hdot[0] + R[0, 1] * hdot[1] + R[0, 2] * hdot[2]
         al1 = ap1 + cx1 + R[1, 0] * hdot[0] + R[1, 1] * hdot[1] + R[1, 2] * hdot[2]
         al2 = ap2 + cx2 + R[2, 0] * hdot[0] + R[2, 1] * hdot[1] + R[2, 2] * hdot[2]
@@ -236,9 +288,9 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
             r0 = R[0, 0] * vec[0] + R[0, 1] * vec[1] + R[0, 2] * vec[2]
             r1 = R[1, 0] * vec[0] + R[1, 1] * vec[1] + R[1, 2] * vec[2]
             r2 = R[2, 0] * vec[0] + R[2, 1] * vec[1] + R[2, 2] * vec[2]
-            x0, x1, x2 = _cross(om0, om1, om2, r0, r1, r2)
-            y0, y1, y2 = _cross(al0, al1, al2, r0, r1, r2)
-            c0, c1_, c2_ = _cross(om0, om1, om2, x0, x1, x2)
+            x0, x1, x2 = cross_entries(om0, om1, om2, r0, r1, r2)
+            y0, y1, y2 = cross_entries(al0, al1, al2, r0, r1, r2)
+            c0, c1_, c2_ = cross_entries(om0, om1, om2, x0, x1, x2)
             if which == 0:
                 G[j, 0], G[j, 1], G[j, 2] = J[j, 0] + r0, J[j, 1] + r1, J[j, 2] + r2
                 vG[j, 0], vG[j, 1], vG[j, 2] = vJ[0] + x0, vJ[1] + x1, vJ[2] + x2
@@ -274,7 +326,7 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
             m = joint_of[s]
             if m <= k:
                 d0, d1, d2 = G[k, 0] - J[m, 0], G[k, 1] - J[m, 1], G[k, 2] - J[m, 2]
-                Jv[k, s, 0], Jv[k, s, 1], Jv[k, s, 2] = _cross(Wcol[s, 0], Wcol[s, 1], Wcol[s, 2], d0, d1, d2)
+                Jv[k, s, 0], Jv[k, s, 1], Jv[k, s, 2] = cross_entries(Wcol[s, 0], Wcol[s, 1], Wcol[s, 2], d0, d1, d2)
 
     # ---- generalized inertia forces and active forces
     vdot = np.empty(max(n, 1), dt)
@@ -290,7 +342,7 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
             for a in range(3):
                 Ia[a] = I1[k, a, 0] * alpha_b[k, 0] + I1[k, a, 1] * alpha_b[k, 1] + I1[k, a, 2] * alpha_b[k, 2]
                 Iw[a] = I1[k, a, 0] * omega[k, 0] + I1[k, a, 1] * omega[k, 1] + I1[k, a, 2] * omega[k, 2]
-            gy0, gy1, gy2 = _cross(omega[k, 0], omega[k, 1], omega[k, 2], Iw[0], Iw[1], Iw[2])  # eq. 4.42
+            gy0, gy1, gy2 = cross_entries(omega[k, 0], omega[k, 1], omega[k, 2], Iw[0], Iw[1], Iw[2])  # eq. 4.42
             bm0, bm1, bm2 = -Ia[0] - gy0, -Ia[1] - gy1, -Ia[2] - gy2
             bf0, bf1, bf2 = -mk * aGb[k, 0], -mk * aGb[k, 1], -mk * aGb[k, 2]
             for s in range(n):
@@ -308,13 +360,12 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
                         continue
                     A[s, t] += (mk * (Jv[k, s, 0] * Jv[k, t, 0] + Jv[k, s, 1] * Jv[k, t, 1] + Jv[k, s, 2] * Jv[k, t, 2])
                                 + IW0 * Wcol[t, 0] + IW1 * Wcol[t, 1] + IW2 * Wcol[t, 2])
-        extra = 2 * n + NUM_EXTRA_OUTPUTS
         for i in range(n):
             for jj in range(i + 1):
-                out[extra + i * n + jj] = A[i, jj]
-                out[extra + jj * n + i] = A[i, jj]
-            out[extra + n * n + i] = fa[i]
-            out[extra + n * n + n + i] = fb[i]
+                out[mass_matrix_at + i * n + jj] = A[i, jj]
+                out[mass_matrix_at + jj * n + i] = A[i, jj]
+            out[active_forces_at + i] = fa[i]
+            out[bias_forces_at + i] = fb[i]
         d = np.empty(n, dt)  # d2 - A3 ydot1 of eq. 4.50
         for i in range(n):
             d[i] = fa[i] + fb[i]
@@ -343,10 +394,9 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
                 acc -= A[kk, i] * vdot[kk]
             vdot[i] = acc / A[i, i]
     for s in range(n):
-        out[n + s] = vdot[s]
+        out[vdot_at + s] = vdot[s]
 
     # ---- reactions by Newton-Euler on the solved accelerations
-    base = 2 * n
     Fk = np.empty((4, 3), dt)
     Nk = np.empty((4, 3), dt)
     alpha = np.empty((4, 3), dt)
@@ -367,16 +417,16 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
         Iw0 = I1[k, 0, 0] * omega[k, 0] + I1[k, 0, 1] * omega[k, 1] + I1[k, 0, 2] * omega[k, 2]
         Iw1 = I1[k, 1, 0] * omega[k, 0] + I1[k, 1, 1] * omega[k, 1] + I1[k, 1, 2] * omega[k, 2]
         Iw2 = I1[k, 2, 0] * omega[k, 0] + I1[k, 2, 1] * omega[k, 1] + I1[k, 2, 2] * omega[k, 2]
-        gy0, gy1, gy2 = _cross(omega[k, 0], omega[k, 1], omega[k, 2], Iw0, Iw1, Iw2)
+        gy0, gy1, gy2 = cross_entries(omega[k, 0], omega[k, 1], omega[k, 2], Iw0, Iw1, Iw2)
         for a in range(3):
             Nk[k, a] = I1[k, a, 0] * a0 + I1[k, a, 1] * a1 + I1[k, a, 2] * a2
         Nk[k, 0] += gy0
         Nk[k, 1] += gy1
         Nk[k, 2] += gy2
         for a in range(3):
-            out[base + 33 + 3 * k + a] = alpha[k, a]
+            out[link_accelerations_at + 3 * k + a] = alpha[k, a]
     for a in range(3):
-        out[base + a] = Fk[0, a] + Fk[1, a] + Fk[2, a] + Fk[3, a]  # eq. 4.53: f^{1s}
+        out[reaction_force_at + a] = Fk[0, a] + Fk[1, a] + Fk[2, a] + Fk[3, a]  # eq. 4.53: f^{1s}
     # moment the parent exerts on links j..3 about joint j (eq. 4.54), frame 1
     for j in range(4):
         M0 = Nk[j, 0] * 0.0
@@ -384,23 +434,23 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
         M2 = M0
         for k in range(j, 4):
             d0, d1, d2 = G[k, 0] - J[j, 0], G[k, 1] - J[j, 1], G[k, 2] - J[j, 2]
-            c0, c1_, c2_ = _cross(d0, d1, d2, Fk[k, 0], Fk[k, 1], Fk[k, 2])
+            c0, c1_, c2_ = cross_entries(d0, d1, d2, Fk[k, 0], Fk[k, 1], Fk[k, 2])
             M0 += Nk[k, 0] + c0
             M1 += Nk[k, 1] + c1_
             M2 += Nk[k, 2] + c2_
         if j == 0:
-            out[base + 3], out[base + 4], out[base + 5] = M0, M1, M2
+            out[ankle_moment_at], out[ankle_moment_at + 1], out[ankle_moment_at + 2] = M0, M1, M2
         R = R1k[j]
         for a in range(3):
             mj = R[0, a] * M0 + R[1, a] * M1 + R[2, a] * M2  # child frame
-            out[base + 21 + 3 * j + a] = mj
-            out[base + 9 + 3 * j + a] = mj - tau[3 * j + a]
+            out[joint_moments_at + 3 * j + a] = mj
+            out[constraint_moments_at + 3 * j + a] = mj - tau[3 * j + a]
     # CoM in frame 2 and energy relative to O (non-rotating frame translating with O)
     mt = mass[0] + mass[1] + mass[2] + mass[3]
     energy = mt * 0.0
     pc = np.zeros(3, dt)
     for a in range(3):
-        out[base + 46 + a] = 0.0
+        out[momentum_at + a] = 0.0
     for k in range(4):
         for a in range(3):
             pc[a] += mass[k] * G[k, a] / mt
@@ -411,10 +461,10 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
         energy += 0.5 * (omega[k, 0] * Iw0 + omega[k, 1] * Iw1 + omega[k, 2] * Iw2)
         energy -= mass[k] * (g1[0] * G[k, 0] + g1[1] * G[k, 1] + g1[2] * G[k, 2])
         for a in range(3):
-            out[base + 46 + a] += mass[k] * vG[k, a]
+            out[momentum_at + a] += mass[k] * vG[k, a]
     for a in range(3):
-        out[base + 6 + a] = R12[0, a] * pc[0] + R12[1, a] * pc[1] + R12[2, a] * pc[2]
-    out[base + 45] = energy
+        out[com_position_at + a] = R12[0, a] * pc[0] + R12[1, a] * pc[1] + R12[2, a] * pc[2]
+    out[energy_at] = energy
     return out
 
 

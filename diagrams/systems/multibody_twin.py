@@ -28,7 +28,7 @@ State
   ``w_rel`` (3), the angular velocity of the child relative to its parent
   expressed in the child frame, ``w_rel = E(theta) theta_dot`` with
   ``E = [[c2 c3, s3, 0], [-c2 s3, c3, 0], [s2, 0, 1]]`` and
-  ``theta_dot = T(theta) w_rel``, ``T = E^-1`` (eq. 4.60).  A joint with one or
+  ``theta_dot = T(theta) w_rel``, ``T = E^-1`` (eq. 4.60; `data_io.kinematics`).  A joint with one or
   two free angles has the Bryant rates of its free angles; a fully locked joint
   has none.  ``DeclareContinuousState(nq, nv, 0)``; nothing at all for GRM3D.
 
@@ -108,7 +108,8 @@ plant's ``get_control_input_port``); ``CalcLinkAngularAccelerations(context,
 relative_to_ship=False)`` (4, 3) in S; ``bryant_rates(q, v)`` and its inverse
 ``generalized_speeds(q, bryant_rates)``; ``get_multibody_plant()`` and
 ``plant_indices``; ``MakeMultibodyTwinPlant(params)``; ``bryant_rotation``,
-``bryant_rate_matrix``.
+``bryant_rate_matrix`` (`data_io.kinematics`', where the rotation kinematics
+are written, re-exported).
 """
 
 from __future__ import annotations
@@ -127,6 +128,9 @@ from pydrake.systems.framework import ContinuousStateIndex, LeafSystem_, ValuePr
 from pydrake.systems.scalar_conversion import TemplateSystem
 from scipy.linalg.lapack import dposv
 
+from data_io.kinematics import (bryant_entries, bryant_rate_matrix, bryant_rotation, cross,
+                                inverse_rate_matrix_entries, matrix_transpose_vector_entries, matrix_vector_entries,
+                                rate_matrix_derivative_entries, rate_matrix_entries)
 from diagrams.parameters import DOF_NAMES, JOINT_NAMES, PendulumParameters
 
 __all__ = ["MultibodyTwin", "MultibodyTwin_", "MakeMultibodyTwinPlant", "MultibodyTwinPlantIndices",
@@ -137,68 +141,42 @@ _AXES = (np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.
 
 
 # --------------------------------------------------------------------------
-# Bryant-angle kinematics (scalar-type generic: float or AutoDiffXd entries)
+# Bryant-angle kinematics: data_io.kinematics' formulas on Python scalars
+# (float or AutoDiffXd; `.tolist()` first: float arithmetic beats numpy-scalar arithmetic)
 # --------------------------------------------------------------------------
 
 def _rotation_from_trig(c, s):
-    """``Rx Ry Rz`` from the cosines and sines of the three Bryant angles."""
-    c1, c2, c3 = c.tolist()  # Python scalars: float arithmetic beats numpy-scalar arithmetic
+    """``R_JK = Rx Ry Rz`` (eqs. 4.1-4.4) from the cosines and sines (3,) of the three Bryant angles."""
+    c1, c2, c3 = c.tolist()
     s1, s2, s3 = s.tolist()
-    return np.array([
-        [c2 * c3, -c2 * s3, s2],
-        [c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2],
-        [s1 * s3 - c1 * s2 * c3, s1 * c3 + c1 * s2 * s3, c1 * c2],
-    ])
+    return np.array(bryant_entries(c1, s1, c2, s2, c3, s3)).reshape(3, 3)
 
 
-def bryant_rotation(theta):
-    """``R_JK = Rx(theta_1) Ry(theta_2) Rz(theta_3)`` (eqs. 4.1-4.4), maps K-expressed vectors to J."""
-    theta = np.asarray(theta)
-    return _rotation_from_trig(np.cos(theta), np.sin(theta))  # theta: array of float or AutoDiffXd
+def _pitch_yaw_trig(c, s):
+    """``[(c2, s2, c3, s3)]`` of each joint, Python scalars, from cos/sin arrays (n, 3)."""
+    return [(c2, s2, c3, s3) for (_, c2, c3), (_, s2, s3) in zip(c.tolist(), s.tolist())]
 
 
-def _rate_matrices_from_trig(c, s):
-    """E and T = E^-1 (eq. 4.60) per joint from cos/sin arrays (n, 3); arrays (n, 3, 3).
-
-    ``w_rel_K = E theta_dot`` with ``E = [[c2 c3, s3, 0], [-c2 s3, c3, 0], [s2, 0, 1]]``.
-    """
-    c2, c3, s2, s3 = c[:, 1], c[:, 2], s[:, 1], s[:, 2]
-    zero, one = 0.0 * c2, 0.0 * c2 + 1.0
-    E = np.array([[c2 * c3, s3, zero], [-c2 * s3, c3, zero], [s2, zero, one]]).transpose(2, 0, 1)
-    T = np.array([[c3 / c2, -s3 / c2, zero], [s3, c3, zero],
-                  [-c3 * s2 / c2, s3 * s2 / c2, one]]).transpose(2, 0, 1)
-    return E, T
+def _rate_matrix_times(trig, x):
+    """``E x`` of one joint (``w_rel = E theta_dot``); ``trig``: its (c2, s2, c3, s3)."""
+    return matrix_vector_entries(rate_matrix_entries(*trig), *x.tolist())
 
 
-def _rate_matrix_derivative(c, s, theta_dot):
-    """dE/dt for one joint (cos, sin and rates of its three angles)."""
-    c2, c3, s2, s3 = c[1], c[2], s[1], s[2]
-    d2, d3 = theta_dot[1], theta_dot[2]
-    zero = 0.0 * c2
-    return np.array([[-s2 * c3 * d2 - c2 * s3 * d3, c3 * d3, zero],
-                     [s2 * s3 * d2 - c2 * c3 * d3, -s3 * d3, zero],
-                     [c2 * d2, zero, zero]])
+def _inverse_rate_matrix_times(trig, x):
+    """``T x = E^-1 x`` of one joint (eq. 4.60: ``theta_dot = T w_rel``)."""
+    return matrix_vector_entries(inverse_rate_matrix_entries(*trig), *x.tolist())
 
 
 def _rate_matrix_transpose_times(c, s, tau):
     """``E_j^T tau_j`` for each joint j (rows of c, s, tau, shape (n, 3)): generalized forces of a moment."""
-    c2, c3, s2, s3 = c[:, 1], c[:, 2], s[:, 1], s[:, 2]
-    t1, t2, t3 = tau[:, 0], tau[:, 1], tau[:, 2]
-    return np.array([c2 * (c3 * t1 - s3 * t2) + s2 * t3, s3 * t1 + c3 * t2, t3]).T
+    return np.array([matrix_transpose_vector_entries(rate_matrix_entries(*trig), *t)
+                     for trig, t in zip(_pitch_yaw_trig(c, s), tau.tolist())])
 
 
 def _inverse_rate_matrix_transpose_times(c, s, g):
     """``T_j^T g_j = E_j^-T g_j`` for each joint j: the moment whose generalized forces are g_j."""
-    c2, c3, s2, s3 = c[:, 1], c[:, 2], s[:, 1], s[:, 2]
-    g1, g2, g3 = g[:, 0], g[:, 1], g[:, 2]
-    u = (g1 - s2 * g3) / c2
-    return np.array([c3 * u + s3 * g2, -s3 * u + c3 * g2, g3]).T
-
-
-def bryant_rate_matrix(theta):
-    """E(theta): ``w_JK_K = E theta_dot`` for XYZ Bryant angles; ``E^-1`` is T of eq. (4.60)."""
-    theta = np.asarray(theta).reshape(1, 3)
-    return _rate_matrices_from_trig(np.cos(theta), np.sin(theta))[0][0]
+    return np.array([matrix_transpose_vector_entries(inverse_rate_matrix_entries(*trig), *gj)
+                     for trig, gj in zip(_pitch_yaw_trig(c, s), g.tolist())])
 
 
 def _quaternion_from_half_trig(c, s):
@@ -259,10 +237,6 @@ def MakeMultibodyTwinPlant(params: PendulumParameters):
         dof_v=np.array([j.velocity_start() for j in revolutes]),
         link_bodies=tuple(b.index() for b in links))
     return plant, indices
-
-
-def _cross(a, b):
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def _solve_positive_definite(A, b):
@@ -414,9 +388,10 @@ def MultibodyTwin_(T):
             rates = self._zeros(12)
             rates[self._free] = v  # the Bryant rates, for partly free joints
             rates = rates.reshape(4, 3)
-            for j in self._fully_free_joints:
-                T_j = _rate_matrices_from_trig(c[j:j + 1], s[j:j + 1])[1][0]
-                rates[j] = T_j @ rates[j]  # eq. (4.60): theta_dot = T w_rel
+            if self._fully_free_joints:
+                trig = _pitch_yaw_trig(c, s)
+                for j in self._fully_free_joints:
+                    rates[j] = _inverse_rate_matrix_times(trig[j], rates[j])  # eq. (4.60): theta_dot = T w_rel
             return theta.reshape(4, 3), rates, c, s, c_all[12:], s_all[12:]
 
         def bryant_rates(self, q, v):
@@ -429,8 +404,9 @@ def MultibodyTwin_(T):
             rates = self._zeros(12)
             rates[self._free] = bryant_rates
             rates = rates.reshape(4, 3)
+            trig = _pitch_yaw_trig(c, s) if self._fully_free_joints else ()
             for j in self._fully_free_joints:
-                rates[j] = _rate_matrices_from_trig(c[j:j + 1], s[j:j + 1])[0][0] @ rates[j]  # w_rel = E theta_dot
+                rates[j] = _rate_matrix_times(trig[j], rates[j])  # w_rel = E theta_dot
             return rates.reshape(12)[self._free]
 
         # ---- the one evaluation ---------------------------------------------
@@ -506,10 +482,12 @@ def MultibodyTwin_(T):
             result.constraint_moments = (m_joint - tau).reshape(12)
             if self.nq:
                 speeds_dot = vdot_plant[ix.dof_v].reshape(4, 3)  # Bryant accelerations
+                trig = _pitch_yaw_trig(c, s) if self._fully_free_joints else ()
                 for j in self._fully_free_joints:
                     # d/dt (E theta_dot) = E theta_ddot + Edot theta_dot
-                    E_j = _rate_matrices_from_trig(c[j:j + 1], s[j:j + 1])[0][0]
-                    speeds_dot[j] = E_j @ speeds_dot[j] + _rate_matrix_derivative(c[j], s[j], rates[j]) @ rates[j]
+                    d1, d2, d3 = rates[j].tolist()
+                    Edot_rates = matrix_vector_entries(rate_matrix_derivative_entries(*trig[j], d2, d3), d1, d2, d3)
+                    speeds_dot[j] = np.add(_rate_matrix_times(trig[j], speeds_dot[j]), Edot_rates)
                 result.qdot = rates.reshape(12)[self._free]
                 result.vdot = speeds_dot.reshape(12)[self._free]  # DoCalcTimeDerivatives: (qdot, vdot)
             abstract_value.set_value(result)
@@ -582,7 +560,7 @@ def MultibodyTwin_(T):
                                for b in self._indices.link_bodies]) @ R_WS
             w_SK_S = w_WK_S - w_WS_S
             # alpha_WK = alpha_WS + d^S/dt w_SK + w_WS x w_SK (all in S)
-            return alpha_WK_S - alpha_WS_S - np.array([_cross(w_WS_S, w) for w in w_SK_S])
+            return alpha_WK_S - alpha_WS_S - cross(w_WS_S, w_SK_S)
 
     return Impl
 

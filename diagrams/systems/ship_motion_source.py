@@ -11,9 +11,20 @@ Output port
        accel_x, accel_y, accel_z]           a_0P_S, inertial acceleration of the deck
                                             point P, ship frame, gravity excluded, m/s^2
 
+  With ``translational_output="specific_force"`` the last three are instead
+  what an accelerometer at P reads, ``f = a_0P_S - R_0S^T g_0`` with
+  ``g_0 = (0, 0, -gravity)`` (``(0, 0, +gravity)`` for a ship at rest), computed
+  from the output's own angles: the input of a plant built with
+  ``translational_input="specific_force"``, which adds ``R_0S^T g_0`` back.
+
 No input ports, no state: the output depends on time only.
 
-Two ways to build it (:class:`ShipMotionSource` ``(motion)``):
+:class:`ShipMotionSource` ``(motion, translational_output="acceleration",
+gravity=diagrams.parameters.THESIS_GRAVITY)``; ``translational_output`` is
+``"acceleration"`` or ``"specific_force"`` (`TRANSLATIONAL_OUTPUTS`; anything
+else is a ValueError), ``gravity`` (m/s^2) is used only for the specific force.
+``sample(times)`` gives the float output at many times at once, (N, 12),
+vectorised (what `diagrams.sea_trial` logs). Two ways to build it:
 
 - From a :class:`data_io.ship_motion.ShipMotion` (a recording, a seakeeping
   output, a generated realisation): every one of the 12 channels is
@@ -37,9 +48,10 @@ exact derivative, or the harmonic sum evaluated in AutoDiffXd.
 
 Cost (float, spline): the interval is found by checking the cached previous
 interval and its successor, then ``bisect``; the polynomial is one 12 x 4 dot
-product. The cached index is only a hint (checked before use), so one
-source may serve several contexts. ``benchmarks/sea_state_generation.py`` prints microseconds per
-evaluation against a ``TrajectorySource`` of the same data.
+product (the specific force adds one Bryant matrix, `data_io.kinematics`). The
+cached index is only a hint (checked before use), so one source may serve
+several contexts. ``benchmarks/sea_state_generation.py`` prints microseconds
+per evaluation against a ``TrajectorySource`` of the same data.
 """
 
 from __future__ import annotations
@@ -54,8 +66,11 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 from scipy.interpolate import CubicSpline
 
+from data_io.kinematics import (bryant_entries, cross_entries, matrix_transpose_vector_entries,
+                                matrix_vector_entries, rate_matrix_derivative_entries, rate_matrix_entries)
 from data_io.sea_state import HarmonicMotion
 from data_io.ship_motion import SHIP_MOTION_VECTOR_NAMES, ShipMotion
+from diagrams.parameters import THESIS_GRAVITY
 
 __all__ = [
     "OutsideTimeSpanError",
@@ -63,9 +78,12 @@ __all__ = [
     "ShipMotionSource",
     "ShipMotionSource_",
     "ShipMotionVector",
+    "TRANSLATIONAL_OUTPUTS",
 ]
 
 SHIP_MOTION_SIZE = 12
+#: What the last three outputs are: the deck point's acceleration a_0O_S, or the specific force.
+TRANSLATIONAL_OUTPUTS = ("acceleration", "specific_force")
 ShipMotionVector = namedview("ShipMotionVector", SHIP_MOTION_VECTOR_NAMES)
 """Named view of the ``ship_motion`` output (``ShipMotionVector(y).roll``)."""
 
@@ -111,6 +129,18 @@ class _CubicSplineMotion:
         dt2 = dt * dt
         return self.coefficients[i].dot(np.array((dt2 * dt, dt2, dt, 1.0)))
 
+    def sample(self, times: np.ndarray) -> np.ndarray:
+        """The 12 channels at each of ``times`` (N,), shape (N, 12), vectorised."""
+        outside = np.flatnonzero((times < self.start) | (times > self.end))
+        if outside.size:
+            self._interval(float(times[outside[0]]))  # raises, naming the time and the span
+        knots = np.asarray(self.knots)
+        i = np.minimum(np.searchsorted(knots, times, side="right") - 1, self.last)
+        dt = times - knots[i]
+        dt2 = dt * dt
+        powers = np.stack((dt2 * dt, dt2, dt, np.ones_like(dt)), axis=1)
+        return np.einsum("nkc,nc->nk", self.coefficients[i], powers)
+
     def value_and_rate(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The 12 channels at t and their time derivatives."""
         i, dt = self._interval(t)
@@ -120,7 +150,7 @@ class _CubicSplineMotion:
 
 
 class _AnalyticHarmonicMotion:
-    """Exact evaluation of a HarmonicMotion at one time, for float or AutoDiffXd."""
+    """Exact evaluation of a HarmonicMotion: float, AutoDiffXd, or vectorised over times."""
 
     def __init__(self, motion: HarmonicMotion) -> None:
         frequency, coefficient = motion._columns
@@ -130,85 +160,73 @@ class _AnalyticHarmonicMotion:
         )  # (M, 18): DOFs, their rates, their accelerations
         self.frequency = frequency
         self.real, self.imag = weights.real.copy(), weights.imag.copy()
-        self.deck_point = motion.deck_point
-        self.moved = bool(np.any(motion.deck_point != 0))
+        # (x, y, z) of the deck point in S, m, or None at the ship frame's origin
+        self.deck_point = tuple(motion.deck_point.tolist()) if np.any(motion.deck_point != 0) else None
 
-    def value_float(self, t: float) -> np.ndarray:
+    def value_float(self, t: float, gravity=None) -> np.ndarray:
         """Same as :meth:`value` for a float time, with scalar arithmetic (about 5x faster)."""
         phase = self.frequency * t
         x = (np.cos(phase) @ self.real - np.sin(phase) @ self.imag).tolist()
-        r1, r2, r3 = x[0:3]
-        d1, d2, d3 = x[6:9]
-        e1, e2, e3 = x[12:15]
-        a1, a2, a3 = x[15:18]
-        c1, c2, c3 = math.cos(r1), math.cos(r2), math.cos(r3)
-        s1, s2, s3 = math.sin(r1), math.sin(r2), math.sin(r3)
-        # w = E theta_dot; alpha = E theta_ddot + E_dot theta_dot
-        w1 = c2 * c3 * d1 + s3 * d2
-        w2 = -c2 * s3 * d1 + c3 * d2
-        w3 = s2 * d1 + d3
-        b1 = c2 * c3 * e1 + s3 * e2 + (-s2 * d2 * c3 - c2 * s3 * d3) * d1 + c3 * d3 * d2
-        b2 = -c2 * s3 * e1 + c3 * e2 + (s2 * d2 * s3 - c2 * c3 * d3) * d1 - s3 * d3 * d2
-        b3 = s2 * e1 + e3 + c2 * d2 * d1
-        # a_S = R_0S^T a_0, R_0S = Rx Ry Rz (columns of R_0S dotted with a_0)
-        f1 = c2 * c3 * a1 + (s1 * s2 * c3 + c1 * s3) * a2 + (-c1 * s2 * c3 + s1 * s3) * a3
-        f2 = -c2 * s3 * a1 + (-s1 * s2 * s3 + c1 * c3) * a2 + (c1 * s2 * s3 + s1 * c3) * a3
-        f3 = s2 * a1 - s1 * c2 * a2 + c1 * c2 * a3
-        if self.moved:
-            p1, p2, p3 = self.deck_point.tolist()
-            # alpha x r + w x (w x r)
-            v1, v2, v3 = w2 * p3 - w3 * p2, w3 * p1 - w1 * p3, w1 * p2 - w2 * p1
-            f1 += b2 * p3 - b3 * p2 + w2 * v3 - w3 * v2
-            f2 += b3 * p1 - b1 * p3 + w3 * v1 - w1 * v3
-            f3 += b1 * p2 - b2 * p1 + w1 * v2 - w2 * v1
-        return np.array([r1, r2, r3, w1, w2, w3, b1, b2, b3, f1, f2, f3])
+        return np.array(_channels(x, math.cos, math.sin, self.deck_point, gravity))
 
-    def value(self, t):
-        """The 12 channels at t, for float or AutoDiffXd t (numpy arithmetic)."""
+    def value(self, t, gravity=None):
+        """The 12 channels at t, for float or AutoDiffXd t; with ``gravity``, specific force last."""
         phase = self.frequency * t
         # Re(e^{i w t} W) = cos(w t) Re W - sin(w t) Im W
-        x = np.cos(phase) @ self.real - np.sin(phase) @ self.imag
-        theta, theta_dot, theta_ddot, translation_ddot = x[0:3], x[6:9], x[12:15], x[15:18]
-        c2, c3 = np.cos(theta[1]), np.cos(theta[2])
-        s2, s3 = np.sin(theta[1]), np.sin(theta[2])
-        d2, d3 = theta_dot[1], theta_dot[2]
-        zero = 0.0 * c2
-        # w_0S_S = E theta_dot (inverse of eq. 4.60); alpha = E theta_ddot + E_dot theta_dot
-        E = np.array([[c2 * c3, s3, zero], [-c2 * s3, c3, zero], [s2, zero, zero + 1.0]])
-        E_dot = np.array(
-            [
-                [-s2 * d2 * c3 - c2 * s3 * d3, c3 * d3, zero],
-                [s2 * d2 * s3 - c2 * c3 * d3, -s3 * d3, zero],
-                [c2 * d2, zero, zero],
-            ]
-        )
-        omega = E @ theta_dot
-        alpha = E @ theta_ddot + E_dot @ theta_dot
-        R = _rotation(theta)
-        acceleration = R.T @ translation_ddot  # a_0O_S = R_0S^T a_0O_0
-        if self.moved:
-            r = self.deck_point
-            acceleration = acceleration + _cross(alpha, r) + _cross(omega, _cross(omega, r))
-        return np.concatenate([theta, omega, alpha, acceleration])
+        x = (np.cos(phase) @ self.real - np.sin(phase) @ self.imag).tolist()
+        return np.array(_channels(x, np.cos, np.sin, self.deck_point, gravity))
+
+    def sample(self, times: np.ndarray, gravity=None) -> np.ndarray:
+        """(N, 12) at float times (N,), vectorised."""
+        phase = np.multiply.outer(times, self.frequency)
+        x = np.cos(phase) @ self.real - np.sin(phase) @ self.imag  # (N, 18)
+        return np.column_stack(_channels(list(x.T), np.cos, np.sin, self.deck_point, gravity))
 
 
-def _rotation(theta) -> np.ndarray:
-    """R_0S = Rx Ry Rz (eqs. 4.1-4.4) for float or AutoDiffXd angles."""
-    c1, c2, c3 = np.cos(theta[0]), np.cos(theta[1]), np.cos(theta[2])
-    s1, s2, s3 = np.sin(theta[0]), np.sin(theta[1]), np.sin(theta[2])
-    return np.array(
-        [
-            [c2 * c3, -c2 * s3, s2],
-            [s1 * s2 * c3 + c1 * s3, -s1 * s2 * s3 + c1 * c3, -s1 * c2],
-            [-c1 * s2 * c3 + s1 * s3, c1 * s2 * s3 + s1 * c3, c1 * c2],
-        ]
-    )
+def _channels(x, cos, sin, deck_point, gravity):
+    """The 12 output channels from the ship's DOFs, their rates and accelerations.
+
+    ``x``: 18 entries (angles, translations, their rates, their second
+    derivatives; floats, AutoDiffXd or arrays over times, with the matching
+    ``cos`` and ``sin``), the translation in the inertial frame 0.
+    ``deck_point``: (x, y, z) of the deck point in S, or None for the origin.
+    ``gravity``: None for the acceleration a_0P_S, or g for the specific force.
+    """
+    r1, r2, r3 = x[0:3]
+    d1, d2, d3 = x[6:9]
+    c1, c2, c3 = cos(r1), cos(r2), cos(r3)
+    s1, s2, s3 = sin(r1), sin(r2), sin(r3)
+    # w_0S_S = E theta_dot (inverse of eq. 4.60); alpha = E theta_ddot + E_dot theta_dot
+    E = rate_matrix_entries(c2, s2, c3, s3)
+    w = matrix_vector_entries(E, d1, d2, d3)
+    b1, b2, b3 = matrix_vector_entries(E, *x[12:15])
+    e1, e2, e3 = matrix_vector_entries(rate_matrix_derivative_entries(c2, s2, c3, s3, d2, d3), d1, d2, d3)
+    alpha = (b1 + e1, b2 + e2, b3 + e3)
+    R_0S = bryant_entries(c1, s1, c2, s2, c3, s3)
+    a1, a2, a3 = matrix_transpose_vector_entries(R_0S, *x[15:18])  # a_0O_S = R_0S^T a_0O_0
+    if deck_point is not None:
+        # a_0P = a_0O + alpha x r + w x (w x r)
+        t1, t2, t3 = cross_entries(*alpha, *deck_point)
+        n1, n2, n3 = cross_entries(*w, *cross_entries(*w, *deck_point))
+        a1, a2, a3 = a1 + t1 + n1, a2 + t2 + n2, a3 + t3 + n3
+    if gravity is not None:
+        a1, a2, a3 = _specific_force(a1, a2, a3, R_0S, gravity)
+    return (r1, r2, r3) + w + alpha + (a1, a2, a3)
 
 
-def _cross(a, b) -> np.ndarray:
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
+def _specific_force(a1, a2, a3, R_0S, gravity):
+    """``f = a - R_0S^T g_0`` with ``g_0 = (0, 0, -gravity)``: a plus gravity times R_0S's last row."""
+    return a1 + gravity * R_0S[6], a2 + gravity * R_0S[7], a3 + gravity * R_0S[8]
+
+
+def _with_specific_force(channels, gravity, cos, sin):
+    """The 12 channels with the acceleration (last three) replaced by the specific force.
+
+    ``channels``: a sequence of 12 (floats, AutoDiffXd, or arrays over times).
+    """
+    r1, r2, r3 = channels[0], channels[1], channels[2]
+    R_0S = bryant_entries(cos(r1), sin(r1), cos(r2), sin(r2), cos(r3), sin(r3))
+    return tuple(channels[:9]) + _specific_force(channels[9], channels[10], channels[11], R_0S, gravity)
 
 
 @TemplateSystem.define("ShipMotionSource_")
@@ -217,8 +235,14 @@ def ShipMotionSource_(T):
     class Impl(LeafSystem_[T]):
         """Outputs ship motion at the context's time; see the module docstring."""
 
-        def _construct(self, motion: ShipMotion | HarmonicMotion, converter=None):
+        def _construct(self, motion: ShipMotion | HarmonicMotion, translational_output: str = "acceleration",
+                       gravity: float = THESIS_GRAVITY, converter=None):
+            """``translational_output``: ``"acceleration"`` (a_0O_S) or ``"specific_force"``
+            (f = a_0O_S - R_0S^T g_0, with ``g_0 = (0, 0, -gravity)``, m/s^2)."""
             LeafSystem_[T].__init__(self, converter)
+            if translational_output not in TRANSLATIONAL_OUTPUTS:
+                raise ValueError(f"ShipMotionSource: translational_output must be one of {TRANSLATIONAL_OUTPUTS}, "
+                                 f"got {translational_output!r}")
             if isinstance(motion, ShipMotion):
                 self._evaluator = _CubicSplineMotion(motion)
                 calc = self._calc_spline_float if T == float else self._calc_spline_autodiff
@@ -230,10 +254,14 @@ def ShipMotionSource_(T):
                     f"ShipMotionSource needs a ShipMotion or a HarmonicMotion, got {type(motion)!r}"
                 )
             self.motion = motion
+            self.translational_output = translational_output
+            self.gravity = gravity
+            # None: the acceleration as it is; a number: convert to specific force with it
+            self._specific_force_gravity = gravity if translational_output == "specific_force" else None
             self._output = self.DeclareVectorOutputPort("ship_motion", SHIP_MOTION_SIZE, calc)
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.motion, converter=converter)
+            Impl._construct(self, other.motion, other.translational_output, other.gravity, converter=converter)
 
         def get_ship_motion_output_port(self):
             return self._output
@@ -245,20 +273,55 @@ def ShipMotionSource_(T):
                 return (float(self.motion.time[0]), float(self.motion.time[-1]))
             return (-np.inf, np.inf)
 
+        def spline_coefficients(self) -> tuple[np.ndarray, np.ndarray]:
+            """A recorded motion's spline: knots (K,) s and coefficients (K-1, 12, 4).
+
+            On ``[t_i, t_i+1]`` channel c is ``a0 dt^3 + a1 dt^2 + a2 dt + a3`` with
+            ``dt = t - t_i`` and ``(a0, a1, a2, a3) = coefficients[i, c]``; the
+            last three channels are the acceleration a_0P_S whatever
+            ``translational_output`` is.  Copies; TypeError for a harmonic motion.
+            """
+            if not isinstance(self._evaluator, _CubicSplineMotion):
+                raise TypeError("ShipMotionSource: spline_coefficients needs a recorded ShipMotion")
+            return np.array(self._evaluator.knots), self._evaluator.coefficients.copy()
+
+        def sample(self, times) -> np.ndarray:
+            """The output at each of ``times`` (N,) s, float, shape (N, 12), vectorised.
+
+            The same values as evaluating the port at each time, to rounding;
+            outside the span of a recorded motion it raises `OutsideTimeSpanError`.
+            """
+            times = np.asarray(times, float).reshape(-1)
+            gravity = self._specific_force_gravity
+            if isinstance(self._evaluator, _AnalyticHarmonicMotion):
+                return self._evaluator.sample(times, gravity)
+            values = self._evaluator.sample(times)
+            if gravity is None:
+                return values
+            return np.column_stack(_with_specific_force(list(values.T), gravity, np.cos, np.sin))
+
         def _calc_spline_float(self, context, output):
-            output.SetFromVector(self._evaluator.value(context.get_time()))
+            value = self._evaluator.value(context.get_time())
+            if self._specific_force_gravity is not None:
+                value = np.array(_with_specific_force(value.tolist(), self._specific_force_gravity,
+                                                      math.cos, math.sin))
+            output.SetFromVector(value)
 
         def _calc_spline_autodiff(self, context, output):
             t = context.get_time()
             value, rate = self._evaluator.value_and_rate(t.value())
             gradient = t.derivatives()
-            output.SetFromVector(InitializeAutoDiff(value, np.outer(rate, gradient)).reshape(-1))
+            result = InitializeAutoDiff(value, np.outer(rate, gradient)).reshape(-1)
+            if self._specific_force_gravity is not None:
+                result = np.array(_with_specific_force(result.tolist(), self._specific_force_gravity,
+                                                       np.cos, np.sin))
+            output.SetFromVector(result)
 
         def _calc_harmonic_float(self, context, output):
-            output.SetFromVector(self._evaluator.value_float(context.get_time()))
+            output.SetFromVector(self._evaluator.value_float(context.get_time(), self._specific_force_gravity))
 
         def _calc_harmonic(self, context, output):
-            output.SetFromVector(self._evaluator.value(context.get_time()))
+            output.SetFromVector(self._evaluator.value(context.get_time(), self._specific_force_gravity))
 
     return Impl
 

@@ -1,0 +1,248 @@
+"""The closed loop (ship motion, controller, matrix-Kane plant) integrated in compiled code.
+
+`simulate_trial` runs a trial either through the Drake diagram and Simulator
+(``engine="drake"``: the reference, any plant, source, controller and Drake
+integrator) or through this module (``engine="compiled"``): the same three
+kernels the Drake systems call (`kane_kernel.evaluate`, the controller
+kernels of `controller_kernels`, the ship-motion source's not-a-knot cubic
+spline), called from one numba loop instead of through three Python
+LeafSystems, which is where a Drake trial spends about 90 % of its time.
+
+Integration: the Bogacki-Shampine embedded Runge-Kutta 3(2) pair (FSAL: three
+new evaluations per step), with error control of the same kind as Drake's
+error-controlled integrators: the infinity norm of the embedded error
+estimate of the state (angles in rad, speeds in rad/s, unweighted as in
+Drake's default) against the target accuracy per step, step growth at most
+5x and shrink at least 0.1x with a 0.9 safety factor, steps capped at
+``max_step`` and landing on every output sample (as Drake's periodic logging
+makes its steps land).  A step that cannot be made small enough
+(``min_step``) or a non-finite state ends the run as an integrator failure.
+Fall detection: after each accepted step, the CoM angle from the ship's
+vertical (`controller_kernels.com_tilt_cosine`), as Drake's monitor does.
+
+`integrate_batch` integrates many independent trials in parallel threads
+(numba ``prange``); each trial has its own ship-motion spline, person and
+controller gains, and the same locking pattern and controller kind.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from diagrams.systems import controller_kernels as ck
+from diagrams.systems import kane_kernel as kk
+
+#: Controller kinds (the `controller` codes of the kernels below).
+NO_CONTROLLER = 0
+SENSORY = 1
+PSM3D = 2
+SPRING_DAMPER = 3
+STATE_FEEDBACK = 4
+
+#: Outcome codes.
+FINISHED = 0
+FELL = 1
+INTEGRATOR_FAILURE = 2
+
+_SENSORY_OUTPUTS = ck.SENSORY_OUTPUTS
+
+
+@numba.njit(cache=True)
+def spline_value(coefficients, knots, t, index, out):
+    """The 12 ship-motion channels at t from piecewise-cubic coefficients (K-1, 12, 4).
+
+    index: a one-element array holding the last interval used (the search
+    starts there: integration moves forward).  Returns False outside the knots.
+    """
+    last = knots.shape[0] - 2
+    if t < knots[0] or t > knots[last + 1]:
+        return False
+    i = index[0]
+    if i > last:
+        i = last
+    while i < last and t >= knots[i + 1]:
+        i += 1
+    while i > 0 and t < knots[i]:
+        i -= 1
+    index[0] = i
+    dt = t - knots[i]
+    for c in range(12):
+        a = coefficients[i, c]
+        out[c] = ((a[0] * dt + a[1]) * dt + a[2]) * dt + a[3]
+    return True
+
+
+@numba.njit(cache=True)
+def _controller(kind, z, x, n, free, mode, mass, com, qvec, gravity, R12, direction, translational,
+                cf, ci, buffer, tau):
+    """The joint moments of the controller `kind` for z = [x, ship] into tau (12)."""
+    if kind == SENSORY:
+        ck.sensory_control(z, n, free, mode, mass, com, qvec, gravity, R12, direction, translational,
+                           cf[0:7], cf[7:14], cf[14], ci[0] == 1, ci[1] == 1, buffer)
+        for i in range(12):
+            tau[i] = buffer[i]
+    elif kind == PSM3D:
+        ck.psm3d_control(z, n, free, mode, mass, com, qvec, R12, cf[0:4], buffer)
+        for i in range(12):
+            tau[i] = buffer[i]
+    elif kind == SPRING_DAMPER:
+        ck.spring_damper_control(z, n, free, mode, mass, com, qvec, cf[0:12], cf[12:24], buffer)
+        for i in range(12):
+            tau[i] = buffer[i]
+    elif kind == STATE_FEEDBACK:
+        # tau = u0 - K (x - x0); cf = [u0 (12), x0 (2n), K (12 x 2n, row-major)]
+        m = 2 * n
+        for i in range(12):
+            acc = cf[i]
+            for j in range(m):
+                acc -= cf[12 + m + i * m + j] * (x[j] - cf[12 + j])
+            tau[i] = acc
+    else:
+        for i in range(12):
+            tau[i] = 0.0
+
+
+@numba.njit(cache=True)
+def _derivatives(t, x, coefficients, knots, index, n, mass, com, qvec, inertia, gravity, R12, free, mode,
+                 translational, direction, kind, cf, ci, z_ctrl, z, buffer, tau, vdot0, out, xdot):
+    """xdot of the closed loop at (t, x); False when t is outside the ship motion."""
+    ship = z_ctrl[2 * n:]
+    if not spline_value(coefficients, knots, t, index, ship):
+        return False
+    for i in range(2 * n):
+        z_ctrl[i] = x[i]
+    _controller(kind, z_ctrl, x, n, free, mode, mass, com, qvec, gravity, R12, direction, translational,
+                cf, ci, buffer, tau)
+    for i in range(2 * n):
+        z[i] = x[i]
+    for i in range(12):
+        z[2 * n + i] = ship[i]
+        z[2 * n + 12 + i] = tau[i]
+    kk.evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational, 0, vdot0, out)
+    for i in range(2 * n):
+        xdot[i] = out[i]
+    return True
+
+
+@numba.njit(cache=True)
+def integrate(coefficients, knots, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational,
+              direction, kind, cf, ci, x0, t0, sample_interval, num_samples, accuracy, max_step, min_step,
+              cos_fall, states, x_end):
+    """Integrate one trial from t0; states (num_samples, 2n) receives x at t0 + k sample_interval,
+    x_end (2n) the state where the run ended.
+
+    Returns (outcome, end time, number of samples written, steps taken).
+    """
+    m = 2 * n
+    dt_ = np.float64
+    x = x_end
+    for i in range(m):
+        x[i] = x0[i]
+    k1 = np.empty(m, dt_)
+    k2 = np.empty(m, dt_)
+    k3 = np.empty(m, dt_)
+    k4 = np.empty(m, dt_)
+    y = np.empty(m, dt_)
+    index = np.zeros(1, np.int64)
+    z_ctrl = np.empty(m + 12, dt_)
+    z = np.empty(m + 24, dt_)
+    buffer = np.empty(_SENSORY_OUTPUTS, dt_)
+    tau = np.empty(12, dt_)
+    out = np.empty(kk.num_outputs(n), dt_)
+    vdot0 = np.zeros(max(n, 1), dt_)
+    for i in range(m):
+        states[0, i] = x[i]
+    written = 1
+    steps = 0
+    t = t0
+    if not _derivatives(t, x, coefficients, knots, index, n, mass, com, qvec, inertia, gravity, R12,
+                        free, mode, translational, direction, kind, cf, ci, z_ctrl, z, buffer, tau, vdot0, out, k1):
+        return INTEGRATOR_FAILURE, t, written, steps
+    h = min(max_step, sample_interval)
+    for s in range(1, num_samples):
+        target = t0 + s * sample_interval
+        while t < target:
+            last = False
+            if t + h >= target - 1e-12 * max(1.0, abs(target)):
+                h_try = target - t
+                last = True
+            else:
+                h_try = h
+            for i in range(m):
+                y[i] = x[i] + 0.5 * h_try * k1[i]
+            ok = _derivatives(t + 0.5 * h_try, y, coefficients, knots, index, n, mass, com, qvec, inertia,
+                              gravity, R12, free, mode, translational, direction, kind, cf, ci, z_ctrl, z,
+                              buffer, tau, vdot0, out, k2)
+            for i in range(m):
+                y[i] = x[i] + 0.75 * h_try * k2[i]
+            ok = ok and _derivatives(t + 0.75 * h_try, y, coefficients, knots, index, n, mass, com, qvec,
+                                     inertia, gravity, R12, free, mode, translational, direction, kind, cf, ci,
+                                     z_ctrl, z, buffer, tau, vdot0, out, k3)
+            for i in range(m):
+                y[i] = x[i] + h_try * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i])
+            t_new = target if last else t + h_try
+            ok = ok and _derivatives(t_new, y, coefficients, knots, index, n, mass, com, qvec, inertia,
+                                     gravity, R12, free, mode, translational, direction, kind, cf, ci, z_ctrl,
+                                     z, buffer, tau, vdot0, out, k4)
+            err = 0.0
+            finite = ok
+            for i in range(m):
+                e = abs(h_try * (-5.0 / 72.0 * k1[i] + 1.0 / 12.0 * k2[i] + 1.0 / 9.0 * k3[i] - 0.125 * k4[i]))
+                if not (e < np.inf) or not (abs(y[i]) < np.inf):
+                    finite = False
+                elif e > err:
+                    err = e
+            if not finite:
+                if h_try <= min_step:
+                    return INTEGRATOR_FAILURE, t, written, steps
+                h = max(min_step, 0.1 * h_try)
+                continue
+            if err > accuracy and h_try > min_step:
+                h = max(min_step, h_try * max(0.1, 0.9 * (accuracy / err) ** (1.0 / 3.0)))
+                continue
+            # accept
+            steps += 1
+            t = t_new
+            for i in range(m):
+                x[i] = y[i]
+                k1[i] = k4[i]
+            grow = 5.0 if err == 0.0 else min(5.0, max(0.1, 0.9 * (accuracy / err) ** (1.0 / 3.0)))
+            if not last or grow < 1.0:
+                h = min(max_step, h_try * grow)
+            if cos_fall > -1.0 and ck.com_tilt_cosine(x, n, free, mode, mass, com, qvec) < cos_fall:
+                if last:
+                    for i in range(m):
+                        states[written, i] = x[i]
+                    written += 1
+                return FELL, t, written, steps
+        for i in range(m):
+            states[written, i] = x[i]
+        written += 1
+    return FINISHED, t, written, steps
+
+
+@numba.njit(cache=True, parallel=True)
+def integrate_batch(coefficients, knots, num_knots, n, mass, com, qvec, inertia, gravity, R12, free, mode,
+                    translational, direction, kind, cf, ci, x0, t0, sample_interval, num_samples, accuracy,
+                    max_step, min_step, cos_fall, states, x_end, outcome, end_time, written, steps):
+    """`integrate` for T trials in parallel threads.
+
+    Per-trial arrays have a leading axis T: coefficients (T, K-1, 12, 4) and
+    knots (T, K) padded to the longest motion (num_knots (T,) the real
+    counts), mass (T, 4), com, qvec (T, 4, 3), inertia (T, 4, 3), gravity,
+    direction, t0, sample_interval, accuracy, max_step, min_step, cos_fall
+    (T,), R12 (T, 3, 3), cf (T, :), ci (T, :), x0 (T, 2n), num_samples (T,),
+    states (T, S, 2n), x_end (T, 2n).  n, free, mode, translational and kind are shared.
+    """
+    T = x0.shape[0]
+    for j in numba.prange(T):
+        K = num_knots[j]
+        result = integrate(coefficients[j, :K - 1], knots[j, :K], n, mass[j], com[j], qvec[j], inertia[j],
+                           gravity[j], R12[j], free, mode, translational, direction[j], kind, cf[j], ci[j],
+                           x0[j], t0[j], sample_interval[j], num_samples[j], accuracy[j], max_step[j],
+                           min_step[j], cos_fall[j], states[j], x_end[j])
+        outcome[j] = result[0]
+        end_time[j] = result[1]
+        written[j] = result[2]
+        steps[j] = result[3]
