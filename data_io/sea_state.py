@@ -505,7 +505,7 @@ class HarmonicMotion:
         return cls(arrays[0], arrays[1], arrays[2], deck_point=deck_point)
 
     @cached_property
-    def _columns(self) -> tuple[np.ndarray, np.ndarray]:
+    def complex_columns(self) -> tuple[np.ndarray, np.ndarray]:
         """Shared column frequencies (M,) and complex coefficients (M, 6) ``A e^{i phi}``."""
         coefficient = self.amplitude * np.exp(1j * self.phase)
         if self.frequency.ndim == 1:
@@ -519,7 +519,7 @@ class HarmonicMotion:
     def dof_derivatives(self, time: np.ndarray) -> np.ndarray:
         """(3, N, 6): the DOFs, their first and second time derivatives at ``time`` (N,)."""
         time = np.asarray(time, dtype=float).reshape(-1)
-        w, c = self._columns
+        w, c = self.complex_columns
         weights = np.concatenate([c, 1j * w[:, None] * c, -(w**2)[:, None] * c], axis=1)
         out = np.empty((time.size, 18))
         for start, block in _exponential_blocks(time, w):

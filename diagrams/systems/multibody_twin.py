@@ -7,18 +7,29 @@ MultibodyPlant instead of the thesis' partial-velocity matrices.  It exists to
 check the Kane plant (as Drake's `examples/acrobot/test/multibody_dynamics_test.cc`
 checks the hand-derived acrobot) and to serve as a drop-in reference plant.
 
-Frames (monogram notation; thesis symbols in brackets)
-------------------------------------------------------
-- W [0]: inertial, Z up; gravity ``g_W = (0, 0, -params.gravity)``.
-- S [1]: ship, origin at the deck point O (the ankle), X bow, Y port, Z up.
-  ``R_WS = Rx(theta1_1) Ry(theta1_2) Rz(theta1_3)`` from the ship's Bryant
-  angles theta^1; ``R_WS`` maps S-expressed column vectors to W.
-- P [2]: the person frame, fixed to the ship, ``R_SP = Rz(params.direction)``.
-- K1..K4 [3..6]: shank, thigh, trunk with arms, head.  ``R_PK1``, ``R_K1K2``, ...
-  are Bryant rotations ``Rx(theta_1) Ry(theta_2) Rz(theta_3)`` (eqs. 4.1-4.4).
-  Each link frame's origin is its proximal joint (the ankle for K1); the distal
-  joint is at ``joint_to_joint`` (q^k) and the CoM at ``com`` (r^k), both in the
-  link frame; ``inertia`` is principal about the CoM along the link axes.
+Frames and points: the symbol table of `diagrams.parameters` (monogram letters,
+thesis numbers in brackets): W [0] inertial, Z up, gravity ``g_W = (0, 0,
+-params.gravity)``; S [1] the ship with origin at the deck point O (the ankle),
+``R_WS`` from the ship's Bryant angles; P [2] the person frame,
+``R_SP = Rz(params.direction)``; L1..L4 [3..6] the links, ``R_PL1``,
+``R_L1L2``, ... Bryant rotations ``Rx Ry Rz`` (eqs. 4.1-4.4), each link frame's
+origin at its proximal joint, the distal joint at ``joint_to_joint`` (q^k) and
+the CoM at ``com`` (r^k) in the link frame, ``inertia`` principal about the CoM
+along the link axes.
+
+.. pydrake_system::
+
+    name: MultibodyTwin
+    input_ports:
+    - ship_motion
+    - control_moments (optional: zero when unconnected)
+    output_ports:
+    - state (when any DOF is free)
+    - reaction_force
+    - ankle_moment
+    - com_position
+    - joint_constraint_moments
+    - energy
 
 State
 -----

@@ -1,5 +1,16 @@
 """The ship-motion source: a Drake system that outputs prescribed ship motion at any time.
 
+.. pydrake_system::
+
+    name: ShipMotionSource
+    output_ports:
+    - ship_motion
+
+Frames and points as in the symbol table of `diagrams.parameters` (0/W
+inertial, S the ship, O the deck point where the person stands); M here is
+the ship's motion reference point, from which a harmonic motion's deck point
+r = p_MO is measured.
+
 Output port
 -----------
 - ``ship_motion`` (12): the plants' ship-motion input (thesis section 4.4.6,
@@ -8,11 +19,11 @@ Output port
       [roll, pitch, yaw                     Bryant XYZ angles of the ship, rad
        omega_x, omega_y, omega_z            w_0S_S, ship angular velocity in the ship frame, rad/s
        alpha_x, alpha_y, alpha_z            d/dt w_0S_S, rad/s^2
-       accel_x, accel_y, accel_z]           a_0P_S, inertial acceleration of the deck
-                                            point P, ship frame, gravity excluded, m/s^2
+       accel_x, accel_y, accel_z]           a_0O_S, inertial acceleration of the deck
+                                            point O, ship frame, gravity excluded, m/s^2
 
   With ``translational_output="specific_force"`` the last three are instead
-  what an accelerometer at P reads, ``f = a_0P_S - R_0S^T g_0`` with
+  what an accelerometer at O reads, ``f = a_0O_S - R_0S^T g_0`` with
   ``g_0 = (0, 0, -gravity)`` (``(0, 0, +gravity)`` for a ship at rest), computed
   from the output's own angles: the input of a plant built with
   ``translational_input="specific_force"``, which adds ``R_0S^T g_0`` back.
@@ -82,7 +93,7 @@ __all__ = [
 ]
 
 SHIP_MOTION_SIZE = 12
-#: What the last three outputs are: the deck point's acceleration a_0O_S, or the specific force.
+#: What the last three outputs are: the deck point's acceleration a_0M_S, or the specific force.
 TRANSLATIONAL_OUTPUTS = ("acceleration", "specific_force")
 ShipMotionVector = namedview("ShipMotionVector", SHIP_MOTION_VECTOR_NAMES)
 """Named view of the ``ship_motion`` output (``ShipMotionVector(y).roll``)."""
@@ -153,7 +164,7 @@ class _AnalyticHarmonicMotion:
     """Exact evaluation of a HarmonicMotion: float, AutoDiffXd, or vectorised over times."""
 
     def __init__(self, motion: HarmonicMotion) -> None:
-        frequency, coefficient = motion._columns
+        frequency, coefficient = motion.complex_columns
         weights = np.concatenate(
             [coefficient, 1j * frequency[:, None] * coefficient, -(frequency**2)[:, None] * coefficient],
             axis=1,
@@ -190,7 +201,7 @@ def _channels(x, cos, sin, deck_point, gravity):
     derivatives; floats, AutoDiffXd or arrays over times, with the matching
     ``cos`` and ``sin``), the translation in the inertial frame 0.
     ``deck_point``: (x, y, z) of the deck point in S, or None for the origin.
-    ``gravity``: None for the acceleration a_0P_S, or g for the specific force.
+    ``gravity``: None for the acceleration a_0O_S, or g for the specific force.
     """
     r1, r2, r3 = x[0:3]
     d1, d2, d3 = x[6:9]
@@ -203,9 +214,9 @@ def _channels(x, cos, sin, deck_point, gravity):
     e1, e2, e3 = matrix_vector_entries(rate_matrix_derivative_entries(c2, s2, c3, s3, d2, d3), d1, d2, d3)
     alpha = (b1 + e1, b2 + e2, b3 + e3)
     R_0S = bryant_entries(c1, s1, c2, s2, c3, s3)
-    a1, a2, a3 = matrix_transpose_vector_entries(R_0S, *x[15:18])  # a_0O_S = R_0S^T a_0O_0
+    a1, a2, a3 = matrix_transpose_vector_entries(R_0S, *x[15:18])  # a_0M_S = R_0S^T a_0M_0
     if deck_point is not None:
-        # a_0P = a_0O + alpha x r + w x (w x r)
+        # a_0O = a_0M + alpha x r + w x (w x r)
         t1, t2, t3 = cross_entries(*alpha, *deck_point)
         n1, n2, n3 = cross_entries(*w, *cross_entries(*w, *deck_point))
         a1, a2, a3 = a1 + t1 + n1, a2 + t2 + n2, a3 + t3 + n3
@@ -237,8 +248,8 @@ def ShipMotionSource_(T):
 
         def _construct(self, motion: ShipMotion | HarmonicMotion, translational_output: str = "acceleration",
                        gravity: float = THESIS_GRAVITY, converter=None):
-            """``translational_output``: ``"acceleration"`` (a_0O_S) or ``"specific_force"``
-            (f = a_0O_S - R_0S^T g_0, with ``g_0 = (0, 0, -gravity)``, m/s^2)."""
+            """``translational_output``: ``"acceleration"`` (a_0M_S) or ``"specific_force"``
+            (f = a_0M_S - R_0S^T g_0, with ``g_0 = (0, 0, -gravity)``, m/s^2)."""
             LeafSystem_[T].__init__(self, converter)
             if translational_output not in TRANSLATIONAL_OUTPUTS:
                 raise ValueError(f"ShipMotionSource: translational_output must be one of {TRANSLATIONAL_OUTPUTS}, "
@@ -278,7 +289,7 @@ def ShipMotionSource_(T):
 
             On ``[t_i, t_i+1]`` channel c is ``a0 dt^3 + a1 dt^2 + a2 dt + a3`` with
             ``dt = t - t_i`` and ``(a0, a1, a2, a3) = coefficients[i, c]``; the
-            last three channels are the acceleration a_0P_S whatever
+            last three channels are the acceleration a_0O_S whatever
             ``translational_output`` is.  Copies; TypeError for a harmonic motion.
             """
             if not isinstance(self._evaluator, _CubicSplineMotion):
