@@ -279,7 +279,8 @@ def test_mass_matrix_active_and_bias_forces_are_the_pieces_of_the_equations(free
 
 
 def test_the_kernel_runs_once_per_context_for_every_output(monkeypatch):
-    """One cache entry: derivatives, every output port and the Calc methods share one kernel call."""
+    """One cache entry: every output port and the Calc methods share one kernel call (the float
+    derivatives, the simulation's hot path, call the kernel directly)."""
     import diagrams.systems.kane_plant as kp
 
     calls = []
@@ -299,7 +300,6 @@ def test_the_kernel_runs_once_per_context_for_every_output(monkeypatch):
     context = plant.CreateDefaultContext()
     plant.get_ship_motion_input_port().FixValue(context, np.zeros(12))
     context.SetContinuousState(np.full(14, 0.01))
-    plant.EvalTimeDerivatives(context)
     for k in range(plant.num_output_ports()):
         plant.get_output_port(k).Eval(context)
     plant.CalcMassMatrix(context), plant.CalcActiveForces(context), plant.CalcBiasForces(context)
@@ -307,5 +307,9 @@ def test_the_kernel_runs_once_per_context_for_every_output(monkeypatch):
     assert len(calls) == 1
     context.SetContinuousState(np.full(14, 0.02))  # a new state: one more evaluation, then cached again
     plant.GetOutputPort("ankle_moment").Eval(context)
-    plant.EvalTimeDerivatives(context)
+    plant.CalcMassMatrix(context)
     assert len(calls) == 2
+    derivatives = plant.EvalTimeDerivatives(context).CopyToVector()
+    assert len(calls) == 3
+    np.testing.assert_array_equal(derivatives, np.concatenate(
+        [plant.EvalAll(context)["qdot"], plant.EvalAll(context)["vdot"]]))

@@ -218,10 +218,12 @@ def KanePlant_(T):
             - energy
 
         See the module docstring for the ports' contents, the state and the
-        equations.  The kernel runs once per context: one cache entry (its
-        prerequisites the state and both inputs) holds every kernel output, and
-        the derivatives, every output port and `CalcMassMatrix`,
-        `CalcActiveForces`, `CalcBiasForces` and `EvalAll` read it.
+        equations.  The kernel runs once per context for all outputs: one
+        cache entry (its prerequisites the state and both inputs) holds every
+        kernel output, and every output port and `CalcMassMatrix`,
+        `CalcActiveForces`, `CalcBiasForces` and `EvalAll` read it.  The float
+        time derivatives call the kernel directly (the simulation's hot path;
+        the cache's bookkeeping would add a fifth to it).
         """
 
         def _construct(self, params: PendulumParameters, translational_input: str = "acceleration",
@@ -280,7 +282,17 @@ def KanePlant_(T):
             return self._evaluation.Eval(context).out
 
         def DoCalcTimeDerivatives(self, context, derivatives):
-            derivatives.get_mutable_vector().SetFromVector(self._evaluate(context)[:2 * self._n])
+            # The simulation's hot path calls the kernel directly: reading the cache entry costs
+            # about 2.3 of 11 us per float evaluation (two more Python-C++ crossings), and during a
+            # simulation nothing else evaluates this context.  Outputs and the Calc methods share
+            # the cache entry.
+            if self._is_float:
+                m = self.model
+                out = kk.evaluate(np.concatenate(self._z(context)), *m.kernel_args(), 0, m._vdot0,
+                                  np.empty(m.num_outputs))
+            else:
+                out = self._evaluate(context)
+            derivatives.get_mutable_vector().SetFromVector(out[:2 * self._n])
 
         def _make_output_calc(self, sl):
             def calc(context, output):
