@@ -52,6 +52,9 @@ _EXPORTS = {
     "stability_along_trial": "diagrams.studies.stability", "StabilityAnalysis": "diagrams.studies.stability",
     "linearize_closed_loop": "diagrams.studies.stability", "design_lqr": "diagrams.studies.stability",
     "operability_map": "diagrams.studies.operability", "OperabilityCase": "diagrams.studies.operability",
+    "operability_polar": "diagrams.studies.operability", "judge_trial": "diagrams.studies.operability",
+    "GrahamCriteria": "diagrams.studies.mii_criteria", "spectral_mii_rate": "diagrams.studies.mii_criteria",
+    "space_needed_study": "diagrams.studies.space_needed",
     "Sweep": "diagrams.studies.sweep", "SweepCase": "diagrams.studies.sweep", "run_sweep": "diagrams.studies.sweep",
     # batch and tools
     "TrialSpec": "diagrams.sea_trial", "simulate_batch": "diagrams.sea_trial",

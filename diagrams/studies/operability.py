@@ -8,21 +8,51 @@ balance controller (`diagrams.sea_trial.simulate_trial`), and the
 centre of force (CoF) implied by the ankle reaction is compared with the
 base of support (BoS).
 
-CoF from the ankle reaction.  The ship's moment on the person about the
-ankle point O, in the person's frame 2, is ``M = r_CoF x F`` for a reaction
-acting in the deck plane at the CoF, so ``x_CoF = -M_y / F_z`` and
-``y_CoF = M_x / F_z`` (F_z: the deck-normal reaction).  When the CoF would
-have to lie outside the BoS the feet cannot supply the moment: the person
-must step or hold on, a motion-induced interruption (MII) in the sense of
-Graham's tipping criterion, here with the full dynamics of the four-link
-model instead of a rigid body.
+CoF at the sole (`sole_centre_of_force`).  The plants give the ship's
+force F on the person and its moment M about the ankle point O.  The deck
+pushes on the soles, ``h_a`` (the ankle height) below O, so for a reaction
+acting at the CoF ``(x, y, -h_a)`` from O, in the person's frame P,
+``M = (x, y, -h_a) x F + m_z e_z`` (m_z a free moment about the deck
+normal), and::
+
+    x_CoF = -(M_y + h_a F_x) / F_z        y_CoF = (M_x - h_a F_y) / F_z
+
+The shear term ``h_a F`` is what `centre_of_force` (the CoF in the plane
+through the ankle joint, ``-M_y / F_z``, ``M_x / F_z``) leaves out: in beam
+seas of Hs = 3 m its RMS is about a tenth of the RMS roll moment, and it
+moves the CoF outwards (F_y and M_x are anticorrelated): the RMS lateral
+CoF grows by 6 % and a 5-minute case at midship counts 45 MIIs instead of
+40 (49 instead of 43, at the heel, in head seas aft).  When the CoF
+would have to lie outside the BoS the feet cannot supply the moment: the
+person must step or hold on, a motion-induced interruption (MII) in the
+sense of Graham's tipping criterion, here with the full dynamics of the
+four-link model instead of a rigid body.
 
 The BoS is a rectangle about the ankle (`BaseOfSupportRectangle`): toe and
-heel distances from Winter's foot length (0.152 H), and a lateral half-width
-for a comfortable stance.  A case is *operable* when the person does not
-fall and the MII rate stays at or below ``mii_limit_per_minute`` (1 per
-minute by default, the common criterion for working on deck, e.g. NATO
-STANAG 4154).
+heel distances from Winter's foot length (0.152 H), a lateral half-width
+for a comfortable stance, the ankle 0.039 H above the sole; or a trial's
+measured BoS (`BaseOfSupportPolygon.from_measured`, section 3.5 of
+"Prediction of Human Postural Response in Shipboard Environments using
+Multibody Dynamics and Sensory-based Control").
+Each exit is an `MiiEvent` (start, the instant and direction of the
+largest margin, the margin in m; `diagrams.studies.mii_criteria.detect_events`).
+
+Both criteria on the same motion (`judge_trial`).  Beside the model's
+events, Graham's rigid-body criteria (`diagrams.studies.mii_criteria`) are
+evaluated on the same ship motion: the time-domain tipping and sliding
+events and Rice's spectral rate.  `criteria_comparison` separates why the
+two disagree: the body (four-link model or rigid block) and the limits
+(the stance BoS or Graham's empirical tipping coefficients, 0.25 and 0.17
+of h, about 0.25 m and 0.17 m either way, wider and more symmetric than
+the foot).
+
+A case is *operable* when the person does not fall and the MII rate stays
+at or below ``mii_limit_per_minute`` (1 per minute by default, NATO STANAG
+4154's criterion, `diagrams.studies.mii_criteria.MII_CRITERION_PER_MINUTE`);
+Graham's verdict uses his rate against the same level.  `operability_polar`
+assesses headings x deck points for one sea state in one batch
+(`diagrams.sea_trial.simulate_batch`, both cores) and `plot_operability_polar`
+draws it, falls marked; `OperabilityPolar.table` gives the numbers.
 """
 
 from __future__ import annotations
@@ -32,7 +62,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from diagrams.systems.controllers import SensoryControllerParameters
-from diagrams.parameters import human_like
+from diagrams.parameters import WINTER, human_like
+from diagrams.studies.mii_criteria import (MII_CRITERION_PER_MINUTE, GrahamCriteria, detect_events, force_estimators,
+                                           graham_events, match_events, polygon_margin, rectangle_margin,
+                                           spectral_mii_rate)
 
 
 @dataclass(frozen=True)
@@ -42,10 +75,55 @@ class BaseOfSupportRectangle:
     toe: float = 0.152 * 1.75 * 0.75  # forward reach of the toes (Winter foot length, 3/4 ahead of the ankle)
     heel: float = 0.152 * 1.75 * 0.25  # rearward reach of the heels
     half_width: float = 0.15  # lateral half-width of a comfortable stance (outer foot edges)
+    ankle_height: float = WINTER.ankle_height * 1.75  # ankle joint above the sole (Winter, 0.039 H)
+
+    @classmethod
+    def for_stature(cls, height: float) -> "BaseOfSupportRectangle":
+        """Toe, heel and ankle height scaled from the 1.75 m defaults to ``height`` (m); half-width kept."""
+        default, scale = cls(), float(height) / 1.75
+        return cls(toe=default.toe * scale, heel=default.heel * scale, half_width=default.half_width,
+                   ankle_height=default.ankle_height * scale)
 
     def contains(self, x, y) -> np.ndarray:
         x, y = np.asarray(x), np.asarray(y)
         return (x <= self.toe) & (x >= -self.heel) & (np.abs(y) <= self.half_width)
+
+    def margin(self, points):
+        """(margin (N,) m, direction (N,)): `diagrams.studies.mii_criteria.rectangle_margin` of CoF points (N, 2)."""
+        return rectangle_margin(points, forward=self.toe, backward=self.heel, half_width=self.half_width)
+
+
+@dataclass(frozen=True)
+class BaseOfSupportPolygon:
+    """A fixed base of support polygon about the ankle point O, in the person's frame P, m.
+
+    outline: (K, 2) closed polygon (first point not repeated).
+    ankle_height: m, the ankle above the sole.
+    """
+
+    outline: np.ndarray
+    ankle_height: float = BaseOfSupportRectangle.ankle_height  # m (Winter, 0.039 H)
+
+    @classmethod
+    def from_measured(cls, bos, *, ankle_height: float = BaseOfSupportRectangle.ankle_height) -> "BaseOfSupportPolygon":
+        """The mean outline of a measured `data_io.analysis.base_of_support.BaseOfSupport` (thesis 3.5).
+
+        Moved to the midpoint of the two ankles (the model's O) and turned
+        into the person's frame by the mean facing direction, both averaged
+        over the record.
+        """
+        origin = 0.5 * (bos.left_ankle + bos.right_ankle).mean(axis=0)
+        direction = float(np.angle(np.exp(1j * bos.direction).mean()))
+        c, s = np.cos(direction), np.sin(direction)
+        outline = (bos.outline.mean(axis=0) - origin) @ np.array([[c, -s], [s, c]])  # rows: R_PS (p - origin)
+        return cls(outline=outline, ankle_height=ankle_height)
+
+    def contains(self, x, y) -> np.ndarray:
+        return self.margin(np.column_stack((np.ravel(x), np.ravel(y))))[0] <= 0
+
+    def margin(self, points):
+        """(margin (N,) m, direction (N,)): `diagrams.studies.mii_criteria.polygon_margin`."""
+        return polygon_margin(points, self.outline)
 
 
 @dataclass(frozen=True)
@@ -69,13 +147,22 @@ class OperabilityOutcome:
     mii_count: int
     mii_per_minute: float
     max_com_angle: float  # rad, CoM angle from the ship vertical
-    cof: np.ndarray = field(repr=False)  # (N, 2) CoF from the ankle in frame 2, m
+    cof: np.ndarray = field(repr=False)  # (N, 2) CoF at the sole from the ankle, frame 2, m
     time: np.ndarray = field(repr=False)  # (N,) s
     operable: bool = True
+    events: tuple = field(default=(), repr=False)  # the model's MiiEvents (criterion "model")
+    graham_events: tuple = field(default=(), repr=False)  # Graham's tipping and sliding MiiEvents, by time
+    graham_mii_per_minute: float = float("nan")  # Graham's time-domain rate, tipping + sliding, 1/min
+    graham_spectral_mii_per_minute: float = float("nan")  # Rice's rate of the same criteria, 1/min
+    graham_operable: bool = True  # Graham's rate at or below the limit (the spectral one when known)
+    graham: object = field(default=None, repr=False)  # mii_criteria.ForceEstimators over the whole motion
 
 
 def centre_of_force(ankle_moment_person, vertical_force) -> np.ndarray:
-    """(N, 2) CoF (x, y) from the ankle in frame 2: x = -M_y / F_z, y = M_x / F_z."""
+    """(N, 2) CoF (x, y) in the plane through the ankle joint, frame 2: x = -M_y / F_z, y = M_x / F_z.
+
+    The deck pushes at the sole, below that plane: `sole_centre_of_force` is the CoF there.
+    """
     M = np.asarray(ankle_moment_person, float)
     Fz = np.asarray(vertical_force, float)
     if np.any(Fz <= 0):
@@ -83,6 +170,34 @@ def centre_of_force(ankle_moment_person, vertical_force) -> np.ndarray:
         raise ValueError(f"sample {bad}: the deck-normal reaction is {Fz[bad]:.3g} N; the feet have left "
                          "the deck and there is no centre of force")
     return np.stack((-M[:, 1] / Fz, M[:, 0] / Fz), axis=1)
+
+
+def sole_centre_of_force(ankle_moment, reaction_force, *, ankle_height: float) -> np.ndarray:
+    """(N, 2) CoF at the sole, ``ankle_height`` (m) below the ankle O, from O (module docstring).
+
+    ``x = -(M_y + h_a F_x) / F_z``, ``y = (M_x - h_a F_y) / F_z``, with the
+    ankle moment M (N, 3) and the reaction F (N, 3) of the ship on the
+    person in one frame whose Z is the deck normal (S or P; the result is in
+    that frame's X, Y).
+    """
+    M = np.atleast_2d(np.asarray(ankle_moment, float))
+    F = np.atleast_2d(np.asarray(reaction_force, float))
+    if M.shape != F.shape or F.shape[1:] != (3,):
+        raise ValueError(f"ankle_moment {M.shape} and reaction_force {F.shape} must both be (N, 3)")
+    if not ankle_height >= 0:
+        raise ValueError(f"ankle_height must be >= 0 m, got {ankle_height!r}")
+    Fz = F[:, 2]
+    if np.any(~(Fz > 0)):
+        bad = int(np.argmax(~(Fz > 0)))
+        raise ValueError(f"sample {bad}: the deck-normal reaction is {Fz[bad]:.3g} N; the feet have left "
+                         "the deck and there is no centre of force")
+    return np.stack((-(M[:, 1] + ankle_height * F[:, 0]) / Fz, (M[:, 0] - ankle_height * F[:, 1]) / Fz), axis=1)
+
+
+def reaction_force_person_frame(result) -> np.ndarray:
+    """(N, 3) a `TrialResult`'s reaction force (ship on person) in the person's frame 2."""
+    c, s = np.cos(result.params.direction), np.sin(result.params.direction)
+    return result.reaction_force @ np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]).T
 
 
 def count_interruptions(time, inside, *, min_separation: float = 1.0) -> int:
@@ -106,29 +221,99 @@ def count_interruptions(time, inside, *, min_separation: float = 1.0) -> int:
 DEFAULT_CONTROLLER = SensoryControllerParameters(error_reference="acceleration_vector")
 
 
-def assess_case(case: OperabilityCase, *, duration: float = 300.0, seed: int = 0, params=None,
-                controller=DEFAULT_CONTROLLER, rao=None, support=BaseOfSupportRectangle(),
-                mii_limit_per_minute: float = 1.0, sample_rate: float = 50.0) -> OperabilityOutcome:
-    """Simulate one case and judge it (see the module docstring)."""
-    from data_io.sea_state import SeaState, SmallShipParticulars, generate_ship_motion
-    from diagrams.sea_trial import simulate_trial
+def case_motion(case: OperabilityCase, *, duration: float, sample_rate: float, seed: int = 0, rao=None):
+    """The ship motion at the case's deck point and its harmonics: ``(ShipMotion, HarmonicMotion)``.
 
+    The same realisation as ``data_io.sea_state.generate_ship_motion`` with
+    the same arguments (the generic small ship when ``rao`` is None).
+    """
+    from data_io.sea_state import SeaState, SmallShipParticulars, ship_motion_harmonics
+
+    if not (duration > 0 and sample_rate > 0):
+        raise ValueError(f"duration ({duration!r} s) and sample_rate ({sample_rate!r} Hz) must be positive")
     sea = SeaState(case.significant_wave_height, case.peak_period, case.peak_enhancement)
-    motion = generate_ship_motion(sea, rao if rao is not None else SmallShipParticulars(), duration, sample_rate,
-                                  speed=case.speed, heading=case.heading, seed=seed,
-                                  deck_point=np.asarray(case.deck_point, float))
-    person = (params if params is not None else human_like()).with_direction(case.direction)
-    result = simulate_trial(motion, person, controller, duration=duration, output_rate=sample_rate)
-    cof = centre_of_force(result.ankle_moment_person_frame, result.reaction_force[:, 2])
-    inside = support.contains(cof[:, 0], cof[:, 1])
-    count = count_interruptions(result.time, inside)
+    harmonic = ship_motion_harmonics(sea, rao if rao is not None else SmallShipParticulars(), speed=case.speed,
+                                     heading=case.heading, seed=seed, deck_point=np.asarray(case.deck_point, float))
+    time = 0.0 + np.arange(int(round(duration * sample_rate)) + 1) / sample_rate
+    return harmonic.evaluate(time), harmonic
+
+
+def judge_trial(result, case: OperabilityCase, *, support=BaseOfSupportRectangle(), criteria=None, motion=None,
+                harmonic=None, mii_limit_per_minute: float = MII_CRITERION_PER_MINUTE,
+                min_separation: float = 1.0) -> OperabilityOutcome:
+    """Judge a simulated trial by the model's CoF and by Graham's criteria (module docstring).
+
+    result: the `TrialResult` of the case.  support: a `BaseOfSupportRectangle`
+    or `BaseOfSupportPolygon` (its ankle height places the sole).  criteria: a
+    `diagrams.studies.mii_criteria.GrahamCriteria` (default: Graham's for the
+    result's person on this support's ankle height).  motion: the whole ship
+    motion at the standing point (Graham's rigid body does not fall, so its
+    rate counts the whole record; default: the trial's own, up to any fall).
+    harmonic: the motion's `HarmonicMotion`, for Rice's spectral rate
+    (nan without it); Graham's verdict uses the spectral rate when known.
+    """
+    direction = result.params.direction
+    cof = sole_centre_of_force(result.ankle_moment_person_frame, reaction_force_person_frame(result),
+                               ankle_height=support.ankle_height)
+    margin, side = support.margin(cof)
+    events = detect_events(result.time, margin, side, criterion="model", min_separation=min_separation)
     minutes = max(result.time[-1] - result.time[0], 1e-9) / 60.0
     p = result.com_position
     tilt = np.arccos(np.clip(p[:, 2] / np.linalg.norm(p, axis=1), -1, 1))
-    rate = count / minutes
+    rate = len(events) / minutes
+    if criteria is None:
+        criteria = GrahamCriteria.for_person(result.params, ankle_height=support.ankle_height)
+    if motion is not None:
+        estimators = force_estimators(motion, criteria, direction=direction)
+    else:
+        estimators = force_estimators(result.ship_motion, criteria, direction=direction, time=result.time,
+                                      translational_input=result.translational_input)
+    graham = graham_events(estimators, min_separation=min_separation)
+    graham_list = tuple(sorted(graham["tipping"] + graham["sliding"], key=lambda e: e.time))
+    graham_rate = len(graham_list) / (max(estimators.time[-1] - estimators.time[0], 1e-9) / 60.0)
+    spectral = spectral_mii_rate(harmonic, criteria, direction=direction).total if harmonic is not None else np.nan
+    judged = spectral if np.isfinite(spectral) else graham_rate
     return OperabilityOutcome(case=case, fell=result.fell, fall_time=result.fall.time if result.fell else np.nan,
-                              mii_count=count, mii_per_minute=rate, max_com_angle=float(tilt.max()), cof=cof,
-                              time=result.time, operable=(not result.fell) and rate <= mii_limit_per_minute)
+                              mii_count=len(events), mii_per_minute=rate, max_com_angle=float(tilt.max()), cof=cof,
+                              time=result.time, operable=(not result.fell) and rate <= mii_limit_per_minute,
+                              events=tuple(events), graham_events=graham_list, graham_mii_per_minute=graham_rate,
+                              graham_spectral_mii_per_minute=float(spectral),
+                              graham_operable=bool(judged <= mii_limit_per_minute), graham=estimators)
+
+
+def assess_case(case: OperabilityCase, *, duration: float = 300.0, seed: int = 0, params=None,
+                controller=DEFAULT_CONTROLLER, rao=None, support=BaseOfSupportRectangle(),
+                mii_limit_per_minute: float = MII_CRITERION_PER_MINUTE, sample_rate: float = 50.0,
+                criteria=None) -> OperabilityOutcome:
+    """Simulate one case and judge it (see the module docstring and `judge_trial`)."""
+    from diagrams.sea_trial import simulate_trial
+
+    motion, harmonic = case_motion(case, duration=duration, sample_rate=sample_rate, seed=seed, rao=rao)
+    person = (params if params is not None else human_like()).with_direction(case.direction)
+    result = simulate_trial(motion, person, controller, duration=duration, output_rate=sample_rate)
+    return judge_trial(result, case, support=support, criteria=criteria, motion=motion, harmonic=harmonic,
+                       mii_limit_per_minute=mii_limit_per_minute)
+
+
+def assess_cases(cases, *, duration: float = 300.0, seed: int = 0, params=None, controller=DEFAULT_CONTROLLER,
+                 rao=None, support=BaseOfSupportRectangle(), mii_limit_per_minute: float = MII_CRITERION_PER_MINUTE,
+                 sample_rate: float = 50.0, criteria=None, threads: int | None = None) -> list[OperabilityOutcome]:
+    """`assess_case` for many cases at once: one `diagrams.sea_trial.simulate_batch` on every core.
+
+    Each outcome equals `assess_case`'s for the same case and options (the
+    batch integrates each trial as the compiled engine does, bitwise).
+    """
+    from diagrams.sea_trial import TrialSpec, simulate_batch
+
+    cases = list(cases)
+    person = params if params is not None else human_like()
+    motions = [case_motion(case, duration=duration, sample_rate=sample_rate, seed=seed, rao=rao) for case in cases]
+    specs = [TrialSpec(ship_motion=motion, params=person.with_direction(case.direction), controller=controller,
+                       duration=duration, output_rate=sample_rate) for case, (motion, _) in zip(cases, motions)]
+    results = simulate_batch(specs, threads=threads)
+    return [judge_trial(result, case, support=support, criteria=criteria, motion=motion, harmonic=harmonic,
+                        mii_limit_per_minute=mii_limit_per_minute)
+            for case, result, (motion, harmonic) in zip(cases, results, motions)]
 
 
 def operability_map(deck_points, wave_heights, *, base_case: OperabilityCase = OperabilityCase(), **options):
@@ -159,3 +344,188 @@ def plot_operability(outcomes, deck_labels, wave_heights, ax=None):
                     color="tab:blue" if o.operable else "tab:red")
     plt.colorbar(image, ax=ax, label="MIIs per minute")
     return ax
+
+
+# ---------------------------------------------------------------------------
+# Operability over headings and deck points, both criteria
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class OperabilityPolar:
+    """Outcomes of one sea state over headings x deck points (`operability_polar`).
+
+    headings: (H,) rad (0 following seas, pi head seas); deck_points: D
+    points (ship frame, m); outcomes: (H, D) `OperabilityOutcome`;
+    mii_limit_per_minute: the criterion level both verdicts use.
+    """
+
+    headings: np.ndarray
+    deck_points: tuple
+    outcomes: np.ndarray = field(repr=False)
+    mii_limit_per_minute: float = MII_CRITERION_PER_MINUTE
+
+    def rates(self, criterion: str = "model") -> np.ndarray:
+        """(H, D) MIIs per minute: ``"model"``, ``"graham"`` (time domain) or ``"graham_spectral"`` (Rice)."""
+        attribute = {"model": "mii_per_minute", "graham": "graham_mii_per_minute",
+                     "graham_spectral": "graham_spectral_mii_per_minute"}
+        if criterion not in attribute:
+            raise ValueError(f"criterion must be one of {tuple(attribute)}, got {criterion!r}")
+        return np.array([[getattr(o, attribute[criterion]) for o in row] for row in self.outcomes], float)
+
+    @property
+    def fell(self) -> np.ndarray:
+        """(H, D) bool: the model fell."""
+        return np.array([[o.fell for o in row] for row in self.outcomes], bool)
+
+    def table(self, labels=None) -> str:
+        """One line per heading and deck point: both criteria's rates and verdicts, falls."""
+        labels = labels if labels is not None else [f"({x:g}, {y:g}, {z:g})" for x, y, z in self.deck_points]
+        width = max(len("deck point"), *(len(label) for label in labels))
+        lines = [f"{'heading':>7}  {'deck point':<{width}}  {'model /min':>10}  {'Graham /min':>11}  "
+                 f"{'Rice /min':>9}  {'model':>8}  {'Graham':>8}",
+                 f"{'deg':>7}  {'':<{width}}  {'':>10}  {'(time)':>11}  {'(spectral)':>9}  "
+                 f"{f'<= {self.mii_limit_per_minute:g}':>8}  {f'<= {self.mii_limit_per_minute:g}':>8}"]
+        for i, heading in enumerate(self.headings):
+            for j, label in enumerate(labels):
+                o = self.outcomes[i, j]
+                verdict = "FELL" if o.fell else ("ok" if o.operable else "not ok")
+                lines.append(f"{np.degrees(heading):7.0f}  {label:<{width}}  {o.mii_per_minute:10.2f}  "
+                             f"{o.graham_mii_per_minute:11.2f}  {o.graham_spectral_mii_per_minute:9.2f}  "
+                             f"{verdict:>8}  {'ok' if o.graham_operable else 'not ok':>8}")
+        return "\n".join(lines)
+
+
+def operability_polar(headings, deck_points, *, base_case: OperabilityCase = OperabilityCase(),
+                      **options) -> OperabilityPolar:
+    """Assess every heading (rad) at every deck point for the sea state of `base_case`, in one batch.
+
+    Other case fields come from `base_case`; options go to `assess_cases`
+    (``mii_limit_per_minute`` also sets the polar's criterion level).
+    """
+    import dataclasses
+
+    headings = np.asarray(headings, float).ravel()
+    points = tuple(tuple(float(v) for v in point) for point in deck_points)
+    cases = [dataclasses.replace(base_case, heading=float(h), deck_point=point) for h in headings for point in points]
+    outcomes = np.empty((headings.size, len(points)), dtype=object)
+    for k, outcome in enumerate(assess_cases(cases, **options)):
+        outcomes[divmod(k, len(points))] = outcome
+    return OperabilityPolar(headings=headings, deck_points=points, outcomes=outcomes,
+                            mii_limit_per_minute=options.get("mii_limit_per_minute", MII_CRITERION_PER_MINUTE))
+
+
+def plot_operability_polar(polar: OperabilityPolar, labels=None, *, axes=None):
+    """MIIs per minute against heading, one line per deck point: the model (left) and Graham (right).
+
+    The plot's angle is where the waves come from, the bow up and port to
+    the left (a heading beta of the waves' travel relative to the ship puts
+    them at ``pi - beta``); tick labels give beta in degrees.  The criterion
+    level is the dashed circle; the model's falls are marked x; Graham's
+    spectral (Rice) rate is dotted beside his time-domain count.
+    """
+    import matplotlib.pyplot as plt
+
+    if axes is None:
+        fig, axes = plt.subplots(1, 2, figsize=(11, 5.2), subplot_kw={"projection": "polar"})
+    labels = labels if labels is not None else [f"({x:g}, {y:g}, {z:g}) m" for x, y, z in polar.deck_points]
+    order = np.argsort(np.mod(np.pi - polar.headings, 2 * np.pi))
+    theta = np.mod(np.pi - polar.headings, 2 * np.pi)[order]
+    closed = np.r_[theta, theta[:1] + 2 * np.pi]
+    model, graham, rice = (polar.rates(c)[order] for c in ("model", "graham", "graham_spectral"))
+    fell = polar.fell[order]
+    top = max(np.nanmax(np.r_[model.ravel(), graham.ravel(), rice.ravel(), 0.0]), 1.5 * polar.mii_limit_per_minute)
+    for ax, title in zip(axes, ("four-link model: CoF at the sole vs BoS", "Graham's rigid body: tipping + sliding")):
+        ax.set_theta_zero_location("N")
+        ax.set_theta_direction(1)
+        ax.plot(np.linspace(0, 2 * np.pi, 181), np.full(181, polar.mii_limit_per_minute), "--", color="tab:red",
+                lw=1.0, label=f"criterion {polar.mii_limit_per_minute:g} MII/min")
+        ax.set_ylim(0, top * 1.05)
+        ax.set_rlabel_position(202.5)  # towards following seas, where rates are low
+        ticks = np.radians(np.arange(0, 360, 45))
+        ax.set_xticks(ticks, [f"{np.degrees(np.mod(np.pi - t, 2 * np.pi)):.0f}" for t in ticks])
+        ax.set_title(title, fontsize="medium", pad=14)
+    axes[0].figure.text(0.5, -0.1, "MIIs per minute against heading (deg): 180 head seas at the top, 90 waves "
+                        "from port on the left, 0 following seas", ha="center", fontsize="small")
+    for j, label in enumerate(labels):
+        color = f"C{j}"
+        axes[0].plot(closed, np.r_[model[:, j], model[:1, j]], "-o", ms=3, color=color, label=label)
+        if fell[:, j].any():
+            axes[0].plot(theta[fell[:, j]], model[fell[:, j], j], "x", ms=9, mew=2, color="black")
+        axes[1].plot(closed, np.r_[graham[:, j], graham[:1, j]], "-o", ms=3, color=color, label=label)
+        axes[1].plot(closed, np.r_[rice[:, j], rice[:1, j]], ":", color=color)
+    if fell.any():
+        axes[0].plot([], [], "x", color="black", mew=2, label="fell")
+    axes[0].legend(loc="lower left", bbox_to_anchor=(-0.15, -0.25), fontsize="small")
+    axes[1].plot([], [], ":", color="0.3", label="Rice (spectral)")
+    axes[1].legend(loc="lower right", bbox_to_anchor=(1.15, -0.25), fontsize="small")
+    return axes
+
+
+@dataclass(frozen=True)
+class CriteriaComparison:
+    """The model's MIIs against Graham's on the same motion, and why they differ (`criteria_comparison`).
+
+    counts: MII events for each body ("four-link": the model's CoF at the
+    sole; "rigid": Graham's rigid body's) against each set of limits
+    ("stance": the person's BoS; "graham": Graham's tipping coefficients),
+    over the same ``minutes``.  agreement: the model's events (predicted)
+    against Graham's tipping events (observed) within ``window`` s:
+    `diagrams.studies.mii_criteria.EventMatch` (hits are events both
+    count; misses Graham's alone; false alarms the model's alone).
+    rms_cof: (x, y) RMS of each body's CoF, m.
+    """
+
+    counts: dict
+    agreement: object
+    minutes: float
+    rms_cof: dict
+
+    def table(self) -> str:
+        """The 2 x 2 counts per minute, the event agreement and the RMS CoF, as text."""
+        rate = {key: n / self.minutes for key, n in self.counts.items()}
+        a = self.agreement
+        return "\n".join([
+            f"MIIs per minute over {self.minutes:.1f} min   limits: stance BoS   Graham l/h",
+            f"  four-link model CoF             {rate['four-link', 'stance']:9.2f}   "
+            f"{rate['four-link', 'graham']:10.2f}",
+            f"  Graham's rigid body CoF         {rate['rigid', 'stance']:9.2f}   {rate['rigid', 'graham']:10.2f}",
+            f"events of both (within {a.window[0]:+g}..{a.window[1]:+g} s): {len(a.hits)}, "
+            f"model only: {len(a.false_alarms)}, Graham only: {len(a.misses)}",
+            "RMS CoF (x, y), m: four-link ({:.3f}, {:.3f}), rigid ({:.3f}, {:.3f})".format(
+                *self.rms_cof["four-link"], *self.rms_cof["rigid"]),
+        ])
+
+
+def criteria_comparison(outcome: OperabilityOutcome, *, support=BaseOfSupportRectangle(), window=(-1.0, 1.0),
+                        min_separation: float = 1.0) -> CriteriaComparison:
+    """Separate the body from the limits in the model-against-Graham disagreement of one outcome.
+
+    Both bodies' CoFs (the four-link model's at the sole from the ankle;
+    Graham's rigid body's from the point below its CoM, which for the
+    upright person is the ankle) are tested against both limits (``support``,
+    the stance; Graham's ``+-(l/h) h``), over the samples both have (up to a
+    fall).  Where the rows differ the body does (the model's own motion: it
+    leans into the apparent vertical and its links accelerate); where the
+    columns differ the limits do.
+    """
+    graham = outcome.graham
+    n = min(outcome.time.size, graham.time.size)
+    time = outcome.time[:n]
+    c = graham.criteria
+    bodies = {"four-link": outcome.cof[:n], "rigid": graham.rigid_centre_of_force[:n]}
+    limits = {"stance": support.margin,
+              "graham": lambda p: rectangle_margin(p, forward=c.stance_half_length, backward=c.stance_half_length,
+                                                   half_width=c.stance_half_width)}
+    counts, events = {}, {}
+    for body, points in bodies.items():
+        for name, margin_of in limits.items():
+            margin, side = margin_of(points)
+            events[body, name] = detect_events(time, margin, side, criterion=f"{body}/{name}",
+                                               min_separation=min_separation)
+            counts[body, name] = len(events[body, name])
+    agreement = match_events([e.start for e in events["four-link", "stance"]],
+                             [e.start for e in events["rigid", "graham"]], window=window)
+    rms = {body: tuple(float(v) for v in np.sqrt(np.mean(points**2, axis=0))) for body, points in bodies.items()}
+    return CriteriaComparison(counts=counts, agreement=agreement, minutes=max(time[-1] - time[0], 1e-9) / 60.0,
+                              rms_cof=rms)

@@ -220,12 +220,9 @@ class SweepCase:
         return human_like(self.height, self.mass, direction=self.direction)
 
     def base_of_support(self):
-        """operability's `BaseOfSupportRectangle` with toe and heel scaled to this stature (half-width kept)."""
+        """operability's `BaseOfSupportRectangle` for this stature (toe, heel and ankle height scaled)."""
         from diagrams.studies.operability import BaseOfSupportRectangle
-        default = BaseOfSupportRectangle()
-        scale = self.height / REFERENCE_STATURE
-        return BaseOfSupportRectangle(toe=default.toe * scale, heel=default.heel * scale,
-                                      half_width=default.half_width)
+        return BaseOfSupportRectangle.for_stature(self.height)
 
 
 FIELD_NAMES = tuple(f.name for f in dataclasses.fields(SweepCase))
@@ -423,7 +420,7 @@ SERIES = {
     "acceleration_angles_inertial": "(N, 2) rad",
     "ankle_moment": "(N, 3) N m, ship on person about the ankle, person frame 2",
     "reaction_force": "(N, 3) N, ship on person, ship frame",
-    "centre_of_force": "(N, 2) m, from the ankle in frame 2 (operability.centre_of_force)",
+    "centre_of_force": "(N, 2) m, at the sole, from below the ankle in frame 2 (operability.sole_centre_of_force)",
 }
 
 
@@ -435,7 +432,7 @@ def simulate_case(case: SweepCase) -> tuple[dict, dict]:
     """
     from data_io.sea_state import SmallShipParticulars, generate_ship_motion
     from diagrams.sea_trial import simulate_trial
-    from diagrams.studies.operability import centre_of_force, count_interruptions
+    from diagrams.studies.operability import count_interruptions, reaction_force_person_frame, sole_centre_of_force
 
     motion = generate_ship_motion(case.sea_state(), SmallShipParticulars(), case.duration, case.sample_rate,
                                   speed=case.speed, heading=case.heading, seed=case.seed,
@@ -443,8 +440,9 @@ def simulate_case(case: SweepCase) -> tuple[dict, dict]:
     result = simulate_trial(motion, case.person(), case.controller(), duration=case.duration,
                             output_rate=case.sample_rate)
     ankle = result.ankle_moment_person_frame
-    cof = centre_of_force(ankle, result.reaction_force[:, 2])
-    inside = case.base_of_support().contains(cof[:, 0], cof[:, 1])
+    support = case.base_of_support()
+    cof = sole_centre_of_force(ankle, reaction_force_person_frame(result), ankle_height=support.ankle_height)
+    inside = support.contains(cof[:, 0], cof[:, 1])
     count = count_interruptions(result.time, inside)
     simulated = float(result.time[-1] - result.time[0])
     p = result.com_position
