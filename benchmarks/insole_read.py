@@ -3,7 +3,7 @@
 Builds, in a temporary directory, the left insole of a synthetic subject
 standing on the bundled sample ship motion
 (:func:`data_io.ship_motion.load_sample_ship_motion`,
-:func:`data_io.analysis.subject_mass.synthetic_standing_subject`,
+:func:`data_io.synthetic.standing_subject.synthetic_standing_subject`,
 :func:`data_io.synthetic.insoles.synthetic_insole_recording`), written as Tekscan
 writes it (KPa, one decimal, ``B`` outside the trimmed insole, CRLF), then
 times :func:`data_io.instruments.tekscan.read_tekscan_ascii` over a few repeats (the
@@ -26,10 +26,10 @@ from pathlib import Path
 import numpy as np
 
 from data_io.analysis.insole_footprint import estimate_ankle_location, fill_convex_hull
-from data_io.analysis.subject_mass import synthetic_standing_subject
 from data_io.instruments.tekscan import read_tekscan_ascii, write_tekscan_ascii
 from data_io.ship_motion import ShipMotion, load_sample_ship_motion
 from data_io.synthetic.insoles import synthetic_footprint, synthetic_insole_recording
+from data_io.synthetic.standing_subject import synthetic_standing_subject
 
 FRAMES = 36_000  # 6 minutes at 100 Hz
 REPEATS = 3

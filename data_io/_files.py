@@ -1,36 +1,117 @@
 """File helpers shared by the ``data_io`` writers.
 
 The module is private to the package (not for users of ``data_io``); its
-names are public so that the writers in ``data_io.instruments`` import them.
+names are public so that the writers in ``data_io`` and ``data_io.instruments``
+import them. Every writer of the package goes through :func:`atomic_write`.
 """
 
 from __future__ import annotations
 
 import os
-import tempfile
+import secrets
+import stat
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
-__all__ = ["atomic_write"]
+from data_io.errors import DataFormatError, ParameterError
+
+__all__ = ["atomic_write", "check_destination"]
 
 
-def atomic_write(path: Path, chunks: Sequence[bytes]) -> None:
-    """Write all of ``chunks`` to a temporary file beside ``path``, then rename it over ``path``.
+def check_destination(path: str | os.PathLike) -> Path:
+    """``path`` as a Path, refused when it is a symbolic link or a folder.
 
-    The temporary file is in the same folder, so ``os.replace`` is a rename on
-    one file system: ``path`` holds either its old content or all of the new
-    one, never part of it. On any failure the temporary file is removed and
-    the error re-raised.
+    A writer never writes through a link (it would change a file elsewhere
+    than the one named) and never replaces a folder.
+
+    Raises:
+        ParameterError: naming the path and what it is.
     """
     path = Path(path)
+    if path.is_symlink():
+        raise ParameterError(f"{str(path)!r} is a symbolic link; the writers do not follow links",
+                             name="path", expected="a regular file or a new name")
+    if path.is_dir():
+        raise ParameterError(f"{str(path)!r} is a folder", name="path", expected="a file name")
+    return path
+
+
+def atomic_write(
+    path: str | os.PathLike,
+    chunks: Sequence[bytes],
+    *,
+    verify: Callable[[Path], object] | None = None,
+) -> None:
+    """Write all of ``chunks`` to a temporary file beside ``path``, then rename it over ``path``.
+
+    The temporary file is in the same folder (created exclusively, so nothing
+    that exists there, a link included, is opened), flushed to disk
+    (``fsync``), then renamed with ``os.replace``, a rename on one file
+    system, and the folder is synced: ``path`` holds either its old content
+    or all of the new one, never part of it. A file replaced keeps its
+    permission bits; a new one gets the process's default (umask).
+
+    Args:
+        path: Destination; refused when it is a symbolic link or a folder
+            (:func:`check_destination`).
+        chunks: The bytes, in order.
+        verify: Called with the temporary file's path before the rename
+            (e.g. the format's reader): a :class:`DataFormatError` it raises
+            means the file would not read back, and the destination is left
+            as it was.
+
+    Raises:
+        ParameterError: the destination is a symbolic link or a folder.
+        DataFormatError: ``verify`` refused the written file (the message
+            names the destination, not the temporary file).
+        OSError: the file system's own failures (no such folder, no space).
+        On any failure the temporary file is removed and ``path`` is untouched.
+    """
+    path = check_destination(path)
     directory = path.parent if str(path.parent) else Path(".")
-    handle, temporary = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=directory)
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
+    while True:
+        temporary = directory / f"{path.name}.{secrets.token_hex(6)}.tmp"
+        try:
+            handle = os.open(temporary, flags, 0o666)
+            break
+        except FileExistsError:
+            continue
     try:
         with os.fdopen(handle, "wb") as stream:
             for chunk in chunks:
                 stream.write(chunk)
+            stream.flush()
+            os.fsync(stream.fileno())
+        if path.exists():
+            os.chmod(temporary, stat.S_IMODE(path.stat().st_mode))
+        if verify is not None:
+            try:
+                verify(temporary)
+            except DataFormatError as error:
+                raise DataFormatError(
+                    f"refused to write a file its reader would refuse: {error.message}",
+                    file=path, line=error.line, frame=error.frame, field=error.field,
+                    expected=error.expected,
+                ) from None  # fmt: skip
+        check_destination(path)  # not turned into a link or a folder meanwhile
         os.replace(temporary, path)
     except BaseException:
-        if os.path.exists(temporary):
+        if os.path.lexists(temporary):
             os.unlink(temporary)
         raise
+    _sync_folder(directory)
+
+
+def _sync_folder(directory: Path) -> None:
+    """fsync a folder so that a rename in it survives a crash (where the platform allows)."""
+    try:
+        handle = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(handle)
+    except OSError:
+        pass
+    finally:
+        os.close(handle)

@@ -1,18 +1,25 @@
 """Errors raised by the ``data_io`` readers and processors.
 
 Every reader and processor in ``data_io`` reports bad input (a truncated file, a
-field that is not a number, a NaN, time stamps that do not increase or are not
-uniform, a checksum that does not match) with :class:`DataFormatError`, so that
-a caller can catch one exception type and the message tells a person where to
-look: which file, which line (text files) or frame (sampled records), which
-field, and what was expected there.
+field that is not a number, a NaN, a value outside the physical range of its
+quantity, time stamps that do not increase or are not uniform, a checksum that
+does not match) with :class:`DataFormatError`, so that a caller can catch one
+exception type and the message tells a person where to look: which file, which
+line (text files) or frame (sampled records), which field, and what was
+expected there.
+
+An argument of a public function or of the command line that is outside its
+stated range (a negative duration, a NaN gain, a sample rate that would
+allocate terabytes, a destination that is a symbolic link) is a
+:class:`ParameterError`. Both are :class:`ValueError` subclasses; the ranges
+are the named constants of :mod:`data_io.checks`.
 """
 
 from __future__ import annotations
 
 from os import PathLike
 
-__all__ = ["DataFormatError"]
+__all__ = ["DataFormatError", "ParameterError"]
 
 
 class DataFormatError(ValueError):
@@ -82,3 +89,33 @@ def _rebuild(message, file, line, frame, field, expected) -> DataFormatError:
     return DataFormatError(
         message, file=file, line=line, frame=frame, field=field, expected=expected
     )
+
+
+class ParameterError(ValueError):
+    """A function's or the command line's argument outside its stated range.
+
+    Subclasses :class:`ValueError`. ``str(error)`` reads, for example::
+
+        duration = -1.0 s: outside its range (expected a finite number of seconds > 0)
+
+    Args:
+        message: What is wrong, in words.
+        name: The argument (e.g. ``"duration"``, ``"params.gravity"``).
+        expected: Its range in words (e.g. ``"a finite number of seconds > 0"``).
+    """
+
+    def __init__(self, message: str, *, name: str | None = None, expected: str | None = None) -> None:
+        self.message = message
+        self.name = name
+        self.expected = expected
+        text = message if name is None else f"{name}: {message}"
+        if expected is not None:
+            text += f" (expected {expected})"
+        super().__init__(text)
+
+    def __reduce__(self):
+        return (_rebuild_parameter_error, (self.message, self.name, self.expected))
+
+
+def _rebuild_parameter_error(message, name, expected) -> ParameterError:
+    return ParameterError(message, name=name, expected=expected)

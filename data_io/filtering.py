@@ -58,6 +58,7 @@ __all__ = [
 ]
 
 BUTTERWORTH_ORDER = 9  # design order of every low-pass filter, thesis section 3.2.1
+MAX_BUTTERWORTH_ORDER = 20  # beyond it the sections' poles crowd |z| = 1 at these cutoffs
 
 UNIFORM_TIME_RTOL = 1e-3
 """Default relative tolerance on sample spacing: a time array counts as uniform
@@ -319,6 +320,10 @@ def lowpass(
     x = np.asarray(x, dtype=float)
     if sample_rate <= 0 or not np.isfinite(sample_rate):
         raise ValueError(f"sample_rate must be a positive number of Hz, got {sample_rate!r}")
+    if not (isinstance(order, (int, np.integer)) and 1 <= order <= MAX_BUTTERWORTH_ORDER):
+        raise ValueError(f"order must be a whole number from 1 to {MAX_BUTTERWORTH_ORDER}, got {order!r}")
+    if x.ndim == 0 or not -x.ndim <= axis < x.ndim:
+        raise ValueError(f"axis {axis!r} does not exist in a signal of shape {x.shape}")
     axis = axis % x.ndim
     cutoffs = np.atleast_1d(np.asarray(cutoff, dtype=float))
     if cutoffs.size > 1 or np.ndim(cutoff) > 0:

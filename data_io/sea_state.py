@@ -62,6 +62,13 @@ from functools import cached_property
 import numpy as np
 from scipy import integrate
 
+from data_io.checks import (
+    DECK_POINT_LIMIT,
+    SAMPLE_RATE_LIMIT,
+    TIME_LIMIT,
+    check_count,
+    check_parameter,
+)
 from data_io.ship_motion import (
     GRAVITY,
     ShipMotion,
@@ -87,6 +94,14 @@ __all__ = [
 
 DOF_NAMES = ("roll", "pitch", "yaw", "surge", "sway", "heave")
 """The six degrees of freedom, in the order of every (..., 6) array here."""
+
+SIGNIFICANT_WAVE_HEIGHT_LIMIT = 30.0
+"""m, largest Hs: the highest significant wave heights measured are about 20 m."""
+PEAK_PERIOD_LIMIT = 60.0  # s, longest Tp (swell reaches about 25 s)
+PEAK_ENHANCEMENT_LIMIT = 20.0  # JONSWAP gamma: 1-7 in practice
+SPEED_LIMIT = 100.0  # m/s (about 200 knots), largest |ship speed|
+HEADING_LIMIT = 1e3  # rad, largest |heading| (160 turns): beyond it cos and sin lose digits
+MAX_FREQUENCIES = 100_000  # wave components of a realisation (cost grows linearly)
 
 DEFAULT_NUMBER_OF_FREQUENCIES = 512
 DEFAULT_FREQUENCY_RANGE = (0.4, 6.0)  # multiples of the peak frequency
@@ -136,6 +151,12 @@ class SeaState:
             raise ValueError(f"peak_period must be > 0 s, got {self.peak_period}")
         if not self.peak_enhancement >= 1:
             raise ValueError(f"peak_enhancement (gamma) must be >= 1, got {self.peak_enhancement}")
+        check_parameter(self.significant_wave_height, "significant_wave_height", 0.0,
+                        SIGNIFICANT_WAVE_HEIGHT_LIMIT, "m")
+        check_parameter(self.peak_period, "peak_period", 0.0, PEAK_PERIOD_LIMIT, "s", low_open=True)
+        check_parameter(self.peak_enhancement, "peak_enhancement", 1.0, PEAK_ENHANCEMENT_LIMIT)
+        for name in ("sigma_low", "sigma_high"):
+            check_parameter(getattr(self, name), name, 0.0, 1.0, low_open=True)
 
     @property
     def peak_frequency(self) -> float:
@@ -607,7 +628,14 @@ def wave_components(
     ``number_of_frequencies`` for longer records without repetition; the cost
     grows linearly with it.
     """
-    low, high = (f * sea_state.peak_frequency for f in frequency_range)
+    check_count(number_of_frequencies, "number_of_frequencies", MAX_FREQUENCIES, what="wave components",
+                limit_name="data_io.sea_state.MAX_FREQUENCIES")
+    if not (isinstance(number_of_frequencies, (int, np.integer)) and number_of_frequencies >= 1):
+        raise ValueError(f"number_of_frequencies must be a whole number >= 1, got {number_of_frequencies!r}")
+    low, high = (check_parameter(f, "frequency_range", 0.0, 1e3, low_open=True) * sea_state.peak_frequency
+                 for f in frequency_range)
+    if not high > low:
+        raise ValueError(f"frequency_range must increase, got {frequency_range!r}")
     spacing = (high - low) / number_of_frequencies
     frequency = low + spacing * (np.arange(number_of_frequencies) + 0.5)
     amplitude = np.sqrt(2 * sea_state.spectral_density(frequency) * spacing)
@@ -658,6 +686,12 @@ def ship_motion_harmonics(
     deck_point: np.ndarray = (0.0, 0.0, 0.0),
 ) -> HarmonicMotion:
     """The harmonic components of :func:`generate_ship_motion` (same arguments)."""
+    check_parameter(speed, "speed", -SPEED_LIMIT, SPEED_LIMIT, "m/s")
+    check_parameter(heading, "heading", -HEADING_LIMIT, HEADING_LIMIT, "rad")
+    deck = np.asarray(deck_point, dtype=float)
+    if deck.shape != (3,) or not np.all(np.abs(deck) <= DECK_POINT_LIMIT):
+        raise ValueError(f"deck_point must be three finite coordinates within {DECK_POINT_LIMIT:g} m, "
+                         f"got {deck_point!r}")
     if isinstance(rao, SmallShipParticulars):
         rao = generic_small_ship_rao(rao, speed=speed, heading=heading)
     for name, value in (("speed", speed), ("heading", heading)):
@@ -723,6 +757,10 @@ def generate_ship_motion(
     """
     if not (duration > 0 and sample_rate > 0):
         raise ValueError("duration and sample_rate must be positive")
+    check_parameter(duration, "duration", 0.0, TIME_LIMIT, "s", low_open=True)
+    check_parameter(sample_rate, "sample_rate", 0.0, SAMPLE_RATE_LIMIT, "Hz", low_open=True)
+    check_parameter(start_time, "start_time", -TIME_LIMIT, TIME_LIMIT, "s")
+    check_count(duration * sample_rate + 1, "duration * sample_rate")
     harmonic = ship_motion_harmonics(
         sea_state, rao, speed=speed, heading=heading, seed=seed,
         number_of_frequencies=number_of_frequencies, frequency_range=frequency_range,

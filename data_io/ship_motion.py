@@ -56,7 +56,17 @@ from pathlib import Path
 
 import numpy as np
 
-from data_io.errors import DataFormatError
+from data_io._files import atomic_write
+from data_io.checks import (
+    ANGULAR_ACCELERATION_LIMIT,
+    ANGULAR_VELOCITY_LIMIT,
+    DECK_ACCELERATION_LIMIT,
+    DECK_POINT_LIMIT,
+    TIME_LIMIT,
+    check_finite_in_range,
+    parse_decimal,
+)
+from data_io.errors import DataFormatError, ParameterError
 from data_io.filtering import (
     SHIP_IMU_CUTOFFS,
     UNIFORM_TIME_RTOL,
@@ -75,6 +85,8 @@ __all__ = [
     "CONSISTENCY_RTOL",
     "GRAVITY",
     "GRAVITY_FILE_RTOL",
+    "GRAVITY_UNIT_CHECK_DURATION",
+    "GRAVITY_UNIT_CHECK_RTOL",
     "SHIP_MOTION_VECTOR_NAMES",
     "SIGN_CHECK_CORRELATION",
     "ShipMotion",
@@ -145,6 +157,15 @@ ANGULAR_VELOCITY_SIGN_CHECK_MIN_RMS = 1e-3  # rad/s
 2e-3 rad/s of white gyro noise at 100 Hz after the Table 3.1 filters (2e-4 rad/s),
 and below the 2.3e-3 rad/s of 0.3 deg motions at 0.1 Hz."""
 ANGULAR_ACCELERATION_SIGN_CHECK_MIN_RMS = 1e-3  # rad/s^2, likewise for alpha
+
+GRAVITY_UNIT_CHECK_RTOL = 0.2
+GRAVITY_UNIT_CHECK_DURATION = 1.0  # s
+"""The units check of the constructor: a motion of at least ``GRAVITY_UNIT_CHECK_DURATION``
+whose mean vertical acceleration (inertial Z, gravity excluded) is within
+``GRAVITY_UNIT_CHECK_RTOL`` of +g or -g is refused. A deck that accelerated up (or down)
+at g on average for a second would gain 10 m/s of heave velocity; ships heave at a few
+m/s at most, so such a mean is gravity left in (an accelerometer's specific force given as
+``acceleration``) or gravity removed twice, not a sea."""
 
 _FORMAT_LINE = "# shipbalance ship motion time series, format version 1"
 _COLUMNS_GRAVITY_EXCLUDED = (
@@ -268,12 +289,22 @@ class ShipMotion:
                 f"deck_point is {deck_point!r}", field="deck_point",
                 expected="three finite coordinates, m",
             )  # fmt: skip
+        check_finite_in_range(deck_point[None], "deck_point", -DECK_POINT_LIMIT, DECK_POINT_LIMIT, "m",
+                              where={"field": "deck_point"})
         deck_point.flags.writeable = False
         object.__setattr__(self, "deck_point", deck_point)
+        check_finite_in_range(self.time, "time", -TIME_LIMIT, TIME_LIMIT, "s")
+        check_finite_in_range(self.acceleration, "acceleration", -DECK_ACCELERATION_LIMIT,
+                              DECK_ACCELERATION_LIMIT, "m/s^2")
         self._check_time()
         self._check_angles()
-        if n >= 5:
-            self._check_consistency()
+        self._check_gravity_excluded()
+        with np.errstate(over="ignore", invalid="ignore"):
+            if n >= 5:
+                self._check_consistency()  # first: it names degrees and sign errors
+            for name, limit, unit in (("angular_velocity", ANGULAR_VELOCITY_LIMIT, "rad/s"),
+                                      ("angular_acceleration", ANGULAR_ACCELERATION_LIMIT, "rad/s^2")):
+                check_finite_in_range(getattr(self, name), name, -limit, limit, unit)
 
     # -- checks -------------------------------------------------------------
 
@@ -308,6 +339,28 @@ class ShipMotion:
                     frame=k, field=name,
                     expected="continuous angles in radians (np.unwrap a heading)",
                 )  # fmt: skip
+
+    def _check_gravity_excluded(self) -> None:
+        """Refuse a mean vertical acceleration of about +-g (:data:`GRAVITY_UNIT_CHECK_RTOL`)."""
+        if self.time[-1] - self.time[0] < GRAVITY_UNIT_CHECK_DURATION:
+            return
+        vertical = np.einsum("nj,nj->n", _up_in_ship_frame(self.angles), self.acceleration)  # a . e_z(0)
+        mean = float(np.mean(vertical))
+        if abs(abs(mean) - GRAVITY) > GRAVITY_UNIT_CHECK_RTOL * GRAVITY:
+            return
+        if mean > 0:
+            what = ("holds the specific force (gravity included, an accelerometer's reading), not the "
+                    "acceleration: build it with ShipMotion.from_specific_force, or write the CSV columns "
+                    "as specific_force_{x,y,z}_m_s2 with a '# gravity_m_s2 = 9.807' line")
+        else:
+            what = ("has gravity removed twice (specific force minus g, then minus g again?): give the "
+                    "acceleration without gravity, or the specific force to ShipMotion.from_specific_force")
+        raise DataFormatError(
+            f"acceleration's mean vertical component is {mean:.4g} m/s^2 over "
+            f"{self.time[-1] - self.time[0]:.4g} s, about {'+' if mean > 0 else '-'}g: it {what}",
+            field="acceleration_z",
+            expected="a mean vertical acceleration near 0 (gravity excluded, module docstring)",
+        )  # fmt: skip
 
     def _check_consistency(self) -> None:
         rates = _derivative(self.angles, self.time)
@@ -415,7 +468,14 @@ class ShipMotion:
         comment: str | None = None,
         float_format: str = "%.17g",
     ) -> None:
-        """Write the documented CSV (module docstring).
+        """Write the documented CSV (module docstring), completely or not at all.
+
+        The file goes through :func:`data_io._files.atomic_write`: a temporary
+        file beside ``path``, read back with :meth:`load_csv` (a
+        ``float_format`` too short to keep time increasing, a comment line that
+        would read as a header, is refused with a :class:`DataFormatError`),
+        then renamed over ``path``; a symbolic link at ``path`` is refused. A
+        failure leaves ``path`` as it was.
 
         Args:
             path: File to write.
@@ -436,6 +496,9 @@ class ShipMotion:
             "# Angles: Bryant XYZ (roll, pitch, yaw), rad; R_0S = Rx(roll) Ry(pitch) Rz(yaw).",
             "# Angular velocity (rad/s) and acceleration (rad/s^2): of S in 0, expressed in S.",
         ]
+        if include_gravity and abs(gravity - GRAVITY) > GRAVITY_FILE_RTOL * GRAVITY:
+            raise ParameterError(f"{gravity!r} m/s^2; load_csv reads back only the package's", name="gravity",
+                                 expected=f"{GRAVITY!r} (data_io.ship_motion.GRAVITY)")
         if include_gravity:
             lines.append(
                 "# specific_force: accelerometer reading at the deck point, "
@@ -464,9 +527,12 @@ class ShipMotion:
         )  # fmt: skip
         buffer = io.StringIO()
         np.savetxt(buffer, data, fmt=float_format, delimiter=",")
-        with open(path, "w", encoding="utf-8", newline="\n") as stream:
-            stream.write("\n".join(lines) + "\n")
-            stream.write(buffer.getvalue())
+        try:
+            text = ("\n".join(lines) + "\n" + buffer.getvalue()).encode("utf-8")
+        except UnicodeEncodeError as error:
+            raise ParameterError(f"cannot be written as UTF-8 ({error.reason})", name="comment",
+                                 expected="text") from None
+        atomic_write(path, [text], verify=type(self).load_csv)
 
     @classmethod
     def load_csv(cls, path: str | os.PathLike) -> "ShipMotion":
@@ -489,6 +555,11 @@ class ShipMotion:
                 f"not UTF-8 text: {error}", file=path, expected="a ship-motion CSV"
             ) from None
         lines = text.splitlines()
+        if text and not text.endswith(("\n", "\r")):
+            raise DataFormatError(
+                "the last line has no line end: the file was cut short (its last number may be cut too)",
+                file=path, line=len(lines), expected="complete lines, each ending in a line break",
+            )  # fmt: skip
         if not lines or lines[0].strip() != _FORMAT_LINE:
             raise DataFormatError(
                 "not a ship-motion file", file=path, line=1, expected=repr(_FORMAT_LINE)
@@ -500,6 +571,11 @@ class ShipMotion:
                 body = line[1:].strip()
                 key, sep, value = body.partition("=")
                 if sep and " " not in key.strip() and not body.startswith("note:"):
+                    if key.strip() in metadata:
+                        raise DataFormatError(
+                            f"{key.strip()} is given twice (also on line {metadata[key.strip()][0]})",
+                            file=path, line=index + 1, field=key.strip(), expected=f"one {key.strip()} line",
+                        )  # fmt: skip
                     metadata[key.strip()] = (index + 1, value.strip())
                 continue
             header_index = index
@@ -606,10 +682,8 @@ def _parse_metadata_floats(metadata, key, count, path) -> np.ndarray:
             expected=f"# {key} = " + ", ".join(["<number>"] * count),
         )  # fmt: skip
     line, value = metadata[key]
-    try:
-        numbers = np.array([float(x) for x in value.split(",")])
-    except ValueError:
-        numbers = np.array([])
+    parsed = [parse_decimal(x) for x in value.split(",")]
+    numbers = np.array([] if None in parsed else parsed, dtype=float)
     if numbers.shape != (count,) or not np.isfinite(numbers).all():
         raise DataFormatError(
             f"could not parse {value!r}", file=path, line=line, field=key,
@@ -644,13 +718,13 @@ def _parse_rows(lines, first, names, path) -> tuple[np.ndarray, np.ndarray]:
             )  # fmt: skip
         row = []
         for name, text in zip(names, fields):
-            try:
-                row.append(float(text))
-            except ValueError:
+            value = parse_decimal(text)
+            if value is None:
                 raise DataFormatError(
                     f"could not parse {text.strip()!r}", file=path, line=int(number),
                     field=name, expected="a decimal number",
-                ) from None  # fmt: skip
+                )  # fmt: skip
+            row.append(value)
         rows.append(row)
     if not rows:
         raise DataFormatError(

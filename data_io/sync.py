@@ -30,12 +30,14 @@ from typing import Mapping
 import numpy as np
 from scipy import interpolate, optimize, signal
 
-from data_io.errors import DataFormatError
+from data_io.checks import TIME_LIMIT, check_count, check_finite_in_range, check_parameter
+from data_io.errors import DataFormatError, ParameterError
 from data_io.filtering import central_difference, lowpass, sample_interval
 
 __all__ = [
     "AMBIGUITY_RATIO",
     "FOOT_HEIGHT",
+    "MAX_CORRELATION_SAMPLES",
     "HEAD_IMU_VERTICAL_ACCELERATION",
     "INSOLE_TOTAL_FORCE",
     "LOAD_CELL_VERTICAL_FORCE",
@@ -59,6 +61,11 @@ then used roll instead of pitch; this makes "equally large" a number."""
 PEAK_PROMINENCE = 0.05
 """Smallest prominence (in r) of a local maximum counted as a second peak, so
 that noise ripples on the main peak's flank are not taken for one."""
+
+MAX_CORRELATION_SAMPLES = 2_000_000
+"""Most samples either series may have on the common grid of :func:`estimate_time_offset`
+(checked before resampling): five and a half hours at 100 Hz; the FFT sums take about
+0.5 GB at this size. Pass a larger ``step`` for longer series."""
 
 STOMP_SEARCH_DURATION = 30.0
 """s: by default the stomp is searched in the first 30 s of a recording (it was
@@ -112,6 +119,7 @@ def _check_series(time, values, name):
                 field=name,
                 expected="finite values",
             )
+    check_finite_in_range(time, f"{name} time", -TIME_LIMIT, TIME_LIMIT, "s", where={"field": name})
     bad = np.flatnonzero(np.diff(time) <= 0)
     if bad.size:
         raise DataFormatError(
@@ -208,8 +216,22 @@ def estimate_time_offset(
     """
     reference_time, reference = _check_series(reference_time, reference, "reference")
     time, values = _check_series(time, values, "values")
+    if interpolation not in ("parabolic", "spline"):
+        raise ParameterError(f"{interpolation!r}", name="interpolation", expected="'parabolic' or 'spline'")
+    check_parameter(min_overlap, "min_overlap", 0.0, 1.0, low_open=True)
+    check_parameter(ambiguity_ratio, "ambiguity_ratio", 0.0, 1.0, low_open=True)
+    if max_lag is not None:
+        check_parameter(max_lag, "max_lag", 0.0, TIME_LIMIT, "s")
     if step is None:
         step = max(float(np.median(np.diff(reference_time))), float(np.median(np.diff(time))))
+    step = check_parameter(step, "step", 0.0, TIME_LIMIT, "s", low_open=True)
+    for name, t in (("reference", reference_time), ("values", time)):
+        count = (t[-1] - t[0]) / step + 1
+        check_count(count, f"step (the {name} series resampled at {step:g} s)", MAX_CORRELATION_SAMPLES,
+                    limit_name="data_io.sync.MAX_CORRELATION_SAMPLES; pass a larger step")
+        if count < 4:
+            raise ParameterError(f"{step!r} s leaves the {name} series {int(count)} samples", name="step",
+                                 expected="a step that leaves each series at least 4 samples")
     a = _resample(reference_time, reference, step)
     b = _resample(time, values, step)
     a = a - a.mean()
@@ -377,6 +399,12 @@ def detect_stomp(
             field="values",
             expected="finite samples",
         )
+    check_parameter(min_snr, "min_snr", 0.0, np.inf, low_open=True, high_open=True)
+    if kind.derivative not in (0, 1, 2, 3, 4) or kind.polarity not in (-1, 0, 1):
+        raise ParameterError(f"{kind!r}", name="kind", expected="derivative 0..4 and polarity -1, 0 or +1")
+    if search_window is not None:
+        for k, bound in enumerate(search_window):
+            check_parameter(bound, f"search_window[{k}]", -TIME_LIMIT, TIME_LIMIT, "s")
     y = values
     if kind.cutoff is not None:
         y = lowpass(y, 1.0 / h, kind.cutoff)

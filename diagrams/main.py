@@ -15,6 +15,11 @@ both error references of the sensory controller, and writes to OUTPUT_DIR:
 Usage: ``shipbalance-run OUTPUT_DIR [--ship-motion FILE.csv] [--duration S]``.
 Everything is written to a temporary folder first and moved into OUTPUT_DIR
 only when complete.
+
+Bad input (an option out of its range, a ship-motion file that cannot be read,
+an output folder that cannot be written) is reported before anything is
+simulated, as one line ``shipbalance-run: error: ...``, with exit status 2;
+``--debug`` shows the traceback instead. Ranges: ``data_io.checks``.
 """
 
 from __future__ import annotations
@@ -29,6 +34,9 @@ import numpy as np
 
 DIRECTIONS_DEG = (0.0, 45.0, 90.0)
 REFERENCES = ("ship_vertical", "acceleration_vector")
+PROG = "shipbalance-run"
+#: Exit status of bad input (argparse's), of an unexpected failure, and of an interrupt.
+EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED = 2, 1, 130
 
 
 def run_study(ship_motion, *, duration=None, height=1.75, mass=78.0, gain=950.0, directions=DIRECTIONS_DEG,
@@ -112,27 +120,129 @@ def summary_text(results, source: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="shipbalance-run", description=__doc__.split("\n\n")[0])
+class _Parser(argparse.ArgumentParser):
+    """argparse, its errors as the one line every bad input gets."""
+
+    def error(self, message):
+        _fail(f"{message} (see {PROG} --help)")
+
+
+def _fail(message: str, status: int = EXIT_BAD_INPUT):
+    sys.stderr.write(f"{PROG}: error: {' '.join(str(message).split())}\n")
+    raise SystemExit(status)
+
+
+def _ranged(low, high, unit, *, low_open=False):
+    """An argparse ``type=``: a finite number in [low, high] (``(low, high]`` with low_open)."""
+    from data_io.checks import check_parameter
+    from data_io.errors import ParameterError
+
+    def convert(text):
+        try:
+            return check_parameter(text, "value", low, high, unit, low_open=low_open)
+        except ParameterError as error:
+            raise argparse.ArgumentTypeError(f"{text!r}: expected {error.expected}") from None
+
+    return convert
+
+
+_OUTPUT_NAMES = tuple(f"{kind}_{reference}.png" for kind in ("com_vs_acceleration", "ankle_moments")
+                      for reference in REFERENCES) + ("summary.txt", "meshcat_trial.html")
+
+
+def check_output_folder(folder: Path) -> None:
+    """Refuse, before anything is simulated, an output folder that cannot be written.
+
+    The folder, or its nearest existing parent, must be a writable folder, and
+    none of the files the job writes may be a folder there.
+
+    Raises:
+        ParameterError: naming the folder and what is wrong.
+    """
+    from data_io.errors import ParameterError
+
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise ParameterError(f"{str(folder)!r} exists and is not a folder", name="OUTPUT_DIR",
+                             expected="a folder, or a name for a new one")
+    existing = folder
+    while not existing.exists():
+        if existing.is_symlink():
+            raise ParameterError(f"{str(existing)!r} is a broken symbolic link", name="OUTPUT_DIR",
+                                 expected="a folder, or a name for a new one")
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ParameterError(f"{str(existing)!r} is not a folder, so {str(folder)!r} cannot be made",
+                             name="OUTPUT_DIR", expected="a path through folders")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise ParameterError(f"{str(existing)!r} is not writable", name="OUTPUT_DIR",
+                             expected="a folder this user may write in")
+    if existing == folder:
+        for name in _OUTPUT_NAMES:
+            if (folder / name).is_dir():
+                raise ParameterError(f"{str(folder / name)!r} is a folder, where the job writes a file",
+                                     name="OUTPUT_DIR", expected="a folder without folders of these names")
+
+
+def _parse(argv):
+    from data_io.checks import MASS_RANGE, STATURE_RANGE, TIME_LIMIT
+    from diagrams.systems.controllers import GAIN_LIMIT
+
+    parser = _Parser(prog=PROG, description=__doc__.split("\n\n")[0])
     parser.add_argument("output_dir", type=Path, help="folder for the plots and summary (created)")
     parser.add_argument("--ship-motion", type=Path, default=None,
                         help="ship-motion CSV (data_io.ship_motion format); default: the bundled sample")
-    parser.add_argument("--duration", type=float, default=None, help="seconds to simulate (default: all)")
-    parser.add_argument("--height", type=float, default=1.75, help="stature, m")
-    parser.add_argument("--mass", type=float, default=78.0, help="body mass, kg")
-    parser.add_argument("--gain", type=float, default=950.0, help="roll and pitch gains k1 = k2, N m/rad")
+    parser.add_argument("--duration", type=_ranged(0.0, TIME_LIMIT, "s", low_open=True), default=None,
+                        help="seconds to simulate, > 0 (default: all of the motion)")
+    parser.add_argument("--height", type=_ranged(*STATURE_RANGE, "m"), default=1.75,
+                        help=f"stature, m ({STATURE_RANGE[0]:g} to {STATURE_RANGE[1]:g})")
+    parser.add_argument("--mass", type=_ranged(*MASS_RANGE, "kg"), default=78.0,
+                        help=f"body mass, kg ({MASS_RANGE[0]:g} to {MASS_RANGE[1]:g})")
+    parser.add_argument("--gain", type=_ranged(-GAIN_LIMIT, GAIN_LIMIT, "N m/rad"), default=950.0,
+                        help="roll and pitch gains k1 = k2, N m/rad")
     parser.add_argument("--meshcat", action="store_true",
                         help="show a trial in Meshcat (URL printed) and write it to OUTPUT_DIR/meshcat_trial.html")
-    args = parser.parse_args(argv)
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    return parser.parse_args(argv)
 
+
+def main(argv=None) -> int:
+    args = _parse(argv)
+    if args.debug:
+        return _run(args)
+    from data_io.errors import DataFormatError, ParameterError
+    try:
+        return _run(args)
+    except (DataFormatError, ParameterError) as error:
+        _fail(error)
+    except OSError as error:
+        where = f" {str(error.filename)!r}" if error.filename else ""
+        _fail(f"{error.strerror or error}{':' if where else ''}{where}")
+    except KeyboardInterrupt:
+        _fail("interrupted", EXIT_INTERRUPTED)
+    except Exception as error:  # a failure of the package itself, not of the input
+        _fail(f"unexpected {type(error).__name__}: {error} (run with --debug for the traceback)", EXIT_FAILURE)
+
+
+def _run(args) -> int:
     from data_io.ship_motion import ShipMotion, load_sample_ship_motion
+    from data_io.errors import ParameterError
 
+    check_output_folder(args.output_dir)
     if args.ship_motion is None:
         motion, source = load_sample_ship_motion(), ("bundled sample data_io/data/sample_ship_motion.csv, "
                                                       "generated from a sea state, sea-trial-like")
     else:
         motion, source = ShipMotion.load_csv(args.ship_motion), str(args.ship_motion)
+    span = float(motion.time[-1] - motion.time[0])
+    if span <= 0:
+        raise ParameterError("the ship motion has a single sample", name="--ship-motion",
+                             expected="a ship motion that lasts > 0 s")
+    if args.duration is not None and args.duration > span + 1e-9:
+        raise ParameterError(f"{args.duration:g} s is longer than the ship motion ({span:g} s)", name="--duration",
+                             expected=f"at most {span:g} s")
     results = run_study(motion, duration=args.duration, height=args.height, mass=args.mass, gain=args.gain)
+    check_output_folder(args.output_dir)  # unchanged while the trials ran
     args.output_dir.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=args.output_dir.parent) as tmp:
         folder = Path(tmp)

@@ -51,8 +51,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from data_io.checks import GRAVITY_LIMIT, MASS_RANGE, STATURE_RANGE, check_parameter
+from data_io.errors import ParameterError
+
 #: Standard gravity used by the thesis (eq. 4.45), m/s^2.
 THESIS_GRAVITY = 9.807
+#: Largest |coordinate| of a link's vectors (com, joint_to_joint), m: a link longer than a
+#: person is a unit mistake (mm for m).
+LINK_LENGTH_LIMIT = 10.0
+#: Largest principal moment of a link, kg m^2: a 500 kg, 10 m rod about its end is 1.7e4.
+LINK_INERTIA_LIMIT = 1e5
+#: Largest |direction|, rad (a hundred turns): beyond it cos and sin lose digits.
+DIRECTION_LIMIT = 200 * np.pi
 
 JOINT_NAMES = ("ankle", "knee", "hip", "neck")
 AXIS_NAMES = ("roll", "pitch", "yaw")
@@ -92,13 +102,21 @@ class LinkParameters:
     inertia: tuple[float, float, float]  # kg m^2, principal (Ixx, Iyy, Izz) about the CoM, link axes
 
     def __post_init__(self):
-        for name in ("com", "joint_to_joint", "inertia"):
-            value = tuple(float(x) for x in getattr(self, name))
-            if len(value) != 3 or not np.all(np.isfinite(value)):
-                raise ValueError(f"link {self.name!r}: {name} must be three finite numbers, got {getattr(self, name)!r}")
+        limits = {"com": LINK_LENGTH_LIMIT, "joint_to_joint": LINK_LENGTH_LIMIT, "inertia": LINK_INERTIA_LIMIT}
+        for name, limit in limits.items():
+            try:
+                value = tuple(float(x) for x in getattr(self, name))
+            except (TypeError, ValueError):
+                value = ()
+            if len(value) != 3 or not np.all(np.isfinite(value)) or max(abs(x) for x in value) > limit:
+                raise ParameterError(f"link {self.name!r}: {name} is {getattr(self, name)!r}", name=name,
+                                     expected=f"three finite numbers within +-{limit:g} (SI)")
             object.__setattr__(self, name, value)
-        if not (np.isfinite(self.mass) and self.mass > 0):
-            raise ValueError(f"link {self.name!r}: mass must be positive (kg), got {self.mass!r}")
+        mass = float(self.mass) if isinstance(self.mass, (int, float, np.floating, np.integer)) else np.nan
+        if not (np.isfinite(mass) and 0 < mass <= MASS_RANGE[1]):
+            raise ParameterError(f"link {self.name!r}: mass must be positive (kg), got {self.mass!r}", name="mass",
+                                 expected=f"a finite mass in (0, {MASS_RANGE[1]:g}] kg")
+        object.__setattr__(self, "mass", mass)
         Ixx, Iyy, Izz = self.inertia
         if min(self.inertia) < 0 or Ixx + Iyy < Izz or Iyy + Izz < Ixx or Izz + Ixx < Iyy:
             raise ValueError(f"link {self.name!r}: principal inertia {self.inertia} kg m^2 violates "
@@ -115,8 +133,13 @@ class PendulumParameters:
     free: tuple[bool, ...] = CONTROLLED  # which of DOF_NAMES are free (section 4.4.8)
 
     def __post_init__(self):
-        if len(self.links) != 4:
-            raise ValueError(f"expected four links (shank, thigh, trunk, head), got {len(self.links)}")
+        if len(self.links) != 4 or not all(isinstance(link, LinkParameters) for link in self.links):
+            raise ParameterError(f"{len(self.links)} links", name="links",
+                                 expected="four LinkParameters (shank, thigh, trunk, head)")
+        # gravity 0 is the gravity-free validation models' (Table 4.6); negative never (-Z is down)
+        object.__setattr__(self, "gravity", check_parameter(self.gravity, "gravity", 0.0, GRAVITY_LIMIT, "m/s^2"))
+        object.__setattr__(self, "direction", check_parameter(self.direction, "direction", -DIRECTION_LIMIT,
+                                                              DIRECTION_LIMIT, "rad"))
         free = tuple(bool(f) for f in self.free)
         if len(free) != 12:
             raise ValueError(f"`free` must have 12 entries (DOF_NAMES), got {len(free)}")
@@ -268,8 +291,8 @@ def human_like(height: float = 1.75, mass: float = 78.0, *, free=CONTROLLED, dir
     sphere-like body with Winter's radius of gyration about all axes.  For
     1.75 m and 78 kg the whole-body CoM is 0.94 m above the ankle.
     """
-    if not (height > 0 and mass > 0):
-        raise ValueError(f"height (m) and mass (kg) must be positive, got {height!r}, {mass!r}")
+    height = check_parameter(height, "height", *STATURE_RANGE, "m")
+    mass = check_parameter(mass, "mass", *MASS_RANGE, "kg")
     H, M, t = float(height), float(mass), table
     half_hip = 0.25 * t.hip_width * H
     half_shoulder = 0.5 * t.shoulder_width * H

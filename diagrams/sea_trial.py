@@ -38,12 +38,33 @@ from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import LogVectorOutput
 
 import diagrams.systems.controller_kernels as ck
+from data_io.checks import SAMPLE_RATE_LIMIT, TIME_LIMIT, check_count, check_parameter
+from data_io.errors import ParameterError
 from diagrams.systems.controllers import SensoryController, SensoryControllerParameters
 from diagrams.systems.kane_plant import KaneModel, KanePlant
 from diagrams.parameters import PendulumParameters
 
 PLANT_KINDS = ("kane", "multibody")
 TRANSLATIONAL_INPUTS = ("acceleration", "specific_force")
+
+#: Smallest step of either engine, s: a step that must shrink below it ends the run as an
+#: ``integrator_failure`` `Fall` (the compiled engine's ``min_step``, Drake's requested minimum).
+MIN_STEP = 1e-10
+#: Wall-time budget of a run per simulated second, s, and its floor (`simulate_trial`'s
+#: ``max_wall_time`` default): a Drake trial takes about 0.04 s per simulated second, the
+#: compiled engine 0.005 s, the MultibodyPlant twin and a live Meshcat display (real time) up to 1.
+WALL_TIME_PER_SIMULATED_SECOND = 5.0
+WALL_TIME_FLOOR = 30.0  # s
+#: Largest |initial angle|, rad, and |initial speed|, rad/s: two turns, and a limb spinning at 16 turns/s.
+INITIAL_ANGLE_LIMIT = 4 * np.pi
+INITIAL_SPEED_LIMIT = 100.0
+#: Error-controlled accuracy range: tighter than 1e-12 stalls at rounding; looser than 1 is no control.
+ACCURACY_RANGE = (1e-12, 1.0)
+MAX_STEP_LIMIT = 10.0  # s, largest integrator step (ship motion has periods of seconds)
+#: Wall time of one step attempt of the compiled engine, s, taken generously (seven free DOF, sensory
+#: controller: about 1e-5 s measured): the run's ``max_wall_time`` becomes a budget of step attempts,
+#: and a closed loop so stiff that it exhausts it ends as an ``integrator_failure`` `Fall`.
+COMPILED_SECONDS_PER_STEP = 2e-5
 
 
 def make_plant(params: PendulumParameters, plant: str = "kane", translational_input: str = "acceleration"):
@@ -253,6 +274,8 @@ def _evaluate_samples(params, plant_kind, controller, translational_input, state
     model = KaneModel(params, translational_input)
     n = model.n
     N = len(ships)
+    if plant_kind == "kane" and (controller is None or hasattr(controller, "closed_loop_parameters")):
+        return _evaluate_samples_compiled(params, model, controller, states, ships)
     if controller is not None:
         if not hasattr(controller, "evaluate_batch"):
             raise TypeError("controller needs an evaluate_batch(states, ships) method for post-processing")
@@ -270,11 +293,31 @@ def _evaluate_samples(params, plant_kind, controller, translational_input, state
                 com_angles_inertial=angles[:, 4:6], acceleration_angles_inertial=angles[:, 6:8])
 
 
+def _evaluate_samples_compiled(params, model, controller, states, ships):
+    """`_evaluate_samples` for the Kane plant and a compiled-kernel controller, in parallel threads."""
+    from diagrams.systems import closed_loop_kernel as clk
+
+    N = len(ships)
+    kind, cf, ci = (clk.NO_CONTROLLER, np.zeros(1), np.zeros(1, np.int64)) if controller is None \
+        else controller.closed_loop_parameters()
+    tau, out, angles = np.empty((N, 12)), np.empty((N, model.num_outputs)), np.empty((N, 8))
+    clk.evaluate_samples(np.ascontiguousarray(states, float), np.ascontiguousarray(ships, float), model.n,
+                         model.mass, model.com, model.qvec, model.inertia, params.gravity, model.R12, model.free,
+                         model.mode, model.translational, params.direction, kind, np.asarray(cf, float),
+                         np.asarray(ci, np.int64), tau, out, angles)
+    s = model.slices
+    return dict(control_moments=tau, accelerations=out[:, s["vdot"]], reaction_force=out[:, s["reaction_force"]],
+                ankle_moment=out[:, s["ankle_moment"]], com_position=out[:, s["com_position"]],
+                com_angles=angles[:, 0:2], acceleration_angles=angles[:, 2:4],
+                com_angles_inertial=angles[:, 4:6], acceleration_angles_inertial=angles[:, 6:8])
+
+
 def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryControllerParameters(), *,
                    duration: float | None = None, plant: str = "kane",
                    integrator: IntegratorSettings = IntegratorSettings(), output_rate: float = 100.0,
                    fall_angle: float | None = np.radians(60.0), stop_condition=None, initial_state=None,
-                   translational_input: str = "acceleration", engine: str = "auto", meshcat=None) -> TrialResult:
+                   translational_input: str = "acceleration", engine: str = "auto", meshcat=None,
+                   max_wall_time: float | None = None) -> TrialResult:
     """Simulate a person on the deck and return a `TrialResult` (never raises on a fall).
 
     The one runner of the package: the main job, the studies and the
@@ -302,10 +345,27 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
     trial runs, at real time, on the Drake engine
     (`diagrams.visualization.AddPersonVisualizer`; `publish_trial` replays a
     finished trial instead).
+
+    max_wall_time: s of wall time a run may take (default ``max(WALL_TIME_FLOOR,
+    WALL_TIME_PER_SIMULATED_SECOND * duration)``). A Drake run that exceeds it, or
+    whose step would have to be shorter than `MIN_STEP`, ends as an
+    ``integrator_failure`` `Fall`; the compiled engine, which cannot be stopped
+    midway, turns the budget into a number of step attempts
+    (`COMPILED_SECONDS_PER_STEP`), and a non-finite state or a step below
+    `MIN_STEP` that still misses the accuracy ends its run too. So no run
+    hangs.
+
+    Every input is checked before anything runs (`check_trial_inputs`): a NaN
+    or infinite parameter, gain, gravity, direction, duration, output rate,
+    fall angle or initial state, or a request for more than
+    `data_io.checks.MAX_SAMPLES` samples or steps, raises a
+    `data_io.errors.ParameterError` naming it.
     """
     import time as _time
 
-    trial = _prepare(ship_motion, params, controller, duration, output_rate, translational_input)
+    trial = _prepare(ship_motion, params, controller, duration, output_rate, translational_input,
+                     integrator=integrator, fall_angle=fall_angle, initial_state=initial_state,
+                     max_wall_time=max_wall_time)
     controller, source, t0, duration, time_offset = (trial.controller, trial.source, trial.t0, trial.duration,
                                                      trial.time_offset)
     n = params.num_free
@@ -317,7 +377,7 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
     engine = _choose_engine(engine, trial.ship_motion, plant, controller, integrator, stop_condition, n)
     if engine == "compiled":
         spec = TrialSpec(ship_motion, params, controller, duration, output_rate, integrator, fall_angle,
-                         initial_state, translational_input)
+                         initial_state, translational_input, max_wall_time)
         return _simulate_compiled([spec], [trial])[0]
     diagram = MakeSeaTrialDiagram(params, source, controller, plant=plant, translational_input=translational_input)
     plant_system = diagram.GetSubsystemByName("plant")
@@ -347,15 +407,24 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
         integ.set_fixed_step_mode(True)
     else:
         integ.set_target_accuracy(integrator.accuracy)
+        integ.set_requested_minimum_step_size(MIN_STEP)  # shorter would be a stall: Drake throws
+        integ.set_throw_on_minimum_step_size_violation(True)
     cos_limit = -np.inf if fall_angle is None else np.cos(fall_angle)
     fall = None
     args = (n, model.free, model.mode, model.mass, model.com, model.qvec)
     stopped_by = []
+    budget = trial.max_wall_time
+    start = _time.perf_counter()
 
-    if n and (fall_angle is not None or stop_condition is not None):
+    if n:
         state_vector = plant_context.get_continuous_state_vector()
 
         def monitor(root_context):
+            if _time.perf_counter() - start > budget:
+                stopped_by.append("integrator_failure")
+                return EventStatus.ReachedTermination(root, f"the run took more than {budget:g} s of wall time")
+            if fall_angle is None and stop_condition is None:
+                return EventStatus.Succeeded()
             x = state_vector.CopyToVector()
             if fall_angle is not None and ck.com_tilt_cosine(x, *args) < cos_limit:
                 stopped_by.append("com_angle")
@@ -374,8 +443,10 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
         status = simulator.AdvanceTo(t0 + duration)
         if n and status.reason() == status.ReturnReason.kReachedTerminationCondition:
             x = plant_context.get_continuous_state_vector().CopyToVector()
+            cosv = ck.com_tilt_cosine(x, *args)
             fall = Fall(time=context.get_time(), reason=stopped_by[-1],
-                        com_angle=float(np.arccos(np.clip(ck.com_tilt_cosine(x, *args), -1, 1))))
+                        com_angle=float(np.arccos(np.clip(cosv, -1, 1))) if np.isfinite(cosv) else np.nan,
+                        message=status.message() if stopped_by[-1] == "integrator_failure" else "")
     except RuntimeError as err:  # the integrator could not go on: a fall too
         failed = True
         message = str(err)
@@ -405,12 +476,64 @@ class _PreparedTrial:
     t0: float
     duration: float
     time_offset: float  # s, added back to the result's times
+    max_wall_time: float = np.inf  # s, the run's wall-time budget
 
 
-def _prepare(ship_motion, params, controller, duration, output_rate, translational_input) -> _PreparedTrial:
-    """What both engines need: the controller system, the source, the time span."""
-    if output_rate <= 0:
-        raise ValueError(f"output_rate must be positive (Hz), got {output_rate!r}")
+def check_trial_inputs(params, controller, *, duration, output_rate, integrator, fall_angle, initial_state,
+                       max_wall_time) -> None:
+    """Refuse, before anything runs, every input that would make a trial hang, fail obscurely or lie.
+
+    The one check of `simulate_trial` and `simulate_batch` (through `_prepare`):
+    ``params`` a `PendulumParameters` (which checks its gravity, direction and
+    links on construction), a `SensoryControllerParameters` controller likewise
+    (finite gains), ``duration`` None or a finite number of seconds > 0,
+    ``output_rate`` finite in (0, `data_io.checks.SAMPLE_RATE_LIMIT`] Hz,
+    ``fall_angle`` None or finite in (0, pi] rad, ``initial_state`` None or
+    (2n,) finite, within `INITIAL_ANGLE_LIMIT` and `INITIAL_SPEED_LIMIT`,
+    ``integrator`` an `IntegratorSettings` with its accuracy in `ACCURACY_RANGE`
+    and its step in (0, `MAX_STEP_LIMIT`] s, ``max_wall_time`` None or finite > 0.
+
+    Raises:
+        ParameterError: naming the input and its range.
+    """
+    if not isinstance(params, PendulumParameters):
+        raise ParameterError(f"got {type(params).__name__}", name="params", expected="a PendulumParameters")
+    if duration is not None:
+        check_parameter(duration, "duration", 0.0, TIME_LIMIT, "s", low_open=True)
+    check_parameter(output_rate, "output_rate", 0.0, SAMPLE_RATE_LIMIT, "Hz", low_open=True)
+    if fall_angle is not None:
+        check_parameter(fall_angle, "fall_angle", 0.0, np.pi, "rad", low_open=True)
+    if max_wall_time is not None:
+        check_parameter(max_wall_time, "max_wall_time", 0.0, np.inf, "s", low_open=True, high_open=True)
+    if not isinstance(integrator, IntegratorSettings):
+        raise ParameterError(f"got {type(integrator).__name__}", name="integrator",
+                             expected="an IntegratorSettings")
+    check_parameter(integrator.accuracy, "integrator.accuracy", *ACCURACY_RANGE)
+    check_parameter(integrator.max_step, "integrator.max_step", 0.0, MAX_STEP_LIMIT, "s", low_open=True)
+    if initial_state is not None:
+        n = params.num_free
+        try:
+            x0 = np.asarray(initial_state, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError("is not numeric", name="initial_state", expected=f"{2 * n} numbers") from None
+        if x0.shape != (2 * n,):
+            raise ParameterError(f"initial_state must have {2 * n} entries (q, v of the {n} free DOF), got "
+                                 f"shape {x0.shape}")
+        limits = np.r_[np.full(n, INITIAL_ANGLE_LIMIT), np.full(n, INITIAL_SPEED_LIMIT)]
+        bad = np.flatnonzero(~(np.abs(x0) <= limits))
+        if bad.size:
+            k = int(bad[0])
+            raise ParameterError(f"entry {k} is {float(x0[k])!r}", name="initial_state",
+                                 expected=f"finite angles within +-{INITIAL_ANGLE_LIMIT:.4g} rad and speeds "
+                                          f"within +-{INITIAL_SPEED_LIMIT:g} rad/s")
+
+
+def _prepare(ship_motion, params, controller, duration, output_rate, translational_input, *,
+             integrator=IntegratorSettings(), fall_angle=None, initial_state=None,
+             max_wall_time=None) -> _PreparedTrial:
+    """What both engines need: the inputs checked, the controller system, the source, the time span."""
+    check_trial_inputs(params, controller, duration=duration, output_rate=output_rate, integrator=integrator,
+                       fall_angle=fall_angle, initial_state=initial_state, max_wall_time=max_wall_time)
     if isinstance(controller, SensoryControllerParameters):
         controller = SensoryController(params, controller, translational_input)
     ship_motion, time_offset = _local_time(ship_motion)
@@ -419,11 +542,19 @@ def _prepare(ship_motion, params, controller, duration, output_rate, translation
     t0 = t0 if np.isfinite(t0) else 0.0
     if duration is None:
         if not np.isfinite(t1):
-            raise ValueError("duration is required for a ship motion without an end")
+            raise ParameterError("is required for a ship motion without an end", name="duration",
+                                 expected="a finite number of seconds > 0")
         duration = t1 - t0
     if duration <= 0 or t0 + duration > t1 + 1e-9:
-        raise ValueError(f"duration {duration!r} s does not fit the ship motion's span [{t0}, {t1}] s")
-    return _PreparedTrial(ship_motion, controller, source, float(t0), float(duration), time_offset)
+        raise ParameterError(f"{duration!r} s does not fit the ship motion's span [{t0}, {t1}] s",
+                             name="duration", expected=f"a duration in (0, {t1 - t0:g}] s")
+    # bounded before allocating: logged samples, and the fewest steps the largest step allows
+    check_count(duration * output_rate + 1, "duration * output_rate", what="output samples")
+    check_count(duration / integrator.max_step, "duration / integrator.max_step", what="integration steps")
+    if max_wall_time is None:
+        max_wall_time = max(WALL_TIME_FLOOR, WALL_TIME_PER_SIMULATED_SECOND * duration)
+    return _PreparedTrial(ship_motion, controller, source, float(t0), float(duration), time_offset,
+                          float(max_wall_time))
 
 
 def _result(params, model, plant, translational_input, controller, source, times, states, fall, wall, num_steps,
@@ -502,6 +633,7 @@ class TrialSpec:
     fall_angle: float | None = np.radians(60.0)
     initial_state: object = None
     translational_input: str = "acceleration"
+    max_wall_time: float | None = None  # s, default as simulate_trial's
 
 
 def simulate_batch(trials, *, threads: int | None = None) -> list[TrialResult]:
@@ -522,7 +654,8 @@ def simulate_batch(trials, *, threads: int | None = None) -> list[TrialResult]:
         if not isinstance(spec, TrialSpec):
             raise TypeError(f"trial {k}: expected a TrialSpec, got {type(spec).__name__}")
         trial = _prepare(spec.ship_motion, spec.params, spec.controller, spec.duration, spec.output_rate,
-                         spec.translational_input)
+                         spec.translational_input, integrator=spec.integrator, fall_angle=spec.fall_angle,
+                         initial_state=spec.initial_state, max_wall_time=spec.max_wall_time)
         _choose_engine("compiled", trial.ship_motion, "kane", trial.controller, spec.integrator, None,
                        spec.params.num_free)
         prepared.append(trial)
@@ -600,15 +733,19 @@ def _integrate_group(clk, specs, prepared, models, controls, kind, timer):
     def per_trial(f):
         return np.array([f(m, s) for m, s in zip(models, specs)])
 
+    mass, com, qvec = per_trial(lambda m, s: m.mass), per_trial(lambda m, s: m.com), per_trial(lambda m, s: m.qvec)
+    inertia, gravity = per_trial(lambda m, s: m.inertia), per_trial(lambda m, s: s.params.gravity)
+    R12, direction = per_trial(lambda m, s: m.R12), per_trial(lambda m, s: s.params.direction)
+    t0 = np.array([t.t0 for t in prepared])
+    # the wall-time budget as a number of step attempts: a closed loop too stiff for the explicit
+    # RK3(2) ends as an integrator failure instead of running for hours
+    max_steps = np.array([min(1e15, t.max_wall_time / COMPILED_SECONDS_PER_STEP) for t in prepared]).astype(np.int64)
     start = timer.perf_counter()
-    clk.integrate_batch(coefficients, knots, num_knots, n, per_trial(lambda m, s: m.mass),
-                        per_trial(lambda m, s: m.com), per_trial(lambda m, s: m.qvec),
-                        per_trial(lambda m, s: m.inertia), per_trial(lambda m, s: s.params.gravity),
-                        per_trial(lambda m, s: m.R12), m0.free, m0.mode, m0.translational,
-                        per_trial(lambda m, s: s.params.direction), kind, cf, ci, x0,
-                        np.array([t.t0 for t in prepared]), per_trial(lambda m, s: 1.0 / s.output_rate),
+    clk.integrate_batch(coefficients, knots, num_knots, n, mass, com, qvec, inertia, gravity, R12, m0.free, m0.mode,
+                        m0.translational, direction, kind, cf, ci, x0, t0,
+                        per_trial(lambda m, s: 1.0 / s.output_rate),
                         num_samples, per_trial(lambda m, s: s.integrator.accuracy),
-                        per_trial(lambda m, s: s.integrator.max_step), np.full(T, 1e-10),
+                        per_trial(lambda m, s: s.integrator.max_step), np.full(T, MIN_STEP), max_steps,
                         per_trial(lambda m, s: -2.0 if s.fall_angle is None else np.cos(s.fall_angle)),
                         states, x_end, outcome, end_time, written, steps)
     wall = (timer.perf_counter() - start) / T
@@ -618,8 +755,12 @@ def _integrate_group(clk, specs, prepared, models, controls, kind, timer):
         fall = None
         if outcome[j] != clk.FINISHED:
             cosv = ck.com_tilt_cosine(x_end[j], n, model.free, model.mode, model.mass, model.com, model.qvec)
+            message = "" if outcome[j] == clk.FELL else (
+                f"the compiled integrator could not go on at t = {end_time[j]:g} s: a non-finite state, a step "
+                f"below {MIN_STEP:g} s, or more than {max_steps[j]} step attempts (max_wall_time "
+                f"{trial.max_wall_time:g} s; a closed loop this stiff needs lower gains)")
             fall = Fall(time=float(end_time[j]), reason="com_angle" if outcome[j] == clk.FELL else "integrator_failure",
-                        com_angle=float(np.arccos(np.clip(cosv, -1, 1))),
-                        message="" if outcome[j] == clk.FELL else "the compiled integrator could not go on")
+                        com_angle=float(np.arccos(np.clip(cosv, -1, 1))) if np.isfinite(cosv) else np.nan,
+                        message=message)
         out.append((times, states[j, :written[j]], fall, wall, int(steps[j])))
     return out

@@ -21,10 +21,10 @@ from data_io.analysis.insole_footprint import (
     sensel_centres,
 )
 from data_io.analysis.insole_force_centre import force_centre
-from data_io.analysis.subject_mass import synthetic_standing_subject
 from data_io.errors import DataFormatError
 from data_io.ship_motion import ShipMotion, load_sample_ship_motion
 from data_io.synthetic.insoles import synthetic_footprint, synthetic_insole_recording
+from data_io.synthetic.standing_subject import synthetic_standing_subject
 
 MASS = 78.0
 

@@ -13,10 +13,10 @@ from data_io.instruments.load_cell import (
     overlapping_trials,
     read_load_cell_csv,
     resample_load_cell,
-    synthetic_load_cell_recording,
     to_model_frame,
     write_load_cell_csv,
 )
+from data_io.synthetic.load_cell import synthetic_load_cell_recording
 
 HEADER = "time (s),Fx (N),Fy (N),Fz (N),Tx (N m),Ty (N m),Tz (N m)\n"
 

@@ -354,7 +354,12 @@ def test_file_with_another_gravity_is_refused(tmp_path):
     9.807 (z 9.7580 instead of the file's 9.7610), so such a file is refused."""
     motion = harmonic_motion(duration=2.0)
     path = tmp_path / "g981.csv"
-    motion.save_csv(path, include_gravity=True, gravity=9.81)
+    motion.save_csv(path, include_gravity=True)
+    written = path.read_bytes()
+    with pytest.raises(ValueError, match="gravity"):  # the writer refuses what the reader would
+        motion.save_csv(path, include_gravity=True, gravity=9.81)
+    assert path.read_bytes() == written
+    path.write_text(written.decode().replace(f"# gravity_m_s2 = {GRAVITY!r}", "# gravity_m_s2 = 9.81"))
     with pytest.raises(DataFormatError, match="gravity") as error:
         ShipMotion.load_csv(path)
     e = error.value

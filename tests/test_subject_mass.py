@@ -22,9 +22,9 @@ from data_io.analysis.subject_mass import (
     right_foot_force,
     robust_mass,
     spatial_mass_estimate,
-    synthetic_standing_subject,
     whole_body_inertia,
 )
+from data_io.synthetic.standing_subject import synthetic_standing_subject
 from diagrams.parameters import human_like
 
 MASS = 78.0  # kg

@@ -40,6 +40,7 @@ import numpy as np
 
 from data_io.analysis.insole_footprint import InsoleOutline
 from data_io.analysis.insole_force_centre import ForceCentre
+from data_io.checks import DECK_POINT_LIMIT, FORCE_LIMIT, check_count, check_parameter
 from data_io.errors import DataFormatError
 from data_io.ship_motion import rotation_ship_to_inertial
 
@@ -57,12 +58,20 @@ __all__ = [
 ]
 
 CONNECTOR_SPACING = 0.01  # m, spacing of the points joining the two insole outlines (step 4)
+CONNECTOR_SPACING_RANGE = (1e-4, 1.0)
+"""m, ``connector_spacing``: from a fiftieth of a sensel pitch to beyond a stance's width; the
+outline's points (all instants) are bounded by :data:`data_io.checks.MAX_SAMPLES` too."""
 
 
 def foot_heading(ankle: np.ndarray, toe: np.ndarray) -> np.ndarray:
     """(N,) rad: direction of the horizontal ankle-to-toe vector in S, from +X towards +Y."""
     ankle = np.asarray(ankle, dtype=float)
     toe = np.asarray(toe, dtype=float)
+    if ankle.shape != toe.shape or ankle.ndim < 1 or ankle.shape[-1] not in (2, 3):
+        raise DataFormatError(f"ankle {ankle.shape} and toe {toe.shape} differ", field="toe",
+                              expected="two (N, 3) or (N, 2) arrays of the same instants")
+    _check_finite("ankle", ankle)
+    _check_finite("toe", toe)
     d = toe[..., :2] - ankle[..., :2]
     length = np.hypot(d[..., 0], d[..., 1])
     if np.any(length < 1e-6):
@@ -84,7 +93,14 @@ def foot_to_ship(points: np.ndarray, ankle: np.ndarray, heading: np.ndarray) -> 
         (N, P, 2) m.
     """
     points = np.asarray(points, dtype=float)
-    ankle = np.asarray(ankle, dtype=float)[:, :2]
+    ankle = np.asarray(ankle, dtype=float)
+    heading = np.asarray(heading, dtype=float)
+    n = ankle.shape[0] if ankle.ndim == 2 else -1
+    if ankle.ndim != 2 or ankle.shape[1] not in (2, 3) or heading.shape != (n,) or points.shape[-1:] != (2,) \
+            or points.ndim not in (2, 3) or (points.ndim == 3 and points.shape[0] != n):
+        raise DataFormatError(f"points {points.shape}, ankle {ankle.shape} and heading {heading.shape} do not match",
+                              field="points", expected="(P, 2) or (N, P, 2) points, (N, 3) ankles, (N,) headings")
+    ankle = ankle[:, :2]
     c, s = np.cos(heading), np.sin(heading)
     if points.ndim == 2:
         points = np.broadcast_to(points, (ankle.shape[0],) + points.shape)
@@ -215,7 +231,11 @@ def base_of_support(
             naming the field and the frame. (Force-centre positions are NaN
             where a foot is unloaded; their ``loaded`` flag says so.)
     """
+    connector_spacing = check_parameter(connector_spacing, "connector_spacing", *CONNECTOR_SPACING_RANGE, "m")
+    deck_height = check_parameter(deck_height, "deck_height", -DECK_POINT_LIMIT, DECK_POINT_LIMIT, "m")
     time = np.asarray(time, dtype=float)
+    if time.ndim != 1:
+        raise DataFormatError(f"time has shape {time.shape}", field="time", expected="(N,)")
     n = time.size
     _check_finite("time", time)
     arrays = {"left_ankle": left_ankle, "right_ankle": right_ankle, "left_toe": left_toe,
@@ -248,8 +268,11 @@ def base_of_support(
     # step 4: left lateral (toe -> heel), back connector, right lateral reversed (heel -> toe), front connector
     back_length = np.linalg.norm(lateral_R[:, -1] - lateral_L[:, -1], axis=1).mean()
     front_length = np.linalg.norm(lateral_L[:, 0] - lateral_R[:, 0], axis=1).mean()
-    back = _connector(lateral_L[:, -1], lateral_R[:, -1], max(int(np.ceil(back_length / connector_spacing)) - 1, 0))
-    front = _connector(lateral_R[:, 0], lateral_L[:, 0], max(int(np.ceil(front_length / connector_spacing)) - 1, 0))
+    counts = [max(int(np.ceil(length / connector_spacing)) - 1, 0) for length in (back_length, front_length)]
+    check_count(n * (sum(counts) + lateral_L.shape[1] + lateral_R.shape[1]), "connector_spacing",
+                what=f"outline points ({n} instants at {connector_spacing:g} m)")
+    back = _connector(lateral_L[:, -1], lateral_R[:, -1], counts[0])
+    front = _connector(lateral_R[:, 0], lateral_L[:, 0], counts[1])
     outline = np.concatenate([lateral_L, back, lateral_R[:, ::-1], front], axis=1)
     # step 5: force centres to S, overall CoF
     cof = {}
@@ -337,7 +360,22 @@ def human_ship_moment(
     cof = np.asarray(cof, dtype=float)
     com = np.asarray(com, dtype=float)
     force = np.asarray(normal_force, dtype=float)
-    n = com.shape[0]
+    n = com.shape[0] if com.ndim == 2 else -1
+    if com.shape != (n, 3) or cof.ndim != 2 or cof.shape[0] != n or cof.shape[1] not in (2, 3) \
+            or force.shape != (n,):
+        raise DataFormatError(f"cof {cof.shape}, com {com.shape} and normal_force {force.shape} do not match",
+                              field="normal_force", expected="(N, 2) centres, (N, 3) CoMs and (N,) forces")
+    _check_finite("com", com)  # NaN marks an unloaded foot in cof only: a NaN CoM is bad data
+    bad = np.flatnonzero(~(np.abs(force) <= FORCE_LIMIT) & np.isfinite(cof[:, :2]).all(axis=1))
+    if bad.size:
+        raise DataFormatError(f"normal_force is {float(force[bad[0]])!r} N where a centre of force is given",
+                              frame=int(bad[0]), field="normal_force",
+                              expected=f"a finite force within +-{FORCE_LIMIT:g} N (data_io.checks.FORCE_LIMIT)")
+    deck_height = check_parameter(deck_height, "deck_height", -DECK_POINT_LIMIT, DECK_POINT_LIMIT, "m")
+    direction = np.asarray(direction, dtype=float)
+    if direction.shape not in ((), (n,)) or not np.all(np.isfinite(direction)):
+        raise DataFormatError(f"direction has shape {direction.shape} or is not finite", field="direction",
+                              expected=f"a finite angle, or ({n},) of them")
     q = np.zeros((n, 3))
     q[:, :2] = cof[:, :2]
     q[:, 2] = deck_height

@@ -85,8 +85,8 @@ from typing import Sequence
 
 import numpy as np
 
-from data_io.errors import DataFormatError
-from data_io.filtering import central_difference, sample_interval
+from data_io.checks import FORCE_LIMIT, MASS_RANGE, check_finite_in_range, check_parameter
+from data_io.errors import DataFormatError, ParameterError
 from data_io.ship_motion import GRAVITY, ShipMotion
 
 __all__ = [
@@ -100,7 +100,6 @@ __all__ = [
     "MassEstimate",
     "MassSummary",
     "PlanarMassEstimate",
-    "StandingSubject",
     "com_specific_force",
     "inertia_ratios_from_inertia",
     "planar_mass_estimate",
@@ -108,13 +107,15 @@ __all__ = [
     "right_foot_force",
     "robust_mass",
     "spatial_mass_estimate",
-    "synthetic_standing_subject",
     "whole_body_inertia",
 ]
 
 DENOMINATOR_FRACTION = 0.1  # of g |s_h|; see the module docstring
 MIN_FOOT_SEPARATION = 0.05  # m, horizontal distance between the feet below which the estimate collapses
 MIN_ACCEPTED_FRACTION = 0.2  # robust_mass needs at least this share of samples accepted
+INERTIA_RATIO_LIMIT = 100.0  # m^2, largest d or b: a body 10 m long has below 10 m^2 per kg
+PART_POSITION_LIMIT = 100.0  # m, largest |coordinate| of a body part's CoM
+PART_INERTIA_LIMIT = 1e5  # kg m^2, largest |entry| of a body part's inertia
 
 
 class DegenerateMassEstimateError(DataFormatError):
@@ -132,6 +133,11 @@ class InertiaRatios:
 
     d: float
     b: float
+
+    def __post_init__(self) -> None:
+        for name in ("d", "b"):
+            object.__setattr__(self, name, check_parameter(getattr(self, name), f"inertia_ratios.{name}",
+                                                           0.0, INERTIA_RATIO_LIMIT, "m^2"))
 
     def matrix(self) -> np.ndarray:
         """``I' = diag(d, d, b)``, m^2."""
@@ -159,6 +165,16 @@ def whole_body_inertia(
     masses = np.asarray(masses, dtype=float)
     positions = np.asarray(com_positions, dtype=float)
     inertias = np.asarray(inertias, dtype=float)
+    k = masses.shape[0] if masses.ndim == 1 else -1
+    if positions.shape != (k, 3) or inertias.shape not in ((k, 3), (k, 3, 3)) or k < 1:
+        raise DataFormatError(f"masses {masses.shape}, com_positions {positions.shape} and inertias "
+                              f"{inertias.shape} do not match", field="masses",
+                              expected="(K,) masses, (K, 3) positions, (K, 3) or (K, 3, 3) inertias, K >= 1")
+    check_finite_in_range(masses, "masses", 0.0, MASS_RANGE[1], "kg")
+    check_finite_in_range(positions, "com_positions", -PART_POSITION_LIMIT, PART_POSITION_LIMIT, "m")
+    check_finite_in_range(inertias, "inertias", -PART_INERTIA_LIMIT, PART_INERTIA_LIMIT, "kg m^2")
+    if not masses.sum() > 0:
+        raise DataFormatError("the parts have no mass", field="masses", expected="a positive total mass")
     if inertias.ndim == 2:
         inertias = np.stack([np.diag(i) for i in inertias])
     total = float(masses.sum())
@@ -177,8 +193,20 @@ def inertia_ratios_from_inertia(inertia: np.ndarray, mass: float) -> InertiaRati
     Frobenius norm) to a body whose two horizontal moments differ.
     """
     inertia = np.asarray(inertia, dtype=float)
+    if inertia.shape not in ((3,), (3, 3)):
+        raise DataFormatError(f"inertia has shape {inertia.shape}", field="inertia", expected="(3,) or (3, 3)")
+    mass = check_parameter(mass, "mass", *MASS_RANGE, "kg")
     moments = np.diag(inertia) if inertia.ndim == 2 else inertia
     return InertiaRatios(d=float(0.5 * (moments[0] + moments[1]) / mass), b=float(moments[2] / mass))
+
+
+def _unit_normal(deck_normal) -> np.ndarray:
+    """``deck_normal`` scaled to unit length; refused when it is not a finite, non-zero 3-vector."""
+    n = np.asarray(deck_normal, dtype=float)
+    norm = float(np.linalg.norm(n)) if n.shape == (3,) else np.nan
+    if not (np.isfinite(norm) and norm > 0):
+        raise ParameterError(f"{deck_normal!r}", name="deck_normal", expected="a finite, non-zero 3-vector")
+    return n / norm
 
 
 def _ship_series(ship: ShipMotion, name: str, array, n_tail=(3,)) -> np.ndarray:
@@ -316,8 +344,7 @@ def spatial_mass_estimate(
     separation = r_L - r_R
     numerator = np.cross(separation, f_L)
     components = _divide(numerator, denominator)
-    n = np.asarray(deck_normal, dtype=float)
-    n = n / np.linalg.norm(n)
+    n = _unit_normal(deck_normal)
     horizontal = separation - np.outer(separation @ n, n)
     width = np.linalg.norm(horizontal, axis=1)
     axis = np.cross(separation, n)
@@ -378,6 +405,20 @@ def planar_mass_estimate(
     ``angular_velocity_lateral`` Omega_y and ``angular_velocity_normal``
     Omega_z (rad/s).
     """
+    names = ("left_normal_force", "left_distance", "right_distance", "com_height", "specific_force_lateral",
+             "specific_force_normal", "angular_acceleration_front", "angular_velocity_lateral",
+             "angular_velocity_normal")
+    arrays = [np.asarray(v, dtype=float) for v in (
+        left_normal_force, left_distance, right_distance, com_height, specific_force_lateral,
+        specific_force_normal, angular_acceleration_front, angular_velocity_lateral, angular_velocity_normal)]
+    lengths = {a.shape for a in arrays if a.ndim}
+    if len(lengths) > 1 or any(a.ndim > 1 for a in arrays):
+        first = next(a.shape for a in arrays if a.ndim)
+        k = next(i for i, a in enumerate(arrays) if a.ndim and a.shape != first or a.ndim > 1)
+        raise DataFormatError(f"{names[k]} has shape {arrays[k].shape}, others {first}", field=names[k],
+                              expected="(N,) arrays of one length, or scalars")
+    for name, array in zip(names, arrays):
+        check_finite_in_range(np.atleast_1d(array), name, -FORCE_LIMIT, FORCE_LIMIT, "SI")
     N_L, x_L, x_R, h, A_y, A_z, L_x, W_y, W_z = np.broadcast_arrays(*(
         np.asarray(v, dtype=float) for v in (
             left_normal_force, left_distance, right_distance, com_height, specific_force_lateral,
@@ -424,8 +465,7 @@ def planar_mass_estimate_from_motion(
     p_L = _ship_series(ship, "left_foot", left_foot)
     p_R = _ship_series(ship, "right_foot", right_foot)
     f_L = _ship_series(ship, "left_force", left_force)
-    n = np.asarray(deck_normal, dtype=float)
-    n = n / np.linalg.norm(n)
+    n = _unit_normal(deck_normal)
     axis = np.cross(p_L - p_R, n)
     norm = np.linalg.norm(axis, axis=1)
     e = axis / np.where(norm > 0, norm, 1.0)[:, None]
@@ -503,193 +543,10 @@ def right_foot_force(mass: float, com_specific_force_: np.ndarray, left_force: n
     ``com_specific_force_`` is :func:`com_specific_force`'s ``a_CoM``
     (gravity included), ``left_force`` the load cell in the model frame.
     """
+    mass = check_parameter(mass, "mass", *MASS_RANGE, "kg")
     a = np.asarray(com_specific_force_, dtype=float)
     f_L = np.asarray(left_force, dtype=float)
     if a.shape != f_L.shape:
         raise DataFormatError(f"a_CoM {a.shape} and f_L {f_L.shape} differ", field="left_force",
                               expected="the same (N, 3) samples")
     return mass * a - f_L
-
-
-# ---------------------------------------------------------------------------
-# A synthetic subject (for tests and the notebook)
-# ---------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class StandingSubject:
-    """A rigid person of known mass standing on a moving deck, forces by rigid-body dynamics.
-
-    Everything in the ship frame S, at the ship motion's samples. The body
-    keeps the ship's attitude (its angular velocity is the ship's) while its
-    CoM sways; the deck's reaction ``m a_CoM`` and the moment
-    ``m (I' w_dot + w x I' w)``-type Euler moment about the CoM are produced
-    by the two feet: the whole reaction splits between the feet in
-    proportion to their normal loads, the overall centre of pressure is
-    where the moment about the front and lateral axes balances, the lateral
-    load split and a common fore-aft shift of both feet's centres of
-    pressure put it there, and the yaw moment is a free moment under the
-    feet.
-
-    Attributes:
-        time: (N,) s.
-        mass: kg.
-        inertia: (3, 3) kg m^2 about the CoM, S.
-        direction: rad, the person faces ``(cos, sin, 0)`` in S.
-        com, com_velocity, com_acceleration: (N, 3) CoM and its motion
-            relative to the ship, m, m/s, m/s^2.
-        com_specific_force: (N, 3) ``a_CoM`` (eq. 3.30, gravity included), m/s^2.
-        left_ankle, right_ankle, left_toe, right_toe: (N, 3) joint positions, m
-            (what motion capture gives).
-        left_foot, right_foot: (N, 3) ankle points on the deck (z = 0), m.
-        left_pressure_centre, right_pressure_centre: (N, 3) where each foot's
-            reaction acts, on the deck, m.
-        left_force, right_force: (N, 3) deck reactions on the feet, N.
-        yaw_moment: (N,) N m, the free moment about the deck normal (both feet).
-        pressure_centre_in_foot: (N, 2) each foot's centre of pressure in its
-            foot frame (x to the toe, y left), m; the same for both feet.
-    """
-
-    time: np.ndarray
-    mass: float
-    inertia: np.ndarray
-    direction: float
-    com: np.ndarray
-    com_velocity: np.ndarray
-    com_acceleration: np.ndarray
-    com_specific_force: np.ndarray
-    left_ankle: np.ndarray
-    right_ankle: np.ndarray
-    left_toe: np.ndarray
-    right_toe: np.ndarray
-    left_foot: np.ndarray
-    right_foot: np.ndarray
-    left_pressure_centre: np.ndarray
-    right_pressure_centre: np.ndarray
-    left_force: np.ndarray
-    right_force: np.ndarray
-    yaw_moment: np.ndarray
-    pressure_centre_in_foot: np.ndarray
-
-
-def synthetic_standing_subject(
-    ship: ShipMotion,
-    *,
-    mass: float,
-    inertia: np.ndarray,
-    direction: float = 0.0,
-    position: tuple[float, float] = (0.0, 0.0),
-    stance_width: float = 0.30,
-    com_height: float = 0.94,
-    com_offset: tuple[float, float] = (0.0, 0.0),
-    sway_amplitude: tuple[float, float] = (0.010, 0.015),
-    sway_frequency: tuple[float, float] = (0.11, 0.17),
-    ankle_height: float = 0.08,
-    ankle_to_toe: float = 0.15,
-    pressure_centre_from_ankle: float = 0.05,
-    lean_gain: float = 0.8,
-) -> StandingSubject:
-    """A :class:`StandingSubject` on ``ship`` (e.g. :func:`data_io.ship_motion.load_sample_ship_motion`).
-
-    Args:
-        ship: Ship motion; the subject is given at its samples.
-        mass: kg.
-        inertia: (3,) principal moments or (3, 3), about the CoM, person
-            axes (front, left, up), kg m^2.
-        direction: rad from the bow, counter-clockwise seen from above (0
-            faces the bow, pi/2 faces port: the thesis' 90 deg).
-        position: (x, y) in S of the point midway between the ankles, m.
-        stance_width: m between the ankles.
-        com_height: m, mean CoM height above the deck.
-        com_offset: (front, left) m, mean CoM offset from the mid-ankle point.
-        sway_amplitude, sway_frequency: (front, left) CoM sway, m and Hz
-            (sinusoids, so velocity and acceleration are exact).
-        ankle_height: m above the deck.
-        ankle_to_toe: m, horizontal ankle-to-toe distance.
-        pressure_centre_from_ankle: m, each foot's mean centre of pressure
-            in front of its ankle.
-        lean_gain: 0..1, how far the CoM leans towards the line of the
-            specific force through the mid-ankle point (people align with
-            the total acceleration, thesis 5.4); its velocity and
-            acceleration are O(h^4) differences of the lean.
-
-    Raises:
-        DataFormatError: a foot would have to pull on the deck (normal load
-            below zero): the CoM sways outside the stance.
-    """
-    t = ship.time
-    n = t.size
-    inertia = np.asarray(inertia, dtype=float)
-    I_person = np.diag(inertia) if inertia.ndim == 1 else inertia
-    cz, sz = np.cos(direction), np.sin(direction)
-    R = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])  # person -> ship
-    I_ship = R @ I_person @ R.T
-    front, left = R[:, 0], R[:, 1]
-    mid = np.array([position[0], position[1], 0.0])
-    # CoM: offset + sinusoidal sway in the person's front and left directions
-    sway = np.zeros((n, 3, 3))  # position, velocity, acceleration in person axes
-    for k in range(2):
-        a, f = sway_amplitude[k], sway_frequency[k]
-        w = 2 * np.pi * f
-        phase = 0.7 * k
-        sway[:, 0, k] = com_offset[k] + a * np.sin(w * t + phase)
-        sway[:, 1, k] = a * w * np.cos(w * t + phase)
-        sway[:, 2, k] = -a * w * w * np.sin(w * t + phase)
-    com = mid + sway[:, 0] @ R.T + np.array([0.0, 0.0, com_height])
-    com_velocity = sway[:, 1] @ R.T
-    com_acceleration = sway[:, 2] @ R.T
-    if lean_gain:
-        # lean into the total acceleration: the CoM moves lean_gain of the way to where the
-        # specific force at the CoM's mean height points through the mid-ankle point
-        point = ship.at_point(mid + np.array([0.0, 0.0, com_height]))
-        specific = point.specific_force
-        lean = lean_gain * com_height * specific[:, :2] / specific[:, 2:3]
-        lean = np.column_stack([lean, np.zeros(n)])
-        dt = sample_interval(t)
-        lean_velocity = central_difference(lean, dt)
-        com = com + lean
-        com_velocity = com_velocity + lean_velocity
-        com_acceleration = com_acceleration + central_difference(lean_velocity, dt)
-    a_com = com_specific_force(ship, com, com_velocity, com_acceleration)
-    force = mass * a_com  # total deck reaction
-    w, w_dot = ship.angular_velocity, ship.angular_acceleration
-    moment = w_dot @ I_ship.T + np.cross(w, w @ I_ship.T)  # about the CoM, Euler (rigid in S)
-    # overall centre of pressure q on the deck (z = 0) and free yaw moment:
-    # (q - c) x F + m_z e_z = M
-    Fx, Fy, Fz = force.T
-    if np.any(Fz <= 0):
-        raise DataFormatError("the deck does not push up on the subject", frame=int(np.argmax(Fz <= 0)),
-                              field="com_specific_force", expected="a positive normal specific force")
-    qy = com[:, 1] + (moment[:, 0] - com[:, 2] * Fy) / Fz
-    qx = com[:, 0] - (moment[:, 1] + com[:, 2] * Fx) / Fz
-    ux, uy = qx - com[:, 0], qy - com[:, 1]
-    yaw_moment = moment[:, 2] - (ux * Fy - uy * Fx)
-    # q = lam a_L + (1 - lam) a_R + delta * front, with a_L, a_R the neutral pressure centres
-    ankle_L = mid + 0.5 * stance_width * left
-    ankle_R = mid - 0.5 * stance_width * left
-    a_L = ankle_L + pressure_centre_from_ankle * front
-    a_R = ankle_R + pressure_centre_from_ankle * front
-    rel = np.column_stack([qx, qy, np.zeros(n)]) - a_R
-    lam = (rel @ left) / stance_width
-    delta = rel @ front
-    if np.any(lam < 0) or np.any(lam > 1):
-        k = int(np.argmax((lam < 0) | (lam > 1)))
-        raise DataFormatError(f"left-foot load share {lam[k]:.3f} outside 0..1: a foot would pull on the deck",
-                              frame=k, field="com", expected="a CoM over the stance")
-    p_L = a_L + np.outer(delta, front)
-    p_R = a_R + np.outer(delta, front)
-    f_L = lam[:, None] * force
-    f_R = (1.0 - lam)[:, None] * force
-    up = np.array([0.0, 0.0, ankle_height])
-    toe = ankle_to_toe * front + np.array([0.0, 0.0, 0.03 - ankle_height])
-    ones = np.ones((n, 1))
-    return StandingSubject(
-        time=t.copy(), mass=float(mass), inertia=I_ship, direction=float(direction),
-        com=com, com_velocity=com_velocity, com_acceleration=com_acceleration, com_specific_force=a_com,
-        left_ankle=ones * (ankle_L + up), right_ankle=ones * (ankle_R + up),
-        left_toe=ones * (ankle_L + up + toe), right_toe=ones * (ankle_R + up + toe),
-        left_foot=ones * ankle_L, right_foot=ones * ankle_R,
-        left_pressure_centre=p_L, right_pressure_centre=p_R, left_force=f_L, right_force=f_R,
-        yaw_moment=yaw_moment,
-        pressure_centre_in_foot=np.column_stack([pressure_centre_from_ankle + delta, np.zeros(n)]),
-    )

@@ -66,13 +66,17 @@ from pathlib import Path
 import numpy as np
 
 from data_io._files import atomic_write
-from data_io.errors import DataFormatError
+from data_io.checks import MAX_SAMPLES, POSITION_LIMIT, SAMPLE_RATE_LIMIT, parse_decimal
+from data_io.errors import DataFormatError, ParameterError
 
 __all__ = [
     "CMU_LENGTH_UNIT",
     "IPI_BVH_TO_MODEL",
     "IPI_LENGTH_UNIT",
+    "MAX_FRAME_TIME",
+    "MAX_HIERARCHY_DEPTH",
     "METRE",
+    "ROTATION_LIMIT_DEGREES",
     "POSITION_CHANNELS",
     "ROTATION_CHANNELS",
     "MotionCapture",
@@ -100,6 +104,16 @@ IPI_BVH_TO_MODEL = np.array(
     ]
 )
 IPI_BVH_TO_MODEL.setflags(write=False)
+
+MAX_HIERARCHY_DEPTH = 100
+"""Deepest nesting of joints read or written: a skeleton with every finger joint is about 30
+deep; the limit keeps a hostile file from exhausting the parser's stack."""
+ROTATION_LIMIT_DEGREES = 360_000.0
+"""Largest |rotation channel|, degrees (a thousand turns, unwrapped): beyond it a rotation's
+sine and cosine lose digits."""
+MAX_FRAME_TIME = 1e3
+"""s, longest ``Frame Time``: a frame every 17 minutes is no motion capture. The shortest is
+``1 / data_io.checks.SAMPLE_RATE_LIMIT``."""
 
 POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
 ROTATION_CHANNELS = ("Xrotation", "Yrotation", "Zrotation")
@@ -320,6 +334,7 @@ class _Tokens:
         self.pos = 0
         self.file = file
         self.last_line = first_line + max(len(lines) - 1, 0)
+        self.offset_lines: dict[int, int] = {}  # node -> line of its OFFSET
 
     def peek(self) -> tuple[str, int] | None:
         return self.items[self.pos] if self.pos < len(self.items) else None
@@ -344,12 +359,11 @@ class _Tokens:
 
     def number(self, what: str, field_name: str) -> float:
         token, line = self.next(what)
-        try:
-            value = float(token)
-        except ValueError:
+        value = parse_decimal(token)
+        if value is None:
             raise DataFormatError(
                 f"could not parse {token!r}", file=self.file, line=line, field=field_name, expected=what
-            ) from None
+            )
         if not np.isfinite(value):
             raise DataFormatError(
                 f"{token!r} is not finite", file=self.file, line=line, field=field_name, expected=what
@@ -374,6 +388,7 @@ def _parse_hierarchy(tokens: _Tokens) -> tuple[list, list, list, list, list]:
     offsets: list[tuple[float, float, float]] = []
     channels: list[tuple[str, ...]] = []
     end_site: list[bool] = []
+    offset_lines = tokens.offset_lines
     file = tokens.file
 
     def add(name: str, parent: int, line: int, is_end: bool) -> int:
@@ -388,9 +403,10 @@ def _parse_hierarchy(tokens: _Tokens) -> tuple[list, list, list, list, list]:
         end_site.append(is_end)
         return len(names) - 1
 
-    def parse_offset(node: int) -> None:
+    def parse_offset(node: int, line: int) -> None:
         what = f"three OFFSET numbers for {names[node]!r}"
         offsets[node] = tuple(tokens.number(what, f"{names[node]}.OFFSET") for _ in range(3))
+        offset_lines[node] = line
 
     def parse_end_site(parent: int, line: int) -> None:
         base = f"{names[parent]}_End"
@@ -404,29 +420,40 @@ def _parse_hierarchy(tokens: _Tokens) -> tuple[list, list, list, list, list]:
             raise DataFormatError(
                 f"found {token!r}", file=file, line=tline, field=name, expected="OFFSET in an End Site"
             )
-        parse_offset(node)
+        parse_offset(node, tline)
         tokens.expect("}")
 
-    def parse_joint(parent: int, keyword_line: int) -> None:
+    def parse_joint(parent: int, keyword_line: int, depth: int) -> None:
         name = tokens.rest_of_line(keyword_line)
         if not name:
             raise DataFormatError(
                 "joint without a name", file=file, line=keyword_line, field="HIERARCHY", expected="a joint name"
             )
+        if depth > MAX_HIERARCHY_DEPTH:
+            raise DataFormatError(
+                f"joint {name!r} is nested {depth} deep", file=file, line=keyword_line, field=name,
+                expected=f"at most {MAX_HIERARCHY_DEPTH} levels of joints (data_io.instruments.bvh.MAX_HIERARCHY_DEPTH)",
+            )
         node = add(name, parent, keyword_line, False)
         tokens.expect("{")
-        has_offset = False
+        has_offset = has_channels = False
         while True:
             token, line = tokens.next(f"'}}' closing joint {name!r}")
+            if token in ("OFFSET", "CHANNELS") and (has_offset if token == "OFFSET" else has_channels):
+                raise DataFormatError(
+                    f"a second {token} line in joint {name!r}", file=file, line=line, field=f"{name}.{token}",
+                    expected=f"one {token} line per joint",
+                )
             if token == "OFFSET":
-                parse_offset(node)
+                parse_offset(node, line)
                 has_offset = True
             elif token == "CHANNELS":
+                has_channels = True
                 count_token, cline = tokens.next("a channel count")
-                if not count_token.isdigit():
+                if not (count_token.isascii() and count_token.isdigit() and int(count_token) <= 6):
                     raise DataFormatError(
                         f"could not parse {count_token!r}", file=file, line=cline,
-                        field=f"{name}.CHANNELS", expected="a channel count (integer)",
+                        field=f"{name}.CHANNELS", expected="a channel count, 0 to 6",
                     )
                 chans = []
                 for _ in range(int(count_token)):
@@ -445,7 +472,7 @@ def _parse_hierarchy(tokens: _Tokens) -> tuple[list, list, list, list, list]:
                     chans.append(canonical)
                 channels[node] = tuple(chans)
             elif token == "JOINT":
-                parse_joint(node, line)
+                parse_joint(node, line, depth + 1)
             elif token == "End":
                 tokens.expect("Site")
                 parse_end_site(node, line)
@@ -466,7 +493,7 @@ def _parse_hierarchy(tokens: _Tokens) -> tuple[list, list, list, list, list]:
         token, line = tokens.next("ROOT")
         if token != "ROOT":
             raise DataFormatError(f"found {token!r}", file=file, line=line, field="HIERARCHY", expected="ROOT")
-        parse_joint(-1, line)
+        parse_joint(-1, line, 1)
     if not names:
         raise DataFormatError(
             "HIERARCHY has no ROOT", file=file, line=tokens.last_line, field="HIERARCHY", expected="ROOT"
@@ -500,13 +527,12 @@ def _diagnose_motion(data_lines: list[str], first_line: int, labels: tuple[str, 
                 expected=f"{n} values, one per channel",
             )
         for column, token in enumerate(toks):
-            try:
-                value = float(token)
-            except ValueError:
+            value = parse_decimal(token)
+            if value is None:
                 raise DataFormatError(
                     f"could not parse {token!r}", file=file, line=line, frame=frame,
                     field=labels[column], expected="a decimal number",
-                ) from None
+                )
             if not np.isfinite(value):
                 raise DataFormatError(
                     f"missing or non-finite sample {token!r}", file=file, line=line, frame=frame,
@@ -558,24 +584,19 @@ def read_bvh(path: str | PathLike, *, length_unit: float) -> MotionCapture:
 
     # MOTION header.
     frames_text = _header_value(lines, motion_index + 1, "Frames:", file, "<number of frames>")
-    try:
-        frame_count = int(frames_text)
-    except ValueError:
-        frame_count = -1
-    if frame_count < 1:
+    digits = frames_text.isascii() and frames_text.isdigit() and len(frames_text) <= 12
+    frame_count = int(frames_text) if digits else -1
+    if not 1 <= frame_count <= MAX_SAMPLES:
         raise DataFormatError(
             f"could not use {frames_text!r}", file=file, line=motion_index + 2, field="Frames",
-            expected="a positive whole number of frames",
+            expected=f"a whole number of frames, 1 to {MAX_SAMPLES:,}",
         )
     time_text = _header_value(lines, motion_index + 2, "Frame Time:", file, "<seconds per frame>")
-    try:
-        frame_time = float(time_text)
-    except ValueError:
-        frame_time = float("nan")
-    if not (np.isfinite(frame_time) and frame_time > 0):
+    frame_time = parse_decimal(time_text)
+    if frame_time is None or not (1.0 / SAMPLE_RATE_LIMIT <= frame_time <= MAX_FRAME_TIME):
         raise DataFormatError(
             f"frame time {time_text!r}", file=file, line=motion_index + 3, field="Frame Time",
-            expected="a positive number of seconds",
+            expected=f"a positive number of seconds, {1.0 / SAMPLE_RATE_LIMIT:g} to {MAX_FRAME_TIME:g}",
         )
 
     # MOTION data: one line per frame.
@@ -614,8 +635,27 @@ def read_bvh(path: str | PathLike, *, length_unit: float) -> MotionCapture:
                 "MOTION block could not be read", file=file, field="MOTION", expected=f"{n_channels} values per frame"
             )
 
-    # File units -> SI, at the boundary: lengths * length_unit, degrees -> radians.
+    # Physical ranges (data_io.checks): positions and offsets in metres, rotations in degrees.
     is_position = np.array([c.endswith("position") for chans in channels for c in chans], dtype=bool)
+    for node, offset in enumerate(offsets):
+        if max(abs(v) for v in offset) * length_unit > POSITION_LIMIT:
+            raise DataFormatError(
+                f"OFFSET {offset} is {max(abs(v) for v in offset) * length_unit:.4g} m from its parent",
+                file=file, line=tokens.offset_lines.get(node), field=f"{names[node]}.OFFSET",
+                expected=f"offsets within {POSITION_LIMIT:g} m (length_unit {length_unit:g} m per file unit)",
+            )
+    limit = np.where(is_position, POSITION_LIMIT / length_unit, ROTATION_LIMIT_DEGREES)
+    beyond = np.argwhere(np.abs(motion) > limit)
+    if beyond.size:
+        frame, column = (int(k) for k in beyond[0])
+        unit = f"file units ({length_unit:g} m each)" if is_position[column] else "degrees"
+        raise DataFormatError(
+            f"{motion[frame, column]!r} {unit} is outside its physical range", file=file,
+            line=first_data + 1 + frame, frame=frame, field=labels[column],
+            expected=(f"positions within {POSITION_LIMIT:g} m" if is_position[column]
+                      else f"rotations within {ROTATION_LIMIT_DEGREES:g} degrees"),
+        )
+    # File units -> SI, at the boundary: lengths * length_unit, degrees -> radians.
     motion = np.where(is_position, motion * length_unit, np.radians(motion))
     return MotionCapture(skeleton=skeleton, frame_time=frame_time, motion=motion, source=file)
 
@@ -650,7 +690,12 @@ def write_bvh(
     """
     if not (np.isfinite(length_unit) and length_unit > 0):
         raise ValueError(f"length_unit must be positive, got {length_unit!r}")
+    if not (isinstance(decimals, (int, np.integer)) and 0 <= decimals <= 12):
+        raise ParameterError(f"{decimals!r}", name="decimals", expected="a whole number of digits, 0 to 12")
+    if delimiter not in (" ", "\t"):
+        raise ParameterError(f"{delimiter!r}", name="delimiter", expected="' ' or '\\t' (read_bvh splits on white space)")
     skel = capture.skeleton
+    _check_writable(skel, capture)
     out: list[str] = ["HIERARCHY"]
     children: dict[int, list[int]] = {i: [] for i in range(len(skel.names))}
     for i, p in enumerate(skel.parents):
@@ -682,8 +727,49 @@ def write_bvh(
     buffer.write("\n".join(out) + "\n")
     np.savetxt(buffer, values, fmt=f"%.{decimals}f", delimiter=delimiter)
     path = Path(path)
-    atomic_write(path, [buffer.getvalue().encode("utf-8")])
+    atomic_write(path, [buffer.getvalue().encode("utf-8")],
+                 verify=lambda written: read_bvh(written, length_unit=length_unit))
     return path
+
+
+def _check_writable(skel: Skeleton, capture: MotionCapture) -> None:
+    """Refuse what :func:`read_bvh` would refuse or read differently (:func:`write_bvh`)."""
+    for i, name in enumerate(skel.names):
+        if skel.end_site[i]:
+            continue
+        printable = name.isprintable() and not any(c in name for c in "{}")
+        if not name or " ".join(name.split()) != name or not printable:
+            raise ParameterError(
+                f"joint name {name!r} would not read back", name="capture.skeleton.names",
+                expected="printable names without braces, line breaks, tabs, or leading, trailing or "
+                         "repeated spaces",
+            )  # fmt: skip
+    for i, chans in enumerate(skel.channels):
+        if any(c not in POSITION_CHANNELS + ROTATION_CHANNELS for c in chans) or len(set(chans)) != len(chans):
+            raise ParameterError(f"joint {skel.names[i]!r} has channels {chans}", name="capture.skeleton.channels",
+                                 expected="each of " + ", ".join(POSITION_CHANNELS + ROTATION_CHANNELS) + " at most once")
+        if skel.end_site[i] and chans:
+            raise ParameterError(f"End Site {skel.names[i]!r} has channels", name="capture.skeleton.channels",
+                                 expected="End Sites without channels")
+    depth = [0] * len(skel.names)
+    for i, parent in enumerate(skel.parents):
+        depth[i] = 1 if parent < 0 else depth[parent] + 1
+        if depth[i] > MAX_HIERARCHY_DEPTH + (1 if skel.end_site[i] else 0):
+            raise ParameterError(f"{skel.names[i]!r} is nested {depth[i]} deep", name="capture.skeleton",
+                                 expected=f"at most {MAX_HIERARCHY_DEPTH} levels (MAX_HIERARCHY_DEPTH)")
+    if capture.frame_count < 1:
+        raise ParameterError("the capture has no frames", name="capture", expected="at least one frame")
+    is_position = np.array([c.endswith("position") for chans in skel.channels for c in chans], dtype=bool)
+    limit = np.where(is_position, POSITION_LIMIT, np.radians(ROTATION_LIMIT_DEGREES))
+    beyond = np.argwhere(~(np.abs(capture.motion) <= limit))
+    if beyond.size:
+        frame, column = (int(k) for k in beyond[0])
+        raise ParameterError(f"frame {frame}, {skel.column_labels[column]} = {capture.motion[frame, column]!r}",
+                             name="capture.motion", expected=f"positions within {POSITION_LIMIT:g} m and rotations "
+                                                             f"within {ROTATION_LIMIT_DEGREES:g} degrees")
+    if not np.all(np.abs(skel.offsets) <= POSITION_LIMIT):
+        raise ParameterError("an OFFSET is beyond the position limit", name="capture.skeleton.offsets",
+                             expected=f"offsets within {POSITION_LIMIT:g} m")
 
 
 # --------------------------------------------------------------------------

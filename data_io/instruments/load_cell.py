@@ -59,6 +59,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from data_io._files import atomic_write
+from data_io.checks import FORCE_LIMIT, MOMENT_LIMIT, TIME_LIMIT, check_finite_in_range, parse_decimal
 from data_io.errors import DataFormatError
 from data_io.filtering import LOAD_CELL_CUTOFFS, LoadCellCutoffs, lowpass, sample_interval
 
@@ -74,7 +75,6 @@ __all__ = [
     "overlapping_trials",
     "read_load_cell_csv",
     "resample_load_cell",
-    "synthetic_load_cell_recording",
     "to_model_frame",
     "write_load_cell_csv",
 ]
@@ -121,6 +121,7 @@ class LoadCellRecording:
         if time.ndim != 1 or time.size < 2:
             raise DataFormatError(f"time has shape {time.shape}", field="time", expected="(N,), N >= 2")
         sample_interval(time)  # finite, increasing, uniform (names the frame otherwise)
+        check_finite_in_range(time, "time", -TIME_LIMIT, TIME_LIMIT, "s")
         for name in ("force", "moment"):
             array = np.array(getattr(self, name), dtype=float, copy=True)
             if array.shape != (time.size, 3):
@@ -130,6 +131,8 @@ class LoadCellRecording:
             if bad.size:
                 raise DataFormatError(f"{name} holds NaN or infinity", frame=int(bad[0]), field=name,
                                       expected="finite values")
+            limit, unit = (FORCE_LIMIT, "N") if name == "force" else (MOMENT_LIMIT, "N m")
+            check_finite_in_range(array, name, -limit, limit, unit)
             array.flags.writeable = False
             object.__setattr__(self, name, array)
         if self.frame not in ("instrument", "model"):
@@ -241,7 +244,11 @@ def read_load_cell_csv(path: str | os.PathLike, *, force_sign: int = +1) -> Load
     except UnicodeDecodeError as error:
         raise DataFormatError(f"not UTF-8 text: {error}", file=path, expected="a load-cell CSV") from None
     lines = text.splitlines()
+    if text and not text.endswith(("\n", "\r")):
+        raise DataFormatError("the last line has no line end: the file was cut short (its last number may be cut "
+                              "too)", file=path, line=len(lines), expected="complete lines, each ending in a line break")
     start_time = 0.0
+    start_line = None
     header_index = None
     for index, line in enumerate(lines):
         stripped = line.strip()
@@ -250,11 +257,14 @@ def read_load_cell_csv(path: str | os.PathLike, *, force_sign: int = +1) -> Load
         if stripped.startswith("#"):
             key, sep, value = stripped[1:].partition("=")
             if sep and key.strip() == "start_time_s":
-                try:
-                    start_time = float(value)
-                except ValueError:
+                if start_line is not None:
+                    raise DataFormatError(f"start_time_s is given twice (also on line {start_line})", file=path,
+                                          line=index + 1, field="start_time_s", expected="one start_time_s line")
+                start_line = index + 1
+                start_time = parse_decimal(value)
+                if start_time is None or not abs(start_time) <= TIME_LIMIT:
                     raise DataFormatError(f"could not parse {value.strip()!r}", file=path, line=index + 1,
-                                          field="start_time_s", expected="a number of seconds") from None
+                                          field="start_time_s", expected="a finite number of seconds")
             continue
         header_index = index
         break
@@ -296,11 +306,9 @@ def read_load_cell_csv(path: str | os.PathLike, *, force_sign: int = +1) -> Load
                 raise DataFormatError(f"{len(fields)} fields", file=path, line=index,
                                       expected="7 comma-separated numbers")
             for name, value in zip(COLUMN_NAMES, fields):
-                try:
-                    float(value)
-                except ValueError:
+                if parse_decimal(value) is None:
                     raise DataFormatError(f"could not parse {value.strip()!r}", file=path, line=index,
-                                          field=name, expected="a decimal number") from None
+                                          field=name, expected="a decimal number")
         raise DataFormatError("could not read the data rows", file=path, line=row_lines[0],
                               expected="7 comma-separated numbers per row")
     bad = np.argwhere(~np.isfinite(data))
@@ -310,6 +318,9 @@ def read_load_cell_csv(path: str | os.PathLike, *, force_sign: int = +1) -> Load
                               field=COLUMN_NAMES[column], expected="a finite number")
     data = data * np.array(factors)  # to s, N, N m
     data[:, 1:] *= force_sign  # to the deck's reaction on the foot
+    for column, (name, limit, unit) in enumerate((("time", TIME_LIMIT, "s"), *((c, FORCE_LIMIT, "N") for c in
+                                                  COLUMN_NAMES[1:4]), *((c, MOMENT_LIMIT, "N m") for c in COLUMN_NAMES[4:]))):
+        check_finite_in_range(data[:, column], name, -limit, limit, unit, where={"file": path}, lines=row_lines)
     try:
         recording = LoadCellRecording(start_time + data[:, 0], data[:, 1:4], data[:, 4:7], source=str(path))
     except DataFormatError as error:
@@ -330,10 +341,19 @@ def write_load_cell_csv(path: str | os.PathLike, recording: LoadCellRecording, *
     """Write the load-cell CSV in SI (module docstring), completely or not at all (temp file + os.replace).
 
     Only instrument-frame recordings are written: the file is what the
-    instrument records.
+    instrument records. The temporary file is read back with
+    :func:`read_load_cell_csv` before it replaces ``path`` (a ``float_format``
+    too coarse for the time stamps, a recording the reader would refuse, is a
+    :class:`~data_io.errors.DataFormatError` and leaves ``path`` as it was); a
+    symbolic link at ``path`` is refused.
     """
     if recording.frame != "instrument":
         raise ValueError("write the instrument-frame recording (the file holds what the load cell records)")
+    median_fz = float(np.median(recording.force[:, 2]))
+    if median_fz < 0:
+        raise DataFormatError(f"the median vertical force is {median_fz:.6g} N; read_load_cell_csv would refuse "
+                              "the file", file=recording.source, field="Fz",
+                              expected="the deck's reaction on the foot, Fz up (median > 0)")
     path = Path(path)
     buffer = io.StringIO()
     buffer.write("# shipbalance load-cell recording (ATI six-axis, instrument frame, SI)\n")
@@ -341,36 +361,4 @@ def write_load_cell_csv(path: str | os.PathLike, recording: LoadCellRecording, *
     buffer.write("time (s),Fx (N),Fy (N),Fz (N),Tx (N m),Ty (N m),Tz (N m)\n")
     data = np.column_stack([recording.time - recording.time[0], recording.force, recording.moment])
     np.savetxt(buffer, data, fmt=float_format, delimiter=",")
-    atomic_write(path, [buffer.getvalue().encode("utf-8")])
-
-
-def synthetic_load_cell_recording(
-    time: np.ndarray,
-    force_model: np.ndarray,
-    moment_model: np.ndarray | None = None,
-    *,
-    force_noise: float = 0.0,
-    moment_noise: float = 0.0,
-    rng: np.random.Generator | None = None,
-    degrees: float = LOAD_CELL_ROTATION_DEG,
-) -> LoadCellRecording:
-    """An instrument-frame recording of a model-frame foot force (the inverse of eq. 3.14).
-
-    Args:
-        time: (N,) s, uniform.
-        force_model: (N, 3) N, left-foot deck reaction in the model (ship) frame,
-            e.g. :attr:`data_io.analysis.subject_mass.StandingSubject.left_force`.
-        moment_model: (N, 3) N m about the load cell's origin; default zero.
-        force_noise, moment_noise: Gaussian noise per axis, N and N m.
-        rng: Random generator for the noise.
-    """
-    force_model = np.asarray(force_model, dtype=float)
-    moment_model = np.zeros_like(force_model) if moment_model is None else np.asarray(moment_model, dtype=float)
-    R = load_cell_rotation(degrees)
-    force = force_model @ R  # R^T f, row-wise
-    moment = moment_model @ R
-    if force_noise or moment_noise:
-        rng = np.random.default_rng() if rng is None else rng
-        force = force + force_noise * rng.standard_normal(force.shape)
-        moment = moment + moment_noise * rng.standard_normal(moment.shape)
-    return LoadCellRecording(time, force, moment, frame="instrument")
+    atomic_write(path, [buffer.getvalue().encode("utf-8")], verify=read_load_cell_csv)

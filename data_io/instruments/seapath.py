@@ -56,6 +56,7 @@ from pathlib import Path
 
 import numpy as np
 
+from data_io.checks import HEAVE_LIMIT, PITCH_LIMIT, ROLL_LIMIT, parse_decimal
 from data_io.errors import DataFormatError
 from data_io.filtering import central_difference, lowpass
 from data_io.instruments.ship_imu import DEGREES, zyx_euler_to_bryant
@@ -72,6 +73,7 @@ __all__ = [
     "read_seapath",
     "seapath_motion",
     "seapath_time_offset",
+    "write_seapath_log",
 ]
 
 JITTER_TOLERANCE = 0.1
@@ -159,6 +161,10 @@ class SeapathLog:
 
 
 _PSXN23_FIELDS = ("roll", "pitch", "heading", "heave")
+# physical range of each field in the file's units (data_io.checks): degrees, degrees true, m
+_PSXN23_RANGES = {"roll": (-np.degrees(ROLL_LIMIT), np.degrees(ROLL_LIMIT), "deg"),
+                  "pitch": (-np.degrees(PITCH_LIMIT), np.degrees(PITCH_LIMIT), "deg"),
+                  "heading": (0.0, 360.0, "deg true"), "heave": (-HEAVE_LIMIT, HEAVE_LIMIT, "m")}
 
 
 def _parse_time(text: str, path: Path, line: int) -> datetime:
@@ -303,10 +309,7 @@ def read_seapath(path: str | os.PathLike, *, epoch: datetime | None = None) -> S
             if name == "heave" and value_text.strip() == "":
                 record.append(np.nan)
                 continue
-            try:
-                value = float(value_text)
-            except ValueError:
-                value = None
+            value = parse_decimal(value_text)
             if value is None or not np.isfinite(value):
                 raise DataFormatError(
                     f"could not parse {value_text!r}",
@@ -314,6 +317,15 @@ def read_seapath(path: str | os.PathLike, *, epoch: datetime | None = None) -> S
                     line=number,
                     field=name,
                     expected="a finite decimal number",
+                )
+            low, high, unit = _PSXN23_RANGES[name]
+            if not low <= value <= high:
+                raise DataFormatError(
+                    f"{name} {value_text.strip()} {unit} is outside its physical range",
+                    file=path,
+                    line=number,
+                    field=name,
+                    expected=f"{name} within [{low:g}, {high:g}] {unit}",
                 )
             record.append(value)
         heave_present.append(fields[5].strip() != "")
@@ -384,6 +396,18 @@ def seapath_motion(
         heading_reference: The inertial X axis, rad clockwise from true north,
             or ``"mean"`` (the log's circular mean heading).
     """
+    try:
+        return _seapath_motion(log, cutoffs, heading_reference)
+    except DataFormatError as error:  # name the log, and the line of the frame
+        if error.file is not None:
+            raise
+        line = int(log.line[error.frame]) if error.frame is not None and 0 <= error.frame < log.line.size else None
+        raise DataFormatError(error.message, file=log.path, line=line, frame=None if line else error.frame,
+                              field=error.field, expected=error.expected) from None
+
+
+def _seapath_motion(log: SeapathLog, cutoffs: SeapathCutoffs, heading_reference) -> ShipMotion:
+    """:func:`seapath_motion`; its errors do not name the log yet."""
     h = log.sample_interval
     rate = 1.0 / h
     angles = zyx_euler_to_bryant(log.euler_zyx, heading_reference=heading_reference)
@@ -441,4 +465,71 @@ def seapath_time_offset(
         max_lag=max_lag,
         interpolation=interpolation,
     )
+
+
+def write_seapath_log(
+    path: str | os.PathLike,
+    epoch: datetime,
+    time: np.ndarray,
+    roll: np.ndarray,
+    pitch: np.ndarray,
+    heading: np.ndarray,
+    heave: np.ndarray | None = None,
+    *,
+    angle_decimals: int = 2,
+    heave_decimals: int = 2,
+) -> None:
+    """Write ``$PSXN,23`` records as :func:`read_seapath` reads them, completely or not at all.
+
+    One line a record: the logger's UTC time stamp (``epoch`` + ``time``,
+    ISO 8601 with microseconds and ``Z``), a space, and the sentence with its
+    checksum. Angles in rad are written in degrees (:data:`DEGREES`),
+    ``heading`` wrapped to [0, 360); heave in m, positive down (empty when
+    None). Lines end with CRLF, as NMEA sentences do.
+
+    The temporary file is read back with :func:`read_seapath` before it
+    replaces ``path``: values its reader would refuse (a roll beyond 90
+    degrees, time stamps that round to the same microsecond or are
+    irregular, fewer than 5 records) are a :class:`DataFormatError` and
+    leave ``path`` as it was.
+
+    Args:
+        path: The file.
+        epoch: UTC instant (timezone-aware) of ``time`` 0.
+        time: (N,) s since ``epoch``, increasing.
+        roll, pitch, heading: (N,) rad, the sensor's conventions (module docstring).
+        heave: (N,) m, positive down, or None.
+    """
+    from datetime import timedelta
+
+    from data_io._files import atomic_write
+
+    from data_io.errors import ParameterError
+
+    if not isinstance(epoch, datetime) or epoch.tzinfo is None:
+        raise ParameterError("epoch must be timezone-aware (UTC)", name="epoch")
+    for name, decimals in (("angle_decimals", angle_decimals), ("heave_decimals", heave_decimals)):
+        if not (isinstance(decimals, (int, np.integer)) and 0 <= decimals <= 9):
+            raise ParameterError(f"{decimals!r}", name=name, expected="a whole number of decimals, 0 to 9")
+    time = np.asarray(time, dtype=float)
+    values = [np.asarray(a, dtype=float) for a in (roll, pitch, heading) + (() if heave is None else (heave,))]
+    if time.ndim != 1 or any(a.shape != time.shape for a in values):
+        raise ParameterError("time, roll, pitch, heading (and heave) differ in shape", name="time",
+                             expected="(N,) arrays of one length")
+    for name, array in zip(("time", "roll", "pitch", "heading", "heave"), [time] + values):
+        if not (np.isfinite(array).all() and np.abs(array).max(initial=0) <= 1e9):
+            raise ParameterError("holds NaN, infinity or a value beyond 1e9", name=name, expected="finite values")
+    degrees = [np.asarray(a, dtype=float) / DEGREES for a in (roll, pitch, heading)]
+    degrees[2] = np.mod(degrees[2], 360.0)
+    heave = None if heave is None else np.asarray(heave, dtype=float)
+    start = epoch.astimezone(timezone.utc).replace(tzinfo=None)
+    lines = []
+    for k in range(time.size):
+        stamp = (start + timedelta(microseconds=round(time[k] * 1e6))).isoformat(timespec="microseconds")
+        fields = [f"{degrees[0][k]:.{angle_decimals}f}", f"{degrees[1][k]:.{angle_decimals}f}",
+                  f"{degrees[2][k]:.{angle_decimals}f}", "" if heave is None else f"{heave[k]:.{heave_decimals}f}"]
+        body = "PSXN,23," + ",".join(fields)
+        lines.append(f"{stamp}Z ${body}*{nmea_checksum(body):02X}\r\n")
+    atomic_write(Path(path), ["".join(lines).encode("ascii")],
+                 verify=lambda written: read_seapath(written, epoch=epoch))
 

@@ -64,6 +64,16 @@ from typing import Sequence
 
 import numpy as np
 
+from data_io.checks import (
+    ANGULAR_VELOCITY_LIMIT,
+    GRAVITY_LIMIT,
+    PITCH_LIMIT,
+    ROLL_LIMIT,
+    SPECIFIC_FORCE_LIMIT,
+    TIME_LIMIT,
+    check_finite_in_range,
+    check_parameter,
+)
 from data_io.errors import DataFormatError
 from data_io.filtering import (
     SHIP_IMU_CUTOFFS,
@@ -80,7 +90,9 @@ __all__ = [
     "AhrsRecording",
     "DEGREES",
     "G_TO_METRES_PER_SECOND_SQUARED",
+    "HEADING_LIMIT",
     "JOIN_YAW_STEP_TOLERANCE",
+    "UNIT_CHECK_RTOL",
     "NavAlignment",
     "STANDARD_GRAVITY",
     "THESIS_GRAVITY",
@@ -113,6 +125,15 @@ Over one sample interval the trapezoidal rule predicts yaw from its rates to
 well below 0.01 deg for ship motion (error ``h^3/12`` times the third
 derivative); recordings processed with ``heading_reference="mean"`` step by the
 difference of their mean headings, which this catches when it exceeds 0.5 deg."""
+
+UNIT_CHECK_RTOL = 0.2
+"""The accelerometer's units check: a recording whose mean specific-force magnitude is within
+20 % of 1 m/s^2 was given in G where m/s^2 is expected (an accelerometer on a ship reads
+about 1 G = 9.81 m/s^2 on average, whatever the sea), and one whose mean magnitude in
+:meth:`AhrsRecording.from_sensor_units` is within 20 % of 9.81 was given in m/s^2 where G is."""
+
+HEADING_LIMIT = 1e4
+"""rad, largest |yaw| (heading, unwrapped): 1,600 turns."""
 
 T_AHRS = np.diag([1.0, -1.0, -1.0])
 """Eq. (3.3): AHRS axes (X fwd, Y starboard, Z down) to model axes (X fwd, Y port, Z up)."""
@@ -320,6 +341,22 @@ class AhrsRecording:
                 field=error.field,
                 expected=error.expected,
             ) from None
+        where = {"file": self.source}
+        check_finite_in_range(time, "time", -TIME_LIMIT, TIME_LIMIT, "s", where=where)
+        for axis, name, limit in ((0, "roll", ROLL_LIMIT), (1, "pitch", PITCH_LIMIT), (2, "yaw", HEADING_LIMIT)):
+            check_finite_in_range(self.euler_zyx[:, axis], name, -limit, limit, "rad", where=where)
+        check_finite_in_range(self.angular_velocity, "angular_velocity", -ANGULAR_VELOCITY_LIMIT,
+                              ANGULAR_VELOCITY_LIMIT, "rad/s", where=where)
+        check_finite_in_range(self.specific_force, "specific_force", -SPECIFIC_FORCE_LIMIT,
+                              SPECIFIC_FORCE_LIMIT, "m/s^2", where=where)
+        magnitude = float(np.mean(np.linalg.norm(self.specific_force, axis=1)))
+        if abs(magnitude - 1.0) <= UNIT_CHECK_RTOL:
+            raise DataFormatError(
+                f"the mean specific force is {magnitude:.4g} m/s^2, about 1: the accelerations are in G; "
+                "build the recording with AhrsRecording.from_sensor_units, which converts G to m/s^2",
+                file=self.source, field="specific_force",
+                expected=f"m/s^2: a mean magnitude near g = {STANDARD_GRAVITY} m/s^2 for a sensor on a ship",
+            )  # fmt: skip
 
     @classmethod
     def from_sensor_units(
@@ -331,7 +368,24 @@ class AhrsRecording:
         *,
         source: str | None = None,
     ) -> "AhrsRecording":
-        """From the AHRS400's units: degrees, deg/s, and G (:data:`G_TO_METRES_PER_SECOND_SQUARED`)."""
+        """From the AHRS400's units: degrees, deg/s, and G (:data:`G_TO_METRES_PER_SECOND_SQUARED`).
+
+        Raises:
+            DataFormatError: the accelerations' mean magnitude is about 9.8 (m/s^2 given
+                where G is expected, :data:`UNIT_CHECK_RTOL`), or any check of the constructor.
+        """
+        acceleration = np.asarray(acceleration_g, dtype=float)
+        if acceleration.ndim == 2 and acceleration.shape[1] == 3 and acceleration.size:
+            with np.errstate(invalid="ignore", over="ignore"):
+                magnitude = float(np.mean(np.linalg.norm(acceleration, axis=1)))
+            if abs(magnitude / STANDARD_GRAVITY - 1.0) <= UNIT_CHECK_RTOL:
+                raise DataFormatError(
+                    f"the accelerations' mean magnitude is {magnitude:.4g}, about g in m/s^2: they are in "
+                    "m/s^2, not G; divide them by G_TO_METRES_PER_SECOND_SQUARED, or build the "
+                    "recording with AhrsRecording(...), which takes m/s^2",
+                    file=source, field="acceleration_g",
+                    expected="G: a mean magnitude near 1 for a sensor on a ship",
+                )  # fmt: skip
         return cls(
             time,
             np.asarray(euler_zyx_degrees, dtype=float) * DEGREES,
@@ -395,6 +449,9 @@ def process_ahrs(
     """
     if gravity_mode not in ("subtract", "keep"):
         raise ValueError(f"gravity_mode must be 'subtract' or 'keep', got {gravity_mode!r}")
+    check_parameter(gravity, "gravity", 0.0, GRAVITY_LIMIT, "m/s^2", low_open=True)
+    if not isinstance(heading_reference, str):
+        check_parameter(heading_reference, "heading_reference", -HEADING_LIMIT, HEADING_LIMIT, "rad")
     try:
         return _process_ahrs(recording, cutoffs, gravity, gravity_mode, heading_reference)
     except DataFormatError as error:
@@ -726,6 +783,15 @@ def nav_substitute(
         offset: s, from :func:`align_to_reference`.
     """
     recording_time = np.asarray(recording_time, dtype=float)
+    if recording_time.ndim != 1 or recording_time.size < 2:
+        raise DataFormatError(f"recording_time has shape {recording_time.shape}", field="recording_time",
+                              expected="(N,) time stamps, N >= 2")
+    check_finite_in_range(recording_time, "recording_time", -TIME_LIMIT, TIME_LIMIT, "s")
+    if not np.all(np.diff(recording_time) > 0):
+        k = int(np.flatnonzero(np.diff(recording_time) <= 0)[0]) + 1
+        raise DataFormatError("recording_time does not increase", frame=k, field="recording_time",
+                              expected="strictly increasing time stamps")
+    offset = check_parameter(offset, "offset", -TIME_LIMIT, TIME_LIMIT, "s")
     window = slice_motion(reference, recording_time[0] + offset, recording_time[-1] + offset)
     return ShipMotion(
         window.time - offset,

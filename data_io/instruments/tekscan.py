@@ -84,16 +84,21 @@ from typing import Mapping
 import numba
 import numpy as np
 
-from data_io._files import atomic_write
-from data_io.errors import DataFormatError
+from data_io._files import atomic_write, check_destination
+from data_io.checks import FORCE_LIMIT, SAMPLE_RATE_LIMIT, check_finite_in_range, parse_decimal
+from data_io.errors import DataFormatError, ParameterError
 
 __all__ = [
     "F_SCAN_COLS",
     "F_SCAN_ROWS",
     "F_SCAN_SPACING",
     "FORCE_UNITS",
+    "MAX_FRAME_NUMBER",
+    "MAX_GRID_SIZE",
     "MIRROR_HEADER_KEYS",
     "PRESSURE_UNITS",
+    "RAW_COUNT_LIMIT",
+    "SENSEL_PITCH_RANGE",
     "RAW_UNITS",
     "REQUIRED_HEADER_KEYS",
     "SENSEL_AREA_RTOL",
@@ -129,6 +134,19 @@ MIRROR_HEADER_KEYS = ("MIRROR_ROW", "MIRROR_COL")
 
 SENSEL_AREA_RTOL = 0.05
 """SENSEL_AREA must be within 5 % of ROW_SPACING x COL_SPACING, or the header contradicts itself."""
+
+MAX_GRID_SIZE = 1000
+"""Most ROWS and most COLS of a grid: Tekscan's largest mats have a few hundred of each."""
+SENSEL_PITCH_RANGE = (1e-4, 0.1)
+"""m, ROW_SPACING and COL_SPACING: Tekscan sensels are 1-10 mm apart; 0.1 mm and 10 cm bound
+every sensor with room to spare."""
+MAX_FRAME_NUMBER = 10**12
+"""Largest START_FRAME or END_FRAME (and frame number written): 317 years at 100 Hz."""
+RAW_COUNT_LIMIT = 1e9
+"""Largest raw reading per sensel, counts: far above any A/D converter's range (F-Scan: 8 bit),
+and, with 6 decimals, within the writer's 64-bit integers."""
+_MIN_FRAME_BYTES = 8  # "Frame N" and its line end: the shortest frame line
+_WRITER_COUNT_LIMIT = 10**18  # scaled integers the writer formats: below int64's 9.2e18, 19 of its 24 digits
 
 
 # ---------------------------------------------------------------------------
@@ -182,17 +200,24 @@ class InsoleRecording:
             f, r, c = (int(x) for x in np.argwhere(values < 0)[0])
             raise DataFormatError(f"negative sensel value {float(values[f, r, c])!r} at row {r}, column {c}",
                                   frame=f, field="values", expected="values >= 0")
+        if self.unit not in ("N", "raw"):
+            raise ValueError(f"unit must be 'N' or 'raw', got {self.unit!r}")
+        limit = FORCE_LIMIT if self.unit == "N" else RAW_COUNT_LIMIT
+        check_finite_in_range(values, "values", 0.0, limit, self.unit, where={"file": self.source})
         values[:, ~valid] = 0.0
         frames = np.array(self.frame_numbers, dtype=np.int64, copy=True)
         if frames.shape != (values.shape[0],):
             raise DataFormatError(f"frame_numbers has shape {frames.shape}", field="frame_numbers",
                                   expected=f"({values.shape[0]},)")
-        if self.unit not in ("N", "raw"):
-            raise ValueError(f"unit must be 'N' or 'raw', got {self.unit!r}")
-        for name in ("seconds_per_frame", "row_spacing", "col_spacing", "sensel_area"):
+        ranges = {"seconds_per_frame": _FRAME_TIME_RANGE, "row_spacing": SENSEL_PITCH_RANGE,
+                  "col_spacing": SENSEL_PITCH_RANGE, "sensel_area": (0.0, SENSEL_PITCH_RANGE[1] ** 2)}
+        for name, (low, high) in ranges.items():
             value = float(getattr(self, name))
             if not (np.isfinite(value) and value > 0):
                 raise DataFormatError(f"{name} is {value!r}", field=name, expected="a positive number")
+            if not low <= value <= high:
+                raise DataFormatError(f"{name} is {value!r}", file=self.source, field=name,
+                                      expected=f"a number within [{low:g}, {high:g}] (SI)")
             object.__setattr__(self, name, value)
         for array in (values, valid, frames):
             array.flags.writeable = False
@@ -238,6 +263,7 @@ class InsoleRecording:
 _OK, _BAD_TOKEN, _TOO_FEW, _TOO_MANY, _CUT_SHORT, _EXTRA_FRAME, _NO_FRAME_LINE, _FEW_FRAMES = range(8)
 _FRAME_LINE = re.compile(r"^frame\s+\d+", re.IGNORECASE)
 _BLANK = -1.0  # marker of a 'B' token in the kernel's output (values are checked >= 0 otherwise)
+_FRAME_TIME_RANGE = (1.0 / SAMPLE_RATE_LIMIT, 1e3)  # s, SECONDS_PER_FRAME
 
 
 @numba.njit(cache=True)
@@ -373,12 +399,18 @@ def _header_number(header, lines, key, path, kind=float, unit_table=None):
         raise DataFormatError(f"header has no {key} line", file=path, field=key,
                               expected=f"a '{key} <value>' line before the first 'Frame'")
     text = header[key]
+    if re.search(r"[0-9],[0-9]", text):
+        raise DataFormatError(f"could not parse {text!r} (a decimal comma?)", file=path, line=lines[key], field=key,
+                              expected="a number with a decimal point")
     parts = text.replace(",", " ").split()
-    try:
-        number = kind(parts[0])
-    except (ValueError, IndexError):
+    first = parts[0] if parts else ""
+    if kind is int:
+        number = int(first) if first.isascii() and first.isdigit() and len(first) <= 15 else None
+    else:
+        number = parse_decimal(first)
+    if number is None:
         raise DataFormatError(f"could not parse {text!r}", file=path, line=lines[key], field=key,
-                              expected="a number" if kind is float else "an integer") from None
+                              expected="a number" if kind is float else "a whole number")
     if unit_table is None:
         return number, 1.0
     unit = parts[1].lower() if len(parts) > 1 else ""
@@ -443,19 +475,24 @@ def read_tekscan_ascii(path: str | os.PathLike) -> InsoleRecording:
                                   expected="0 (1, mirrored, is refused)")
     rows, _ = _header_number(header, lines, "ROWS", path, int)
     cols, _ = _header_number(header, lines, "COLS", path, int)
-    if rows <= 0 or cols <= 0:
-        raise DataFormatError(f"ROWS x COLS is {rows} x {cols}", file=path, line=lines["ROWS"],
-                              field="ROWS", expected="positive integers")
+    for key, count in (("ROWS", rows), ("COLS", cols)):
+        if not 1 <= count <= MAX_GRID_SIZE:
+            raise DataFormatError(f"{key} is {count}", file=path, line=lines[key], field=key,
+                                  expected=f"a whole number of sensels, 1 to {MAX_GRID_SIZE}")
     row_spacing, k_row = _header_number(header, lines, "ROW_SPACING", path, float, _LENGTH_UNITS)
     col_spacing, k_col = _header_number(header, lines, "COL_SPACING", path, float, _LENGTH_UNITS)
     row_spacing *= k_row  # m
     col_spacing *= k_col  # m
     seconds_per_frame, _ = _header_number(header, lines, "SECONDS_PER_FRAME", path, float)
-    for key, value in (("ROW_SPACING", row_spacing), ("COL_SPACING", col_spacing),
-                       ("SECONDS_PER_FRAME", seconds_per_frame)):
+    for key, value, (low, high), unit in (("ROW_SPACING", row_spacing, SENSEL_PITCH_RANGE, "m"),
+                                          ("COL_SPACING", col_spacing, SENSEL_PITCH_RANGE, "m"),
+                                          ("SECONDS_PER_FRAME", seconds_per_frame, _FRAME_TIME_RANGE, "s")):
         if not (np.isfinite(value) and value > 0):
             raise DataFormatError(f"{key} is {value!r}", file=path, line=lines[key], field=key,
                                   expected="a positive number")
+        if not low <= value <= high:
+            raise DataFormatError(f"{key} is {value!r} {unit}", file=path, line=lines[key], field=key,
+                                  expected=f"a number within [{low:g}, {high:g}] {unit}")
     if "UNITS" not in header:
         _header_number(header, lines, "UNITS", path)  # raises "no UNITS line"
     units_text = header["UNITS"].split()[0] if header["UNITS"].split() else ""
@@ -466,6 +503,10 @@ def read_tekscan_ascii(path: str | os.PathLike) -> InsoleRecording:
                               "a force (N, lbf) or Raw")
     start, _ = _header_number(header, lines, "START_FRAME", path, int)
     stop, _ = _header_number(header, lines, "END_FRAME", path, int)
+    for key, number in (("START_FRAME", start), ("END_FRAME", stop)):
+        if number > MAX_FRAME_NUMBER:
+            raise DataFormatError(f"{key} is {number}", file=path, line=lines[key], field=key,
+                                  expected=f"a frame number, 0 to {MAX_FRAME_NUMBER:g}")
     if stop < start:
         raise DataFormatError(f"END_FRAME {stop} is before START_FRAME {start}", file=path,
                               line=lines["END_FRAME"], field="END_FRAME",
@@ -482,6 +523,16 @@ def read_tekscan_ascii(path: str | os.PathLike) -> InsoleRecording:
     else:
         sensel_area = nominal_area
     n_frames = stop - start + 1
+    # bounded before allocating: each frame needs its 'Frame' line and ROWS lines of COLS values,
+    # at least one character and a separator each, so the file's size caps the frames it holds
+    # (twice that, so that a file cut short is still reported by the parser, frame and line)
+    room = (len(data) - pos + 1) // (_MIN_FRAME_BYTES + rows * 2 * cols)
+    if n_frames > 2 * room + 16:
+        raise DataFormatError(
+            f"END_FRAME {stop} asks for {n_frames} frames of {rows} x {cols}; the file's "
+            f"{len(data) - pos} bytes of frames can hold at most {room}", file=path,
+            line=lines["END_FRAME"], field="END_FRAME",
+            expected="END_FRAME - START_FRAME + 1 = the frames in the file (truncated file?)")
 
     buf = np.frombuffer(data, dtype=np.uint8, offset=pos)
     values = np.zeros((n_frames, rows, cols))
@@ -523,6 +574,15 @@ def read_tekscan_ascii(path: str | os.PathLike) -> InsoleRecording:
         unit = "N"
     else:
         unit = "raw"
+    limit = FORCE_LIMIT if unit == "N" else RAW_COUNT_LIMIT
+    beyond = np.argwhere(~(values <= limit))  # inf (a value like 1e400) too
+    if beyond.size:
+        f, r, c = (int(x) for x in beyond[0])
+        raise DataFormatError(
+            f"sensel at row {r}, column {c} reads {float(values[f, r, c]):.6g} "
+            f"{'N' if unit == 'N' else 'counts'} ({units_text} converted)", file=path,
+            line=first_frame_line - 1 + int(frame_lines[f]) + 1 + r, frame=f, field="values",
+            expected=f"at most {limit:g} {'N per sensel (data_io.checks.FORCE_LIMIT)' if unit == 'N' else 'counts'}")
     return InsoleRecording(values=values, valid=valid, frame_numbers=frame_numbers,
                            seconds_per_frame=seconds_per_frame, row_spacing=row_spacing,
                            col_spacing=col_spacing, sensel_area=sensel_area, unit=unit, header=header,
@@ -564,6 +624,21 @@ def _kernel_error(status, path, line, frame, row, col, rows, cols, n_frames, sta
 # ---------------------------------------------------------------------------
 # Writing
 # ---------------------------------------------------------------------------
+
+
+def _check_header_line(key, value) -> None:
+    """Refuse an ``extra_header`` entry that :func:`read_tekscan_ascii` would refuse or read otherwise."""
+    key, value = str(key), str(value)
+    line = f"{key} {value}"
+    plain = line.isascii() and line.isprintable()
+    if not plain or not key or key != key.strip() or " " in key or _FRAME_LINE.match(line):
+        raise ParameterError(f"{key!r}: {value!r} would not read back as a header line", name="extra_header",
+                             expected="printable ASCII, one line, a key without spaces that is not 'Frame'")
+    if key.rstrip(":").upper() in MIRROR_HEADER_KEYS and value.split()[:1] != ["0"]:
+        raise ParameterError(f"{key} {value!r}: the reader refuses mirrored grids", name="extra_header",
+                             expected=f"{key} 0, or no {key}")
+    if key.rstrip(":").upper() in (k.upper() for k in REQUIRED_HEADER_KEYS):
+        raise ParameterError(f"{key!r} is a key the recording defines", name="extra_header")
 
 
 @numba.njit(cache=True)
@@ -656,24 +731,45 @@ def write_tekscan_ascii(
         extra_header: More ``KEY value`` lines (e.g. ``{"SENSOR_TYPE": "3000"}``).
         crlf: End lines with CRLF, as Tekscan's Windows software does.
     """
-    path = Path(path)
-    key = units.lower()
+    path = check_destination(path)
+    key = str(units).lower()
     if recording.unit == "raw":
         if key not in RAW_UNITS:
-            raise ValueError(f"a raw recording is written with units='Raw', not {units!r}")
+            raise ParameterError(f"a raw recording is written with units='Raw', not {units!r}", name="units")
         factor = 1.0
     elif key in PRESSURE_UNITS:
         factor = 1.0 / (PRESSURE_UNITS[key] * recording.sensel_area)  # N per sensel -> unit
     elif key in FORCE_UNITS:
         factor = 1.0 / FORCE_UNITS[key]
     else:
-        raise ValueError(f"units {units!r} not known (PRESSURE_UNITS, FORCE_UNITS or 'Raw')")
-    if not 0 <= decimals <= 6:
-        raise ValueError(f"decimals must be 0..6, got {decimals}")
+        raise ParameterError(f"units {units!r} not known (PRESSURE_UNITS, FORCE_UNITS or 'Raw')", name="units")
+    if not (isinstance(decimals, (int, np.integer)) and 0 <= decimals <= 6):
+        raise ParameterError(f"decimals must be 0..6, got {decimals!r}", name="decimals",
+                             expected="a whole number of decimals, 0 to 6")
     rows, cols = recording.shape
-    first = int(recording.frame_numbers[0]) if start_frame is None else int(start_frame)
+    if recording.frame_count < 1:
+        raise ParameterError("the recording has no frames", name="recording", expected="at least one frame")
+    first = int(recording.frame_numbers[0]) if start_frame is None else start_frame
+    if not (isinstance(first, (int, np.integer)) and 0 <= first <= MAX_FRAME_NUMBER - recording.frame_count):
+        raise ParameterError(f"start_frame {first!r}", name="start_frame",
+                             expected=f"a whole frame number from 0 with END_FRAME at most {MAX_FRAME_NUMBER:g}")
+    first = int(first)
+    nominal_area = recording.row_spacing * recording.col_spacing
+    if abs(recording.sensel_area - nominal_area) > SENSEL_AREA_RTOL * nominal_area:
+        raise ParameterError(f"sensel_area {recording.sensel_area:.6g} m^2 is not row_spacing x col_spacing "
+                             f"{nominal_area:.6g} m^2", name="recording.sensel_area",
+                             expected=f"within {SENSEL_AREA_RTOL:.0%}, as read_tekscan_ascii requires")
     numbers = first + np.arange(recording.frame_count, dtype=np.int64)
-    counts = np.rint(recording.values * factor * 10.0**decimals).astype(np.int64)
+    scaled = recording.values * factor * 10.0**decimals
+    too_large = np.argwhere(~(scaled < _WRITER_COUNT_LIMIT))
+    if too_large.size:
+        f, r, c = (int(x) for x in too_large[0])
+        raise ParameterError(f"frame {f}, row {r}, column {c}: {float(recording.values[f, r, c]):.6g} "
+                             f"{recording.unit} is {float(scaled[f, r, c]) / 10.0**decimals:.6g} {units}",
+                             name="recording.values",
+                             expected=f"values below {_WRITER_COUNT_LIMIT / 10.0**decimals:.6g} {units} with "
+                                      f"{decimals} decimals")
+    counts = np.rint(scaled).astype(np.int64)
     nl = "\r\n" if crlf else "\n"
     header = {
         "DATA_TYPE": "MOVIE",
@@ -688,10 +784,14 @@ def write_tekscan_ascii(
         "START_FRAME": str(first),
         "END_FRAME": str(first + recording.frame_count - 1),
     }
-    clash = sorted(set(extra_header or {}) & set(header))
+    extra = dict(extra_header or {})
+    clash = sorted(k for k in extra if str(k).rstrip(":").upper() in header)  # the reader's key spelling
     if clash:
-        raise ValueError(f"extra_header may not replace the keys the recording defines: {', '.join(clash)}")
-    header.update(extra_header or {})
+        raise ParameterError(f"extra_header may not replace the keys the recording defines: {', '.join(clash)}",
+                             name="extra_header")
+    for extra_key, extra_value in extra.items():
+        _check_header_line(extra_key, extra_value)
+    header.update(extra)
     text = "".join(f"{k} {v}{nl}" for k, v in header.items()) + f"ASCII_DATA @@{nl}{nl}"
     width = max(len(str(int(counts.max(initial=0)))), decimals + 1) + 2  # digits, '.', ','
     size = recording.frame_count * (rows * (cols * width + 2) + 30)

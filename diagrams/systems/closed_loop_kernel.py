@@ -16,7 +16,9 @@ Drake's default) against the target accuracy per step, step growth at most
 5x and shrink at least 0.1x with a 0.9 safety factor, steps capped at
 ``max_step`` and landing on every output sample (as Drake's periodic logging
 makes its steps land).  A step that cannot be made small enough
-(``min_step``) or a non-finite state ends the run as an integrator failure.
+(``min_step``), a non-finite state, or more step attempts than the run's
+budget (``max_steps``, from `simulate_trial`'s ``max_wall_time``) ends the run
+as an integrator failure, so no run hangs.
 Fall detection: after each accepted step, the CoM angle from the ship's
 vertical (`controller_kernels.com_tilt_cosine`), as Drake's monitor does.
 
@@ -128,9 +130,13 @@ def _derivatives(t, x, coefficients, knots, index, n, mass, com, qvec, inertia, 
 @numba.njit(cache=True)
 def integrate(coefficients, knots, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational,
               direction, kind, cf, ci, x0, t0, sample_interval, num_samples, accuracy, max_step, min_step,
-              cos_fall, states, x_end):
+              max_steps, cos_fall, states, x_end):
     """Integrate one trial from t0; states (num_samples, 2n) receives x at t0 + k sample_interval,
     x_end (2n) the state where the run ended.
+
+    A run that would need more than ``max_steps`` step attempts (accepted or
+    rejected: the wall-time budget), or a step shorter than ``min_step``
+    that still misses the accuracy, ends as ``INTEGRATOR_FAILURE``.
 
     Returns (outcome, end time, number of samples written, steps taken).
     """
@@ -160,9 +166,13 @@ def integrate(coefficients, knots, n, mass, com, qvec, inertia, gravity, R12, fr
                         free, mode, translational, direction, kind, cf, ci, z_ctrl, z, buffer, tau, vdot0, out, k1):
         return INTEGRATOR_FAILURE, t, written, steps
     h = min(max_step, sample_interval)
+    attempts = 0
     for s in range(1, num_samples):
         target = t0 + s * sample_interval
         while t < target:
+            attempts += 1
+            if attempts > max_steps:
+                return INTEGRATOR_FAILURE, t, written, steps
             last = False
             if t + h >= target - 1e-12 * max(1.0, abs(target)):
                 h_try = target - t
@@ -198,7 +208,9 @@ def integrate(coefficients, knots, n, mass, com, qvec, inertia, gravity, R12, fr
                     return INTEGRATOR_FAILURE, t, written, steps
                 h = max(min_step, 0.1 * h_try)
                 continue
-            if err > accuracy and h_try > min_step:
+            if err > accuracy:
+                if h_try <= min_step:  # cannot be made accurate: a stall, not a silent loss of accuracy
+                    return INTEGRATOR_FAILURE, t, written, steps
                 h = max(min_step, h_try * max(0.1, 0.9 * (accuracy / err) ** (1.0 / 3.0)))
                 continue
             # accept
@@ -225,13 +237,13 @@ def integrate(coefficients, knots, n, mass, com, qvec, inertia, gravity, R12, fr
 @numba.njit(cache=True, parallel=True)
 def integrate_batch(coefficients, knots, num_knots, n, mass, com, qvec, inertia, gravity, R12, free, mode,
                     translational, direction, kind, cf, ci, x0, t0, sample_interval, num_samples, accuracy,
-                    max_step, min_step, cos_fall, states, x_end, outcome, end_time, written, steps):
+                    max_step, min_step, max_steps, cos_fall, states, x_end, outcome, end_time, written, steps):
     """`integrate` for T trials in parallel threads.
 
     Per-trial arrays have a leading axis T: coefficients (T, K-1, 12, 4) and
     knots (T, K) padded to the longest motion (num_knots (T,) the real
     counts), mass (T, 4), com, qvec (T, 4, 3), inertia (T, 4, 3), gravity,
-    direction, t0, sample_interval, accuracy, max_step, min_step, cos_fall
+    direction, t0, sample_interval, accuracy, max_step, min_step, max_steps, cos_fall
     (T,), R12 (T, 3, 3), cf (T, :), ci (T, :), x0 (T, 2n), num_samples (T,),
     states (T, S, 2n), x_end (T, 2n).  n, free, mode, translational and kind are shared.
     """
@@ -241,8 +253,36 @@ def integrate_batch(coefficients, knots, num_knots, n, mass, com, qvec, inertia,
         result = integrate(coefficients[j, :K - 1], knots[j, :K], n, mass[j], com[j], qvec[j], inertia[j],
                            gravity[j], R12[j], free, mode, translational, direction[j], kind, cf[j], ci[j],
                            x0[j], t0[j], sample_interval[j], num_samples[j], accuracy[j], max_step[j],
-                           min_step[j], cos_fall[j], states[j], x_end[j])
+                           min_step[j], max_steps[j], cos_fall[j], states[j], x_end[j])
         outcome[j] = result[0]
         end_time[j] = result[1]
         written[j] = result[2]
         steps[j] = result[3]
+
+
+@numba.njit(cache=True, parallel=True)
+def evaluate_samples(states, ships, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational,
+                     direction, kind, cf, ci, TAU, OUT, ANGLES):
+    """Post-processing of N logged samples in parallel threads: the controller's moments TAU (N, 12),
+    every plant kernel output OUT (N, num_outputs) and the person's angles ANGLES (N, 8,
+    `controller_kernels.person_angles`).  states (N, 2n), ships (N, 12) as the plant reads them."""
+    m = 2 * n
+    for i in numba.prange(states.shape[0]):
+        z_ctrl = np.empty(m + 12)
+        z = np.empty(m + 24)
+        buffer = np.empty(_SENSORY_OUTPUTS)
+        tau = TAU[i]
+        for k in range(m):
+            z_ctrl[k] = states[i, k]
+            z[k] = states[i, k]
+        for k in range(12):
+            z_ctrl[m + k] = ships[i, k]
+            z[m + k] = ships[i, k]
+        _controller(kind, z_ctrl, states[i], n, free, mode, mass, com, qvec, gravity, R12, direction,
+                    translational, cf, ci, buffer, tau)
+        for k in range(12):
+            z[m + 12 + k] = tau[k]
+        kk.evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational, 0,
+                    np.zeros(max(n, 1)), OUT[i])
+        ck.person_angles(z_ctrl, n, free, mode, mass, com, qvec, gravity, R12, direction, translational,
+                         ANGLES[i])

@@ -59,12 +59,26 @@ import diagrams.systems.controller_kernels as ck
 import diagrams.systems.scalar_generic as scalar_generic
 from diagrams.systems.scalar_generic import SCALAR_TYPES
 from diagrams.systems.kane_plant import CONTROL_SIZE, SHIP_MOTION_SIZE, KaneModel
+from data_io.checks import check_parameter
 from diagrams.parameters import CONTROLLED, DOF_NAMES, PendulumParameters
+
+#: Largest |k1|, |k2|, N m/rad: a hundred times the thesis' 950 and far above any person's
+#: ankle stiffness (a few thousand); beyond it the closed loop is too stiff to integrate.
+GAIN_LIMIT = 1e5
+#: Largest |h| of the distribution and |a| of the output scaling (ratios, about 1 in the thesis).
+RATIO_LIMIT = 100.0
+#: Largest |rate factor|, s (the thesis' 0.15 s).
+RATE_FACTOR_LIMIT = 10.0
 
 
 @dataclass(frozen=True)
 class SensoryControllerParameters:
-    """Gains of the sensory-based controller (section 5.5)."""
+    """Gains of the sensory-based controller (section 5.5).
+
+    Construction checks every number: finite and within `GAIN_LIMIT`, `RATIO_LIMIT`,
+    `RATE_FACTOR_LIMIT` (a `data_io.errors.ParameterError` otherwise), so that a NaN gain
+    never reaches an integrator.
+    """
 
     roll_gain: float = 950.0  # N m/rad, k1: a Table 5.3-style weighted slope (its sample: 952.76)
     pitch_gain: float = 950.0  # N m/rad, k2
@@ -82,8 +96,15 @@ class SensoryControllerParameters:
             raise ValueError(f"error_rates must be 'relative_to_ship' or 'absolute', got {self.error_rates!r}")
         if len(self.distribution) != 4 or len(self.output_scaling) != 7:
             raise ValueError("distribution needs 4 values (ankle, knee, hip, neck) and output_scaling 7")
-        object.__setattr__(self, "distribution", tuple(float(x) for x in self.distribution))
-        object.__setattr__(self, "output_scaling", tuple(float(x) for x in self.output_scaling))
+        for name in ("roll_gain", "pitch_gain"):
+            object.__setattr__(self, name, check_parameter(getattr(self, name), name, -GAIN_LIMIT, GAIN_LIMIT,
+                                                           "N m/rad"))
+        object.__setattr__(self, "rate_factor", check_parameter(self.rate_factor, "rate_factor",
+                                                                -RATE_FACTOR_LIMIT, RATE_FACTOR_LIMIT, "s"))
+        for name in ("distribution", "output_scaling"):
+            values = tuple(check_parameter(x, f"{name}[{k}]", -RATIO_LIMIT, RATIO_LIMIT)
+                           for k, x in enumerate(getattr(self, name)))
+            object.__setattr__(self, name, values)
 
     def per_output_gains(self) -> np.ndarray:
         """k1 h1, k2 h1, k2 h2, k1 h3, k2 h3, k1 h4, k2 h4 (eq. 5.27)."""

@@ -1,0 +1,94 @@
+"""Where a virtual subject's links and joints are, sample by sample, from the model's joint angles.
+
+The model's state (``diagrams.sea_trial.TrialResult.positions``) holds the
+free Bryant angles of the four joints (ankle, knee, hip, neck; the symbol
+table of ``diagrams.parameters``). Link k's frame is turned from its parent's
+(the person frame P for the shank) by its joint's Bryant angles,
+``R_P1 = R(ankle)``, ``R_P2 = R_P1 R(knee)``, ..., and its origin is the
+joint J_k: ``J_1 = O``, ``J_{k+1} = J_k + R_Pk q^k`` (eqs. 4.1-4.4 and the
+link geometry of section 4.3; rotation matrices from `data_io.kinematics`).
+The person frame is the ship frame S turned by the standing direction about
++Z, and O is a point fixed in S, so every body point follows in S:
+``p_S = O_S + R_SP (J_k + R_Pk r)`` for a point at ``r`` in link k's frame.
+
+:class:`BodyMotion` holds the link frames in S at the samples;
+:func:`body_motion` builds it; :func:`full_angles` turns a result's free
+angles into the twelve angles of ``diagrams.parameters.DOF_NAMES`` (locked
+angles are zero).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from data_io.kinematics import bryant_rotation
+
+__all__ = ["BodyMotion", "body_motion", "full_angles", "person_rotation"]
+
+
+def full_angles(positions: np.ndarray, position_names) -> np.ndarray:
+    """(N, 12) rad: the free angles ``positions`` (N, n) named ``position_names``, in the order of
+    ``diagrams.parameters.DOF_NAMES`` (imported when called; no Drake)."""
+    from diagrams.parameters import DOF_NAMES
+
+    positions = np.atleast_2d(np.asarray(positions, dtype=float))
+    out = np.zeros((positions.shape[0], 12))
+    for column, name in enumerate(position_names):
+        out[:, DOF_NAMES.index(name)] = positions[:, column]
+    return out
+
+
+def person_rotation(direction: float) -> np.ndarray:
+    """``R_SP`` (3, 3): the person frame P in the ship frame S, turned by ``direction`` (rad) about +Z."""
+    c, s = np.cos(direction), np.sin(direction)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@dataclass(frozen=True)
+class BodyMotion:
+    """The four link frames in the ship frame S at N samples.
+
+    Attributes:
+        time: (N,) s.
+        rotations: (N, 4, 3, 3) ``R_S,Lk``: maps link-k coordinates to S.
+        origins: (N, 4, 3) m, the joints J_1 = O .. J_4 in S.
+    """
+
+    time: np.ndarray
+    rotations: np.ndarray
+    origins: np.ndarray
+
+    def point(self, link: int, local: np.ndarray) -> np.ndarray:
+        """(N, 3) m in S of the point at ``local`` (3,) in link ``link`` (1..4)'s frame."""
+        k = link - 1
+        return self.origins[:, k] + self.rotations[:, k] @ np.asarray(local, dtype=float)
+
+
+def body_motion(time: np.ndarray, angles: np.ndarray, joint_to_joint: np.ndarray, direction: float,
+                origin: np.ndarray) -> BodyMotion:
+    """Link frames in S from the twelve joint angles (module docstring).
+
+    Args:
+        time: (N,) s.
+        angles: (N, 12) rad, ``diagrams.parameters.DOF_NAMES`` order (:func:`full_angles`).
+        joint_to_joint: (4, 3) m, q^k of each link in its own frame.
+        direction: rad, the person frame from S about +Z.
+        origin: (3,) m, O in S.
+    """
+    angles = np.asarray(angles, dtype=float).reshape(-1, 4, 3)
+    joint_rotations = bryant_rotation(angles)  # (N, 4, 3, 3): child from parent
+    R_SP = person_rotation(direction)
+    n = angles.shape[0]
+    rotations = np.empty((n, 4, 3, 3))
+    origins = np.empty((n, 4, 3))
+    R = np.broadcast_to(R_SP, (n, 3, 3))
+    p = np.broadcast_to(np.asarray(origin, dtype=float), (n, 3))
+    q = np.asarray(joint_to_joint, dtype=float)
+    for k in range(4):
+        R = R @ joint_rotations[:, k]
+        rotations[:, k] = R
+        origins[:, k] = p
+        p = p + R @ q[k]
+    return BodyMotion(time=np.asarray(time, dtype=float), rotations=rotations, origins=origins)

@@ -1,0 +1,528 @@
+"""Hostile inputs, one by one: each is refused with the package's own error, located.
+
+The catalogue (`catalogue`) is the issue's list made concrete: for each reader, hostile
+values in every kind of field (NaN, infinities, 1e400, huge numbers, ``1_0``, Arabic-Indic
+digits, hex, empty and malformed numbers), physically impossible values, truncations,
+encodings, repeated header lines, deep hierarchies and resource requests; for the writers,
+links, folders and values their readers would refuse; for the public functions and the
+command line, NaN, infinite, negative and oversized options. Every case must raise a
+`DataFormatError` or `ParameterError` (a file reader's naming the file), in bounded time;
+``python3 -m tests.test_bad_input_catalogue`` prints the counts per target.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import signal
+import sys
+import time
+from contextlib import redirect_stderr, redirect_stdout
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from data_io.errors import DataFormatError, ParameterError
+
+#: Number-field values no reader may accept.
+HOSTILE_NUMBERS = ("nan", "inf", "-inf", "1e400", "1e300", "-1e300", "9.2e17", "1_0", "\u0661\u0660", "0x10",
+                   "", "1e", "1.2.3", "--1", "+-1", "1,5")
+PACKAGE_ERRORS = (DataFormatError, ParameterError)
+
+
+@dataclasses.dataclass(frozen=True)
+class Case:
+    target: str  # the reader, writer or entry point
+    name: str
+    run: object  # callable raising the package's error
+    file: Path | None = None  # a reader's input: the error must name it and it must not change
+
+
+# ---------------------------------------------------------------------------
+# Valid inputs built with the package's own writers
+# ---------------------------------------------------------------------------
+
+
+def ship_motion(duration=12.0, rate=20.0):
+    from data_io.sea_state import HarmonicMotion
+    harmonic = HarmonicMotion.per_dof(roll=([0.08], [0.7], [0.0]), pitch=([0.03], [0.9], [1.0]),
+                                      heave=([0.5], [0.6], [0.3]))
+    return harmonic.evaluate(np.arange(int(duration * rate) + 1) / rate)
+
+
+def capture(frames=12):
+    from data_io.instruments.bvh import MotionCapture, Skeleton
+    skeleton = Skeleton(names=("Hips", "Spine", "Head", "Head_End"), parents=(-1, 0, 1, 2),
+                        offsets=np.array([[0, 0, 0], [0, 0.1, 0], [0, 0.4, 0], [0, 0.2, 0]]),
+                        channels=(("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation"),
+                                  ("Zrotation", "Xrotation", "Yrotation"), ("Zrotation", "Xrotation", "Yrotation"),
+                                  ()), end_site=(False, False, False, True))
+    t = np.arange(frames)[:, None] / 30.0
+    motion = np.hstack([0.01 * np.sin(t), 1.0 + 0.0 * t, 0.02 * t, 0.1 * np.sin(t + np.arange(9) * 0.3)])
+    return MotionCapture(skeleton, 1 / 30.0, motion)
+
+
+def insole(frames=3):
+    from data_io.instruments.tekscan import InsoleRecording
+    rng = np.random.default_rng(0)
+    values = rng.uniform(0.0, 2.0, (frames, 4, 3))
+    valid = np.ones((4, 3), bool)
+    valid[0, 0] = False
+    return InsoleRecording(values=values, valid=valid, frame_numbers=1 + np.arange(frames), seconds_per_frame=0.01,
+                           row_spacing=5.08e-3, col_spacing=5.08e-3, sensel_area=5.08e-3**2)
+
+
+def load_cell(n=120):
+    from data_io.instruments.load_cell import LoadCellRecording
+    t = np.arange(n) / 100.0
+    force = np.column_stack([10 * np.sin(t), 5 * np.cos(t), 400 + 30 * np.sin(3 * t)])
+    moment = np.column_stack([2 * np.sin(t), np.cos(t), 0.1 * t])
+    return LoadCellRecording(t, force, moment)
+
+
+SEAPATH_EPOCH = datetime(2014, 8, 1, tzinfo=timezone.utc)
+
+
+def seapath_arrays(n=30):
+    t = 10.0 + np.arange(n) * 1.0
+    return (t, np.radians(2 * np.sin(0.3 * t)), np.radians(1.0 * np.cos(0.4 * t)),
+            np.radians(218 + 0.5 * np.sin(0.1 * t)), 0.5 * np.sin(0.2 * t))
+
+
+def write_valid_files(folder: Path) -> dict[str, Path]:
+    from data_io.instruments.bvh import write_bvh
+    from data_io.instruments.load_cell import write_load_cell_csv
+    from data_io.instruments.seapath import write_seapath_log
+    from data_io.instruments.tekscan import write_tekscan_ascii
+    folder.mkdir(parents=True, exist_ok=True)
+    files = {"ship_motion": folder / "motion.csv", "bvh": folder / "clip.bvh", "tekscan": folder / "insole.asf",
+             "seapath": folder / "seapath.txt", "load_cell": folder / "load_cell.csv"}
+    ship_motion().save_csv(files["ship_motion"], float_format="%.9g")
+    write_bvh(files["bvh"], capture(), length_unit=0.01)
+    write_tekscan_ascii(files["tekscan"], insole())
+    write_seapath_log(files["seapath"], SEAPATH_EPOCH, *seapath_arrays())
+    write_load_cell_csv(files["load_cell"], load_cell())
+    return files
+
+
+# ---------------------------------------------------------------------------
+# Edits of a valid file
+# ---------------------------------------------------------------------------
+
+
+def _lines(path: Path) -> list[str]:
+    return path.read_text(encoding="latin-1").splitlines(keepends=True)
+
+
+def replace_field(text_lines, line_index, field_index, token, separator):
+    """The lines with field ``field_index`` of line ``line_index`` replaced by ``token``."""
+    lines = list(text_lines)
+    ending = lines[line_index][len(lines[line_index].rstrip("\r\n")):]
+    body = lines[line_index].rstrip("\r\n")
+    fields = body.split(separator) if separator else body.split()
+    fields[field_index] = token
+    lines[line_index] = (separator if separator else " ").join(fields) + ending
+    return lines
+
+
+def _nmea_fix(line: str) -> str:
+    """Recompute an edited NMEA line's checksum, so that only its value is hostile."""
+    from data_io.instruments.seapath import nmea_checksum
+    stamp, _, sentence = line.rstrip("\r\n").partition(" ")
+    body = sentence[1:].rpartition("*")[0]
+    return f"{stamp} ${body}*{nmea_checksum(body):02X}\r\n"
+
+
+def _reader_cases(files: dict[str, Path], folder: Path) -> list[Case]:
+    from data_io.instruments.bvh import read_bvh
+    from data_io.instruments.load_cell import read_load_cell_csv
+    from data_io.instruments.seapath import read_seapath
+    from data_io.instruments.tekscan import read_tekscan_ascii
+    from data_io.ship_motion import ShipMotion
+
+    readers = {"ship_motion": ("ShipMotion.load_csv", ShipMotion.load_csv),
+               "bvh": ("read_bvh", lambda p: read_bvh(p, length_unit=0.01)),
+               "tekscan": ("read_tekscan_ascii", read_tekscan_ascii),
+               "seapath": ("read_seapath", read_seapath),
+               "load_cell": ("read_load_cell_csv", read_load_cell_csv)}
+    cases: list[Case] = []
+    counter = iter(range(10**6))
+
+    def add(kind, name, lines_or_bytes):
+        target, reader = readers[kind]
+        path = folder / f"{kind}_{next(counter)}{files[kind].suffix}"
+        data = lines_or_bytes if isinstance(lines_or_bytes, bytes) else "".join(lines_or_bytes).encode("utf-8")
+        path.write_bytes(data)
+        cases.append(Case(target, name, lambda: reader(path), path))
+
+    # number fields: (kind, line, field, separator, label)
+    motion = _lines(files["ship_motion"])
+    header = next(i for i, line in enumerate(motion) if not line.startswith("#"))
+    fields = [(header + 1, c) for c in range(13)] + [(header + 100, c) for c in (0, 1, 2, 11, 12)]
+    for (line, column) in fields:
+        for token in HOSTILE_NUMBERS:
+            add("ship_motion", f"row {line} column {column} = {token!r}", replace_field(motion, line, column, token, ","))
+    bvh = _lines(files["bvh"])
+    offset_line = next(i for i, line in enumerate(bvh) if "OFFSET" in line)
+    frames_line = next(i for i, line in enumerate(bvh) if line.startswith("Frames:"))
+    for token in HOSTILE_NUMBERS:
+        if token:
+            add("bvh", f"OFFSET = {token!r}", replace_field(bvh, offset_line, 2, token, None))
+        add("bvh", f"first frame value = {token!r}", replace_field(bvh, frames_line + 2, 0, token, " "))
+        add("bvh", f"rotation value = {token!r}", replace_field(bvh, frames_line + 4, 5, token, " "))
+        add("bvh", f"Frame Time = {token!r}", bvh[:frames_line + 1] + [f"Frame Time:\t{token}\n"] + bvh[frames_line + 2:])
+        add("bvh", f"Frames = {token!r}", bvh[:frames_line] + [f"Frames:\t{token}\n"] + bvh[frames_line + 1:])
+    tek = _lines(files["tekscan"])
+    first_frame = next(i for i, line in enumerate(tek) if line.startswith("Frame "))
+    for token in HOSTILE_NUMBERS:
+        if token.strip():
+            add("tekscan", f"sensel = {token!r}", replace_field(tek, first_frame + 2, 1, token, ","))
+        for key in ("ROWS", "END_FRAME", "SECONDS_PER_FRAME", "ROW_SPACING"):
+            k = next(i for i, line in enumerate(tek) if line.startswith(key + " "))
+            unit = " cm" if key == "ROW_SPACING" else ""
+            add("tekscan", f"{key} = {token!r}", tek[:k] + [f"{key} {token}{unit}\r\n"] + tek[k + 1:])
+    sea = _lines(files["seapath"])
+    for token in HOSTILE_NUMBERS + ("500", "-95", "1e6", "400", "-1"):
+        for column, name in ((2, "roll"), (3, "pitch"), (4, "heading"), (5, "heave")):
+            if token in ("400", "-1") and name != "heading" or token == "" and name == "heave":
+                continue
+            stamp, _, sentence = sea[3].partition(" ")
+            body = sentence[1:].rpartition("*")[0].split(",")
+            body[column] = token
+            edited = list(sea)
+            edited[3] = _nmea_fix(f"{stamp} $" + ",".join(body) + "*00")
+            add("seapath", f"{name} = {token!r} (valid checksum)", edited)
+    cell = _lines(files["load_cell"])
+    first_row = next(i for i, line in enumerate(cell) if line[0].isdigit())
+    for token in HOSTILE_NUMBERS:
+        for column in range(7):
+            add("load_cell", f"column {column} = {token!r}", replace_field(cell, first_row + 5, column, token, ","))
+        if token:
+            start = next(i for i, line in enumerate(cell) if "start_time_s" in line)
+            add("load_cell", f"start_time_s = {token!r}", cell[:start] + [f"# start_time_s = {token}\n"] + cell[start + 1:])
+
+    # truncations, encodings, empty files
+    for kind, path in files.items():
+        data = path.read_bytes()
+        for fraction in (0.0, 0.1, 0.5, 0.93):
+            cut = int(fraction * len(data))
+            if kind in ("ship_motion", "load_cell", "seapath") and fraction > 0.3:
+                continue  # cut at a line end these formats read as a shorter file; mid-line cuts below
+            add(kind, f"truncated to {cut} bytes", data[:cut])
+        line_cut = data.rfind(b"\n", 0, len(data) // 2)
+        add(kind, "cut in the middle of a line", data[:line_cut + 6])
+        add(kind, "UTF-16 encoded", data.decode("latin-1").encode("utf-16"))
+        add(kind, "binary noise", bytes(range(256)) * 4)
+    # repeated header lines, duplicated hierarchy entries
+    deck = next(i for i, line in enumerate(motion) if line.startswith("# deck_point_m"))
+    add("ship_motion", "repeated deck_point_m", motion[:deck + 1] + ["# deck_point_m = 5.0, 0.0, 0.0\n"] + motion[deck + 1:])
+    start = next(i for i, line in enumerate(cell) if "start_time_s" in line)
+    add("load_cell", "repeated start_time_s", cell[:start + 1] + ["# start_time_s = 3.0\n"] + cell[start + 1:])
+    add("bvh", "second OFFSET in a joint", bvh[:offset_line + 1] + ["\tOFFSET 1 2 3\n"] + bvh[offset_line + 1:])
+    channels = next(i for i, line in enumerate(bvh) if "CHANNELS" in line)
+    add("bvh", "second CHANNELS in a joint", bvh[:channels + 1] + ["\tCHANNELS 1 Xrotation\n"] + bvh[channels + 1:])
+    add("bvh", "CHANNELS count in Arabic-Indic digits",
+        bvh[:channels] + [bvh[channels].replace("CHANNELS 6", "CHANNELS \u0666")] + bvh[channels + 1:])
+    deep = "HIERARCHY\n" + "".join(f"{'ROOT' if k == 0 else 'JOINT'} J{k}\n{{\nOFFSET 0 1 0\nCHANNELS 1 Xrotation\n"
+                                   for k in range(1000)) + "}\n" * 1000 + "MOTION\nFrames: 1\nFrame Time: 0.01\n" + \
+        " ".join(["0"] * 1000) + "\n"
+    add("bvh", "nested 1,000 deep", deep.encode())
+    for key, value in (("END_FRAME", "1000000000"), ("ROWS", "100000"), ("START_FRAME", "-1"),
+                       ("MIRROR_ROW", "1"), ("UNITS", "furlongs")):
+        k = next((i for i, line in enumerate(tek) if line.startswith(key + " ")), 1)
+        add("tekscan", f"{key} {value}", tek[:k] + [f"{key} {value}\r\n"] + tek[k + (1 if tek[k].startswith(key) else 0):])
+    # units: acceleration columns holding specific force
+    specific = folder / "specific.csv"
+    ship_motion().save_csv(specific, include_gravity=True)
+    text = specific.read_text().replace("specific_force_", "acceleration_")
+    text = "\n".join(line for line in text.splitlines() if not line.startswith("# gravity_m_s2")) + "\n"
+    add("ship_motion", "acceleration columns hold specific force (mean a_z = 9.8)", text.encode())
+    return cases
+
+
+def _writer_cases(folder: Path) -> list[Case]:
+    from data_io.instruments.bvh import MotionCapture, write_bvh
+    from data_io.instruments.load_cell import LoadCellRecording, write_load_cell_csv
+    from data_io.instruments.seapath import write_seapath_log
+    from data_io.instruments.tekscan import write_tekscan_ascii
+
+    cases = []
+    target_file = folder / "existing.txt"
+    link = folder / "link.csv"
+    if not link.is_symlink():
+        link.symlink_to(target_file)
+    motion, rec, cell = ship_motion(), insole(), load_cell()
+    writers = {
+        "ShipMotion.save_csv": lambda path, **kw: motion.save_csv(path, **kw),
+        "write_bvh": lambda path, **kw: write_bvh(path, capture(), length_unit=0.01, **kw),
+        "write_tekscan_ascii": lambda path, **kw: write_tekscan_ascii(path, rec, **kw),
+        "write_load_cell_csv": lambda path, **kw: write_load_cell_csv(path, cell, **kw),
+        "write_seapath_log": lambda path, **kw: write_seapath_log(path, SEAPATH_EPOCH, *seapath_arrays(), **kw),
+    }
+    for name, write in writers.items():
+        cases.append(Case(name, "destination is a symbolic link", lambda write=write: write(link)))
+        cases.append(Case(name, "destination is a folder", lambda write=write: write(folder)))
+    for joint in ("Sp\nine", "Sp ine ", "Sp{ine", "", " Spine", "Sp\tine", "Sp  ine"):
+        skeleton = dataclasses.replace(capture().skeleton, names=("Hips", joint, "Head", "Head_End"))
+        cases.append(Case("write_bvh", f"joint name {joint!r}", lambda s=skeleton: write_bvh(
+            folder / "w.bvh", MotionCapture(s, 1 / 30.0, capture().motion), length_unit=0.01)))
+    cases.append(Case("write_bvh", "delimiter ','", lambda: writers["write_bvh"](folder / "w.bvh", delimiter=",")))
+    cases.append(Case("write_bvh", "decimals 2.5", lambda: writers["write_bvh"](folder / "w.bvh", decimals=2.5)))
+    for header in ({"NOTE": "a\r\nb"}, {"NOTE": "caf\u00e9"}, {"Frame": "7"}, {"MIRROR_COL": "1"}, {"rows:": "4"},
+                   {"A B": "1"}, {"NOTE": "\x00"}):
+        cases.append(Case("write_tekscan_ascii", f"extra_header {header!r}",
+                          lambda h=header: write_tekscan_ascii(folder / "w.asf", rec, extra_header=h)))
+    for value in (9.2e17, 1e300, np.inf, -1.0):  # N per sensel: refused before any writer sees it
+        cases.append(Case("write_tekscan_ascii", f"a recording with a sensel of {value:g} N",
+                          lambda v=value: write_tekscan_ascii(folder / "w.asf", dataclasses.replace(
+                              rec, values=np.where(rec.values > 1.5, v, rec.values)), units="Pa", decimals=6)))
+    for kw in ({"start_frame": -1}, {"decimals": 7}, {"units": "furlong"}):
+        cases.append(Case("write_tekscan_ascii", f"option {kw}", lambda kw=kw: writers["write_tekscan_ascii"](
+            folder / "w.asf", **kw)))
+    for fmt in ("%.1f", "%.2g", "%d"):
+        cases.append(Case("ShipMotion.save_csv", f"float_format {fmt!r} (time collapses)",
+                          lambda fmt=fmt: motion.save_csv(folder / "w.csv", float_format=fmt)))
+        cases.append(Case("write_load_cell_csv", f"float_format {fmt!r}",
+                          lambda fmt=fmt: write_load_cell_csv(folder / "w.csv", cell, float_format=fmt)))
+    cases.append(Case("ShipMotion.save_csv", "gravity 9.81 with include_gravity",
+                      lambda: motion.save_csv(folder / "w.csv", include_gravity=True, gravity=9.81)))
+    cases.append(Case("ShipMotion.save_csv", "a comment with a lone surrogate",
+                      lambda: motion.save_csv(folder / "w.csv", comment="\udc80")))
+    downward = LoadCellRecording(cell.time, -cell.force, cell.moment)
+    cases.append(Case("write_load_cell_csv", "median Fz < 0 (the reader refuses it)",
+                      lambda: write_load_cell_csv(folder / "w.csv", downward)))
+    t, roll, pitch, heading, heave = seapath_arrays()
+    for name, arrays in (("roll 500 deg", (t, np.full(t.size, np.radians(500)), pitch, heading, heave)),
+                         ("pitch -95 deg", (t, roll, np.full(t.size, np.radians(-95)), heading, heave)),
+                         ("heave 1e6 m", (t, roll, pitch, heading, np.full(t.size, 1e6))),
+                         ("time stamps 0.1 us apart", (10 + np.arange(t.size) * 1e-7, roll, pitch, heading, heave)),
+                         ("4 records", tuple(a[:4] for a in (t, roll, pitch, heading, heave))),
+                         ("NaN roll", (t, np.where(t > 20, np.nan, roll), pitch, heading, heave))):
+        cases.append(Case("write_seapath_log", name,
+                          lambda a=arrays: write_seapath_log(folder / "w.txt", SEAPATH_EPOCH, *a)))
+    return cases
+
+
+def _entry_point_cases(folder: Path) -> list[Case]:
+    from data_io.analysis.base_of_support import foot_to_ship, human_ship_moment
+    from data_io.analysis.subject_mass import InertiaRatios, planar_mass_estimate
+    from data_io.instruments.ship_imu import AhrsRecording, nav_substitute
+    from data_io.ship_motion import GRAVITY, ShipMotion, fill_derivatives
+    from data_io.sync import detect_stomp, estimate_time_offset
+    from diagrams.parameters import human_like
+    from diagrams.sea_trial import IntegratorSettings, simulate_trial
+    from diagrams.systems.controllers import SensoryControllerParameters
+
+    motion = ship_motion(duration=3.0, rate=50.0)
+    person = human_like()
+    cases = []
+
+    def trial(**kw):
+        return lambda: simulate_trial(motion, kw.pop("params", person), kw.pop("controller", SensoryControllerParameters()),
+                                      **{"duration": 0.2, "engine": "compiled", **kw})
+
+    for value in (np.nan, np.inf, -np.inf, 1e300):
+        cases.append(Case("simulate_trial", f"gain {value}", lambda v=value: SensoryControllerParameters(roll_gain=v)))
+        cases.append(Case("simulate_trial", f"rate factor {value}", lambda v=value: SensoryControllerParameters(rate_factor=v)))
+        cases.append(Case("simulate_trial", f"gravity {value}", lambda v=value: dataclasses.replace(person, gravity=v)))
+        cases.append(Case("simulate_trial", f"direction {value}", lambda v=value: dataclasses.replace(person, direction=v)))
+        cases.append(Case("simulate_trial", f"initial state {value}", trial(initial_state=np.full(14, value))))
+        cases.append(Case("simulate_trial", f"output_rate {value}", trial(output_rate=value)))
+        cases.append(Case("simulate_trial", f"duration {value}", trial(duration=value)))
+        cases.append(Case("simulate_trial", f"duration {value} (drake)", trial(duration=value, engine="drake")))
+        cases.append(Case("simulate_trial", f"fall_angle {value}", trial(fall_angle=value)))
+        cases.append(Case("simulate_trial", f"max_wall_time {value}", trial(max_wall_time=-abs(value))))
+    for value in (-1.0, 0.0, 1e7):
+        cases.append(Case("simulate_trial", f"output_rate {value}", trial(output_rate=value)))
+        cases.append(Case("simulate_trial", f"duration {value}", trial(duration=value)))
+    for kw in ({"fall_angle": -0.1}, {"fall_angle": 4.0}, {"initial_state": np.zeros(3)},
+               {"integrator": IntegratorSettings(accuracy=0.0)}, {"integrator": IntegratorSettings(max_step=0.0)},
+               {"integrator": IntegratorSettings(max_step=1e-12)}, {"integrator": IntegratorSettings(accuracy=np.nan)}):
+        cases.append(Case("simulate_trial", f"option {kw}", trial(**kw)))
+    cases.append(Case("simulate_trial", "gravity -9.807", lambda: dataclasses.replace(person, gravity=-9.807)))
+    cases.append(Case("simulate_trial", "human_like mass 0", lambda: human_like(1.75, 0.0)))
+    cases.append(Case("simulate_trial", "human_like height -1", lambda: human_like(-1.0, 78.0)))
+
+    t = np.arange(0.0, 60.0, 0.1)
+    x = np.sin(0.7 * t) + 0.3 * np.sin(1.9 * t)
+    for step in (0.0, -0.01, 1e-6, np.nan, np.inf, 1e9):
+        cases.append(Case("estimate_time_offset", f"step {step}", lambda s=step: estimate_time_offset(t, x, t, x, step=s)))
+    for kw in ({"min_overlap": np.nan}, {"min_overlap": 0.0}, {"max_lag": -1.0}, {"ambiguity_ratio": 2.0},
+               {"interpolation": "cubic"}):
+        cases.append(Case("estimate_time_offset", f"option {kw}", lambda kw=kw: estimate_time_offset(t, x, t, x, **kw)))
+    cases.append(Case("detect_stomp", "min_snr nan", lambda: detect_stomp(x, t, min_snr=np.nan)))
+    cases.append(Case("nav_substitute", "empty recording time", lambda: nav_substitute(np.array([]), motion, 0.0)))
+    cases.append(Case("nav_substitute", "NaN offset", lambda: nav_substitute(motion.time[:10], motion, np.nan)))
+    big = 1e300 * np.ones_like(motion.acceleration)
+    cases.append(Case("ShipMotion", "accelerations of 1e300", lambda: dataclasses.replace(motion, acceleration=big)))
+    lifted = motion.acceleration + GRAVITY * np.array([0.0, 0.0, 1.0])
+    cases.append(Case("ShipMotion", "specific force given as acceleration (mean a_z = 9.8)",
+                      lambda: dataclasses.replace(motion, acceleration=lifted)))
+    cases.append(Case("ShipMotion", "fill_derivatives given specific force",
+                      lambda: fill_derivatives(motion.time, motion.angles, lifted, angle_cutoffs=None,
+                                               angular_velocity_cutoffs=None)))
+    cases.append(Case("ShipMotion", "gravity removed twice", lambda: ShipMotion.from_specific_force(
+        motion.time, motion.angles, motion.angular_velocity, motion.angular_acceleration, motion.acceleration)))
+    cases.append(Case("ShipMotion", "deck point 1e6 m", lambda: motion.at_point([1e6, 0.0, 0.0])))
+    n = 200
+    still = np.tile([0.0, 0.0, -9.80665], (n, 1))
+    cases.append(Case("AhrsRecording", "accelerations in m/s^2 where G is expected (mean |a| = 9.8)",
+                      lambda: AhrsRecording.from_sensor_units(np.arange(n) * 0.01, np.zeros((n, 3)), np.zeros((n, 3)),
+                                                              still)))
+    cases.append(Case("AhrsRecording", "accelerations in G where m/s^2 is expected (mean |a| = 1)",
+                      lambda: AhrsRecording(np.arange(n) * 0.01, np.zeros((n, 3)), np.zeros((n, 3)), still / 9.80665)))
+    cases.append(Case("AhrsRecording", "roll 3 rad", lambda: AhrsRecording(
+        np.arange(n) * 0.01, np.tile([3.0, 0, 0], (n, 1)), np.zeros((n, 3)), still)))
+    cases.append(Case("base_of_support", "connector_spacing 1e-7", lambda: _bos(connector_spacing=1e-7)))
+    cases.append(Case("base_of_support", "connector_spacing nan", lambda: _bos(connector_spacing=np.nan)))
+    cases.append(Case("base_of_support", "foot_to_ship of mismatched lengths",
+                      lambda: foot_to_ship(np.zeros((4, 2)), np.zeros((10, 3)), np.zeros(7))))
+    com = np.tile([0.0, 0.0, 0.9], (5, 1))
+    com[2, 1] = np.nan
+    cases.append(Case("human_ship_moment", "NaN CoM", lambda: human_ship_moment(np.zeros((5, 2)), com, np.full(5, 700.0))))
+    cases.append(Case("human_ship_moment", "mismatched lengths",
+                      lambda: human_ship_moment(np.zeros((5, 2)), np.zeros((6, 3)), np.full(4, 700.0))))
+    cases.append(Case("subject_mass", "planar estimate of mismatched lengths", lambda: planar_mass_estimate(
+        np.ones(10), np.ones(10), np.ones(9), 1.0, 0.0, 9.8, 0.0, 0.0, 0.0, InertiaRatios(0.16, 0.012))))
+    cases.append(Case("subject_mass", "inertia ratio nan", lambda: InertiaRatios(np.nan, 0.01)))
+    return cases
+
+
+def _bos(**options):
+    from data_io.analysis.base_of_support import base_of_support
+    from data_io.analysis.insole_footprint import InsoleOutline
+    from data_io.analysis.insole_force_centre import ForceCentre
+    n = 50
+    square = np.array([[0.15, 0.04], [0.15, -0.04], [-0.05, -0.04], [-0.05, 0.04]])
+    left = InsoleOutline(square, square[[0, 3, 2]], "left")
+    right = InsoleOutline(square, square[[1, 0, 3, 2][:3]], "right")
+    centre = ForceCentre(np.full(n, 10.0), np.zeros((n, 2)), np.ones(n, bool))
+    ankle_l, ankle_r = np.tile([0.0, 0.1, 0.08], (n, 1)), np.tile([0.0, -0.1, 0.08], (n, 1))
+    toe_l, toe_r = ankle_l + [0.2, 0, 0], ankle_r + [0.2, 0, 0]
+    return base_of_support(np.arange(n) * 0.01, ankle_l, ankle_r, toe_l, toe_r, left, right, centre, centre,
+                           np.full(n, 300.0), np.full(n, 300.0), np.tile([0.0, 0.0, 0.9], (n, 1)), **options)
+
+
+def _cli_cases(files: dict[str, Path], folder: Path) -> list[Case]:
+    from diagrams.main import main
+    a_file = folder / "a_file"
+    a_file.write_text("x")
+    broken = {name: folder / f"cli_{name}.csv" for name in ("empty", "truncated", "nan", "utf16")}
+    text = files["ship_motion"].read_text()
+    broken["empty"].write_text("")
+    broken["truncated"].write_text(text[: len(text) // 2 + 3])
+    header = text.splitlines()
+    k = next(i for i, line in enumerate(header) if not line.startswith("#")) + 3
+    header[k] = ",".join(["nan"] * 13)
+    broken["nan"].write_text("\n".join(header) + "\n")
+    broken["utf16"].write_bytes(text.encode("utf-16"))
+    out = str(folder / "cli_out")
+    argvs = [[out, "--duration", v] for v in ("-1", "0", "inf", "nan", "1e9", "x")]
+    argvs += [[out, "--height", v] for v in ("-1", "nan", "inf", "0")]
+    argvs += [[out, "--mass", v] for v in ("0", "-78", "nan", "1e4")]
+    argvs += [[out, "--gain", v] for v in ("nan", "inf", "1e300")]
+    argvs += [[str(a_file), "--duration", "1"], [str(a_file / "sub"), "--duration", "1"]]
+    argvs += [[out, "--ship-motion", str(p), "--duration", "1"] for p in broken.values()]
+    argvs += [[out, "--ship-motion", str(folder / "missing.csv")], [out, "--ship-motion", str(folder)]]
+    return [Case("shipbalance-run", " ".join(argv[1:]) or argv[0], lambda argv=argv: _cli(main, argv)) for argv in argvs]
+
+
+def _cli(main, argv):
+    """Run the command; refuse (as a ParameterError) anything but one error line and exit 2."""
+    err, out = io.StringIO(), io.StringIO()
+    with redirect_stderr(err), redirect_stdout(out):
+        try:
+            status = main(argv)
+        except SystemExit as exit_:
+            status = exit_.code
+    lines = err.getvalue().splitlines()
+    if status == 2 and len(lines) == 1 and lines[0].startswith("shipbalance-run: error: ") \
+            and "Traceback" not in err.getvalue():
+        raise ParameterError(lines[0])
+    raise AssertionError(f"exit {status}, stderr {err.getvalue()!r}")
+
+
+def catalogue(folder: Path) -> list[Case]:
+    files = write_valid_files(folder / "valid")
+    (folder / "existing.txt").write_text("keep me")
+    return (_reader_cases(files, folder) + _writer_cases(folder) + _entry_point_cases(folder)
+            + _cli_cases(files, folder))
+
+
+# ---------------------------------------------------------------------------
+# The test, and the counts
+# ---------------------------------------------------------------------------
+
+#: s, longest any case may take (a case that takes longer is a hang).
+CASE_TIME_LIMIT = 20.0
+
+
+def outcome(case: Case) -> tuple[str, str]:
+    """("clean", message) for a located package error; otherwise "silent", "crash" or "hang"."""
+    before = case.file.read_bytes() if case.file is not None else None
+
+    def timeout(signum, frame):
+        raise TimeoutError
+
+    previous = signal.signal(signal.SIGALRM, timeout)
+    signal.setitimer(signal.ITIMER_REAL, CASE_TIME_LIMIT)
+    try:
+        case.run()
+        result = ("silent", "accepted")
+    except TimeoutError:
+        result = ("hang", f"over {CASE_TIME_LIMIT} s")
+    except PACKAGE_ERRORS as error:
+        located = case.file is None or getattr(error, "file", None) is not None
+        result = ("clean", str(error)) if located else ("crash", f"no file named: {error}")
+    except (Exception, RecursionError) as error:  # noqa: BLE001 - what the catalogue counts
+        result = ("crash", f"{type(error).__name__}: {error}")
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    if before is not None and case.file.read_bytes() != before:
+        result = ("crash", "the input file changed")
+    return result
+
+
+@pytest.fixture(scope="module")
+def cases(tmp_path_factory):
+    return catalogue(tmp_path_factory.mktemp("catalogue"))
+
+
+def test_every_hostile_input_is_refused_with_a_located_package_error(cases):
+    failures = [f"{c.target}: {c.name}: {kind}: {message}" for c in cases
+                for kind, message in [outcome(c)] if kind != "clean"]
+    assert not failures, f"{len(failures)} of {len(cases)} cases:\n" + "\n".join(failures[:40])
+    assert len(cases) > 400
+
+
+def test_writer_failures_leave_the_destination_and_the_link_target_as_they_were(cases, tmp_path_factory):
+    folder = Path(next(c.file for c in cases if c.file is not None)).parent
+    assert (folder / "existing.txt").read_text() == "keep me"  # the symbolic link was never written through
+    assert not list(folder.glob("*.tmp"))  # no temporary file left behind
+
+
+def table(cases) -> str:
+    counts: dict[str, dict[str, int]] = {}
+    started = time.perf_counter()
+    for case in cases:
+        kind, _ = outcome(case)
+        row = counts.setdefault(case.target, {"clean": 0, "silent": 0, "crash": 0, "hang": 0})
+        row[kind] += 1
+    lines = ["| target | inputs | clean errors | silent wrong data | obscure crashes | hangs |",
+             "| --- | ---: | ---: | ---: | ---: | ---: |"]
+    for target, row in counts.items():
+        lines.append(f"| {target} | {sum(row.values())} | {row['clean']} | {row['silent']} | {row['crash']} | "
+                     f"{row['hang']} |")
+    total = {k: sum(r[k] for r in counts.values()) for k in ("clean", "silent", "crash", "hang")}
+    lines.append(f"| all | {sum(total.values())} | {total['clean']} | {total['silent']} | {total['crash']} | "
+                 f"{total['hang']} |")
+    return "\n".join(lines) + f"\n({time.perf_counter() - started:.1f} s)\n"
+
+
+if __name__ == "__main__":
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        sys.stdout.write(table(catalogue(Path(tmp))))
