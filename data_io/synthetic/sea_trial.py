@@ -185,7 +185,10 @@ class StudyRecipe:
     duration: float = 360.0  # s of every recording
     orientations: tuple[float, ...] = (0.0, 45.0, 90.0)  # deg to the centreline, cycled over the trials
     balance: str = "model"  # "model", "off_model", or "mixed" (odd subjects model, even off-model)
-    error_references: tuple[str, ...] = ("ship_vertical", "acceleration_vector")  # cycled over on-model subjects
+    # cycled over on-model subjects. A "ship_vertical" person needs a centre of pressure at least h tan(roll) off
+    # centre (10 cm at 6 deg): in these seas it leaves the feet in 10-20 % of samples (the truth counts them; the
+    # instruments see what two feet can carry), where an "acceleration_vector" person leaves them in under 1 %
+    error_references: tuple[str, ...] = ("ship_vertical", "acceleration_vector")
     first_session: str = "2012-11-21T09:00:00+00:00"  # UTC start of subject 1's session (the Q-348 trial)
     session_interval: float = 86400.0 / 2  # s between the starts of successive subjects' sessions
     lead: float = 60.0  # s from the session's start to the first trial

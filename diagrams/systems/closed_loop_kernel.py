@@ -59,7 +59,14 @@ def spline_value(coefficients, knots, t, index, out):
     """
     last = knots.shape[0] - 2
     if t < knots[0] or t > knots[last + 1]:
-        return False
+        # a sample time computed as t0 + k h may pass the last knot by rounding: that is the end
+        slack = 1e-9 * max(1.0, abs(knots[last + 1]))
+        if knots[last + 1] < t <= knots[last + 1] + slack:
+            t = knots[last + 1]
+        elif knots[0] - slack <= t < knots[0]:
+            t = knots[0]
+        else:
+            return False
     i = index[0]
     if i > last:
         i = last
