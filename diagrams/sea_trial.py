@@ -91,8 +91,6 @@ def make_ship_motion_source(ship_motion, params: PendulumParameters, translation
     if hasattr(ship_motion, "get_output_port"):
         return ship_motion
     from diagrams.systems.ship_motion_source import ShipMotionSource
-    if translational_input == "acceleration":
-        return ShipMotionSource(ship_motion)
     return ShipMotionSource(ship_motion, translational_output=translational_input, gravity=params.gravity)
 
 

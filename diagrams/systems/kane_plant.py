@@ -263,20 +263,22 @@ def KanePlant_(T):
             parts.append(self._tau.Eval(context) if self._tau.HasValue(context) else self._zeros_tau)
             return parts
 
-        def _calc_evaluation(self, context, abstract_value):
-            """Every kernel output for this context, as an array of T (the cache entry's calc)."""
+        def _kernel_outputs(self, context):
+            """Every kernel output for this context, as an array of T (computed, not cached)."""
             m = self.model
             parts = self._z(context)
             if self._is_float:
-                out = kk.evaluate(np.concatenate(parts), *m.kernel_args(), 0, m._vdot0, np.empty(m.num_outputs))
-            else:
-                z, dz = values_and_gradients(parts)
-                value = np.empty(m.num_outputs)
-                dout = np.empty((m.num_outputs, dz.shape[1]))
-                kk.evaluate_directional(z, dz, COMPLEX_STEP, *m.kernel_args(), 0, m._vdot0,
-                                        np.zeros((m._vdot0.size, dz.shape[1])), value, dout)
-                out = InitializeAutoDiff(value, dout).reshape(-1)
-            abstract_value.get_mutable_value().out = out
+                return kk.evaluate(np.concatenate(parts), *m.kernel_args(), 0, m._vdot0, np.empty(m.num_outputs))
+            z, dz = values_and_gradients(parts)
+            value = np.empty(m.num_outputs)
+            dout = np.empty((m.num_outputs, dz.shape[1]))
+            kk.evaluate_directional(z, dz, COMPLEX_STEP, *m.kernel_args(), 0, m._vdot0,
+                                    np.zeros((m._vdot0.size, dz.shape[1])), value, dout)
+            return InitializeAutoDiff(value, dout).reshape(-1)
+
+        def _calc_evaluation(self, context, abstract_value):
+            """The cache entry's calc."""
+            abstract_value.get_mutable_value().out = self._kernel_outputs(context)
 
         def _evaluate(self, context):
             return self._evaluation.Eval(context).out
@@ -286,12 +288,7 @@ def KanePlant_(T):
             # about 2.3 of 11 us per float evaluation (two more Python-C++ crossings), and during a
             # simulation nothing else evaluates this context.  Outputs and the Calc methods share
             # the cache entry.
-            if self._is_float:
-                m = self.model
-                out = kk.evaluate(np.concatenate(self._z(context)), *m.kernel_args(), 0, m._vdot0,
-                                  np.empty(m.num_outputs))
-            else:
-                out = self._evaluate(context)
+            out = self._kernel_outputs(context) if self._is_float else self._evaluate(context)
             derivatives.get_mutable_vector().SetFromVector(out[:2 * self._n])
 
         def _make_output_calc(self, sl):
