@@ -2,7 +2,7 @@
 
 Writes :data:`data_io.synthetic.sample.SAMPLE_RECIPE` (one on-model and one
 off-model subject, every recording of the thesis' chapter 3, xz-compressed)
-with :func:`data_io.synthetic.study.write_study` into a temporary folder, on
+with :func:`diagrams.studies.synthetic.study.write_study` into a temporary folder, on
 two worker processes, timing it; then compares every file with the bundle in
 ``data_io/data/sample_trial`` (the same recipe must give the same bytes).
 With ``--write-bundle`` the result replaces the bundle (what made it).
@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 from data_io.synthetic.sample import SAMPLE_COMPRESSION, SAMPLE_RECIPE, bundled_folder
-from data_io.synthetic.study import write_study
+from diagrams.studies.synthetic.study import write_study
 
 _COMMAND = "shipbalance-synth --sample data_io/data/sample_trial (or: python benchmarks/sample_trial.py --write-bundle)"
 

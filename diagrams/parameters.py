@@ -51,6 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from data_io.anthropometry import WINTER, AnthropometricTable  # the package's one Winter table
 from data_io.checks import GRAVITY_LIMIT, MASS_RANGE, STATURE_RANGE, check_parameter
 from data_io.errors import ParameterError
 
@@ -118,7 +119,8 @@ class LinkParameters:
                                  expected=f"a finite mass in (0, {MASS_RANGE[1]:g}] kg")
         object.__setattr__(self, "mass", mass)
         Ixx, Iyy, Izz = self.inertia
-        if min(self.inertia) < 0 or Ixx + Iyy < Izz or Iyy + Izz < Ixx or Izz + Ixx < Iyy:
+        slack = 1e-12 * (Ixx + Iyy + Izz)  # a slender-limb link sits on the edge (Ixx = Iyy + Izz) up to rounding
+        if min(self.inertia) < 0 or Ixx + Iyy + slack < Izz or Iyy + Izz + slack < Ixx or Izz + Ixx + slack < Iyy:
             raise ValueError(f"link {self.name!r}: principal inertia {self.inertia} kg m^2 violates "
                              "the triangle inequality (not a physical rigid body)")
 
@@ -222,54 +224,6 @@ def single_segment(*, free=PSM3D, direction: float = 0.0,
     filler = tuple(LinkParameters(f"massless_{i}", tiny, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (tiny, tiny, tiny))
                    for i in range(3))
     return PendulumParameters(links=(shank,) + filler, gravity=gravity, direction=direction, free=free)
-
-
-@dataclass(frozen=True)
-class AnthropometricTable:
-    """Segment lengths and inertial fractions for a human-like model.
-
-    Heights of joint centres as fractions of stature H are those of Drillis &
-    Contini, reproduced in D. A. Winter, *Biomechanics and Motor Control of
-    Human Movement*, 4th ed. (2009), Fig. 4.1.  Mass fractions and CoM
-    proximal distances are the thesis' Table 3.2 (from the same source, its
-    ref. [51]); radii of gyration about the CoM (fraction of segment length)
-    are Winter's Table 4.1.  Link grouping is Table 5.1.
-    """
-
-    ankle_height: float = 0.039  # H
-    knee_height: float = 0.285  # H
-    hip_height: float = 0.530  # H, greater trochanter
-    shoulder_height: float = 0.818  # H, glenohumeral joint; the model's neck joint
-    ear_canal_height: float = 0.936  # H, where Winter puts the head-and-neck CoM
-    hip_width: float = 0.191  # H; hip-joint centres taken half of it apart
-    shoulder_width: float = 0.259  # H; arms hang at its ends
-    upper_arm_length: float = 0.186  # H
-    forearm_length: float = 0.146  # H, elbow to wrist
-    trunk_half_width: float = 0.08  # H, lateral semi-axis of an elliptic-cylinder trunk (assumed)
-    trunk_half_depth: float = 0.06  # H, fore-aft semi-axis (assumed)
-    # mass fractions (Table 3.2)
-    foot_mass: float = 0.0145
-    shank_mass: float = 0.0465
-    thigh_mass: float = 0.100
-    trunk_mass: float = 0.497
-    upper_arm_mass: float = 0.028
-    forearm_hand_mass: float = 0.022
-    head_mass: float = 0.081
-    # CoM from the proximal joint, fraction of segment length (Table 3.2)
-    shank_com: float = 0.433
-    thigh_com: float = 0.433
-    trunk_com: float = 0.500
-    upper_arm_com: float = 0.436
-    forearm_hand_com: float = 0.682
-    # radius of gyration about the CoM, fraction of segment length (Winter Table 4.1)
-    shank_gyration: float = 0.302
-    thigh_gyration: float = 0.323
-    upper_arm_gyration: float = 0.322
-    forearm_hand_gyration: float = 0.468
-    head_gyration: float = 0.495  # of the C7 to ear-canal length
-
-
-WINTER = AnthropometricTable()
 
 
 def _point_inertia(mass, position, gyration_xyz):

@@ -50,3 +50,14 @@ def test_public_names_resolve_and_parameters_import_without_drake():
     code = "import sys, diagrams.parameters, data_io.kinematics; print('pydrake' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_data_io_never_imports_diagrams():
+    """STYLE.md: ``data_io`` needs neither Drake nor the rest; ``diagrams`` and ``sysid`` may use it."""
+    statement = re.compile(r"^\s*(?:from\s+(?:diagrams|sysid|pydrake)\b|import\s+(?:diagrams|sysid|pydrake)\b)")
+    offenders = []
+    for path in sorted((ROOT / "data_io").rglob("*.py")):
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            if statement.match(line) or re.search(r"import_module\(\s*[\"'](?:diagrams|sysid|pydrake)", line):
+                offenders.append(f"{path.relative_to(ROOT)}:{number}: {line.strip()}")
+    assert not offenders, "data_io imports diagrams, sysid or Drake:\n" + "\n".join(offenders)

@@ -1,4 +1,7 @@
-"""The synthetic sea-trial generator's physics and files, piece by piece (data_io.synthetic)."""
+"""The synthetic sea-trial generator's physics and files, piece by piece.
+
+(``data_io.synthetic``, ``diagrams.studies.synthetic``)
+"""
 
 from __future__ import annotations
 
@@ -41,7 +44,7 @@ from data_io.synthetic.instruments import (
 )
 from data_io.synthetic.motion_capture import ipi_skeleton, motion_capture, yxz_angles
 from data_io.synthetic.subjects import body_points, draw_subject, link_properties
-from data_io.synthetic.sea_trial import StudyRecipe, plan_session
+from data_io.synthetic.recipe import StudyRecipe, plan_session
 
 RNG = np.random.default_rng(12)
 ROOT = Path(__file__).resolve().parents[1]
@@ -305,16 +308,17 @@ def test_a_session_plan_depends_only_on_the_recipe_and_its_indices():
     assert raised.subject.body == a.subject.body
 
 
-def test_importing_the_generator_imports_neither_drake_nor_diagrams():
-    code = ("import sys, data_io.synthetic.study, data_io.synthetic.cli, data_io.synthetic.sample; "
-            "print('pydrake' in sys.modules, 'diagrams' in sys.modules)")
+def test_reading_a_study_imports_neither_drake_nor_diagrams_and_the_generator_imports_drake_only_to_simulate():
+    code = ("import sys, data_io.synthetic.study, data_io.synthetic.recipe, data_io.synthetic.sample; "
+            "print('pydrake' in sys.modules, 'diagrams' in sys.modules); "
+            "import diagrams.studies.synthetic.cli; print('pydrake' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
-    assert out.stdout.split() == ["False", "False"]
+    assert out.stdout.split() == ["False", "False", "False"]
 
 
 def test_the_command_has_help_for_every_option():
-    out = subprocess.run([sys.executable, "-m", "data_io.synthetic.cli", "--help"], cwd=ROOT, capture_output=True,
-                         text=True, check=True).stdout
+    out = subprocess.run([sys.executable, "-m", "diagrams.studies.synthetic.cli", "--help"], cwd=ROOT,
+                         capture_output=True, text=True, check=True).stdout
     for option in ("--sample", "--subjects", "--trials", "--duration", "--seed", "--balance", "--jobs", "--compress",
                    "--no-progress", "--overwrite"):
         assert option in out

@@ -1,4 +1,4 @@
-"""Persons who balance unlike the model (data_io.synthetic.balance): they run, and they differ as stated."""
+"""Persons who balance unlike the model (diagrams.studies.synthetic.balance): they run, and they differ as stated."""
 
 from __future__ import annotations
 
@@ -9,8 +9,9 @@ import pytest
 
 from data_io.filtering import central_difference
 from data_io.ship_motion import load_sample_ship_motion
-from data_io.synthetic.balance import OffModelController, controller_for, motor_noise
-from data_io.synthetic.subjects import draw_subject, pendulum_parameters
+from data_io.synthetic.subjects import draw_subject
+from diagrams.studies.synthetic.balance import OffModelController, controller_for, motor_noise
+from diagrams.studies.synthetic.subjects import pendulum_parameters
 
 DURATION = 20.0  # s
 RATE = 100.0  # Hz: the controller's update rate is the output rate

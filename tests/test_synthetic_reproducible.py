@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from data_io.synthetic.sample import SAMPLE_COMPRESSION, SAMPLE_RECIPE, sample_trial_folder
-from data_io.synthetic.sea_trial import FILES
-from data_io.synthetic.study import write_one_trial, expand_study
+from data_io.synthetic.study import FILES, expand_study
+from diagrams.studies.synthetic.study import write_one_trial
 
 _NUMBER = re.compile(r"-?\d+(?:\.(\d+))?(?:[eE][-+]?\d+)?")
 
@@ -80,7 +80,7 @@ def test_the_text_comparison_allows_a_last_digit_and_nothing_else():
 
 
 def test_a_study_folder_is_written_completely_or_not_at_all(tmp_path, monkeypatch):
-    import data_io.synthetic.study as study
+    import diagrams.studies.synthetic.study as study
 
     def broken(*args, **kwargs):
         raise RuntimeError("the disk is full")

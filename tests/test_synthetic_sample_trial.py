@@ -203,7 +203,7 @@ def test_the_bundle_is_the_sample_recipe_two_subjects_three_orientations_a_minut
 def test_the_bundle_is_a_few_megabytes_with_a_readme_and_the_truth_apart():
     folder = bundled_folder()
     size = sum(p.stat().st_size for p in folder.rglob("*") if p.is_file())
-    assert size < 12e6, f"the bundle is {size / 1e6:.1f} MB"
+    assert size < 4.5e6, f"the bundle is {size / 1e6:.2f} MB"
     readme = (folder / "README.md").read_text(encoding="utf-8")
     assert "generated, not recorded" in readme and f"seed {SAMPLE_RECIPE.seed}" in readme
     truth = {p.relative_to(folder).parts[0] for p in folder.rglob("*") if "truth" in p.name or p.suffix == ".npz"}

@@ -337,7 +337,8 @@ def read_load_cell_csv(path: str | os.PathLike, *, force_sign: int = +1) -> Load
     return recording
 
 
-def write_load_cell_csv(path: str | os.PathLike, recording: LoadCellRecording, *, float_format: str = "%.6f") -> None:
+def write_load_cell_csv(path: str | os.PathLike, recording: LoadCellRecording, *,
+                        float_format: str | Sequence[str] = "%.6f") -> None:
     """Write the load-cell CSV in SI (module docstring), completely or not at all (temp file + os.replace).
 
     Only instrument-frame recordings are written: the file is what the
@@ -346,6 +347,9 @@ def write_load_cell_csv(path: str | os.PathLike, recording: LoadCellRecording, *
     too coarse for the time stamps, a recording the reader would refuse, is a
     :class:`~data_io.errors.DataFormatError` and leaves ``path`` as it was); a
     symbolic link at ``path`` is refused.
+
+    ``float_format``: one ``%`` format for every column, or seven (time, Fx,
+    Fy, Fz, Tx, Ty, Tz) to write each to its own resolution.
     """
     if recording.frame != "instrument":
         raise ValueError("write the instrument-frame recording (the file holds what the load cell records)")
@@ -360,5 +364,6 @@ def write_load_cell_csv(path: str | os.PathLike, recording: LoadCellRecording, *
     buffer.write(f"# start_time_s = {float(recording.time[0])!r}\n")
     buffer.write("time (s),Fx (N),Fy (N),Fz (N),Tx (N m),Ty (N m),Tz (N m)\n")
     data = np.column_stack([recording.time - recording.time[0], recording.force, recording.moment])
-    np.savetxt(buffer, data, fmt=float_format, delimiter=",")
+    np.savetxt(buffer, data, fmt=float_format if isinstance(float_format, str) else list(float_format),
+               delimiter=",")
     atomic_write(path, [buffer.getvalue().encode("utf-8")], verify=read_load_cell_csv)

@@ -12,9 +12,10 @@ The person frame is the ship frame S turned by the standing direction about
 ``p_S = O_S + R_SP (J_k + R_Pk r)`` for a point at ``r`` in link k's frame.
 
 :class:`BodyMotion` holds the link frames in S at the samples;
-:func:`body_motion` builds it; :func:`full_angles` turns a result's free
-angles into the twelve angles of ``diagrams.parameters.DOF_NAMES`` (locked
-angles are zero).
+:func:`body_motion` builds it from the twelve angles in the order of
+``diagrams.parameters.DOF_NAMES`` (the generator's
+``diagrams.studies.synthetic.sea_trial.full_angles`` puts a result's free
+angles there, locked angles zero).
 """
 
 from __future__ import annotations
@@ -25,19 +26,7 @@ import numpy as np
 
 from data_io.kinematics import bryant_rotation
 
-__all__ = ["BodyMotion", "body_motion", "full_angles", "person_rotation"]
-
-
-def full_angles(positions: np.ndarray, position_names) -> np.ndarray:
-    """(N, 12) rad: the free angles ``positions`` (N, n) named ``position_names``, in the order of
-    ``diagrams.parameters.DOF_NAMES`` (imported when called; no Drake)."""
-    from diagrams.parameters import DOF_NAMES
-
-    positions = np.atleast_2d(np.asarray(positions, dtype=float))
-    out = np.zeros((positions.shape[0], 12))
-    for column, name in enumerate(position_names):
-        out[:, DOF_NAMES.index(name)] = positions[:, column]
-    return out
+__all__ = ["BodyMotion", "body_motion", "person_rotation"]
 
 
 def person_rotation(direction: float) -> np.ndarray:
@@ -72,7 +61,7 @@ def body_motion(time: np.ndarray, angles: np.ndarray, joint_to_joint: np.ndarray
 
     Args:
         time: (N,) s.
-        angles: (N, 12) rad, ``diagrams.parameters.DOF_NAMES`` order (:func:`full_angles`).
+        angles: (N, 12) rad, ``diagrams.parameters.DOF_NAMES`` order (ankle, knee, hip, neck; X, Y, Z each).
         joint_to_joint: (4, 3) m, q^k of each link in its own frame.
         direction: rad, the person frame from S about +Z.
         origin: (3,) m, O in S.

@@ -23,7 +23,8 @@ unit and source; :class:`InstrumentModels` holds them all.
 - NAV unit (section 3.2.2, :func:`nav_reading`): a Seapath-like attitude
   and heave sensor elsewhere in the laboratory, 10 Hz, logged in NMEA
   ``$PSXN,23`` (:func:`data_io.instruments.seapath.write_seapath_log`) on its
-  own clock in continuous files; true heading; heave positive down.
+  own clock, logged continuously over the session (and a few minutes either
+  side) in files split at 20-minute windows; true heading; heave positive down.
 - Head IMU (section 3.2.3, :func:`head_imu_reading`): Xsens on the helmet
   (a point and a mounting orientation fixed in the head link, both unknown
   to the processing), 100 Hz on the AHRS's clock; specific force and
@@ -127,6 +128,7 @@ class NavModel:
     heave_noise: float = 0.005  # m RMS
     stamp_jitter: float = 0.002  # s RMS, the logger's time stamps
     file_duration: float = 1200.0  # s: continuous 20-minute files (thesis section 3.2.2)
+    logged_margin: float = 180.0  # s logged before a session's start and after its end
 
 
 @dataclass(frozen=True)

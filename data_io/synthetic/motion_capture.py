@@ -84,7 +84,7 @@ class MotionCaptureModel:
     rotation_noise: float = np.radians(0.02)  # rad RMS on each rotation channel (smoothed jitter)
     position_noise: float = 0.0002  # m RMS on the root position
     noise_bandwidth: float = 2.0  # Hz, the jitter is white noise low-passed here
-    decimals: int = 4  # digits after the point in the file (cm and deg)
+    decimals: int = 2  # digits after the point in the file, cm and deg (data_io.synthetic.study.write_trial)
 
 
 def yxz_angles(R: np.ndarray) -> np.ndarray:

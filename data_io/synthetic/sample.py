@@ -1,7 +1,7 @@
 """The small synthetic sea trial bundled with the package (``data_io/data/sample_trial``).
 
 Two subjects (one balancing like the model, one off-model: delayed, noisy,
-with intrinsic damping; :mod:`data_io.synthetic.balance`) x three trials at
+with intrinsic damping; ``diagrams.studies.synthetic.balance``) x three trials at
 0, 45 and 90 deg x 60 s, every recording of the thesis' chapter 3 in the
 instruments' formats (:mod:`data_io.synthetic.study` for the layout), the
 recordings stored xz-compressed so that the bundle stays a few MB; the
@@ -11,7 +11,8 @@ in that trial. The computers' clocks are within a minute of the NAV's: a
 (pitch and roll second peaks above 0.95 of the first), so its alignment
 (:func:`data_io.instruments.ship_imu.align_to_reference`) needs a search
 window (``max_lag``) of a few minutes. :data:`SAMPLE_RECIPE` is its recipe: ``shipbalance-synth
---sample OUTPUT`` (or ``benchmarks/sample_trial.py``) makes it again.
+--sample OUTPUT`` (or ``benchmarks/sample_trial.py``; the generator is ``diagrams.studies.synthetic``,
+this module only finds and reads the bundle) makes it again.
 
 :func:`sample_trial_folder` gives a plain copy for the package's readers,
 written once into the temporary directory (a folder named by the bundle's
@@ -26,7 +27,7 @@ import importlib.resources
 import tempfile
 from pathlib import Path
 
-from data_io.synthetic.sea_trial import StudyRecipe
+from data_io.synthetic.recipe import StudyRecipe
 from data_io.synthetic.study import StudyIndex, expand_study, read_study
 
 __all__ = ["SAMPLE_COMPRESSION", "SAMPLE_RECIPE", "bundled_folder", "sample_study", "sample_trial_folder"]

@@ -6,7 +6,7 @@ the base of support: a body of known mass and inertia that keeps the ship's
 attitude while its CoM sways, whose deck reaction ``m a_CoM`` (eq. 3.28) and
 Euler moment about the CoM are carried by two feet on the deck, split by
 statics (:func:`data_io.synthetic.deck_reaction.split_deck_reaction`). The
-four-link model's own sea trials are :mod:`data_io.synthetic.sea_trial`.
+four-link model's own sea trials are ``diagrams.studies.synthetic.sea_trial``.
 Frames: the ship frame S (X bow, Y port, Z up; ``diagrams.parameters``), SI units.
 """
 

@@ -1,348 +1,171 @@
-"""A whole synthetic study on disk: every subject's sessions, an index, a README and the truth apart.
+"""A synthetic study on disk: its layout, one trial's files, the NAV logs, and reading it back.
 
-:func:`write_study` writes a :class:`~data_io.synthetic.sea_trial.StudyRecipe`
-to a folder, completely or not at all (into a temporary sibling folder,
-renamed at the end), trials in parallel worker processes, with a progress
-bar; the same recipe gives the same files whatever the number of workers
-(a subject who falls in any trial is drawn again, all trials, with raised
-gains: :func:`~data_io.synthetic.sea_trial.plan_session`).
-:func:`read_study` reads the index back. The layout::
+A study (written by ``diagrams.studies.synthetic.study.write_study``, the
+``shipbalance-synth`` command, which simulates the model) is laid out as::
 
     README.md                  what the study is, its recipe, every file's format
     platform.json              the experimenters' survey: positions relative to the AHRS (processing may read it)
     trials.csv                 the protocol sheet: subject, trial, orientation, folder
-    subject01/nav/NAV_*.txt    the NAV unit's continuous NMEA logs over the session
+    subject01/nav/NAV_*.txt    the NAV unit's NMEA logs over the session
     subject01/trial01/         ahrs.csv head_imu.csv load_cell.csv left_insole.asf right_insole.asf motion_capture.bvh
     truth/                     recipe.json, subject01.json, subject01_trial01.json (+ .npz): processing never reads it
 
-With ``compress`` ``"xz"`` or ``"gz"`` every recording is stored compressed
-(``ahrs.csv.xz``); :func:`expand_study` writes a plain copy for the readers.
+This module holds what needs no model: :func:`write_trial` writes one
+trial's recordings with the instruments' own writers (:mod:`data_io.instruments`),
+each to the resolution of its instrument, and its truth; :func:`write_nav_logs`
+a session's NAV logs; :func:`compress_file` stores a file compressed
+(``ahrs.csv.xz``); :func:`read_study` reads a study's index back and
+:func:`expand_study` writes a plain copy of a compressed study for the readers.
 """
 
 from __future__ import annotations
 
 import csv
-import dataclasses
 import gzip
 import json
 import lzma
-import multiprocessing
 import os
 import shutil
 import tempfile
-import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
+from datetime import timedelta
 from pathlib import Path
 
 import numpy as np
 
-from data_io.synthetic.sea_trial import (
-    FILES,
-    StudyRecipe,
-    SubjectFell,
-    generate_trial,
-    plan_session,
-    subject_name,
-    trial_name,
-    write_nav_logs,
-    write_trial,
-)
-from data_io.synthetic.subjects import link_properties
+from data_io.instruments.ahrs_csv import write_ahrs_csv
+from data_io.instruments.bvh import IPI_LENGTH_UNIT, write_bvh
+from data_io.instruments.head_imu import write_head_imu_csv
+from data_io.instruments.load_cell import write_load_cell_csv
+from data_io.instruments.seapath import write_seapath_log
+from data_io.instruments.tekscan import write_tekscan_ascii
+from data_io.kinematics import bryant_rotation
+from data_io.synthetic.instruments import nav_reading
+from data_io.synthetic.motion_capture import MotionCaptureModel
+from data_io.synthetic.recipe import SessionPlan, stream_rng, trial_name
 
-__all__ = ["COMPRESSIONS", "StudyIndex", "StudyTrial", "expand_study", "read_study", "write_one_trial", "write_study"]
+__all__ = [
+    "COMPRESSIONS",
+    "FILES",
+    "StudyIndex",
+    "StudyTrial",
+    "TrialData",
+    "compress_file",
+    "expand_study",
+    "read_study",
+    "write_nav_logs",
+    "write_trial",
+]
 
+#: The recordings of one trial: stream -> file name.
+FILES = {"ahrs": "ahrs.csv", "head_imu": "head_imu.csv", "load_cell": "load_cell.csv",
+         "left_insole": "left_insole.asf", "right_insole": "right_insole.asf", "motion_capture": "motion_capture.bvh"}
 COMPRESSIONS = ("none", "gz", "xz")
 _SUFFIX = {"none": "", "gz": ".gz", "xz": ".xz"}
+# xz: LZMA2 at preset 6 with matches followed to 273 bytes (the insoles' frames repeat most of the last one's
+# lines: a third smaller than preset 6 alone, at twice its time); the truth's NPZ (float32 columns) through the
+# delta filter first, byte by byte from the same byte of the previous value
+_XZ_TEXT = [{"id": lzma.FILTER_LZMA2, "preset": 6, "nice_len": 273, "depth": 24}]
+_XZ_ARRAYS = [{"id": lzma.FILTER_DELTA, "dist": 4}, {"id": lzma.FILTER_LZMA2, "preset": 9 | lzma.PRESET_EXTREME}]
 
 
-def _compress(path: Path, kind: str) -> Path:
+def compress_file(path: Path, kind: str) -> Path:
+    """Replace ``path`` by its compressed copy (``kind`` one of :data:`COMPRESSIONS`); returns the new path.
+
+    Every xz file is standard (``xz -d`` and :func:`expand_study` read it).
+    """
+    if kind not in COMPRESSIONS:
+        raise ValueError(f"compression must be one of {COMPRESSIONS}, got {kind!r}")
     if kind == "none":
         return path
     data = path.read_bytes()
     target = path.with_name(path.name + _SUFFIX[kind])
-    # xz preset 6, or 3 above 4 MB: within 10 % of 6's size there and ten times faster (insoles: 17 MB a minute)
-    preset = 6 if len(data) < 4_000_000 else 3
-    packed = lzma.compress(data, preset=preset) if kind == "xz" else gzip.compress(data, compresslevel=6, mtime=0)
+    if kind == "xz":
+        packed = lzma.compress(data, format=lzma.FORMAT_XZ,
+                               filters=_XZ_ARRAYS if path.suffix == ".npz" else _XZ_TEXT)
+    else:
+        packed = gzip.compress(data, compresslevel=9, mtime=0)
     target.write_bytes(packed)
     path.unlink()
     return target
 
 
-def write_one_trial(recipe: StudyRecipe, subject: int, attempt: int, trial: int, staging: str, compress: str) -> dict:
-    """Generate one trial (``subject``, ``trial`` 1-based, gains of ``attempt``) and write it under ``staging``.
+@dataclass(frozen=True)
+class TrialData:
+    """One trial's recordings (SI objects of :mod:`data_io.instruments`) and its truth."""
 
-    The study's layout below ``staging`` (``subjectNN/trialNN/`` and
-    ``truth/``), recordings compressed by ``compress``; what
-    :func:`write_study` runs in its workers. Raises
-    :class:`~data_io.synthetic.sea_trial.SubjectFell` when the subject falls.
-    Returns the trial's row of the summary.
+    recordings: dict
+    truth: dict  # JSON-able scalars and small arrays
+    series: dict  # name -> array, the truth's time series (true clock)
+
+
+def write_trial(data: TrialData, folder: Path, truth_folder: Path, name: str, *,
+                bvh_decimals: int = MotionCaptureModel.decimals) -> dict[str, Path]:
+    """Write a trial's recordings into ``folder`` and its truth as ``truth_folder/<name>.json`` and ``.npz``.
+
+    Each recording carries the digits its instrument resolves, no more: the
+    AHRS400's 16-bit words (0.0055 deg, 0.009 deg/s, 0.09 mg) as 0.01 deg,
+    0.01 deg/s and 0.1 mg; the Xsens as 0.01 m/s^2 and 0.001 rad/s (a third
+    and a fifth of its noise, 0.02-0.03 m/s^2 and 0.005 rad/s RMS at 100 Hz);
+    the ATI's counts, averaged from 1000 Hz to 100 Hz, as 0.01 N and 0.001 N m;
+    Tekscan's whole raw counts; iPi's skeleton as 0.01 cm and 0.01 deg (the Kinects resolve
+    millimetres; ``bvh_decimals``, the recipe's ``MotionCaptureModel.decimals``).
+    The truth's arrays are stored column by column (Fortran order: each series contiguous).
     """
-    root = Path(staging)
-    plan = plan_session(recipe, subject, attempt)
-    spec = plan.trials[trial - 1]
-    start = time.perf_counter()
-    data = generate_trial(plan, spec)  # raises SubjectFell
-    name = subject_name(subject)
-    paths = write_trial(data, root / name / trial_name(trial), root / "truth", f"{name}_{trial_name(trial)}")
-    for path in paths.values():
-        _compress(path, compress)
-    return {"subject": name, "trial": trial, "orientation_deg": spec.orientation,
-            "folder": f"{name}/{trial_name(trial)}", "seconds": time.perf_counter() - start,
-            "outside_stance": data.truth["samples_outside_stance"],
-            "beyond_feet": data.truth["samples_beyond_feet"]}
+    folder.mkdir(parents=True, exist_ok=True)
+    truth_folder.mkdir(parents=True, exist_ok=True)
+    r = data.recordings
+    paths = {stream: folder / file for stream, file in FILES.items()}
+    write_ahrs_csv(paths["ahrs"], r["ahrs"], metadata={"sensor": "Crossbow AHRS400", "sample_rate_hz": "100"},
+                   angle_decimals=2, rate_decimals=2, acceleration_decimals=4)
+    write_head_imu_csv(paths["head_imu"], r["head_imu"], metadata={"sensor": "Xsens (helmet)"},
+                       acceleration_decimals=2, rate_decimals=3)
+    write_load_cell_csv(paths["load_cell"], r["load_cell"], float_format=["%.3f"] + ["%.2f"] * 3 + ["%.3f"] * 3)
+    for side in ("left", "right"):
+        write_tekscan_ascii(paths[f"{side}_insole"], r[f"{side}_insole"], units="Raw", decimals=0,
+                            extra_header={"SENSOR_ID": f"{side.upper()}-FSCAN-3000"})
+    write_bvh(paths["motion_capture"], r["motion_capture"], length_unit=IPI_LENGTH_UNIT,
+              decimals=bvh_decimals, delimiter="\t")
+    (truth_folder / f"{name}.json").write_text(json.dumps(data.truth, indent=1) + "\n", encoding="utf-8")
+    paths["truth"] = truth_folder / f"{name}.npz"
+    np.savez(paths["truth"], **{k: np.asfortranarray(v) for k, v in data.series.items()})
+    return paths
 
 
-def _finish_subject(recipe: StudyRecipe, subject: int, attempt: int, staging: Path, root: Path,
-                    compress: str) -> None:
-    """Move a subject's complete attempt into the study and add its NAV logs and subject truth."""
-    name = subject_name(subject)
-    plan = plan_session(recipe, subject, attempt)
-    (root / "truth").mkdir(parents=True, exist_ok=True)
-    shutil.move(str(staging / name), str(root / name))
-    for path in (staging / "truth").glob(f"{name}_*"):
-        shutil.move(str(path), str(root / "truth" / path.name))
-    for path in write_nav_logs(plan, root / name / "nav"):
-        _compress(path, compress)
-    props = link_properties(plan.subject.body)
-    subject_truth = {
-        "subject": name, "attempt": attempt,
-        "body": dataclasses.asdict(plan.subject.body), "balance": dataclasses.asdict(plan.subject.balance),
-        "stature": plan.subject.body.stature, "mass": props.total_mass,
-        "upright_com_height": props.upright_com_height,
-        "mgh": props.total_mass * 9.807 * props.upright_com_height,
-        "link_masses": props.masses.tolist(), "link_coms": props.coms.tolist(),
-        "link_inertias_full": props.inertias.tolist(),
-        "session": {"epoch": plan.epoch.isoformat(), "sea": dataclasses.asdict(plan.sea),
-                    "laptop_offset": plan.laptop_offset, "desktop_offset": plan.desktop_offset,
-                    "nav_offset": plan.nav_offset, "insole_scales": list(plan.insole_scales),
-                    "insole_stuck_sensels": [list(map(list, c.stuck)) for c in plan.trials[0].insole_calibrations]},
-    }
-    (root / "truth" / f"{name}.json").write_text(json.dumps(subject_truth, indent=1) + "\n", encoding="utf-8")
+def write_nav_logs(plan: SessionPlan, folder: Path) -> list[Path]:
+    """The session's NAV logs: files of ``NavModel.file_duration`` s of its clock (thesis section 3.2.2).
 
-
-def _readme(recipe: StudyRecipe, compress: str, summaries: list[dict], command: str | None) -> str:
-    suffix = _SUFFIX[compress]
-    trials = sum(len(s["trials"]) for s in summaries)
-    lines = [
-        "# A synthetic sea trial (generated, not recorded)",
-        "",
-        "Virtual subjects standing on a generated ship motion, balanced by the package's four-link model and",
-        "sensory controller (or, for `off_model` subjects, by a delayed, noisy law unlike it), recorded by every",
-        "instrument of the thesis' chapter 3 in the instruments' own file formats. Made by",
-        "`data_io.synthetic` (`data_io.synthetic.study.write_study`); nothing here was measured.",
-        "",
-        f"- {recipe.subjects} subjects x {recipe.trials_per_subject} trials x {recipe.duration:g} s "
-        f"({trials} trials), orientations {', '.join(f'{o:g}' for o in recipe.orientations)} deg, cycled;",
-        f"- balance: `{recipe.balance}`; seed {recipe.seed}; AHRS faults (subject, trial): "
-        f"{', '.join(map(str, recipe.ahrs_faults)) or 'none'};",
-        f"- recordings stored {'compressed (' + compress + ')' if compress != 'none' else 'plain'}; "
-        "`data_io.synthetic.study.expand_study` writes a plain copy.",
-        "",
-        "Regenerate (the same recipe gives the same files):",
-        "",
-        "```",
-        command or f"shipbalance-synth OUTPUT --seed {recipe.seed} --subjects {recipe.subjects} "
-                   f"--trials {recipe.trials_per_subject} --duration {recipe.duration:g} --balance {recipe.balance}",
-        "```",
-        "",
-        "The full recipe is `truth/recipe.json`.",
-        "",
-        "## Files",
-        "",
-        "| file | instrument | format | clock |",
-        "|---|---|---|---|",
-        f"| `subjectNN/trialNN/ahrs.csv{suffix}` | platform AHRS (Crossbow AHRS400), 100 Hz | CSV, units in the header "
-        "(`data_io.instruments.ahrs_csv`): ZYX Euler angles (deg; yaw the magnetic heading), gyros (deg/s), specific "
-        "force (g, gravity included), axes X forward, Y starboard, Z down | the IMU laptop's seconds of day |",
-        f"| `head_imu.csv{suffix}` | helmet IMU (Xsens), 100 Hz | CSV (`data_io.instruments.head_imu`): specific force "
-        "(m/s^2), angular velocity (rad/s), sensor axes X forward, Y left, Z up; the stomp is a peak of Z | the AHRS's |",
-        f"| `load_cell.csv{suffix}` | ATI six-axis under the left foot, 100 Hz | CSV (`data_io.instruments.load_cell`): "
-        "deck reaction on the foot (N) and moment about the cell's origin (N m), instrument frame (135 deg about Z "
-        "from the ship's, eq. 3.15) | the load-cell computer's seconds of day (`start_time_s`) |",
-        f"| `left_insole.asf{suffix}`, `right_insole.asf{suffix}` | Tekscan F-Scan, 60 x 21, 100 Hz | Tekscan ASCII "
-        "(`data_io.instruments.tekscan`), `UNITS Raw`: uncalibrated counts, a few stuck sensels | frames from the "
-        "recording's start (both insoles one clock) |",
-        f"| `motion_capture.bvh{suffix}` | iPi Studio (two Kinects), 30 Hz | BVH (`data_io.instruments.bvh`), cm and deg, "
-        "iPi's joint names (Table 3.2) and axes (X left, Y up, Z forward, Figure 3.13) | frames from the start |",
-        f"| `subjectNN/nav/NAV_*.txt{suffix}` | the NAV unit, 10 Hz, continuous 20-minute files | NMEA `$PSXN,23` "
-        "with UTC time stamps (`data_io.instruments.seapath`) | the NAV logger's UTC |",
-        "| `platform.json` | the experimenters' survey | positions (m, ship axes) relative to the AHRS | |",
-        "| `trials.csv` | the protocol sheet | subject, trial, orientation (deg to the centreline), folder | |",
-        "",
-        "Each trial starts with a stomp of the left foot (thesis section 2.13.1) within its first 30 s: a peak in the",
-        "head IMU's Z, the load cell's Fz, the left insole's sum and the left ankle's height. The AHRS's accelerometers",
-        "are faulty for a stretch of the trials listed above (Figure 3.8); its angles are good there.",
-        "",
-        "## Truth (`truth/`; processing must not read it)",
-        "",
-        "`recipe.json`; per subject `subjectNN.json` (body, balance: gains k1, k2, rate factor, error reference,",
-        "delay, noise and intrinsic damping of off-model subjects; m g h; link masses, CoMs, inertias; the session's",
-        "sea, clocks, insole scales and stuck sensels); per trial `subjectNN_trialNN.json` (mass, gains, the model's",
-        "links as simulated, O and the feet on the deck, every clock offset, the stomp's time on every clock, insole",
-        "calibrations, the AHRS fault, the samples where the model's centre of pressure left the feet) and",
-        f"`subjectNN_trialNN.npz{suffix}` (float32 on the true clock at 100 Hz over the recordings: `time`, the model's",
-        "joint angles `positions` (`position_names`), `joint_moments` (12: three per joint, child frames), the CoM",
-        "`com_position` from O in the person's frame). Everything else (speeds, accelerations, reactions, each foot's",
-        "load) follows from them and the recipe: `data_io.synthetic.sea_trial.generate_trial` makes it again.",
-        "",
-    ]
-    return "\n".join(lines)
-
-
-def write_study(folder: str | os.PathLike, recipe: StudyRecipe = StudyRecipe(), *, jobs: int = 1,
-                compress: str = "none", progress: bool = True, overwrite: bool = False,
-                command: str | None = None) -> dict:
-    """Write the study of ``recipe`` into ``folder``, completely or not at all (module docstring).
-
-    Args:
-        folder: The study's folder (must not exist unless ``overwrite``).
-        recipe: What to make.
-        jobs: Worker processes (one trial each at a time); 1 runs here.
-        compress: ``"none"``, ``"gz"`` or ``"xz"`` for the recordings.
-        progress: Show a progress bar of trials (tqdm).
-        overwrite: Replace an existing folder (only once the new one is complete).
-        command: The command line to print in the README.
-
-    Returns:
-        A summary: seconds, per subject the trials written and the attempts it took.
+    The NAV samples uniformly on its own clock (UTC + ``nav_offset``) at its
+    rate, logging from ``NavModel.logged_margin`` s before the session's
+    span (:attr:`~data_io.synthetic.recipe.SessionPlan.span`) to as long
+    after it; the log is split at the whole ``file_duration`` windows of its
+    day, each file named by its window's start on the NAV's clock.
     """
-    if compress not in COMPRESSIONS:
-        raise ValueError(f"compress must be one of {COMPRESSIONS}, got {compress!r}")
-    folder = Path(folder)
-    if folder.exists() and not overwrite:
-        raise FileExistsError(f"{folder} exists; choose another folder or overwrite it")
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    temporary = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".partial", dir=folder.parent))
-    start = time.perf_counter()
-    try:
-        summaries = _run(recipe, temporary, compress, max(1, int(jobs)), progress)
-        summaries.sort(key=lambda s: s["subject"])
-        _write_index(temporary, recipe, compress, summaries, command)
-        if folder.exists():
-            old = folder.with_name(f".{folder.name}.old-{os.getpid()}")
-            folder.rename(old)
-            temporary.rename(folder)
-            shutil.rmtree(old)
-        else:
-            temporary.rename(folder)
-    except BaseException:
-        shutil.rmtree(temporary, ignore_errors=True)
-        raise
-    return {"seconds": time.perf_counter() - start, "subjects": summaries,
-            "trials": sum(len(s["trials"]) for s in summaries)}
-
-
-class _Scheduler:
-    """Trials as tasks; a subject whose trial falls is run again, all its trials, with raised gains.
-
-    Each attempt writes into a staging folder of its own, so that a late
-    trial of an abandoned attempt can never mix with the next one; a
-    subject's attempt moves into the study when all its trials are done.
-    """
-
-    def __init__(self, recipe: StudyRecipe, root: Path, compress: str, bar):
-        self.recipe, self.root, self.compress, self.bar = recipe, root, compress, bar
-        self.attempt = {s: 0 for s in range(1, recipe.subjects + 1)}
-        self.done: dict[int, list] = {s: [] for s in self.attempt}
-        self.summaries: list[dict] = []
-        self.failures: dict[int, str] = {}
-
-    def staging(self, subject: int) -> Path:
-        return self.root / ".staging" / f"{subject_name(subject)}-attempt{self.attempt[subject]}"
-
-    def tasks(self, subject: int):
-        return [(self.recipe, subject, self.attempt[subject], k, str(self.staging(subject)), self.compress)
-                for k in range(1, self.recipe.trials_per_subject + 1)]
-
-    def all_tasks(self):
-        return [task for s in self.attempt for task in self.tasks(s)]
-
-    def finished(self, task, result=None, error=None):
-        """Record a task's end; returns the tasks to submit next (a retry), or []."""
-        _, subject, attempt, _, _, _ = task
-        if attempt != self.attempt[subject]:
-            return []  # an abandoned attempt's trial
-        if error is not None:
-            if not isinstance(error, SubjectFell):
-                raise error
-            self.failures[subject] = str(error)
-            self.bar.update(-len(self.done[subject]))
-            self.done[subject] = []
-            self.attempt[subject] += 1
-            if self.attempt[subject] >= self.recipe.max_attempts:
-                raise SubjectFell(f"{subject_name(subject)} fell in all {self.recipe.max_attempts} attempts: {error}")
-            return self.tasks(subject)
-        self.done[subject].append(result)
-        self.bar.update(1)
-        if len(self.done[subject]) == self.recipe.trials_per_subject:
-            _finish_subject(self.recipe, subject, attempt, self.staging(subject), self.root, self.compress)
-            self.summaries.append({"subject": subject_name(subject), "attempt": attempt,
-                                   "trials": sorted(self.done[subject], key=lambda t: t["trial"]),
-                                   "failure_before": self.failures.get(subject)})
-        return []
-
-
-def _run(recipe, root: Path, compress, jobs, progress) -> list[dict]:
-    from tqdm import tqdm
-
-    total = recipe.subjects * recipe.trials_per_subject
-    bar = tqdm(total=total, unit="trial", desc="sea trials", disable=not progress)
-    scheduler = _Scheduler(recipe, root, compress, bar)
-    try:
-        if jobs == 1:
-            queue = scheduler.all_tasks()
-            while queue:
-                task = queue.pop(0)
-                try:
-                    queue += scheduler.finished(task, result=write_one_trial(*task))
-                except SubjectFell as error:
-                    abandoned = (task[1], task[2])
-                    queue = [t for t in queue if (t[1], t[2]) != abandoned]
-                    queue += scheduler.finished(task, error=error)
-        else:
-            context = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-                pending = {pool.submit(write_one_trial, *task): task for task in scheduler.all_tasks()}
-                while pending:
-                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                    for future in done:
-                        task = pending.pop(future)
-                        error = future.exception()
-                        for retry in scheduler.finished(task, result=None if error else future.result(),
-                                                        error=error):
-                            pending[pool.submit(write_one_trial, *retry)] = retry
-    finally:
-        bar.close()
-    shutil.rmtree(root / ".staging", ignore_errors=True)
-    return scheduler.summaries
-
-
-def _write_index(root: Path, recipe: StudyRecipe, compress: str, summaries: list[dict], command) -> None:
-    (root / "README.md").write_text(_readme(recipe, compress, summaries, command), encoding="utf-8")
-    survey = recipe.layout.survey(recipe.instruments.load_cell.depth)
-    survey["compression"] = compress
-    (root / "platform.json").write_text(json.dumps(survey, indent=1) + "\n", encoding="utf-8")
-    with open(root / "trials.csv", "w", newline="", encoding="utf-8") as stream:
-        writer = csv.writer(stream, lineterminator="\n")
-        writer.writerow(["subject", "trial", "orientation_deg", "folder"])
-        for summary in summaries:
-            for t in summary["trials"]:
-                writer.writerow([t["subject"], t["trial"], f"{t['orientation_deg']:g}", t["folder"]])
-    truth = root / "truth"
-    truth.mkdir(exist_ok=True)
-    (truth / "recipe.json").write_text(json.dumps(_plain(dataclasses.asdict(recipe)), indent=1) + "\n",
-                                       encoding="utf-8")
-
-
-def _plain(value):
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, (np.floating, np.integer)):
-        return value.item()
-    return value
+    model = plan.recipe.instruments.nav
+    rng = stream_rng(plan.recipe.seed, plan.subject_index, 0, "nav")
+    start, end = plan.span
+    # own clock: seconds of day + nav_offset, sampled uniformly
+    first = np.floor((plan.seconds_of_day + start - model.logged_margin + plan.nav_offset) * model.sample_rate)
+    last = np.ceil((plan.seconds_of_day + end + model.logged_margin + plan.nav_offset) * model.sample_rate)
+    own = np.arange(first, last) / model.sample_rate
+    true = own - plan.seconds_of_day - plan.nav_offset
+    harmonic = plan.sea.harmonics()
+    dof = harmonic.dof_derivatives(true)[0]
+    point = np.asarray(plan.recipe.layout.nav, dtype=float)
+    height = dof[:, 5] + (bryant_rotation(dof[:, :3]) @ point)[:, 2]
+    roll, pitch, heading, heave = nav_reading(dof[:, :3], height, plan.sea.ship_heading, model, rng)
+    stamps = own + model.stamp_jitter * rng.standard_normal(own.size)
+    midnight = plan.epoch.replace(hour=0, minute=0, second=0, microsecond=0)
+    window = np.floor(own / model.file_duration)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for w in np.unique(window):
+        keep = window == w
+        begin = midnight + timedelta(seconds=float(w * model.file_duration))
+        path = folder / f"NAV_{begin:%Y%m%dT%H%M%S}Z.txt"
+        write_seapath_log(path, midnight, stamps[keep], roll[keep], pitch[keep], heading[keep], heave[keep])
+        paths.append(path)
+    return paths
 
 
 @dataclass(frozen=True)
@@ -355,7 +178,7 @@ class StudyTrial:
     folder: Path
 
     def path(self, stream: str) -> Path:
-        """The file of ``stream`` (a key of :data:`data_io.synthetic.sea_trial.FILES`)."""
+        """The file of ``stream`` (a key of :data:`FILES`)."""
         plain = self.folder / FILES[stream]
         if plain.exists():
             return plain

@@ -48,12 +48,12 @@ Balance (:class:`Balance`): the sensory controller's roll and pitch gains k1,
 k2 (eq. 5.27), its rate factor (the damping, s) and error reference, and, for
 the persons who balance unlike the model (``kind="off_model"``), a neural
 delay, motor noise and an intrinsic joint damping
-(:mod:`data_io.synthetic.balance`).
+(``diagrams.studies.synthetic.balance``).
 
 :func:`draw_subject` draws a subject from :class:`SubjectSpread`; the model's
-parameters (``diagrams.parameters.PendulumParameters``) come from
-:func:`pendulum_parameters`, which imports ``diagrams`` when it is called
-(``import data_io`` stays free of Drake).
+parameters (``diagrams.parameters.PendulumParameters``) are built from
+:func:`link_properties` by the generator, ``diagrams.studies.synthetic.subjects.pendulum_parameters``
+(``data_io`` never imports ``diagrams``).
 """
 
 from __future__ import annotations
@@ -63,6 +63,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from data_io.analysis.body_com import BODY_SEGMENTS, IPI_JOINT_MAP
+from data_io.anthropometry import WINTER
 
 __all__ = [
     "BALANCE_KINDS",
@@ -78,7 +79,6 @@ __all__ = [
     "body_points",
     "draw_subject",
     "link_properties",
-    "pendulum_parameters",
     "segment_inertia",
 ]
 
@@ -148,7 +148,7 @@ class Balance:
     ``kind="model"``: the package's sensory controller with these gains.
     ``kind="off_model"``: the same law seen through a neural delay, plus motor
     noise and an undelayed intrinsic joint damping
-    (:mod:`data_io.synthetic.balance`).
+    (``diagrams.studies.synthetic.balance``).
     """
 
     roll_gain: float  # N m/rad, k1 (eq. 5.27)
@@ -183,7 +183,7 @@ class VirtualSubject:
 class SubjectSpread:
     """The person-to-person spread :func:`draw_subject` draws from (normal unless stated; m, kg, rad).
 
-    Means of the proportions are Winter's (``diagrams.parameters.WINTER``:
+    Means of the proportions are Winter's (:data:`data_io.anthropometry.WINTER`:
     joint heights of Drillis and Contini, radii of gyration); the spreads are
     assumptions of the size anthropometric tables report (coefficients of
     variation of 3-5 % for segment lengths).
@@ -215,12 +215,6 @@ class SubjectSpread:
     intrinsic_damping_factor: tuple[float, float] = (0.03, 0.06)  # s: intrinsic ankle damping / k1, uniform
 
 
-def _winter():
-    from diagrams.parameters import WINTER  # the package's one Winter table (no Drake)
-
-    return WINTER
-
-
 def draw_subject(rng: np.random.Generator, name: str, *, kind: str = "model", error_reference: str | None = None,
                  spread: SubjectSpread = SubjectSpread()) -> VirtualSubject:
     """A virtual subject drawn from ``spread`` with ``rng`` (same generator state, same subject).
@@ -240,7 +234,7 @@ def draw_subject(rng: np.random.Generator, name: str, *, kind: str = "model", er
         raise ValueError(f"kind must be one of {BALANCE_KINDS}, got {kind!r}")
     if error_reference is not None and error_reference not in ERROR_REFERENCES:
         raise ValueError(f"error_reference must be one of {ERROR_REFERENCES} or None, got {error_reference!r}")
-    w = _winter()
+    w = WINTER
     s = spread
     stature = float(np.clip(rng.normal(*s.stature), 1.50, 2.00))
     mass = float(np.clip(rng.normal(*s.body_mass_index), 18.0, 35.0) * stature**2)
@@ -420,7 +414,7 @@ class LinkProperties:
 
 def _segment_radii(body: Body, name: str) -> tuple[float, float]:
     """(transverse, longitudinal) radii of gyration of a Table 3.2 segment, fractions of its length."""
-    w = _winter()
+    w = WINTER
     table = {"forearm": w.forearm_hand_gyration, "upper arm": w.upper_arm_gyration, "foot": FOOT_GYRATION,
              "lower leg": w.shank_gyration, "upper leg": w.thigh_gyration}
     for key, value in table.items():
@@ -439,7 +433,7 @@ def link_properties(body: Body) -> LinkProperties:
     elliptic cylinder of the body's semi-axes (as ``diagrams.parameters.human_like``),
     the head Winter's head-and-neck radius about every axis.
     """
-    w = _winter()
+    w = WINTER
     points = body_points(body)
     masses = np.zeros(4)
     first = np.zeros((4, 3))
@@ -473,19 +467,3 @@ def link_properties(body: Body) -> LinkProperties:
     q = np.array([[0.0, 0.0, body.shank_length], [0.0, 0.0, body.thigh_length], [0.0, 0.0, body.trunk_length],
                   [0.0, 0.0, body.head_height]])
     return LinkProperties(masses=masses, coms=coms, joint_to_joint=q, inertias=inertias, segment_coms=segment_coms)
-
-
-def pendulum_parameters(body: Body, direction: float):
-    """The model's ``diagrams.parameters.PendulumParameters`` for ``body`` standing at ``direction`` (rad).
-
-    The controlled pattern of chapter 5 (``CONTROLLED``), the thesis' gravity;
-    links from :func:`link_properties` with the products of inertia dropped.
-    Imports ``diagrams.parameters`` (no Drake) when called.
-    """
-    from diagrams.parameters import CONTROLLED, THESIS_GRAVITY, LinkParameters, PendulumParameters
-
-    props = link_properties(body)
-    links = tuple(LinkParameters(name, float(props.masses[k]), tuple(props.coms[k]), tuple(props.joint_to_joint[k]),
-                                 tuple(np.diag(props.inertias[k])))
-                  for k, name in enumerate(LINK_NAMES))
-    return PendulumParameters(links=links, gravity=THESIS_GRAVITY, direction=float(direction), free=CONTROLLED)

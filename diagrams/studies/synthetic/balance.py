@@ -40,9 +40,10 @@ hold's value there) and ``C`` the intrinsic damping.
 ``diagrams.sea_trial.simulate_trial`` post-processes a trial (its output
 rate must be ``1 / update_period``).
 
-This module imports ``diagrams`` and Drake only inside its functions (so
-``import data_io`` stays free of Drake); the generator
-(:mod:`data_io.synthetic.sea_trial`) calls them.
+Drake (``diagrams.systems``) is imported when a controller is first built,
+so that importing this module stays light; the generator
+(:mod:`diagrams.studies.synthetic.sea_trial`) calls it. The subject's
+:class:`~data_io.synthetic.subjects.Balance` is data, in ``data_io``.
 """
 
 from __future__ import annotations

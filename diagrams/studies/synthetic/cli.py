@@ -2,7 +2,7 @@
 
 Usage: ``shipbalance-synth OUTPUT [options]`` (``--help`` lists them). By
 default the thesis' study (8 subjects x 6 trials x 6 minutes,
-:class:`data_io.synthetic.sea_trial.StudyRecipe`); ``--sample`` the bundled
+:class:`data_io.synthetic.recipe.StudyRecipe`); ``--sample`` the bundled
 sample's recipe (:data:`data_io.synthetic.sample.SAMPLE_RECIPE`); options
 given change the recipe. The folder is written completely or not at all;
 the same options give the same files.
@@ -16,8 +16,9 @@ import os
 import shlex
 import sys
 
-from data_io.synthetic.sea_trial import BALANCE_VARIANTS, StudyRecipe
-from data_io.synthetic.study import COMPRESSIONS, write_study
+from data_io.synthetic.recipe import BALANCE_VARIANTS, StudyRecipe
+from data_io.synthetic.study import COMPRESSIONS
+from diagrams.studies.synthetic.study import write_study
 
 __all__ = ["main", "parser"]
 
