@@ -1,0 +1,270 @@
+"""One sea trial's recordings on one clock, in the ship's axes (thesis chapter 3, end to end).
+
+The instrument readers and analyses of :mod:`data_io` each turn one file into
+SI quantities; this module is the glue a study needs between them, for the
+folder layout of a study (``trials.csv``, ``platform.json``, one folder per
+trial: AHRS, head IMU, load cell, two insoles, BVH; one ``nav`` folder per
+subject), as the bundled sample sea trial has it
+(:func:`data_io.synthetic.sample.sample_study`):
+
+1. read every recording (:mod:`data_io.instruments`);
+2. clocks: each recording's foot stomp (thesis section 2.13.1) against the
+   head IMU's, which shares the AHRS's clock (:func:`data_io.sync.offsets_to_ahrs_clock`);
+   the NAV by cross-correlation of the ship motion (section 3.2.2);
+3. the ship's motion from the AHRS (Table 3.1 filters), a faulty
+   accelerometer stretch (Figure 3.8: frozen readings or spikes) replaced by
+   the NAV's motion carried to the AHRS's point by rigid-ship kinematics;
+4. motion capture: joint positions in ship axes relative to the AHRS
+   (eq. 3.11 and the platform survey), link and whole-body CoMs (eqs.
+   3.12-3.13, Table 5.1), both ankles, and the CoM's filtered velocity and
+   acceleration (Table 3.3);
+5. the samples fit for the mass estimate and the insole calibration (inside
+   every recording by :data:`EDGE`, away from the stomp, the AHRS sound), on
+   the AHRS's clock.
+
+Everything is in SI units, ship axes (X bow, Y port, Z up), positions
+relative to the AHRS (the survey's origin), times on the AHRS's clock.
+Nothing here reads a study's truth.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from data_io.analysis.body_com import IPI_JOINT_MAP, CenterOfMassKinematics, JointNameMap, center_of_mass_kinematics, \
+    centers_of_mass
+from data_io.errors import DataFormatError
+from data_io.filtering import COM_CUTOFFS, LOAD_CELL_CUTOFFS, lowpass
+from data_io.instruments.ahrs_csv import read_ahrs_csv
+from data_io.instruments.bvh import IPI_LENGTH_UNIT, forward_kinematics, read_bvh, to_model_axes
+from data_io.instruments.head_imu import read_head_imu_csv
+from data_io.instruments.load_cell import LoadCellRecording, read_load_cell_csv, resample_load_cell, to_model_frame
+from data_io.instruments.seapath import SeapathCutoffs, read_seapath, seapath_motion
+from data_io.instruments.ship_imu import (
+    G_TO_METRES_PER_SECOND_SQUARED,
+    align_to_reference,
+    concatenate_motions,
+    mean_heading,
+    process_ahrs,
+)
+from data_io.instruments.tekscan import read_tekscan_ascii
+from data_io.ship_motion import ShipMotion
+from data_io.sync import (
+    FOOT_HEIGHT,
+    HEAD_IMU_VERTICAL_ACCELERATION,
+    INSOLE_TOTAL_FORCE,
+    LOAD_CELL_VERTICAL_FORCE,
+    detect_stomp,
+    offsets_to_ahrs_clock,
+)
+
+__all__ = ["EDGE", "NAV_CUTOFFS", "NAV_MAX_LAG", "STOMP_MARGIN", "MassSamples", "ProcessedTrial", "faulty_samples",
+           "nav_motion", "process_trial"]
+
+NAV_CUTOFFS = SeapathCutoffs(roll=0.5, pitch=0.7, yaw=0.6, angular_velocity=0.5, heave=0.7)  # Table 3.1 at 10 Hz
+NAV_MAX_LAG = 120.0  # s: clocks set by hand to within a minute or two of the NAV's
+STOMP_MARGIN = 1.5  # s around the head IMU's stomp left out of the mass and calibration fits
+EDGE = 3.0  # s at each end of a recording left out (the filters' ends)
+FAULT_SPIKE = 1.8  # g: a specific force beyond this is an accelerometer spike, not the ship
+FAULT_MARGIN = 1.0  # s either side of a faulty reading also distrusted
+
+
+def faulty_samples(specific_force: np.ndarray, rate: float) -> np.ndarray:
+    """Samples of a faulty accelerometer stretch (Figure 3.8): frozen readings or spikes, +-FAULT_MARGIN."""
+    a = np.asarray(specific_force, float)
+    bad = np.zeros(len(a), bool)
+    bad[1:] = np.all(a[1:] == a[:-1], axis=1)
+    bad |= np.linalg.norm(a, axis=1) > FAULT_SPIKE * G_TO_METRES_PER_SECOND_SQUARED
+    width = 2 * int(round(FAULT_MARGIN * rate)) + 1
+    return np.convolve(bad.astype(float), np.ones(width), "same") > 0
+
+
+def nav_motion(paths: Sequence[str | Path], position: Sequence[float]) -> ShipMotion:
+    """A subject's NAV files joined into one motion, at the NAV's ``position`` (m, ship axes, from the AHRS)."""
+    logs = [read_seapath(path) for path in paths]
+    if not logs:
+        raise DataFormatError("no NAV files", field="nav", expected="at least one NAV_*.txt file")
+    reference = mean_heading(np.concatenate([log.heading for log in logs]))
+    joined = concatenate_motions([seapath_motion(log, cutoffs=NAV_CUTOFFS, heading_reference=reference)
+                                  for log in logs])
+    return ShipMotion(joined.time, joined.angles, joined.angular_velocity, joined.angular_acceleration,
+                      joined.acceleration, deck_point=np.asarray(position, float))
+
+
+@dataclass(frozen=True)
+class MassSamples:
+    """The samples fit for the mass estimate (eq. 3.32) and the insole calibration (section 3.4.3).
+
+    All on the AHRS's samples ``ship.time`` (kept ones only).
+    """
+
+    ship: ShipMotion  # at the AHRS
+    com: np.ndarray  # (N, 3) m
+    com_velocity: np.ndarray
+    com_acceleration: np.ndarray
+    left_force: np.ndarray  # (N, 3) N, the load cell's, model frame
+    left_foot: np.ndarray  # (N, 3) m, the left ankle's position, its z set to the deck
+    right_foot: np.ndarray
+    left_insole: np.ndarray  # (N,) summed raw counts, in the load cell's Fz band
+    right_insole: np.ndarray
+    left_load: np.ndarray  # (N,) N, the load cell's Fz in the same band
+
+
+@dataclass(frozen=True)
+class ProcessedTrial:
+    """One trial's recordings on the AHRS's clock, ship axes, positions from the AHRS (module docstring)."""
+
+    name: str
+    orientation: float  # rad, the person's facing direction from the ship's bow, about +Z
+    deck_height: float  # m
+    offsets: Mapping[str, float]  # s: own clock + offset = AHRS clock
+    nav_offset: float  # s: AHRS clock + nav_offset = NAV clock
+    stomp_time: float  # s, AHRS clock: the head IMU's foot stomp (the left leg is lifted around it)
+    ship: ShipMotion  # at the AHRS, its clock, faulty stretch replaced by the NAV's
+    fault: np.ndarray  # (N,) bool on ship.time: the AHRS accelerometers' faulty samples
+    capture_time: np.ndarray  # (F,) s, the BVH frames on the AHRS's clock
+    capture_rate: float  # Hz
+    joints: Mapping[str, np.ndarray]  # name -> (F, 3) m, the BVH's joint positions
+    link_coms: np.ndarray  # (F, 4, 3) m, links 1..4 (Table 5.1), unfiltered
+    body_com: CenterOfMassKinematics  # whole body, Table 3.3 filtered
+    ankles: np.ndarray  # (F, 2, 3) m, left and right ankle joints (eqs. 3.9-3.10), unfiltered
+    load_cell: LoadCellRecording  # model frame, its own clock
+    left_insole_total: np.ndarray  # (frames,) raw summed counts, the insoles' own clock
+    right_insole_total: np.ndarray
+    insole_time: np.ndarray  # s, the insoles' own clock
+    mass_samples: MassSamples
+
+    def ship_at(self, point: np.ndarray, time: np.ndarray) -> np.ndarray:
+        """(N, 12) the ship's motion at deck ``point`` (m, from the AHRS) at AHRS-clock ``time``: plant layout."""
+        motion = self.ship.at_point(np.asarray(point, float)).as_vector_array()
+        t = np.asarray(time, float)
+        if t.min() < self.ship.time[0] or t.max() > self.ship.time[-1]:
+            raise DataFormatError(f"{self.name}: times {t.min():.2f}..{t.max():.2f} s reach outside the AHRS's "
+                                  f"{self.ship.time[0]:.2f}..{self.ship.time[-1]:.2f} s", field="time",
+                                  expected="times within the AHRS recording")
+        return CubicSpline(self.ship.time, motion, axis=0)(t)
+
+    def capture_inside(self, edge: float = EDGE, stomp_margin: float = STOMP_MARGIN) -> np.ndarray:
+        """(F,) bool: BVH frames ``edge`` s inside the BVH and AHRS recordings (away from the filters'
+        ends) and ``stomp_margin`` s away from the stomp (whose lifted leg the four links do not model)."""
+        t = self.capture_time
+        return ((t > t[0] + edge) & (t < t[-1] - edge) & (t > self.ship.time[0] + edge)
+                & (t < self.ship.time[-1] - edge) & (np.abs(t - self.stomp_time) > stomp_margin))
+
+
+def _splice_nav(ship: ShipMotion, fault: np.ndarray, nav: ShipMotion | None, nav_offset: float) -> ShipMotion:
+    """The AHRS's motion with its faulty samples replaced by the NAV's (at the AHRS's point, AHRS clock)."""
+    if not fault.any():
+        return ship
+    if nav is None:
+        raise DataFormatError("the AHRS's accelerometers are faulty for "
+                              f"{np.count_nonzero(fault) / len(fault):.0%} of the trial and no NAV motion was given",
+                              field="nav", expected="the subject's NAV files (section 3.2.2)")
+    moved = nav.at_point(ship.deck_point)
+    t = ship.time[fault] + nav_offset
+    if t.min() < moved.time[0] or t.max() > moved.time[-1]:
+        raise DataFormatError("the NAV does not cover the AHRS's faulty stretch", field="nav",
+                              expected="NAV files spanning the trial")
+    fields = []
+    for name in ("angles", "angular_velocity", "angular_acceleration", "acceleration"):
+        value = np.array(getattr(ship, name))
+        value[fault] = CubicSpline(moved.time, getattr(moved, name), axis=0)(t)
+        fields.append(value)
+    return ShipMotion(ship.time, *fields, deck_point=ship.deck_point)
+
+
+def process_trial(trial, platform: Mapping, *, nav: ShipMotion | None = None,
+                  joint_map: JointNameMap = IPI_JOINT_MAP, name: str | None = None) -> ProcessedTrial:
+    """Read and process one trial's recordings (module docstring).
+
+    Args:
+        trial: one row of a study's protocol sheet with its files: ``trial.path(stream)`` gives the file of
+            ``"ahrs"``, ``"head_imu"``, ``"load_cell"``, ``"left_insole"``, ``"right_insole"``,
+            ``"motion_capture"``; ``trial.orientation_deg`` the person's facing direction (deg from the bow)
+            (:class:`data_io.synthetic.study.StudyTrial`).
+        platform: the survey (``platform.json``): ``deck_height``, ``motion_capture_origin``, ``nav`` (m, ship
+            axes, from the AHRS), ``load_cell_rotation_deg``.
+        nav: the subject's NAV motion (:func:`nav_motion`), for the clock and a faulty AHRS stretch.
+        joint_map: the BVH skeleton's joint names (iPi's by default).
+    """
+    label = name or f"{getattr(trial, 'subject', '?')} trial {getattr(trial, 'trial', '?')}"
+    try:
+        origin = np.array(platform["motion_capture_origin"], float)
+        deck = float(platform["deck_height"])
+        cell_rotation = float(platform.get("load_cell_rotation_deg", 135.0))
+    except (KeyError, TypeError, ValueError) as error:
+        raise DataFormatError(f"{label}: the platform survey lacks {error}", field="platform",
+                              expected="deck_height, motion_capture_origin (m, from the AHRS)") from None
+    ahrs = read_ahrs_csv(trial.path("ahrs"))
+    fault = faulty_samples(ahrs.specific_force, ahrs.sample_rate)
+    ship = process_ahrs(ahrs, heading_reference="mean")
+    head = read_head_imu_csv(trial.path("head_imu"))
+    cell_raw = read_load_cell_csv(trial.path("load_cell"))
+    left = read_tekscan_ascii(trial.path("left_insole"))
+    right = read_tekscan_ascii(trial.path("right_insole"))
+    capture = read_bvh(trial.path("motion_capture"), length_unit=IPI_LENGTH_UNIT)
+    kinematics = to_model_axes(forward_kinematics(capture))
+    # clocks: foot stomps (section 2.13.1), NAV by cross-correlation (section 3.2.2)
+    stomps = {"load_cell": detect_stomp(cell_raw.force[:, 2], cell_raw.time, kind=LOAD_CELL_VERTICAL_FORCE),
+              "left_insole": detect_stomp(left.total(), left.time, kind=INSOLE_TOTAL_FORCE),
+              "motion_capture": detect_stomp(kinematics.position(joint_map.resolve("LFoot"))[:, 2], capture.time,
+                                             kind=FOOT_HEIGHT)}
+    head_stomp = detect_stomp(head.vertical_acceleration, head.time, kind=HEAD_IMU_VERTICAL_ACCELERATION)
+    offsets = dict(offsets_to_ahrs_clock(head_stomp, stomps))
+    offsets["right_insole"] = offsets["left_insole"]  # one Tekscan system, one clock
+    nav_offset = float("nan")
+    if nav is not None:
+        good = ShipMotion(ship.time[~fault], ship.angles[~fault], ship.angular_velocity[~fault],
+                          ship.angular_acceleration[~fault], ship.acceleration[~fault])
+        nav_offset = align_to_reference(good, nav, max_lag=NAV_MAX_LAG).offset
+    ship = _splice_nav(ship, fault, nav, nav_offset)
+    # motion capture in ship axes from the AHRS (eqs. 3.11-3.13, Table 5.1)
+    coms = centers_of_mass(kinematics, joint_map)
+    joints = {joint: kinematics.position(joint) + origin for joint in kinematics.names}
+    link_coms = np.asarray(coms.link_positions) + origin
+    whole = np.asarray(coms.whole_body) + origin
+    body_com = center_of_mass_kinematics(whole, capture.sample_rate)
+    ankles = np.stack([joints[joint_map.resolve("LFoot")], joints[joint_map.resolve("RFoot")]], axis=1)
+    capture_time = capture.time + offsets["motion_capture"]
+    # the samples fit for the mass estimate and the insole calibration, on the AHRS's samples
+    cell = to_model_frame(cell_raw, degrees=cell_rotation)
+    t = ship.time
+    own_bvh, own_cell = t - offsets["motion_capture"], t - offsets["load_cell"]
+    inside = ((own_bvh > capture.time[0] + EDGE) & (own_bvh < capture.time[-1] - EDGE)
+              & (own_cell > cell.time[0] + EDGE) & (own_cell < cell.time[-1] - EDGE))
+    keep = inside & (np.abs(t - head_stomp.time) > STOMP_MARGIN) & ~fault
+    if np.count_nonzero(keep) < 10 * ahrs.sample_rate:
+        raise DataFormatError(f"{label}: only {np.count_nonzero(keep)} AHRS samples overlap every recording "
+                              "away from the stomp and the ends", field="time",
+                              expected="recordings overlapping for at least 10 s")
+
+    def at(series, times=own_bvh[keep]):
+        return CubicSpline(capture.time, series, axis=0)(times)
+
+    feet = [lowpass(ankles[:, k], capture.sample_rate, COM_CUTOFFS.position) for k in range(2)]
+    foot = [at(f) for f in feet]
+    for f in foot:
+        f[:, 2] = deck
+    band = LOAD_CELL_CUTOFFS.force_z
+    insole_time = t[keep] - offsets["left_insole"]
+    mass_samples = MassSamples(
+        ship=ShipMotion(t[keep], ship.angles[keep], ship.angular_velocity[keep], ship.angular_acceleration[keep],
+                        ship.acceleration[keep]),
+        com=at(body_com.position), com_velocity=at(body_com.velocity), com_acceleration=at(body_com.acceleration),
+        left_force=resample_load_cell(cell, t[inside], offset=offsets["load_cell"]).force[keep[inside]],
+        left_foot=foot[0], right_foot=foot[1],
+        left_insole=np.interp(insole_time, left.time, lowpass(left.total(), left.sample_rate, band)),
+        right_insole=np.interp(insole_time, right.time, lowpass(right.total(), right.sample_rate, band)),
+        left_load=np.interp(t[keep], cell.time + offsets["load_cell"], lowpass(cell.force[:, 2], cell.sample_rate,
+                                                                               band)))
+    return ProcessedTrial(
+        name=label, orientation=float(np.radians(trial.orientation_deg)), deck_height=deck, offsets=offsets,
+        nav_offset=nav_offset, stomp_time=float(head_stomp.time), ship=ship, fault=fault, capture_time=capture_time, capture_rate=capture.sample_rate,
+        joints=joints, link_coms=link_coms, body_com=body_com, ankles=ankles, load_cell=cell,
+        left_insole_total=left.total(), right_insole_total=right.total(), insole_time=left.time,
+        mass_samples=mass_samples)

@@ -1,0 +1,463 @@
+"""Personal balance gains identified from recordings (thesis sections 5.2-5.4, corrected).
+
+From processed recordings (:func:`data_io.trial_processing.process_trial`) and
+the subject's model (:func:`sysid.personal.personal_parameters`),
+:func:`trial_response` computes, on the motion capture's frames:
+
+- the four links' angles, speeds and accelerations (section 5.2,
+  :func:`sysid.inverse_kinematics.pendulum_kinematics`, Table 5.2 filters);
+- the ship's motion at the ankles' midpoint A (rigid-ship kinematics from
+  the AHRS);
+- inverse dynamics (section 5.3, eq. 4.55): the joint moments and the deck's
+  reaction on the person (force, and moment about A);
+- the CoM and acceleration-vector angles (eqs. 5.15-5.16, 5.23) in the
+  person's frame;
+- the human-ship reaction moment of the thesis' section 5.4.2 about the
+  whole-body CoM: the deck's normal force at the centre of force, ``(q - c) x
+  F_n`` (:func:`data_io.analysis.base_of_support.human_ship_moment`), with the
+  centre of force where the inverse-dynamics reaction puts it on the deck.
+  Model and experiment must be compared about one point; the thesis compared
+  this moment (about the CoM) with the model's ankle moment (about the
+  ankle), which differ by about m g h theta.
+
+Two estimators of the roll and pitch gains k1, k2 of eq. 5.27:
+
+:func:`thesis_gains` is the thesis' (Table 5.3): per trial, the slope of the
+human-ship moment on the acceleration-vector angle, averaged with the
+correlations as weights. It measures statics, not control: a person whose
+CoM stays near the acceleration vector has the normal force's line of action
+near the CoM, so ``(q - c) x F_n`` is about ``m |f| h tan(phi)`` for the
+angle ``phi`` between body and acceleration vector, whatever the gains;
+the slope is about m g h for every subject (tests/test_identification.py
+shows it on a rigid, uncontrolled body).
+
+:func:`identify_gains` is an equation-error estimator built on the
+controller's own structure. Eq. 5.27 is linear in its gains: the ankle's
+roll moment is ``k1 P1 + k1 rf D1`` and its pitch moment ``k2 P2 + k2 rf
+D2``, where P (the error term) and D (the error-rate term) are the sensory
+law's outputs for a unit gain, functions of the recorded state and ship
+motion only. Inverse dynamics gives the moments the person actually produced,
+so a fit of those moments on P and D recovers k and the rate factor when the
+person is the model; the regression is on the controller's input (the error
+from its reference), not on the acceleration angle. Why this and not an
+output-error fit of simulated to recorded angles: it is linear (no optimiser,
+no local minima, milliseconds), it needs no simulation of a marginal subject
+during the fit, and its residual says at once whether the law fits.
+
+Choices in it, each forced by something the data do:
+
+- only the ankle's rows: the knee, hip and neck laws act on joint angles of a
+  few milliradians, the size of the motion capture's error on them, so
+  their rows are errors in variables (their moments predicted from measured
+  angles scatter ten times their true size);
+- two-stage least squares with the ship's motion as instruments (the
+  acceleration angles, ship angles, angular velocities and accelerations at
+  A, at :data:`INSTRUMENT_LAGS`): the angles' measurement noise enters the
+  inverse-dynamics moment with slope m g h (statics) and the regressor with
+  slope 1, which pulls an ordinary least-squares slope towards m g h; motor
+  noise moves the body and so correlates with the regressors too. The
+  ship's motion is independent of both;
+- per-trial demeaning (a habitual lean, the ankle placed at the ankles'
+  midpoint rather than the person's pivot);
+- the error reference chosen by simulation, not by misfit: statics makes
+  the acceleration-vector law fit the moments of every subject, with k near
+  m |f| h (the identity the thesis' method measures), so the misfit prefers
+  it even for a subject who balances on the ship's vertical; simulated on the
+  recorded ship motion, only the subject's own law reproduces their sway.
+
+Identifiability: a subject whose error reference is the acceleration vector
+and whose gain is well above m g h keeps the error e = theta_CoM - phi small,
+about ``J phi'' / (k - m g h)`` (a few per cent of the sway: 1-4 mrad on the
+bundled sample), and every moment the ankle makes is k times that error.
+Measuring k to 10 % then needs e to a few tenths of a milliradian, below what
+motion capture and a ship AHRS resolve together; the estimator's error for
+such subjects is reported by ``benchmarks/identification.py``. A subject on
+the ship's vertical has e = theta_CoM itself and is identified to about 1 %.
+
+Confidence intervals are a moving-block bootstrap over the frames of all
+trials (blocks of :data:`BOOTSTRAP_BLOCK` s, longer than the residuals'
+correlation time), both stages refitted.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from data_io.analysis.base_of_support import human_ship_moment
+from data_io.trial_processing import EDGE, ProcessedTrial
+from diagrams.parameters import PendulumParameters
+from diagrams.systems.controllers import SensoryController, SensoryControllerParameters
+from diagrams.systems.kane_plant import inverse_dynamics
+from sysid.gains import GainEstimate, identify_gain
+from sysid.inverse_kinematics import pendulum_kinematics
+from sysid.personal import ankle_midpoint, person_axes
+
+__all__ = ["BOOTSTRAP_BLOCK", "FALL_RMS", "GainIdentification", "INSTRUMENT_LAGS", "TrialResponse",
+           "identify_gains", "predict_response", "prediction_error", "refine_by_simulation", "response_from_simulation",
+           "thesis_gains",
+           "trial_response"]
+
+#: s, the block length of the moving-block bootstrap
+BOOTSTRAP_BLOCK = 5.0
+#: s either side of the foot stomp left out (the lifted leg is not the model's, and the filters spread it)
+STOMP_MARGIN = 3.0
+_SLOTS = (0, 1)  # the ankle's roll and pitch moments among the twelve: the rows of the regression
+_ANKLE_ROWS = (0, 1)
+
+
+@dataclass(frozen=True)
+class TrialResponse:
+    """A trial's per-frame quantities from recordings (module docstring), motion-capture frames."""
+
+    name: str
+    time: np.ndarray  # (F,) s, AHRS clock
+    valid: np.ndarray  # (F,) bool: frames away from the ends and the stomp
+    params: PendulumParameters  # the subject's, standing at the trial's orientation
+    deck_point: np.ndarray  # (3,) m, A from the AHRS, ship axes
+    ship: np.ndarray  # (F, 12) the ship's motion at A, the plants' layout
+    positions: np.ndarray  # (F, 7) rad
+    velocities: np.ndarray  # (F, 7) rad/s
+    accelerations: np.ndarray  # (F, 7) rad/s^2
+    joint_moments: np.ndarray  # (F, 12) N m, inverse dynamics, child frames
+    reaction_force: np.ndarray  # (F, 3) N, deck on person, ship axes
+    ankle_moment: np.ndarray  # (F, 3) N m, deck on person about A, ship axes
+    com_angles: np.ndarray  # (F, 2) rad, roll and pitch of the CoM from A in P (eq. 5.23)
+    acceleration_angles: np.ndarray  # (F, 2) rad, eqs. 5.15-5.16 in P
+    human_ship_moment: np.ndarray  # (F, 2) N m, roll and pitch about the CoM, person axes (section 5.4.2)
+
+    @property
+    def state(self) -> np.ndarray:
+        return np.concatenate((self.positions, self.velocities), axis=1)
+
+
+def trial_response(trial: ProcessedTrial, params: PendulumParameters, *, edge: float = EDGE,
+                   stomp_margin: float = STOMP_MARGIN) -> TrialResponse:
+    """Inverse kinematics and dynamics of one processed trial with the subject's model (module docstring)."""
+    params = dataclasses.replace(params, direction=trial.orientation)
+    t = trial.capture_time
+    span = (t >= trial.ship.time[0]) & (t <= trial.ship.time[-1])  # the frames the AHRS recorded the ship for
+    valid = trial.capture_inside(edge, stomp_margin)[span]
+    A = ankle_midpoint(trial, trial.capture_inside(edge, stomp_margin))
+    R_SP = person_axes(trial.orientation)
+    t = t[span]
+    kin = pendulum_kinematics(t, (trial.link_coms[span] - A) @ R_SP, params)
+    ship = trial.ship_at(A, t)
+    joint = inverse_dynamics(params, ship, kin.positions, kin.velocities, kin.accelerations)
+    angles = SensoryController(params).evaluate_batch(np.concatenate((kin.positions, kin.velocities), axis=1),
+                                                      ship)[:, 12:16]
+    # the centre of force on the deck from the reaction about A (A is h above the deck)
+    F, M = joint["reaction_force"], joint["ankle_moment"]
+    h = A[2] - trial.deck_height
+    cof = np.column_stack((A[0] + (-M[:, 1] - h * F[:, 0]) / F[:, 2], A[1] + (M[:, 0] - h * F[:, 1]) / F[:, 2]))
+    moment = human_ship_moment(cof, trial.body_com.position[span], F[:, 2], direction=trial.orientation,
+                               deck_height=trial.deck_height)
+    return TrialResponse(
+        name=trial.name, time=t, valid=valid, params=params, deck_point=A, ship=ship, positions=kin.positions,
+        velocities=kin.velocities, accelerations=kin.accelerations, joint_moments=joint["joint_moments"],
+        reaction_force=F, ankle_moment=M, com_angles=angles[:, :2], acceleration_angles=angles[:, 2:4],
+        human_ship_moment=np.column_stack((moment.roll, moment.pitch)))
+
+
+def response_from_simulation(result, name: str = "simulated") -> TrialResponse:
+    """A :class:`TrialResponse` from a simulated trial (``diagrams.sea_trial.TrialResult``): exact signals.
+
+    The same inverse dynamics and angles as :func:`trial_response`, on the
+    simulation's own state and ship motion, with the ankle on the deck (the
+    centre of force at the ankle's height): the estimators' behaviour without
+    any measurement error.
+    """
+    params = result.params
+    joint = inverse_dynamics(params, result.ship_motion, result.positions, result.velocities, result.accelerations)
+    F, M = joint["reaction_force"], joint["ankle_moment"]
+    cof = np.column_stack((-M[:, 1] / F[:, 2], M[:, 0] / F[:, 2]))
+    R_SP = person_axes(params.direction)
+    moment = human_ship_moment(cof, result.com_position @ R_SP.T, F[:, 2], direction=params.direction)
+    return TrialResponse(
+        name=name, time=result.time, valid=np.ones(len(result.time), bool), params=params,
+        deck_point=np.zeros(3), ship=result.ship_motion, positions=result.positions, velocities=result.velocities,
+        accelerations=result.accelerations, joint_moments=joint["joint_moments"], reaction_force=F,
+        ankle_moment=M, com_angles=result.com_angles, acceleration_angles=result.acceleration_angles,
+        human_ship_moment=np.column_stack((moment.roll, moment.pitch)))
+
+
+def thesis_gains(responses: Sequence[TrialResponse]) -> tuple[GainEstimate, GainEstimate]:
+    """Table 5.3's (k1, k2): the correlation-weighted slopes of the human-ship moment on the acceleration angle.
+
+    Kept as the thesis has it, for comparison (module docstring: it returns
+    about m |f| h for anyone). With the package's signs (roll about the
+    person's front, pitch about their left, the moment the deck's normal
+    force exerts about the CoM) the slopes come out positive, as Table 5.3's.
+    """
+    return tuple(identify_gain([(r.acceleration_angles[r.valid, axis], r.human_ship_moment[r.valid, axis])
+                                for r in responses]) for axis in (0, 1))
+
+
+@dataclass(frozen=True)
+class GainIdentification:
+    """:func:`identify_gains`' result; gains in N m/rad, rate factors in s."""
+
+    roll_gain: float
+    pitch_gain: float
+    roll_rate_factor: float
+    pitch_rate_factor: float
+    error_reference: str
+    intervals: dict  # name -> (low, high), the 95 % bootstrap interval
+    residual_rms: np.ndarray  # (2,) N m, ankle roll and pitch
+    misfit: float  # the ship-explained ankle moment the fit leaves unexplained, roll plus pitch (fractions)
+    samples: int  # frames used
+    misfits: dict  # error reference -> its misfit
+    predictions: dict  # error reference -> RMS CoM-angle error (rad) of its fitted law simulated (the choice)
+
+    @property
+    def rate_factor(self) -> float:
+        """One rate factor for both axes (eq. 5.27 has one): the gain-weighted mean."""
+        k = self.roll_gain + self.pitch_gain
+        return (self.roll_gain * self.roll_rate_factor + self.pitch_gain * self.pitch_rate_factor) / k
+
+    def controller(self, distribution=(1.0, 0.88, 0.8, 0.1)) -> SensoryControllerParameters:
+        """The identified sensory controller (eq. 5.27)."""
+        return SensoryControllerParameters(roll_gain=self.roll_gain, pitch_gain=self.pitch_gain,
+                                           distribution=tuple(distribution), rate_factor=self.rate_factor,
+                                           error_reference=self.error_reference)
+
+
+def _regressors(response: TrialResponse, error_reference: str, distribution) -> np.ndarray:
+    """(4, F, 2): the ankle's moments for unit k1, unit k2 (rate factor 0) and their rate parts."""
+    x, s = response.state, response.ship
+    out = []
+    for k1, k2, rf in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (1.0, 0.0, 1.0), (0.0, 1.0, 1.0)):
+        law = SensoryControllerParameters(roll_gain=k1, pitch_gain=k2, rate_factor=rf, distribution=distribution,
+                                          error_reference=error_reference)
+        out.append(SensoryController(response.params, law).evaluate_batch(x, s)[:, _SLOTS])
+    out[2] = out[2] - out[0]
+    out[3] = out[3] - out[1]
+    return np.stack(out)
+
+
+def _delayed(series: np.ndarray, time: np.ndarray, delay: float) -> tuple[np.ndarray, np.ndarray]:
+    """``series(t - delay)`` by linear interpolation on the frames, and where it is defined."""
+    if delay == 0.0:
+        return series, np.ones(len(time), bool)
+    shifted = np.empty_like(series)
+    flat = series.reshape(len(time), -1)
+    out = shifted.reshape(len(time), -1)
+    for j in range(flat.shape[1]):
+        out[:, j] = np.interp(time - delay, time, flat[:, j])
+    return shifted, time - delay >= time[0]
+
+
+#: s, the lags of the ship-motion instruments (the body answers the ship through dynamics of a few seconds)
+INSTRUMENT_LAGS = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0)
+
+
+def _instruments(response: TrialResponse) -> tuple[np.ndarray, np.ndarray]:
+    """(F, m) exogenous signals (the ship's motion at A only) and where every lag is defined."""
+    s = response.ship
+    base = np.column_stack((response.acceleration_angles, s[:, 0:2], s[:, 3:5], s[:, 9:11]))
+    columns, ok = [], np.ones(len(response.time), bool)
+    for lag in INSTRUMENT_LAGS:
+        shifted, defined = _delayed(base, response.time, lag)
+        columns.append(shifted)
+        ok &= defined
+    return np.concatenate(columns, axis=1), ok
+
+
+class _Design:
+    """Per trial: regressors (4, F, 2), ankle moments (F, 2), instruments, for one error reference."""
+
+    def __init__(self, responses, error_reference, distribution):
+        self.trials = [(r, _regressors(r, error_reference, distribution), r.joint_moments[:, _SLOTS],
+                        *_instruments(r)) for r in responses]
+
+    def arrays(self):
+        """X (N, 2, 2), y (N, 2), Z (N, m), trial index (N,): valid frames, demeaned per trial.
+
+        ``X[:, a]`` are axis a's regressors (its gain's error term and rate
+        term): the ankle's roll moment depends on k1 only, its pitch moment on k2.
+        """
+        Xs, ys, Zs, ids = [], [], [], []
+        for i, (r, X, y, Z, z_ok) in enumerate(self.trials):
+            keep = r.valid & z_ok
+            Xa = np.moveaxis(X, 0, -1)[keep]  # (N, 2, 4)
+            Xk = np.stack((Xa[:, 0, [0, 2]], Xa[:, 1, [1, 3]]), axis=1)  # (N, axis, (gain, rate))
+            for arr, out in ((Xk, Xs), (y[keep], ys), (Z[keep], Zs)):
+                out.append(arr - arr.mean(axis=0))
+            ids.append(np.full(np.count_nonzero(keep), i))
+        return np.concatenate(Xs), np.concatenate(ys), np.concatenate(Zs), np.concatenate(ids)
+
+
+def _two_stage(X, y, Z):
+    """Two-stage least squares of y (N,) on X (N, p) with instruments Z (N, m): beta, and the
+    fraction of the instrument-explained moment the fit leaves unexplained (the model's misfit)."""
+    Q, _ = np.linalg.qr(Z)
+    Xh = Q @ (Q.T @ X)
+    beta, *_ = np.linalg.lstsq(Xh, y, rcond=None)
+    explained = Q.T @ y
+    misfit = float(np.sum((explained - Q.T @ (X @ beta)) ** 2) / np.sum(explained ** 2))
+    return beta, misfit
+
+
+def _fit(design: _Design):
+    """(beta (2, 2), misfit, X, y, Z): both axes' two-stage fits."""
+    X, y, Z, _ = design.arrays()
+    fits = [_two_stage(X[:, a], y[:, a], Z) for a in (0, 1)]
+    return np.array([f[0] for f in fits]), fits[0][1] + fits[1][1], X, y, Z
+
+
+def identify_gains(responses: Sequence[TrialResponse], *, error_reference: str | None = None,
+                   distribution=(1.0, 0.88, 0.8, 0.1), bootstrap: int = 200,
+                   seed: int = 0) -> GainIdentification:
+    """k1, k2, rate factors and error reference of one subject from their trials (module docstring).
+
+    error_reference: ``"ship_vertical"``, ``"acceleration_vector"`` or None
+    (both fitted; kept is the one whose fitted law, simulated on the recorded
+    ship motion, reproduces the recorded CoM angles best). bootstrap:
+    resamples for the 95 % intervals (0: none).
+    """
+    if not responses:
+        raise ValueError("identify_gains needs at least one trial")
+    references = (error_reference,) if error_reference else ("ship_vertical", "acceleration_vector")
+    fits = {ref: _fit(_Design(responses, ref, distribution)) for ref in references}
+    predictions = {}
+    if len(fits) > 1:
+        # not by misfit: statics makes the acceleration-vector law fit every subject with k near m g h
+        # (module docstring); the law that, simulated, reproduces the recorded sway is the subject's
+        for r_, fit in fits.items():
+            (g1, c1_), (g2, c2_) = fit[0]
+            try:
+                law = SensoryControllerParameters(roll_gain=g1, pitch_gain=g2, distribution=tuple(distribution),
+                                                  rate_factor=(c1_ + c2_) / (g1 + g2), error_reference=r_)
+                predictions[r_] = prediction_error(responses, law)
+            except ValueError:  # a fitted gain or rate factor no controller can have
+                predictions[r_] = np.inf
+        ref = min(predictions, key=predictions.get)
+    else:
+        ref = references[0]
+    beta, misfit, X, y, Z = fits[ref]
+    residual = np.column_stack([y[:, a] - X[:, a] @ beta[a] for a in (0, 1)])
+    (k1, c1), (k2, c2) = beta
+    intervals = {}
+    if bootstrap:
+        rng = np.random.default_rng(seed)
+        rate = 1.0 / np.median(np.diff(responses[0].time))
+        block = max(1, int(round(BOOTSTRAP_BLOCK * rate)))
+        n = len(y)
+        starts = np.arange(0, max(1, n - block + 1))
+        draws = []
+        for _ in range(bootstrap):
+            picks = rng.choice(starts, size=int(np.ceil(n / block)))
+            rows = (picks[:, None] + np.arange(block)[None, :]).reshape(-1)[:n]
+            b = [_two_stage(X[rows, a], y[rows, a], Z[rows])[0] for a in (0, 1)]
+            draws.append((b[0][0], b[1][0], b[0][1] / b[0][0], b[1][1] / b[1][0]))
+        lo, hi = np.percentile(np.array(draws), [2.5, 97.5], axis=0)
+        for k, name in enumerate(("roll_gain", "pitch_gain", "roll_rate_factor", "pitch_rate_factor")):
+            intervals[name] = (float(lo[k]), float(hi[k]))
+    return GainIdentification(roll_gain=float(k1), pitch_gain=float(k2), roll_rate_factor=float(c1 / k1),
+                              pitch_rate_factor=float(c2 / k2), error_reference=ref,
+                              intervals=intervals, residual_rms=np.sqrt(residual.var(axis=0)),
+                              misfit=float(misfit), samples=len(y),
+                              misfits={r: float(f[1]) for r, f in fits.items()}, predictions=predictions)
+
+
+def predict_response(response: TrialResponse, controller: SensoryControllerParameters, *,
+                     params: PendulumParameters | None = None):
+    """Simulate the trial with ``controller`` on its recorded ship motion, from its recorded state.
+
+    The motion is the response's (the AHRS's, at A, on the motion capture's
+    frames) from its first valid frame to its last, the initial state the
+    recorded one there. Returns ``(result, rms)``: the ``TrialResult`` and the
+    RMS (rad; roll, pitch) of the simulated minus the recorded CoM angles over
+    the valid frames, each series' mean removed (a posture offset is not the
+    gains' doing). A fall ends the simulation: the RMS is then over the
+    frames before it (``result.fall`` says so), and a fall counts as
+    :data:`FALL_RMS` when predictions are compared.
+    """
+    from data_io.ship_motion import ShipMotion
+    from diagrams.sea_trial import simulate_trial
+
+    params = response.params if params is None else dataclasses.replace(params, direction=response.params.direction)
+    frames = np.flatnonzero(response.valid)
+    first, last = frames[0], frames[-1]
+    s = response.ship[first:last + 1]
+    t = response.time[first:last + 1]
+    ship = ShipMotion(t - t[0], s[:, 0:3], s[:, 3:6], s[:, 6:9], s[:, 9:12], deck_point=response.deck_point)
+    result = simulate_trial(ship, params, controller, initial_state=response.state[first],
+                            output_rate=1.0 / float(np.median(np.diff(t))))
+    inside = frames[response.time[frames] - t[0] <= result.time[-1]]
+    sim = np.column_stack([np.interp(response.time[inside] - t[0], result.time, result.com_angles[:, k])
+                           for k in (0, 1)])
+    rec = response.com_angles[inside]
+    error = (sim - sim.mean(axis=0)) - (rec - rec.mean(axis=0))
+    return result, np.sqrt(np.mean(error ** 2, axis=0))
+
+
+#: rad, the prediction error a fall counts as (a fall is worse than any sway)
+FALL_RMS = np.radians(90.0)
+
+
+def prediction_error(responses: Sequence[TrialResponse], controller: SensoryControllerParameters) -> float:
+    """RMS CoM-angle error (rad, roll and pitch pooled) of ``controller``'s simulations of ``responses``."""
+    errors = []
+    for r in responses:
+        result, rms = predict_response(r, controller)
+        errors.append(FALL_RMS if result.fell else float(np.sqrt(np.mean(rms ** 2))))
+    return float(np.sqrt(np.mean(np.square(errors))))
+
+
+#: (low, high) N m/rad of the gains :func:`refine_by_simulation` searches, as multiples of m g h and absolute
+REFINE_GAIN_RANGE = (1.05, 30000.0)
+#: (low, high) s of its rate factor
+REFINE_RATE_FACTOR_RANGE = (0.0, 2.0)
+
+
+def refine_by_simulation(responses: Sequence[TrialResponse], start: GainIdentification, *,
+                         max_evaluations: int = 40) -> SensoryControllerParameters:
+    """Output error: the gains and rate factor whose simulations best reproduce the recorded CoM angles.
+
+    Starts from the equation-error fit ``start`` (its error reference) and
+    minimises the RMS CoM-angle error of :func:`predict_response` over
+    ``responses`` (scipy's trust-region least squares, finite differences).
+    Gains are searched between ``REFINE_GAIN_RANGE[0]`` m g h (below it no
+    gain holds a person up) and ``REFINE_GAIN_RANGE[1]``. Where the
+    equation error cannot see the gains (an acceleration-vector subject
+    above m g h: module docstring) this is the estimate that predicts: it
+    fits what the gains do to the sway, which is what a prediction needs.
+    """
+    from scipy.optimize import least_squares
+
+    mgh = min(_mgh(r.params) for r in responses)
+    low, high = REFINE_GAIN_RANGE[0] * mgh, REFINE_GAIN_RANGE[1]
+    base = start.controller()
+
+    def law(x):
+        return base.replace(roll_gain=float(np.exp(x[0])), pitch_gain=float(np.exp(x[1])), rate_factor=float(x[2]))
+
+    def residual(x):
+        out = []
+        for r in responses:
+            result, rms = predict_response(r, law(x))
+            out.append(rms if not result.fell else np.full(2, FALL_RMS))
+        return np.concatenate(out)
+
+    x0 = np.array([np.log(np.clip(start.roll_gain, low * 1.01, high * 0.99)),
+                   np.log(np.clip(start.pitch_gain, low * 1.01, high * 0.99)),
+                   np.clip(start.rate_factor, *REFINE_RATE_FACTOR_RANGE)])
+    bounds = ([np.log(low), np.log(low), REFINE_RATE_FACTOR_RANGE[0]],
+              [np.log(high), np.log(high), REFINE_RATE_FACTOR_RANGE[1]])
+    solution = least_squares(residual, x0, bounds=bounds, diff_step=1e-3, x_scale=[0.1, 0.1, 0.05],
+                             max_nfev=max_evaluations)
+    return law(solution.x)
+
+
+def _mgh(params: PendulumParameters) -> float:
+    """N m/rad: m g h of the upright model (h the whole-body CoM's height above the ankle)."""
+    z, moment = 0.0, 0.0
+    for link in params.links:
+        moment += link.mass * (z + link.com[2])
+        z += link.joint_to_joint[2]
+    return moment * params.gravity
+

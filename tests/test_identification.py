@@ -1,0 +1,169 @@
+"""Personal gains from recordings (sysid.identification): the thesis' method against one that identifies.
+
+On exact signals (simulated trials) the equation-error estimator returns the
+gains the simulation used and the thesis' Table 5.3 method returns m g h
+whatever they were; on the bundled sample sea trial, processed from its
+recordings only, the estimator finds the model subject's gains to a few per
+cent while the thesis' method finds m g h again.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.interpolate import CubicSpline
+
+from data_io.ship_motion import load_sample_ship_motion
+from data_io.synthetic.sample import sample_study
+from data_io.trial_processing import nav_motion, process_trial
+from diagrams.parameters import THESIS_GRAVITY, human_like
+from diagrams.sea_trial import simulate_trial
+from diagrams.systems.controllers import JointSpringDamperController, SensoryControllerParameters
+from sysid.identification import (
+    _mgh,
+    identify_gains,
+    predict_response,
+    refine_by_simulation,
+    response_from_simulation,
+    thesis_gains,
+    trial_response,
+)
+from sysid.personal import personal_parameters, person_axes, subject_mass
+
+DURATION = 90.0  # s of the sample ship motion per simulated trial
+
+
+@pytest.fixture(scope="module")
+def person():
+    return human_like(1.75, 78.0, direction=np.pi / 2)
+
+
+def _simulated(params, controller):
+    result = simulate_trial(load_sample_ship_motion(), params, controller, duration=DURATION, output_rate=30.0)
+    assert not result.fell
+    return response_from_simulation(result)
+
+
+def test_the_thesis_method_measures_statics_a_rigid_body_gives_m_f_h(person):
+    """A body held rigid (joint springs of 1e5 N m/rad) has no balance control at all, yet Table 5.3's slope
+    is m |f| h, |f| the mean specific force (about g), to within the rigid body's rotational inertia (the
+    ship's roll accelerates it too: +6 % here): the method measures the body, not the person."""
+    stiffness, damping = np.zeros(12), np.zeros(12)
+    for slot in (0, 1, 4, 6, 7, 9, 10):
+        stiffness[slot], damping[slot] = 1e5, 2e3
+    rigid = _simulated(person, JointSpringDamperController(person, stiffness, damping))
+    roll, pitch = thesis_gains([rigid])
+    f = np.linalg.norm(rigid.ship[:, 9:12] - [0.0, 0.0, -THESIS_GRAVITY], axis=1).mean()
+    mfh = _mgh(person) * f / THESIS_GRAVITY
+    assert roll.gain == pytest.approx(mfh, rel=0.10) and pitch.gain == pytest.approx(mfh, rel=0.10)
+    assert min(roll.trials[0].correlation, pitch.trials[0].correlation) > 0.95  # and it looks convincing
+
+
+@pytest.mark.parametrize("reference", ["acceleration_vector", "ship_vertical"])
+def test_exact_signals_give_back_the_gains_the_thesis_method_does_not(person, reference):
+    """Gains 1000 and 4000 N m/rad (m g h = 722): the estimator returns them to 1 %, rate factor to 3 %;
+    the thesis' slopes of both persons sit within 15 % of m g h, nowhere near 4000."""
+    mgh = _mgh(person)
+    for gain in (1000.0, 4000.0):
+        law = SensoryControllerParameters(roll_gain=gain, pitch_gain=gain, rate_factor=0.3, error_reference=reference)
+        response = _simulated(person, law)
+        fit = identify_gains([response], error_reference=reference, bootstrap=0)
+        assert fit.roll_gain == pytest.approx(gain, rel=0.01) and fit.pitch_gain == pytest.approx(gain, rel=0.01)
+        assert fit.rate_factor == pytest.approx(0.3, rel=0.03)
+        for estimate in thesis_gains([response]):
+            assert estimate.gain == pytest.approx(mgh, rel=0.15)
+
+
+# ---------------------------------------------------------------------------
+# The bundled sample sea trial, from its recordings
+# ---------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def sample():
+    study = sample_study()
+    processed = {}
+    for trial in study.trials:
+        nav = nav_motion(study.nav_logs(trial.subject), study.platform["nav"])
+        processed.setdefault(trial.subject, []).append((trial, process_trial(trial, study.platform, nav=nav)))
+    return study, processed
+
+
+@pytest.fixture(scope="module")
+def subject01(sample):
+    """The model subject (the package's controller, ship-vertical reference): params, responses, fit."""
+    study, processed = sample
+    trials = [p for _, p in processed["subject01"]]
+    params = personal_parameters(trials, subject_mass(trials).mass)
+    responses = [trial_response(p, params) for p in trials]
+    return study, processed["subject01"], params, responses, identify_gains(responses, bootstrap=100)
+
+
+def test_inverse_dynamics_of_the_recordings_is_the_simulated_ankle_moment(subject01):
+    """Section 5.3 on the BVH: the ankle moment within 12 % (RMS of its variation) of the simulation's,
+    and its mean shifted by the normal force times the ankle's set-back, the model's pivot being in front
+    of the ankles' midpoint where the processing puts the ankle."""
+    study, trials, params, responses, _ = subject01
+    for (trial, processed), response in zip(trials, responses):
+        truth, series = study.truth(trial)
+        t = response.time + truth["clock_offsets_to_true"]["ahrs"]
+        true = CubicSpline(series["time"], series["joint_moments"].astype(float), axis=0)(t)[response.valid]
+        measured = response.joint_moments[response.valid]
+        for axis in (0, 1):
+            a, b = measured[:, axis], true[:, axis]
+            if b.std() < 10.0:  # the axis the ship hardly moves the person about
+                continue
+            assert np.std(a - b) < 0.12 * np.std(b), (processed.name, axis)
+        R_SP = person_axes(processed.orientation)
+        O = np.array(truth["stand_point_O"]) - _ahrs_position()
+        set_back = (O - response.deck_point) @ R_SP[:, 0]
+        expected = -response.reaction_force[response.valid, 2].mean() * set_back
+        assert np.mean(measured[:, 1] - true[:, 1]) == pytest.approx(expected, rel=0.15), processed.name
+
+
+def _ahrs_position():
+    from data_io.synthetic.sample import SAMPLE_RECIPE
+
+    return np.array(SAMPLE_RECIPE.layout.ahrs)
+
+
+def test_the_model_subjects_gains_are_identified_within_10_percent(subject01):
+    study, _, _, _, fit = subject01
+    truth = study.subject_truth("subject01")["balance"]
+    assert fit.error_reference == truth["error_reference"]
+    assert fit.roll_gain == pytest.approx(truth["roll_gain"], rel=0.10)
+    assert fit.pitch_gain == pytest.approx(truth["pitch_gain"], rel=0.10)
+    assert fit.rate_factor == pytest.approx(truth["rate_factor"], rel=0.15)
+    for name in ("roll_gain", "pitch_gain"):
+        # the bootstrap's 95 % interval is sampling only: the truth may sit just outside it, by the mass and
+        # geometry the processing estimated (0.2 % here), but the estimate is that tight
+        low, high = fit.intervals[name]
+        assert low < getattr(fit, name) < high and high - low < 0.05 * truth[name], name
+        assert min(abs(truth[name] - low), abs(truth[name] - high)) < 0.02 * truth[name] or low < truth[name] < high
+
+
+def test_the_thesis_method_gives_the_model_subject_m_g_h_not_their_gains(subject01):
+    study, _, params, responses, _ = subject01
+    truth = study.subject_truth("subject01")
+    for estimate, gain in zip(thesis_gains(responses), (truth["balance"]["roll_gain"], truth["balance"]["pitch_gain"])):
+        assert estimate.gain == pytest.approx(truth["mgh"], rel=0.2)
+        assert estimate.gain < 0.5 * gain
+
+
+def test_identified_gains_predict_a_held_out_trial_better_than_the_thesis_gains(sample):
+    """Off-model subject (delay, motor noise, intrinsic damping; acceleration-vector reference): fitted on
+    two trials (equation error, then output error), simulated on the third's recorded ship motion; the RMS
+    CoM-angle error against the recording is below the thesis gains' by a third at least."""
+    study, processed = sample
+    trials = [p for _, p in processed["subject02"]]
+    params = personal_parameters(trials, subject_mass(trials).mass)
+    responses = [trial_response(p, params) for p in trials]
+    fit = identify_gains(responses[:2], bootstrap=0)
+    assert fit.error_reference == study.subject_truth("subject02")["balance"]["error_reference"]
+    refined = refine_by_simulation(responses[:2], fit, max_evaluations=20)
+    roll, pitch = thesis_gains(responses[:2])
+    thesis = fit.controller().replace(roll_gain=roll.gain, pitch_gain=pitch.gain)
+    result, ours = predict_response(responses[2], refined)
+    thesis_result, theirs = predict_response(responses[2], thesis)
+    assert not result.fell
+    assert thesis_result.fell or np.sqrt(np.mean(ours ** 2)) < 0.67 * np.sqrt(np.mean(theirs ** 2))
