@@ -59,6 +59,8 @@ Choices in it, each forced by something the data do:
   ship's motion is independent of both;
 - per-trial demeaning (a habitual lean, the ankle placed at the ankles'
   midpoint rather than the person's pivot);
+- a neural delay on the ankle loop: the regressors delayed by ``tau``,
+  scanned over :data:`DELAYS`, the least misfit choosing;
 - the error reference chosen by simulation, not by misfit: statics makes
   the acceleration-vector law fit the moments of every subject, with k near
   m |f| h (the identity the thesis' method measures), so the misfit prefers
@@ -96,7 +98,7 @@ from sysid.gains import GainEstimate, identify_gain
 from sysid.inverse_kinematics import pendulum_kinematics
 from sysid.personal import ankle_midpoint, person_axes
 
-__all__ = ["BOOTSTRAP_BLOCK", "FALL_RMS", "GainIdentification", "INSTRUMENT_LAGS", "TrialResponse",
+__all__ = ["BOOTSTRAP_BLOCK", "DELAYS", "FALL_RMS", "GainIdentification", "INSTRUMENT_LAGS", "TrialResponse",
            "identify_gains", "predict_response", "prediction_error", "refine_by_simulation", "response_from_simulation",
            "thesis_gains",
            "trial_response"]
@@ -204,6 +206,7 @@ class GainIdentification:
     pitch_gain: float
     roll_rate_factor: float
     pitch_rate_factor: float
+    delay: float  # s, the ankle loop's neural delay (eq. 5.27 has none; the delayed law fitted best)
     error_reference: str
     intervals: dict  # name -> (low, high), the 95 % bootstrap interval
     residual_rms: np.ndarray  # (2,) N m, ankle roll and pitch
@@ -239,17 +242,16 @@ def _regressors(response: TrialResponse, error_reference: str, distribution) -> 
 
 
 def _delayed(series: np.ndarray, time: np.ndarray, delay: float) -> tuple[np.ndarray, np.ndarray]:
-    """``series(t - delay)`` by linear interpolation on the frames, and where it is defined."""
+    """``series(t - delay)`` (any trailing shape) by linear interpolation on the frames, and where it is defined."""
     if delay == 0.0:
         return series, np.ones(len(time), bool)
-    shifted = np.empty_like(series)
-    flat = series.reshape(len(time), -1)
-    out = shifted.reshape(len(time), -1)
-    for j in range(flat.shape[1]):
-        out[:, j] = np.interp(time - delay, time, flat[:, j])
-    return shifted, time - delay >= time[0]
+    flat = np.ascontiguousarray(series).reshape(len(time), -1)
+    out = np.column_stack([np.interp(time - delay, time, column) for column in flat.T])
+    return out.reshape(series.shape), time - delay >= time[0]
 
 
+#: s, the neural delays of the ankle loop scanned by :func:`identify_gains` (0 to 250 ms)
+DELAYS = np.round(np.arange(0.0, 0.2501, 0.01), 10)
 #: s, the lags of the ship-motion instruments (the body answers the ship through dynamics of a few seconds)
 INSTRUMENT_LAGS = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0)
 
@@ -273,16 +275,18 @@ class _Design:
         self.trials = [(r, _regressors(r, error_reference, distribution), r.joint_moments[:, _SLOTS],
                         *_instruments(r)) for r in responses]
 
-    def arrays(self):
+    def arrays(self, delay: float = 0.0):
         """X (N, 2, 2), y (N, 2), Z (N, m), trial index (N,): valid frames, demeaned per trial.
 
         ``X[:, a]`` are axis a's regressors (its gain's error term and rate
-        term): the ankle's roll moment depends on k1 only, its pitch moment on k2.
+        term) ``delay`` s earlier: the ankle's roll moment depends on k1 only,
+        its pitch moment on k2.
         """
         Xs, ys, Zs, ids = [], [], [], []
         for i, (r, X, y, Z, z_ok) in enumerate(self.trials):
-            keep = r.valid & z_ok
-            Xa = np.moveaxis(X, 0, -1)[keep]  # (N, 2, 4)
+            shifted, ok = _delayed(np.moveaxis(X, 0, -1), r.time, delay)  # (F, 2, 4)
+            keep = r.valid & z_ok & ok
+            Xa = shifted[keep]
             Xk = np.stack((Xa[:, 0, [0, 2]], Xa[:, 1, [1, 3]]), axis=1)  # (N, axis, (gain, rate))
             for arr, out in ((Xk, Xs), (y[keep], ys), (Z[keep], Zs)):
                 out.append(arr - arr.mean(axis=0))
@@ -301,15 +305,20 @@ def _two_stage(X, y, Z):
     return beta, misfit
 
 
-def _fit(design: _Design):
-    """(beta (2, 2), misfit, X, y, Z): both axes' two-stage fits."""
-    X, y, Z, _ = design.arrays()
-    fits = [_two_stage(X[:, a], y[:, a], Z) for a in (0, 1)]
-    return np.array([f[0] for f in fits]), fits[0][1] + fits[1][1], X, y, Z
+def _fit(design: _Design, delays):
+    """(beta (2, 2), misfit, X, y, Z, delay): both axes' two-stage fits at the delay of least misfit."""
+    best = None
+    for d in delays:
+        X, y, Z, _ = design.arrays(float(d))
+        fits = [_two_stage(X[:, a], y[:, a], Z) for a in (0, 1)]
+        misfit = fits[0][1] + fits[1][1]
+        if best is None or misfit < best[1]:
+            best = (np.array([f[0] for f in fits]), misfit, X, y, Z, float(d))
+    return best
 
 
 def identify_gains(responses: Sequence[TrialResponse], *, error_reference: str | None = None,
-                   distribution=(1.0, 0.88, 0.8, 0.1), bootstrap: int = 200,
+                   distribution=(1.0, 0.88, 0.8, 0.1), delays=DELAYS, bootstrap: int = 200,
                    seed: int = 0) -> GainIdentification:
     """k1, k2, rate factors and error reference of one subject from their trials (module docstring).
 
@@ -321,7 +330,7 @@ def identify_gains(responses: Sequence[TrialResponse], *, error_reference: str |
     if not responses:
         raise ValueError("identify_gains needs at least one trial")
     references = (error_reference,) if error_reference else ("ship_vertical", "acceleration_vector")
-    fits = {ref: _fit(_Design(responses, ref, distribution)) for ref in references}
+    fits = {ref: _fit(_Design(responses, ref, distribution), delays) for ref in references}
     predictions = {}
     if len(fits) > 1:
         # not by misfit: statics makes the acceleration-vector law fit every subject with k near m g h
@@ -337,7 +346,7 @@ def identify_gains(responses: Sequence[TrialResponse], *, error_reference: str |
         ref = min(predictions, key=predictions.get)
     else:
         ref = references[0]
-    beta, misfit, X, y, Z = fits[ref]
+    beta, misfit, X, y, Z, delay = fits[ref]
     residual = np.column_stack([y[:, a] - X[:, a] @ beta[a] for a in (0, 1)])
     (k1, c1), (k2, c2) = beta
     intervals = {}
@@ -357,7 +366,7 @@ def identify_gains(responses: Sequence[TrialResponse], *, error_reference: str |
         for k, name in enumerate(("roll_gain", "pitch_gain", "roll_rate_factor", "pitch_rate_factor")):
             intervals[name] = (float(lo[k]), float(hi[k]))
     return GainIdentification(roll_gain=float(k1), pitch_gain=float(k2), roll_rate_factor=float(c1 / k1),
-                              pitch_rate_factor=float(c2 / k2), error_reference=ref,
+                              pitch_rate_factor=float(c2 / k2), delay=delay, error_reference=ref,
                               intervals=intervals, residual_rms=np.sqrt(residual.var(axis=0)),
                               misfit=float(misfit), samples=len(y),
                               misfits={r: float(f[1]) for r, f in fits.items()}, predictions=predictions)

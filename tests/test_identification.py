@@ -68,10 +68,32 @@ def test_exact_signals_give_back_the_gains_the_thesis_method_does_not(person, re
         law = SensoryControllerParameters(roll_gain=gain, pitch_gain=gain, rate_factor=0.3, error_reference=reference)
         response = _simulated(person, law)
         fit = identify_gains([response], error_reference=reference, bootstrap=0)
+        assert fit.delay <= 0.01  # the law has none
         assert fit.roll_gain == pytest.approx(gain, rel=0.01) and fit.pitch_gain == pytest.approx(gain, rel=0.01)
         assert fit.rate_factor == pytest.approx(0.3, rel=0.03)
         for estimate in thesis_gains([response]):
             assert estimate.gain == pytest.approx(mgh, rel=0.15)
+
+
+def test_a_neural_delay_is_found_by_the_scan_and_the_gains_with_it(person):
+    """A 109 ms delayed law (the sample's off-model subject, without its noise and damping), sampled and held
+    at 30 Hz: the scan finds the delay to one step and the gains to 1 %; the undelayed fit would not."""
+    from data_io.synthetic.subjects import Balance
+    from diagrams.studies.synthetic.balance import OffModelController
+
+    balance = Balance(roll_gain=1662.0, pitch_gain=1742.0, rate_factor=0.274, error_reference="acceleration_vector",
+                      kind="off_model", neural_delay=0.109)
+    ship = load_sample_ship_motion()
+    initial = np.concatenate([np.zeros(2 * person.num_free), ship.as_vector_array()[0]])
+    controller = OffModelController(person, balance, np.zeros((int(DURATION * 30) + 2, 12)), initial,
+                                    update_period=1.0 / 30.0)
+    result = simulate_trial(ship, person, controller, duration=DURATION, output_rate=30.0)
+    response = response_from_simulation(result)
+    fit = identify_gains([response], error_reference="acceleration_vector", bootstrap=0)
+    assert fit.delay == pytest.approx(0.109, abs=0.011)
+    assert fit.roll_gain == pytest.approx(1662.0, rel=0.01) and fit.pitch_gain == pytest.approx(1742.0, rel=0.01)
+    undelayed = identify_gains([response], error_reference="acceleration_vector", delays=(0.0,), bootstrap=0)
+    assert abs(undelayed.roll_gain / 1662.0 - 1) > 0.05
 
 
 # ---------------------------------------------------------------------------
