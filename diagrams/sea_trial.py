@@ -694,18 +694,18 @@ def _simulate_compiled(trials, prepared) -> list[TrialResult]:
 
 def _integrate_group(clk, specs, prepared, models, controls, kind, timer):
     """`integrate_batch` over trials of one locking pattern and controller kind."""
+    import numba
+    from numba.typed import List
+
     T = len(specs)
     n = models[0].n
-    splines = [trial.source.spline_coefficients() for trial in prepared]
-    K = max(knots.size for knots, _ in splines)
-    knots = np.zeros((T, K))
-    coefficients = np.zeros((T, K - 1, 12, 4))
-    num_knots = np.empty(T, np.int64)
-    for j, (kn, co) in enumerate(splines):
-        num_knots[j] = kn.size
-        knots[j, :kn.size] = kn
-        knots[j, kn.size:] = kn[-1]
-        coefficients[j, :kn.size - 1] = co
+    # each trial's spline as it is, in typed lists: padded to one (T, K-1, 12, 4) array, 49 six-minute
+    # motions would be copied into 0.7 GB
+    knots, coefficients = List(), List()
+    for trial in prepared:
+        kn, co = trial.source.spline_coefficients()
+        knots.append(np.ascontiguousarray(kn, float))
+        coefficients.append(np.ascontiguousarray(co, float))
     width_f = max(c[1].size for c in controls)
     width_i = max(c[2].size for c in controls)
     cf = np.zeros((T, width_f))
@@ -739,13 +739,17 @@ def _integrate_group(clk, specs, prepared, models, controls, kind, timer):
     # RK3(2) ends as an integrator failure instead of running for hours
     max_steps = np.array([min(1e15, t.max_wall_time / COMPILED_SECONDS_PER_STEP) for t in prepared]).astype(np.int64)
     start = timer.perf_counter()
-    clk.integrate_batch(coefficients, knots, num_knots, n, mass, com, qvec, inertia, gravity, R12, m0.free, m0.mode,
-                        m0.translational, direction, kind, cf, ci, x0, t0,
-                        per_trial(lambda m, s: 1.0 / s.output_rate),
-                        num_samples, per_trial(lambda m, s: s.integrator.accuracy),
-                        per_trial(lambda m, s: s.integrator.max_step), np.full(T, MIN_STEP), max_steps,
-                        per_trial(lambda m, s: -2.0 if s.fall_angle is None else np.cos(s.fall_angle)),
-                        states, x_end, outcome, end_time, written, steps)
+    previous_chunksize = numba.set_parallel_chunksize(1)  # threads take one trial at a time
+    try:
+        clk.integrate_batch(coefficients, knots, n, mass, com, qvec, inertia, gravity, R12, m0.free, m0.mode,
+                            m0.translational, direction, kind, cf, ci, x0, t0,
+                            per_trial(lambda m, s: 1.0 / s.output_rate),
+                            num_samples, per_trial(lambda m, s: s.integrator.accuracy),
+                            per_trial(lambda m, s: s.integrator.max_step), np.full(T, MIN_STEP), max_steps,
+                            per_trial(lambda m, s: -2.0 if s.fall_angle is None else np.cos(s.fall_angle)),
+                            states, x_end, outcome, end_time, written, steps)
+    finally:
+        numba.set_parallel_chunksize(previous_chunksize)
     wall = (timer.perf_counter() - start) / T
     out = []
     for j, (model, trial, spec) in enumerate(zip(models, prepared, specs)):

@@ -99,3 +99,48 @@ def test_compiled_engine_refuses_what_it_cannot_run_by_name(motion):
         simulate_trial(motion, params, duration=1.0, engine="fast")
     with pytest.raises(TypeError, match="trial 0: expected a TrialSpec"):
         simulate_batch([(motion, params)])
+
+
+@pytest.mark.parametrize("case", ["sensory", "sensory_absolute_rates", "psm3d"])
+def test_closed_loop_derivative_is_the_kernels_composed_bitwise(motion, case):
+    """The compiled loop computes a state's rotations once for controller and plant and skips the
+    plant's reaction outputs; its derivative is the public kernels' composition, bit for bit."""
+    from diagrams.sea_trial import make_ship_motion_source
+    from diagrams.systems import closed_loop_kernel as clk
+    from diagrams.systems import controller_kernels as ck
+    from diagrams.systems.controllers import SensoryController
+    from diagrams.systems.kane_plant import KaneModel
+
+    if case == "psm3d":
+        params = four_equal_links(free=PSM3D)
+        controller = PSM3DController(params, stiffness=(9000.0, 9000.0), damping=(800.0, 800.0))
+    else:
+        params = human_like(direction=0.3)
+        rates = "absolute" if case == "sensory_absolute_rates" else "relative_to_ship"
+        controller = SensoryController(params, SensoryControllerParameters(error_rates=rates))
+    model = KaneModel(params)
+    n = model.n
+    kind, cf, ci = controller.closed_loop_parameters()
+    knots, coefficients = make_ship_motion_source(motion, params).spline_coefficients()
+    work = clk._workspace(n)
+    rng = np.random.default_rng(3)
+    for t in (1.0, 7.3, 40.0):
+        x = rng.normal(scale=0.05, size=2 * n)
+        xdot = np.empty(2 * n)
+        assert clk._derivatives(t, x, coefficients, knots, n, model.mass, model.com, model.qvec, model.inertia,
+                                params.gravity, model.R12, model.free, model.mode, model.translational,
+                                params.direction, kind, cf, ci, work, xdot)
+        ship = np.empty(12)
+        clk.spline_value(coefficients, knots, t, np.zeros(1, np.int64), ship, 0)
+        z = np.concatenate((x, ship))
+        if kind == clk.SENSORY:
+            tau = ck.sensory_control(z, n, model.free, model.mode, model.mass, model.com, model.qvec,
+                                     params.gravity, model.R12, params.direction, model.translational, cf[0:7],
+                                     cf[7:14], cf[14], ci[0] == 1, ci[1] == 1, np.empty(ck.SENSORY_OUTPUTS))[:12]
+        else:
+            tau = ck.psm3d_control(z, n, model.free, model.mode, model.mass, model.com, model.qvec, model.R12,
+                                   cf[0:4], np.empty(12))
+        expected = model.evaluate(x[:n], x[n:], ship, tau)
+        np.testing.assert_array_equal(xdot, expected[:2 * n])
+        at = model.slices["com_position"]
+        np.testing.assert_array_equal(work[7][at], expected[at])

@@ -7,6 +7,11 @@ kernels the Drake systems call (`kane_kernel.evaluate`, the controller
 kernels of `controller_kernels`, the ship-motion source's not-a-knot cubic
 spline), called from one numba loop instead of through three Python
 LeafSystems, which is where a Drake trial spends about 90 % of its time.
+Each derivative computes the state's rotations once for the controller and
+the plant (`kane_kernel.state_kinematics`, then the kernels' ``*_into``
+forms), into work arrays allocated once per run, and skips the plant's
+reaction outputs (post-processing, `evaluate_samples`, computes them at the
+logged samples).
 
 Integration: the Bogacki-Shampine embedded Runge-Kutta 3(2) pair (FSAL: three
 new evaluations per step), with error control of the same kind as Drake's
@@ -20,7 +25,9 @@ makes its steps land).  A step that cannot be made small enough
 budget (``max_steps``, from `simulate_trial`'s ``max_wall_time``) ends the run
 as an integrator failure, so no run hangs.
 Fall detection: after each accepted step, the CoM angle from the ship's
-vertical (`controller_kernels.com_tilt_cosine`), as Drake's monitor does.
+vertical, as Drake's monitor does (`controller_kernels.com_tilt_cosine`),
+here from the plant's CoM output of the step's last evaluation, which is at
+the accepted state (FSAL).
 
 `integrate_batch` integrates many independent trials in parallel threads
 (numba ``prange``); each trial has its own ship-motion spline, person and
@@ -48,11 +55,12 @@ FELL = 1
 INTEGRATOR_FAILURE = 2
 
 _SENSORY_OUTPUTS = ck.SENSORY_OUTPUTS
+_SAMPLE_BLOCK = 1024  # samples per block of `evaluate_samples`
 
 
 @numba.njit(cache=True)
-def spline_value(coefficients, knots, t, index, out):
-    """The 12 ship-motion channels at t from piecewise-cubic coefficients (K-1, 12, 4).
+def spline_value(coefficients, knots, t, index, out, at):
+    """The 12 ship-motion channels at t from piecewise-cubic coefficients (K-1, 12, 4), into out[at:at + 12].
 
     index: a one-element array holding the last interval used (the search
     starts there: integration moves forward).  Returns False outside the knots.
@@ -77,61 +85,83 @@ def spline_value(coefficients, knots, t, index, out):
     index[0] = i
     dt = t - knots[i]
     for c in range(12):
-        a = coefficients[i, c]
-        out[c] = ((a[0] * dt + a[1]) * dt + a[2]) * dt + a[3]
+        out[at + c] = (((coefficients[i, c, 0] * dt + coefficients[i, c, 1]) * dt + coefficients[i, c, 2]) * dt
+                       + coefficients[i, c, 3])
     return True
 
 
-@numba.njit(cache=True)
-def _controller(kind, z, x, n, free, mode, mass, com, qvec, gravity, R12, direction, translational,
-                cf, ci, buffer, tau):
-    """The joint moments of the controller `kind` for z = [x, ship] into tau (12)."""
+@numba.njit(cache=True, inline="always")
+def _controller(kind, z, n, mass, com, qvec, gravity, R12, free, direction, translational, cf, ci, inertial,
+                kinematics, control_work, buffer, tau_at):
+    """The joint moments of the controller `kind` for z = [x, ship, ...] into z[tau_at:tau_at + 12] and
+    buffer[0:12], from the state's rotations (`kane_kernel.state_kinematics`); the sensory law's angles
+    in buffer[12:20] (those from the inertial vertical only if `inertial`).  Inlined into its callers,
+    as the sensory law is into it (the calls' argument passing cost a tenth of a derivative)."""
     if kind == SENSORY:
-        ck.sensory_control(z, n, free, mode, mass, com, qvec, gravity, R12, direction, translational,
-                           cf[0:7], cf[7:14], cf[14], ci[0] == 1, ci[1] == 1, buffer)
-        for i in range(12):
-            tau[i] = buffer[i]
+        ck.sensory_control_into(z, n, mass, com, qvec, gravity, R12, direction, translational, cf[0:7], cf[7:14],
+                                cf[14], ci[0] == 1, ci[1] == 1, inertial, kinematics, control_work, buffer)
     elif kind == PSM3D:
-        ck.psm3d_control(z, n, free, mode, mass, com, qvec, R12, cf[0:4], buffer)
-        for i in range(12):
-            tau[i] = buffer[i]
+        ck.psm3d_control_into(z, n, mass, com, qvec, R12, cf[0:4], kinematics, control_work, buffer)
     elif kind == SPRING_DAMPER:
-        ck.spring_damper_control(z, n, free, mode, mass, com, qvec, cf[0:12], cf[12:24], buffer)
-        for i in range(12):
-            tau[i] = buffer[i]
+        ck.spring_damper_control_into(z, free, cf[0:12], cf[12:24], kinematics, buffer)
     elif kind == STATE_FEEDBACK:
         # tau = u0 - K (x - x0); cf = [u0 (12), x0 (2n), K (12 x 2n, row-major)]
         m = 2 * n
         for i in range(12):
             acc = cf[i]
             for j in range(m):
-                acc -= cf[12 + m + i * m + j] * (x[j] - cf[12 + j])
-            tau[i] = acc
+                acc -= cf[12 + m + i * m + j] * (z[j] - cf[12 + j])
+            buffer[i] = acc
     else:
         for i in range(12):
-            tau[i] = 0.0
+            buffer[i] = 0.0
+    for i in range(12):
+        z[tau_at + i] = buffer[i]
 
 
 @numba.njit(cache=True)
-def _derivatives(t, x, coefficients, knots, index, n, mass, com, qvec, inertia, gravity, R12, free, mode,
-                 translational, direction, kind, cf, ci, z_ctrl, z, buffer, tau, vdot0, out, xdot):
-    """xdot of the closed loop at (t, x); False when t is outside the ship motion."""
-    ship = z_ctrl[2 * n:]
-    if not spline_value(coefficients, knots, t, index, ship):
+def _workspace(n):
+    """The work arrays of one run, allocated once (`_derivatives` reads them):
+    z = [x, ship, tau] as the plant reads it, the spline's last interval, the
+    state's rotations, the controller's and the plant's work arrays, the
+    sensory law's outputs, the plant's prescribed-vdot placeholder and outputs."""
+    z = np.empty(2 * n + 24)
+    return (z, np.zeros(1, np.int64), kk.kinematics_workspace(z), ck.workspace(z), kk.workspace(z, n),
+            np.empty(_SENSORY_OUTPUTS), np.zeros(max(n, 1)), np.empty(kk.num_outputs(n)))
+
+
+@numba.njit(cache=True)
+def _derivatives(t, x, coefficients, knots, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational,
+                 direction, kind, cf, ci, work, xdot):
+    """xdot of the closed loop at (t, x); False when t is outside the ship motion.
+
+    The plant's outputs stay in work (`_workspace`): the fall monitor reads
+    the CoM of the last evaluation.  The state's rotations are computed once
+    for the controller and the plant.
+    """
+    z, index, kinematics, control_work, plant_work, buffer, vdot0, out = work
+    m = 2 * n
+    if not spline_value(coefficients, knots, t, index, z, m):
         return False
-    for i in range(2 * n):
-        z_ctrl[i] = x[i]
-    _controller(kind, z_ctrl, x, n, free, mode, mass, com, qvec, gravity, R12, direction, translational,
-                cf, ci, buffer, tau)
-    for i in range(2 * n):
+    for i in range(m):
         z[i] = x[i]
-    for i in range(12):
-        z[2 * n + i] = ship[i]
-        z[2 * n + 12 + i] = tau[i]
-    kk.evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational, 0, vdot0, out)
-    for i in range(2 * n):
+    kk.state_kinematics(z, n, free, mode, kinematics)
+    _controller(kind, z, n, mass, com, qvec, gravity, R12, free, direction, translational, cf, ci, False,
+                kinematics, control_work, buffer, m + 12)
+    kk.evaluate_into(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational, 0, vdot0, kinematics,
+                     plant_work, False, out)
+    for i in range(m):
         xdot[i] = out[i]
     return True
+
+
+@numba.njit(cache=True)
+def _com_tilt_cosine(work, n):
+    """`controller_kernels.com_tilt_cosine` of the state of the last `_derivatives` call, from the
+    plant's CoM output (the same quantity, frame 2, to rounding)."""
+    out = work[7]
+    at = kk.com_position_at(n)
+    return out[at + 2] / np.sqrt(out[at] ** 2 + out[at + 1] ** 2 + out[at + 2] ** 2)
 
 
 @numba.njit(cache=True)
@@ -157,20 +187,14 @@ def integrate(coefficients, knots, n, mass, com, qvec, inertia, gravity, R12, fr
     k3 = np.empty(m, dt_)
     k4 = np.empty(m, dt_)
     y = np.empty(m, dt_)
-    index = np.zeros(1, np.int64)
-    z_ctrl = np.empty(m + 12, dt_)
-    z = np.empty(m + 24, dt_)
-    buffer = np.empty(_SENSORY_OUTPUTS, dt_)
-    tau = np.empty(12, dt_)
-    out = np.empty(kk.num_outputs(n), dt_)
-    vdot0 = np.zeros(max(n, 1), dt_)
+    work = _workspace(n)
     for i in range(m):
         states[0, i] = x[i]
     written = 1
     steps = 0
     t = t0
-    if not _derivatives(t, x, coefficients, knots, index, n, mass, com, qvec, inertia, gravity, R12,
-                        free, mode, translational, direction, kind, cf, ci, z_ctrl, z, buffer, tau, vdot0, out, k1):
+    if not _derivatives(t, x, coefficients, knots, n, mass, com, qvec, inertia, gravity, R12, free, mode,
+                        translational, direction, kind, cf, ci, work, k1):
         return INTEGRATOR_FAILURE, t, written, steps
     h = min(max_step, sample_interval)
     attempts = 0
@@ -188,20 +212,17 @@ def integrate(coefficients, knots, n, mass, com, qvec, inertia, gravity, R12, fr
                 h_try = h
             for i in range(m):
                 y[i] = x[i] + 0.5 * h_try * k1[i]
-            ok = _derivatives(t + 0.5 * h_try, y, coefficients, knots, index, n, mass, com, qvec, inertia,
-                              gravity, R12, free, mode, translational, direction, kind, cf, ci, z_ctrl, z,
-                              buffer, tau, vdot0, out, k2)
+            ok = _derivatives(t + 0.5 * h_try, y, coefficients, knots, n, mass, com, qvec, inertia, gravity, R12,
+                              free, mode, translational, direction, kind, cf, ci, work, k2)
             for i in range(m):
                 y[i] = x[i] + 0.75 * h_try * k2[i]
-            ok = ok and _derivatives(t + 0.75 * h_try, y, coefficients, knots, index, n, mass, com, qvec,
-                                     inertia, gravity, R12, free, mode, translational, direction, kind, cf, ci,
-                                     z_ctrl, z, buffer, tau, vdot0, out, k3)
+            ok = ok and _derivatives(t + 0.75 * h_try, y, coefficients, knots, n, mass, com, qvec, inertia,
+                                     gravity, R12, free, mode, translational, direction, kind, cf, ci, work, k3)
             for i in range(m):
                 y[i] = x[i] + h_try * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i])
             t_new = target if last else t + h_try
-            ok = ok and _derivatives(t_new, y, coefficients, knots, index, n, mass, com, qvec, inertia,
-                                     gravity, R12, free, mode, translational, direction, kind, cf, ci, z_ctrl,
-                                     z, buffer, tau, vdot0, out, k4)
+            ok = ok and _derivatives(t_new, y, coefficients, knots, n, mass, com, qvec, inertia, gravity, R12,
+                                     free, mode, translational, direction, kind, cf, ci, work, k4)
             err = 0.0
             finite = ok
             for i in range(m):
@@ -229,7 +250,7 @@ def integrate(coefficients, knots, n, mass, com, qvec, inertia, gravity, R12, fr
             grow = 5.0 if err == 0.0 else min(5.0, max(0.1, 0.9 * (accuracy / err) ** (1.0 / 3.0)))
             if not last or grow < 1.0:
                 h = min(max_step, h_try * grow)
-            if cos_fall > -1.0 and ck.com_tilt_cosine(x, n, free, mode, mass, com, qvec) < cos_fall:
+            if cos_fall > -1.0 and _com_tilt_cosine(work, n) < cos_fall:  # x is k4's state
                 if last:
                     for i in range(m):
                         states[written, i] = x[i]
@@ -242,25 +263,29 @@ def integrate(coefficients, knots, n, mass, com, qvec, inertia, gravity, R12, fr
 
 
 @numba.njit(cache=True, parallel=True)
-def integrate_batch(coefficients, knots, num_knots, n, mass, com, qvec, inertia, gravity, R12, free, mode,
-                    translational, direction, kind, cf, ci, x0, t0, sample_interval, num_samples, accuracy,
-                    max_step, min_step, max_steps, cos_fall, states, x_end, outcome, end_time, written, steps):
+def integrate_batch(coefficients, knots, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational,
+                    direction, kind, cf, ci, x0, t0, sample_interval, num_samples, accuracy, max_step, min_step,
+                    max_steps, cos_fall, states, x_end, outcome, end_time, written, steps):
     """`integrate` for T trials in parallel threads.
 
-    Per-trial arrays have a leading axis T: coefficients (T, K-1, 12, 4) and
-    knots (T, K) padded to the longest motion (num_knots (T,) the real
-    counts), mass (T, 4), com, qvec (T, 4, 3), inertia (T, 4, 3), gravity,
-    direction, t0, sample_interval, accuracy, max_step, min_step, max_steps, cos_fall
-    (T,), R12 (T, 3, 3), cf (T, :), ci (T, :), x0 (T, 2n), num_samples (T,),
-    states (T, S, 2n), x_end (T, 2n).  n, free, mode, translational and kind are shared.
+    coefficients and knots are typed lists of each trial's spline (K-1, 12,
+    4) and (K,) (no padded copies of the motions); the other per-trial arrays
+    have a leading axis T: mass (T, 4), com, qvec (T, 4, 3), inertia (T, 4,
+    3), gravity, direction, t0, sample_interval, accuracy, max_step, min_step,
+    max_steps, cos_fall (T,), R12 (T, 3, 3), cf (T, :), ci (T, :), x0 (T, 2n),
+    num_samples (T,), states (T, S, 2n), x_end (T, 2n).  n, free, mode,
+    translational and kind are shared.
+
+    Call it with numba's parallel chunk size 1 (`simulate_batch` does) so
+    that threads take one trial at a time: a fall ends a trial early, so
+    trials differ in length.
     """
-    T = x0.shape[0]
-    for j in numba.prange(T):
-        K = num_knots[j]
-        result = integrate(coefficients[j, :K - 1], knots[j, :K], n, mass[j], com[j], qvec[j], inertia[j],
-                           gravity[j], R12[j], free, mode, translational, direction[j], kind, cf[j], ci[j],
-                           x0[j], t0[j], sample_interval[j], num_samples[j], accuracy[j], max_step[j],
-                           min_step[j], max_steps[j], cos_fall[j], states[j], x_end[j])
+    for j in numba.prange(x0.shape[0]):
+        trial = np.int64(j)  # prange's index is unsigned; the typed lists take a signed one
+        result = integrate(coefficients[trial], knots[trial], n, mass[j], com[j], qvec[j], inertia[j], gravity[j],
+                           R12[j], free, mode, translational, direction[j], kind, cf[j], ci[j], x0[j], t0[j],
+                           sample_interval[j], num_samples[j], accuracy[j], max_step[j], min_step[j], max_steps[j],
+                           cos_fall[j], states[j], x_end[j])
         outcome[j] = result[0]
         end_time[j] = result[1]
         written[j] = result[2]
@@ -272,24 +297,29 @@ def evaluate_samples(states, ships, n, mass, com, qvec, inertia, gravity, R12, f
                      direction, kind, cf, ci, TAU, OUT, ANGLES):
     """Post-processing of N logged samples in parallel threads: the controller's moments TAU (N, 12),
     every plant kernel output OUT (N, num_outputs) and the person's angles ANGLES (N, 8,
-    `controller_kernels.person_angles`).  states (N, 2n), ships (N, 12) as the plant reads them."""
+    `controller_kernels.person_angles`).  states (N, 2n), ships (N, 12) as the plant reads them.
+
+    The samples go in blocks of `_SAMPLE_BLOCK`, each with its own work arrays.
+    """
     m = 2 * n
-    for i in numba.prange(states.shape[0]):
-        z_ctrl = np.empty(m + 12)
-        z = np.empty(m + 24)
-        buffer = np.empty(_SENSORY_OUTPUTS)
-        tau = TAU[i]
-        for k in range(m):
-            z_ctrl[k] = states[i, k]
-            z[k] = states[i, k]
-        for k in range(12):
-            z_ctrl[m + k] = ships[i, k]
-            z[m + k] = ships[i, k]
-        _controller(kind, z_ctrl, states[i], n, free, mode, mass, com, qvec, gravity, R12, direction,
-                    translational, cf, ci, buffer, tau)
-        for k in range(12):
-            z[m + 12 + k] = tau[k]
-        kk.evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational, 0,
-                    np.zeros(max(n, 1)), OUT[i])
-        ck.person_angles(z_ctrl, n, free, mode, mass, com, qvec, gravity, R12, direction, translational,
-                         ANGLES[i])
+    N = states.shape[0]
+    for block in numba.prange((N + _SAMPLE_BLOCK - 1) // _SAMPLE_BLOCK):
+        work = _workspace(n)
+        z, _, kinematics, control_work, plant_work, buffer, vdot0, _ = work
+        for i in range(block * _SAMPLE_BLOCK, min(N, (block + 1) * _SAMPLE_BLOCK)):
+            for k in range(m):
+                z[k] = states[i, k]
+            for k in range(12):
+                z[m + k] = ships[i, k]
+            kk.state_kinematics(z, n, free, mode, kinematics)
+            _controller(kind, z, n, mass, com, qvec, gravity, R12, free, direction, translational, cf, ci, True,
+                        kinematics, control_work, buffer, m + 12)
+            if kind != SENSORY:  # the sensory law has written them
+                ck.person_angles_into(z, n, mass, com, qvec, gravity, R12, direction, translational, True,
+                                      kinematics, control_work, buffer, 12)
+            for k in range(12):
+                TAU[i, k] = buffer[k]
+            for k in range(8):
+                ANGLES[i, k] = buffer[12 + k]
+            kk.evaluate_into(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational, 0, vdot0,
+                             kinematics, plant_work, True, OUT[i])

@@ -7,8 +7,13 @@ pointing up), never ``arctan2``.
 
 Every kernel takes ``z = [q (n), v (n), ship_motion (12)]`` in the plants'
 conventions (`diagrams.systems.kane_plant`) and writes ``out``.  The rotation
-kinematics are the plant kernel's (`diagrams.systems.kane_kernel.bryant_matrix`,
-`joint_kinematics`), whose formulas are `data_io.kinematics`'.
+kinematics are the plant kernel's (`diagrams.systems.kane_kernel.state_kinematics`),
+whose formulas are `data_io.kinematics`'.  Each law comes in two forms: the
+kernel the controller systems call (``sensory_control``, ...), which computes
+the state's rotations and allocates its work arrays, and the law itself
+(``sensory_control_into``, ...), which reads the rotations the closed loop computed
+once for the plant and the controller (`diagrams.systems.closed_loop_kernel`)
+and writes into work arrays allocated once per run (`workspace`).
 """
 
 from __future__ import annotations
@@ -16,7 +21,9 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from diagrams.systems.kane_kernel import TRANSLATIONAL_SPECIFIC_FORCE, bryant_matrix, joint_kinematics, matmul3
+from data_io.kinematics import matrix_transpose_vector_entries, matrix_vector_entries
+from diagrams.systems.kane_kernel import (TRANSLATIONAL_SPECIFIC_FORCE, entries, entries_at, kinematics_workspace,
+                                          matmul3, product_entries, state_kinematics, store_entries_at)
 
 # outputs of `sensory_control`
 SENSORY_OUTPUTS = 12 + 2 + 2 + 2 + 2  # moments | com angles | accel angles | com angles inertial | accel inertial
@@ -25,82 +32,54 @@ CONTROLLED_SLOTS = (0, 1, 4, 6, 7, 9, 10)
 
 
 @numba.njit(cache=True)
-def link_kinematics(z, n, free, mode, mass, com, qvec, R2k, w2, pc2, thetadot):
-    """Link attitudes, angular velocities relative to the ship and CoM, all in frame 2.
+def workspace(z):
+    """The laws' work arrays, of z's element type: R2k, w2, pc2 (`link_kinematics`),
+    the deck's specific force f2 (3) and R02 (3, 3).
+
+    Allocated once per run and passed to every evaluation: an allocation costs
+    about 25 ns, as much as a law's arithmetic.
+    """
+    dt = z.dtype
+    return np.empty((4, 3, 3), dt), np.empty((4, 3), dt), np.empty(3, dt), np.empty(3, dt), np.empty((3, 3), dt)
+
+
+@numba.njit(cache=True)
+def link_kinematics(kinematics, mass, com, qvec, R2k, w2, pc2):
+    """Link attitudes, angular velocities relative to the ship and CoM, all in frame 2,
+    from the state's rotations (`kane_kernel.state_kinematics`).
 
     R2k (4,3,3): link frames to frame 2; w2 (4,3): each link's angular
     velocity relative to the ship, frame 2 (eq. 5.24's rows); pc2 (3):
-    whole-body CoM from the ankle, frame 2; thetadot (12): Bryant rates of
-    every joint angle (zero where locked).
+    whole-body CoM from the ankle, frame 2.  Indexed in full, without views
+    (see `kane_kernel.entries_at`).
     """
-    dt = z.dtype
-    q = z[0:n]
-    v = z[n:2 * n]
-    Rpk = np.empty((3, 3), dt)
-    Rp = np.empty((3, 3), dt)
-    for a in range(3):
-        for b in range(3):
-            Rp[a, b] = 1.0 if a == b else 0.0
-    wp = np.zeros(3, dt)
-    J = np.zeros(3, dt)
+    Rpk, joint_rates = kinematics[1], kinematics[3]
     mt = mass[0] + mass[1] + mass[2] + mass[3]
-    for a in range(3):
-        pc2[a] = 0.0
-    off = 0
-    theta = np.empty(3, dt)
-    rates = np.empty(3, dt)
+    J0 = J1 = J2 = 0.0  # joint j from the ankle
+    p0 = p1 = p2 = 0.0
+    w0 = w1 = w2_ = 0.0
+    R = entries_at(Rpk, 0)
     for j in range(4):
-        wr0, wr1, wr2, nj, _, _, _, _ = joint_kinematics(q, v, off, j, free, mode, theta, rates, Rpk)
-        off += nj
-        R = R2k[j]
-        matmul3(Rp, Rpk, R)
-        for a in range(3):
-            thetadot[3 * j + a] = rates[a]
-        for a in range(3):
-            wp[a] = wp[a] + R[a, 0] * wr0 + R[a, 1] * wr1 + R[a, 2] * wr2
-            w2[j, a] = wp[a]
-        for a in range(3):
-            rc = R[a, 0] * com[j, 0] + R[a, 1] * com[j, 1] + R[a, 2] * com[j, 2]
-            pc2[a] += mass[j] * (J[a] + rc) / mt
-        for a in range(3):
-            J[a] = J[a] + R[a, 0] * qvec[j, 0] + R[a, 1] * qvec[j, 1] + R[a, 2] * qvec[j, 2]
-        Rp[:, :] = R
-
-
-@numba.njit(cache=True)
-def _link_state(z, n, free, mode, mass, com, qvec):
-    """`link_kinematics` into fresh arrays of z's element type: (R2k, w2, pc2, thetadot)."""
-    dt = z.dtype
-    R2k = np.empty((4, 3, 3), dt)
-    w2 = np.empty((4, 3), dt)
-    pc2 = np.empty(3, dt)
-    thetadot = np.empty(12, dt)
-    link_kinematics(z, n, free, mode, mass, com, qvec, R2k, w2, pc2, thetadot)
-    return R2k, w2, pc2, thetadot
-
-
-@numba.njit(cache=True)
-def _specific_force_frame2(ship, gravity, R12, translational, f2, R02):
-    """Deck specific force f = a_O - g in frame 2 (eqs. 5.15-5.16's a), and R_02."""
-    dt = ship.dtype
-    R01 = np.empty((3, 3), dt)
-    bryant_matrix(ship[0], ship[1], ship[2], R01)
-    f1 = np.empty(3, dt)
-    for i in range(3):
-        g1 = -gravity * R01[2, i]
-        f1[i] = ship[9 + i] - (0.0 if translational == TRANSLATIONAL_SPECIFIC_FORCE else g1)
-    for i in range(3):
-        f2[i] = R12[0, i] * f1[0] + R12[1, i] * f1[1] + R12[2, i] * f1[2]
-    matmul3(R01, R12, R02)
+        if j > 0:
+            R = product_entries(R, entries_at(Rpk, j))
+        store_entries_at(R, R2k, j)
+        d0, d1, d2 = matrix_vector_entries(R, joint_rates[j, 0], joint_rates[j, 1], joint_rates[j, 2])
+        w0, w1, w2_ = w0 + d0, w1 + d1, w2_ + d2
+        w2[j, 0], w2[j, 1], w2[j, 2] = w0, w1, w2_
+        r0, r1, r2 = matrix_vector_entries(R, com[j, 0], com[j, 1], com[j, 2])
+        p0 += mass[j] * (J0 + r0) / mt
+        p1 += mass[j] * (J1 + r1) / mt
+        p2 += mass[j] * (J2 + r2) / mt
+        r0, r1, r2 = matrix_vector_entries(R, qvec[j, 0], qvec[j, 1], qvec[j, 2])
+        J0, J1, J2 = J0 + r0, J1 + r1, J2 + r2
+    pc2[0], pc2[1], pc2[2] = p0, p1, p2
 
 
 @numba.njit(cache=True, error_model="numpy")
 def _level_angles(vec, R02, yaw, out, at):
     """Roll and pitch of `vec` (frame 2) from the inertial vertical, in the level
     frame turned by `yaw` (ship yaw plus standing direction) about Z."""
-    x0 = R02[0, 0] * vec[0] + R02[0, 1] * vec[1] + R02[0, 2] * vec[2]
-    x1 = R02[1, 0] * vec[0] + R02[1, 1] * vec[1] + R02[1, 2] * vec[2]
-    x2 = R02[2, 0] * vec[0] + R02[2, 1] * vec[1] + R02[2, 2] * vec[2]
+    x0, x1, x2 = matrix_vector_entries(entries(R02), vec[0], vec[1], vec[2])
     c, s = np.cos(yaw), np.sin(yaw)
     u = c * x0 + s * x1
     w = -s * x0 + c * x1
@@ -109,23 +88,28 @@ def _level_angles(vec, R02, yaw, out, at):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _angles_and_link_rates(z, n, free, mode, mass, com, qvec, gravity, R12, direction, translational, angles):
-    """Fills `angles` (8, see `person_angles`) and returns the links' angular
-    velocities relative to the ship in frame 2 (4, 3)."""
-    dt = z.dtype
-    ship = z[2 * n:2 * n + 12]
-    R2k, w2, pc2, thetadot = _link_state(z, n, free, mode, mass, com, qvec)
-    f2 = np.empty(3, dt)
-    R02 = np.empty((3, 3), dt)
-    _specific_force_frame2(ship, gravity, R12, translational, f2, R02)
-    angles[0] = -np.arctan(pc2[1] / pc2[2])  # eq. 5.23, e1
-    angles[1] = np.arctan(pc2[0] / pc2[2])  # e2
-    angles[2] = -np.arctan(f2[1] / f2[2])  # eq. 5.15
-    angles[3] = np.arctan(f2[0] / f2[2])  # eq. 5.16
-    yaw = ship[2] + direction
-    _level_angles(pc2, R02, yaw, angles, 4)
-    _level_angles(f2, R02, yaw, angles, 6)
-    return w2
+def person_angles_into(z, n, mass, com, qvec, gravity, R12, direction, translational, inertial, kinematics, work,
+                       out, at):
+    """`person_angles` into out[at:at + 8] from the state's rotations (`kane_kernel.state_kinematics`),
+    the first four only unless `inertial`; fills work's link arrays (`link_kinematics`, `workspace`)."""
+    R2k, w2, pc2, f2, R02 = work
+    R01 = kinematics[0]
+    link_kinematics(kinematics, mass, com, qvec, R2k, w2, pc2)
+    # deck specific force f = a_O - g in frame 2 (eqs. 5.15-5.16's a); g1 = R_10 (0, 0, -g)
+    specific = translational == TRANSLATIONAL_SPECIFIC_FORCE
+    f1_0 = z[2 * n + 9] - (0.0 if specific else -gravity * R01[2, 0])
+    f1_1 = z[2 * n + 10] - (0.0 if specific else -gravity * R01[2, 1])
+    f1_2 = z[2 * n + 11] - (0.0 if specific else -gravity * R01[2, 2])
+    f2[0], f2[1], f2[2] = matrix_transpose_vector_entries(entries(R12), f1_0, f1_1, f1_2)
+    out[at] = -np.arctan(pc2[1] / pc2[2])  # eq. 5.23, e1
+    out[at + 1] = np.arctan(pc2[0] / pc2[2])  # e2
+    out[at + 2] = -np.arctan(f2[1] / f2[2])  # eq. 5.15
+    out[at + 3] = np.arctan(f2[0] / f2[2])  # eq. 5.16
+    if inertial:
+        matmul3(R01, R12, R02)
+        yaw = z[2 * n + 2] + direction
+        _level_angles(pc2, R02, yaw, out, at + 4)
+        _level_angles(f2, R02, yaw, out, at + 6)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -142,14 +126,20 @@ def person_angles(z, n, free, mode, mass, com, qvec, gravity, R12, direction, tr
     inertial vertical, in the level frame turned by the ship's yaw plus the
     standing direction (Appendix C).
     """
-    _angles_and_link_rates(z, n, free, mode, mass, com, qvec, gravity, R12, direction, translational, out)
+    kinematics = kinematics_workspace(z)
+    state_kinematics(z, n, free, mode, kinematics)
+    person_angles_into(z, n, mass, com, qvec, gravity, R12, direction, translational, True, kinematics,
+                       workspace(z), out, 0)
     return out
 
 
 @numba.njit(cache=True)
 def person_angles_batch(Z, n, free, mode, mass, com, qvec, gravity, R12, direction, translational, OUT):
+    kinematics, work = kinematics_workspace(Z), workspace(Z)
     for i in range(Z.shape[0]):
-        person_angles(Z[i], n, free, mode, mass, com, qvec, gravity, R12, direction, translational, OUT[i])
+        state_kinematics(Z[i], n, free, mode, kinematics)
+        person_angles_into(Z[i], n, mass, com, qvec, gravity, R12, direction, translational, True, kinematics,
+                           work, OUT[i], 0)
     return OUT
 
 
@@ -163,38 +153,41 @@ def sensory_control(z, n, free, mode, mass, com, qvec, gravity, R12, direction, 
     then CoM angles (roll, pitch) in frame 2, acceleration-vector angles in
     frame 2 (eqs. 5.15-5.16), and both again from the inertial vertical.
     """
-    dt = z.dtype
-    ship = z[2 * n:2 * n + 12]
-    angles = out[12:20]
-    w2 = _angles_and_link_rates(z, n, free, mode, mass, com, qvec, gravity, R12, direction, translational, angles)
-    com_roll, com_pitch, acc_roll, acc_pitch = angles[0], angles[1], angles[2], angles[3]
+    kinematics = kinematics_workspace(z)
+    state_kinematics(z, n, free, mode, kinematics)
+    return sensory_control_into(z, n, mass, com, qvec, gravity, R12, direction, translational, gains, a,
+                                rate_factor, accel_reference, absolute_rates, True, kinematics, workspace(z), out)
+
+
+@numba.njit(cache=True, inline="always")
+def sensory_control_into(z, n, mass, com, qvec, gravity, R12, direction, translational, gains, a, rate_factor,
+                         accel_reference, absolute_rates, inertial, kinematics, work, out):
+    """`sensory_control` from the state's rotations (`kane_kernel.state_kinematics`) into work arrays
+    (`workspace`); ``inertial = False`` leaves out[16:20], the angles from the inertial vertical, unwritten
+    (the law does not read them).  Inlined where it is called: the closed loop's calls through
+    `closed_loop_kernel._controller` cost a tenth of a derivative otherwise."""
+    person_angles_into(z, n, mass, com, qvec, gravity, R12, direction, translational, inertial, kinematics, work,
+                       out, 12)
+    w2 = work[1]
+    com_roll, com_pitch, acc_roll, acc_pitch = out[12], out[13], out[14], out[15]
     # state angles of eq. 5.23 (all joint angles of the controlled pattern are in q)
-    q = z[0:n]
-    e = np.empty(7, dt)
-    e[0] = com_roll - (acc_roll if accel_reference else 0.0)
-    e[1] = com_pitch - (acc_pitch if accel_reference else 0.0)
-    for i in range(5):
-        e[2 + i] = q[2 + i]
-    # error rates, eqs. 5.24-5.25: links' angular velocity relative to the ship (frame 2)
-    d = np.empty(7, dt)
-    d[0], d[1], d[2] = w2[0, 0], w2[0, 1], w2[1, 1]
-    d[3], d[4], d[5], d[6] = w2[2, 0], w2[2, 1], w2[3, 0], w2[3, 1]
+    e = (com_roll - (acc_roll if accel_reference else 0.0), com_pitch - (acc_pitch if accel_reference else 0.0),
+         z[2], z[3], z[4], z[5], z[6])
+    # error rates, eqs. 5.24-5.25: links' angular velocity relative to the ship (frame 2), plus the ship's own
+    # with absolute rates
+    d = (w2[0, 0], w2[0, 1], w2[1, 1], w2[2, 0], w2[2, 1], w2[3, 0], w2[3, 1])
     if absolute_rates:
-        for i in range(7):
-            axis = 0 if (i == 0 or i == 3 or i == 5) else 1
-            d[i] += R12[0, axis] * ship[3] + R12[1, axis] * ship[4] + R12[2, axis] * ship[5]
-    # open loop (eq. 5.26) on the CoM errors, closed loop (eq. 5.27)
-    m_ol = np.zeros(7, dt)
-    m_ol[2] = -gains[2] * e[1]
-    m_ol[3] = -gains[3] * e[0]
-    m_ol[4] = -gains[4] * e[1]
-    m_ol[5] = -gains[5] * e[0]
-    m_ol[6] = -gains[6] * e[1]
+        ship_w0, ship_w1, _ = matrix_transpose_vector_entries(entries(R12), z[2 * n + 3], z[2 * n + 4],
+                                                              z[2 * n + 5])
+        d = (d[0] + ship_w0, d[1] + ship_w1, d[2] + ship_w1, d[3] + ship_w0, d[4] + ship_w1, d[5] + ship_w0,
+             d[6] + ship_w1)
     for i in range(12):
         out[i] = 0.0
-    slots = (0, 1, 4, 6, 7, 9, 10)
     for i in range(7):
-        out[slots[i]] = a[i] * (m_ol[i] - gains[i] * e[i] - rate_factor * gains[i] * d[i])
+        # open loop (eq. 5.26) on the CoM errors above the ankle (pitch for 2, 4, 6; roll for 3, 5),
+        # closed loop (eq. 5.27)
+        m_ol = 0.0 if i < 2 else -gains[i] * (e[1] if i % 2 == 0 else e[0])
+        out[CONTROLLED_SLOTS[i]] = a[i] * (m_ol - gains[i] * e[i] - rate_factor * gains[i] * d[i])
     return out
 
 
@@ -206,24 +199,23 @@ def psm3d_control(z, n, free, mode, mass, com, qvec, R12, gains, out):
     (eq. 4.70), rates from its inertial angular velocity (eq. 4.71).
     gains: (k_x, k_y, c_x, c_y).  out: 12 joint moments.
     """
-    dt = z.dtype
-    ship = z[2 * n:2 * n + 12]
-    R2k, w2, pc2, thetadot = _link_state(z, n, free, mode, mass, com, qvec)
-    R01 = np.empty((3, 3), dt)
-    bryant_matrix(ship[0], ship[1], ship[2], R01)
-    R02 = np.empty((3, 3), dt)
-    matmul3(R01, R12, R02)
-    p2 = np.empty(3, dt)
-    w_abs2 = np.empty(3, dt)
-    for a in range(3):
-        p2[a] = R2k[0, a, 0] * qvec[0, 0] + R2k[0, a, 1] * qvec[0, 1] + R2k[0, a, 2] * qvec[0, 2]
-        # ship angular velocity in frame 2 plus the link's relative one
-        w_abs2[a] = R12[0, a] * ship[3] + R12[1, a] * ship[4] + R12[2, a] * ship[5] + w2[0, a]
-    p0 = np.empty(3, dt)
-    w0 = np.empty(3, dt)
-    for a in range(3):
-        p0[a] = R02[a, 0] * p2[0] + R02[a, 1] * p2[1] + R02[a, 2] * p2[2]
-        w0[a] = R02[a, 0] * w_abs2[0] + R02[a, 1] * w_abs2[1] + R02[a, 2] * w_abs2[2]
+    kinematics = kinematics_workspace(z)
+    state_kinematics(z, n, free, mode, kinematics)
+    return psm3d_control_into(z, n, mass, com, qvec, R12, gains, kinematics, workspace(z), out)
+
+
+@numba.njit(cache=True)
+def psm3d_control_into(z, n, mass, com, qvec, R12, gains, kinematics, work, out):
+    """`psm3d_control` from the state's rotations (`kane_kernel.state_kinematics`) into work arrays
+    (`workspace`)."""
+    R2k, w2, pc2 = work[0], work[1], work[2]
+    link_kinematics(kinematics, mass, com, qvec, R2k, w2, pc2)
+    R02 = product_entries(entries(kinematics[0]), entries(R12))
+    # the first link's end point, and its inertial angular velocity: the ship's in frame 2 plus its own
+    p2 = matrix_vector_entries(entries_at(R2k, 0), qvec[0, 0], qvec[0, 1], qvec[0, 2])
+    ws0, ws1, ws2 = matrix_transpose_vector_entries(entries(R12), z[2 * n + 3], z[2 * n + 4], z[2 * n + 5])
+    p0 = matrix_vector_entries(R02, p2[0], p2[1], p2[2])
+    w0 = matrix_vector_entries(R02, ws0 + w2[0, 0], ws1 + w2[0, 1], ws2 + w2[0, 2])
     theta_x = -np.arctan(p0[1] / p0[2])
     theta_y = np.arctan(p0[0] / p0[2])
     for i in range(12):
@@ -237,11 +229,19 @@ def psm3d_control(z, n, free, mode, mass, com, qvec, R12, gains, out):
 def spring_damper_control(z, n, free, mode, mass, com, qvec, stiffness, damping, out):
     """Joint springs and dampers on the Bryant angles: tau_a = -k_a theta_a - c_a theta_a_dot,
     about the child-frame axis a of each free angle (Table 4.5 for the planar case)."""
-    R2k, w2, pc2, thetadot = _link_state(z, n, free, mode, mass, com, qvec)
+    kinematics = kinematics_workspace(z)
+    state_kinematics(z, n, free, mode, kinematics)
+    return spring_damper_control_into(z, free, stiffness, damping, kinematics, out)
+
+
+@numba.njit(cache=True)
+def spring_damper_control_into(z, free, stiffness, damping, kinematics, out):
+    """`spring_damper_control` from the state's Bryant rates (`kane_kernel.state_kinematics`)."""
+    thetadot = kinematics[2]
     k = 0
     for i in range(12):
         if free[i]:
-            out[i] = -stiffness[i] * z[k] - damping[i] * thetadot[i]
+            out[i] = -stiffness[i] * z[k] - damping[i] * thetadot[i // 3, i % 3]
             k += 1
         else:
             out[i] = 0.0
@@ -253,9 +253,8 @@ def com_tilt_cosine(x, n, free, mode, mass, com, qvec):
     """cos of the CoM angle from the ship vertical (float, for fall monitoring)."""
     z = np.zeros(2 * n + 12)
     z[:2 * n] = x[:2 * n]
-    R2k = np.empty((4, 3, 3))
-    w2 = np.empty((4, 3))
-    pc2 = np.empty(3)
-    thetadot = np.empty(12)
-    link_kinematics(z, n, free, mode, mass, com, qvec, R2k, w2, pc2, thetadot)
+    kinematics = kinematics_workspace(z)
+    state_kinematics(z, n, free, mode, kinematics)
+    R2k, w2, pc2 = np.empty((4, 3, 3)), np.empty((4, 3)), np.empty(3)
+    link_kinematics(kinematics, mass, com, qvec, R2k, w2, pc2)
     return pc2[2] / np.sqrt(pc2[0] ** 2 + pc2[1] ** 2 + pc2[2] ** 2)

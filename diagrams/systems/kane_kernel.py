@@ -20,8 +20,12 @@ out of the dynamics: only O's acceleration enters).
 
 The rotation kinematics (Bryant matrices, E and T of eq. 4.60, Edot, the
 cross product) are `data_io.kinematics`'s, compiled in; this module adds the
-kernel-side helpers `bryant_matrix`, `matmul3` and `joint_kinematics` that the
-controllers' kernels share.
+kernel-side helpers the controllers' kernels share: `bryant_matrix`, `matmul3`,
+the 9-entry matrix helpers (`entries`, `product_entries`, ...) and
+`state_kinematics`, a state's rotations, which the closed loop
+(`diagrams.systems.closed_loop_kernel`) computes once per state for the
+controller and the plant alike.  `evaluate` allocates its work arrays;
+`evaluate_into` takes them (`workspace`), allocated once per run.
 
 Layout of ``z``: ``[q (n), v (n), ship_motion (12), control_moments (12)]``.
 Layout of the output, written once in `OUTPUT_LAYOUT` (`output_slices` and the
@@ -113,6 +117,12 @@ def num_outputs(n):
     return _start(_TOTAL, n)
 
 
+@register_jitable
+def com_position_at(n):
+    """Where the CoM position starts in the kernel's output for n free DOF (callable from compiled code)."""
+    return _start(_COM_POSITION, n)
+
+
 def output_slices(n: int) -> dict[str, slice]:
     """Where each quantity sits in the kernel's output for n free DOF (`OUTPUT_LAYOUT`)."""
     slices = {}
@@ -137,44 +147,126 @@ def matmul3(A, B, C):
             C[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
 
 
-@numba.njit(cache=True)
-def joint_kinematics(q, v, off, j, free, mode, theta, thetadot, Rpk):
-    """One joint's angles and rates from the state (eqs. 4.58-4.60).
+@register_jitable(inline="always")
+def entries(M):
+    """A 3x3 array's 9 entries, row-major (the form of `data_io.kinematics`' matrices)."""
+    return M[0, 0], M[0, 1], M[0, 2], M[1, 0], M[1, 1], M[1, 2], M[2, 0], M[2, 1], M[2, 2]
 
-    Fills theta (its three Bryant angles, zero where locked), thetadot (their
-    rates) and Rpk (child to parent, eqs. 4.1-4.4).  Returns the relative
-    angular velocity in the child frame, the joint's number of speeds, and
-    cos/sin of its pitch and yaw: (wr0, wr1, wr2, nj, c2, s2, c3, s3).
+
+@register_jitable(inline="always")
+def entries_at(M, k):
+    """`entries` of M[k] for an array of 3x3 matrices M.
+
+    The hot kernels index in full rather than take views such as M[k]: numba
+    counts a view's references atomically, which costs more than the arithmetic
+    the view serves (and contends between threads that share the base array).
     """
-    nj = 0
-    for a in range(3):
-        if free[3 * j + a]:
-            theta[a] = q[off + nj]
-            nj += 1
-        else:
-            theta[a] = 0.0
-    c1, s1 = np.cos(theta[0]), np.sin(theta[0])
-    c2, s2 = np.cos(theta[1]), np.sin(theta[1])
-    c3, s3 = np.cos(theta[2]), np.sin(theta[2])
-    (Rpk[0, 0], Rpk[0, 1], Rpk[0, 2], Rpk[1, 0], Rpk[1, 1], Rpk[1, 2],
-     Rpk[2, 0], Rpk[2, 1], Rpk[2, 2]) = bryant_entries(c1, s1, c2, s2, c3, s3)
-    if mode[j] == MODE_FREE:
-        # the thesis' speeds; eq. 4.60: Bryant rates from body-fixed relative angular velocity
-        wr0, wr1, wr2 = v[off], v[off + 1], v[off + 2]
-        thetadot[0], thetadot[1], thetadot[2] = matrix_vector_entries(
-            inverse_rate_matrix_entries(c2, s2, c3, s3), wr0, wr1, wr2)
-    else:
-        # the free angles' rates; omega_rel = E(theta) theta_dot (inverse of eq. 4.60)
-        k = 0
+    return (M[k, 0, 0], M[k, 0, 1], M[k, 0, 2], M[k, 1, 0], M[k, 1, 1], M[k, 1, 2], M[k, 2, 0], M[k, 2, 1],
+            M[k, 2, 2])
+
+
+@register_jitable(inline="always")
+def store_entries(e, M):
+    """Writes 9 entries, row-major, into the 3x3 array M."""
+    M[0, 0], M[0, 1], M[0, 2], M[1, 0], M[1, 1], M[1, 2], M[2, 0], M[2, 1], M[2, 2] = e
+
+
+@register_jitable(inline="always")
+def store_entries_at(e, M, k):
+    """Writes 9 entries, row-major, into M[k] of an array of 3x3 matrices M (`entries_at`)."""
+    (M[k, 0, 0], M[k, 0, 1], M[k, 0, 2], M[k, 1, 0], M[k, 1, 1], M[k, 1, 2], M[k, 2, 0], M[k, 2, 1],
+     M[k, 2, 2]) = e
+
+
+@register_jitable(inline="always")
+def product_entries(a, b):
+    """A B for two 3x3 matrices of 9 entries row-major, as 9 entries (`matmul3`'s arithmetic)."""
+    return (a[0] * b[0] + a[1] * b[3] + a[2] * b[6], a[0] * b[1] + a[1] * b[4] + a[2] * b[7],
+            a[0] * b[2] + a[1] * b[5] + a[2] * b[8],
+            a[3] * b[0] + a[4] * b[3] + a[5] * b[6], a[3] * b[1] + a[4] * b[4] + a[5] * b[7],
+            a[3] * b[2] + a[4] * b[5] + a[5] * b[8],
+            a[6] * b[0] + a[7] * b[3] + a[8] * b[6], a[6] * b[1] + a[7] * b[4] + a[8] * b[7],
+            a[6] * b[2] + a[7] * b[5] + a[8] * b[8])
+
+
+@numba.njit(cache=True)
+def kinematics_workspace(z):
+    """Arrays for `state_kinematics`, of z's element type: (R01, Rpk, thetadot, joint_rates)."""
+    dt = z.dtype
+    return np.empty((3, 3), dt), np.empty((4, 3, 3), dt), np.empty((4, 3), dt), np.empty((4, 7), dt)
+
+
+@numba.njit(cache=True)
+def state_kinematics(z, n, free, mode, kinematics):
+    """The rotations of one state (eqs. 4.1-4.4, 4.58-4.60), computed once for the plant and the
+    controllers' kernels alike.
+
+    z starts ``[q (n), v (n), ship_motion (12)]``.  Fills `kinematics`
+    (`kinematics_workspace`): R01 (3, 3), the ship's attitude; Rpk (4, 3, 3),
+    each joint's rotation, child to parent (a locked angle is zero: locking is
+    exact); thetadot (4, 3), the rates of its three Bryant angles (zero where
+    locked); joint_rates (4, 7), its relative angular velocity in the child
+    frame and cos/sin of its pitch and yaw (wr0, wr1, wr2, c2, s2, c3, s3).
+    """
+    R01, Rpk, thetadot, joint_rates = kinematics
+    m = 2 * n
+    store_entries(bryant_entries(np.cos(z[m]), np.sin(z[m]), np.cos(z[m + 1]), np.sin(z[m + 1]),
+                                 np.cos(z[m + 2]), np.sin(z[m + 2])), R01)
+    off = 0
+    for j in range(4):
+        # cos and sin of the free angles (a locked angle: 1 and 0, without calling cos and sin)
+        nj = 0
+        c1 = c2 = c3 = 1.0
+        s1 = s2 = s3 = 0.0
         for a in range(3):
             if free[3 * j + a]:
-                thetadot[a] = v[off + k]
-                k += 1
-            else:
-                thetadot[a] = 0.0
-        wr0, wr1, wr2 = matrix_vector_entries(rate_matrix_entries(c2, s2, c3, s3),
-                                              thetadot[0], thetadot[1], thetadot[2])
-    return wr0, wr1, wr2, nj, c2, s2, c3, s3
+                theta = z[off + nj]
+                if a == 0:
+                    c1, s1 = np.cos(theta), np.sin(theta)
+                elif a == 1:
+                    c2, s2 = np.cos(theta), np.sin(theta)
+                else:
+                    c3, s3 = np.cos(theta), np.sin(theta)
+                nj += 1
+        store_entries_at(bryant_entries(c1, s1, c2, s2, c3, s3), Rpk, j)
+        if mode[j] == MODE_FREE:
+            # the thesis' speeds; eq. 4.60: Bryant rates from body-fixed relative angular velocity
+            wr0, wr1, wr2 = z[n + off], z[n + off + 1], z[n + off + 2]
+            thetadot[j, 0], thetadot[j, 1], thetadot[j, 2] = matrix_vector_entries(
+                inverse_rate_matrix_entries(c2, s2, c3, s3), wr0, wr1, wr2)
+        else:
+            # the free angles' rates; omega_rel = E(theta) theta_dot (inverse of eq. 4.60)
+            k = 0
+            for a in range(3):
+                if free[3 * j + a]:
+                    thetadot[j, a] = z[n + off + k]
+                    k += 1
+                else:
+                    thetadot[j, a] = 0.0
+            wr0, wr1, wr2 = matrix_vector_entries(rate_matrix_entries(c2, s2, c3, s3),
+                                                  thetadot[j, 0], thetadot[j, 1], thetadot[j, 2])
+        (joint_rates[j, 0], joint_rates[j, 1], joint_rates[j, 2], joint_rates[j, 3], joint_rates[j, 4],
+         joint_rates[j, 5], joint_rates[j, 6]) = wr0, wr1, wr2, c2, s2, c3, s3
+        off += nj
+
+
+@numba.njit(cache=True)
+def workspace(z, n):
+    """The work arrays of `evaluate_into` for n free DOF, of z's element type.
+
+    Allocated once and passed to every evaluation of a run: an allocation
+    costs about 25 ns, and an evaluation needs 23 arrays.
+    """
+    dt = z.dtype
+    m = max(n, 1)
+    return (np.empty(3, dt), np.empty(3, dt),  # g1, aO
+            np.empty((4, 3, 3), dt), np.empty((4, 3), dt), np.empty((4, 3), dt),  # R1k, omega, alpha_b
+            np.empty((4, 3), dt), np.empty((5, 3), dt), np.empty((4, 3), dt), np.empty((4, 3), dt),  # G, J, vG, aGb
+            np.empty((m, 3), dt), np.empty(m, np.int64),  # Wcol, joint_of
+            np.empty((4, 3, 3), dt), np.empty((4, 3), dt), np.empty((4, 3), dt),  # I1, Mnet, tau1
+            np.empty((4, m, 3), dt), np.empty(m, dt), np.empty((m, m), dt),  # Jv, vdot, A
+            np.empty(m, dt), np.empty(m, dt), np.empty(m, dt),  # fa, fb, d
+            np.empty((4, 3), dt), np.empty((4, 3), dt), np.empty((4, 3), dt))  # Fk, Nk, alpha
 
 
 @numba.njit(cache=True)
@@ -185,11 +277,25 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
     `prescribed` = 1 skips the solve and uses `vdot_given` (inverse dynamics,
     eq. 4.55); otherwise vdot solves A4 vdot = d2 - A3 ydot1 (eq. 4.50).
     """
-    dt = z.dtype
-    q = z[0:n]
-    v = z[n:2 * n]
-    ship = z[2 * n:2 * n + 12]
-    tau = z[2 * n + 12:2 * n + 24]
+    kinematics = kinematics_workspace(z)
+    state_kinematics(z, n, free, mode, kinematics)
+    return evaluate_into(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational, prescribed,
+                         vdot_given, kinematics, workspace(z, n), True, out)
+
+
+@numba.njit(cache=True)
+def evaluate_into(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational,
+                  prescribed, vdot_given, kinematics, work, reactions, out):
+    """`evaluate` with the state's rotations given (`state_kinematics` of z) and its work arrays (`workspace`).
+
+    reactions = False leaves the reaction force, the ankle, joint and
+    constraint moments, the link angular accelerations, energy and momentum
+    unwritten: an integrator needs qdot, vdot and the CoM only.
+    """
+    ship_at, tau_at = 2 * n, 2 * n + 12  # where the ship motion and the control moments start in z
+    R01, Rpk, thetadot, joint_rates = kinematics
+    (g1, aO, R1k, omega, alpha_b, G, J, vG, aGb, Wcol, joint_of, I1, Mnet, tau1, Jv, vdot, A, fa, fb, d,
+     Fk, Nk, alpha) = work
     # where each output starts (OUTPUT_LAYOUT)
     qdot_at, vdot_at = _start(_QDOT, n), _start(_VDOT, n)
     reaction_force_at, ankle_moment_at = _start(_REACTION_FORCE, n), _start(_ANKLE_MOMENT, n)
@@ -200,57 +306,45 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
     mass_matrix_at, active_forces_at, bias_forces_at = (_start(_MASS_MATRIX, n), _start(_ACTIVE_FORCES, n),
                                                         _start(_BIAS_FORCES, n))
 
-    # ---- ship: attitude, gravity and O's acceleration in frame 1
-    R01 = np.empty((3, 3), dt)
-    bryant_matrix(ship[0], ship[1], ship[2], R01)
-    g1 = np.empty(3, dt)
+    # ---- ship: gravity and O's acceleration in frame 1
     for i in range(3):
         g1[i] = -gravity * R01[2, i]  # R_10 (0, 0, -g)
-    aO = np.empty(3, dt)
     for i in range(3):
-        aO[i] = ship[9 + i] + (g1[i] if translational == TRANSLATIONAL_SPECIFIC_FORCE else 0.0)
+        aO[i] = z[ship_at + 9 + i] + (g1[i] if translational == TRANSLATIONAL_SPECIFIC_FORCE else 0.0)
 
     # ---- per-link kinematics (frame 1), recursively from the ship
-    R1k = np.empty((4, 3, 3), dt)
-    omega = np.empty((4, 3), dt)  # absolute angular velocity
-    alpha_b = np.empty((4, 3), dt)  # angular acceleration at vdot = 0 (ship terms included)
-    G = np.empty((4, 3), dt)  # CoM positions from O
-    J = np.empty((5, 3), dt)  # joint points from O (J[4]: top of the head)
-    vG = np.empty((4, 3), dt)
-    aGb = np.empty((4, 3), dt)  # CoM acceleration at vdot = 0
-    Wcol = np.empty((max(n, 1), 3), dt)  # partial angular velocity of each speed (eq. 4.33 columns)
-    joint_of = np.empty(max(n, 1), np.int64)
-    Rpk = np.empty((3, 3), dt)
-    Rp = np.empty((3, 3), dt)
-    H = np.empty((3, 3), dt)
-    theta = np.empty(3, dt)
-    thetadot = np.empty(3, dt)
-    hdot = np.empty(3, dt)
-    Rp[:, :] = R12
-    wp0, wp1, wp2 = ship[3], ship[4], ship[5]
-    ap0, ap1, ap2 = ship[6], ship[7], ship[8]
-    vJ = np.zeros(3, dt)
-    aJ = np.empty(3, dt)
-    aJ[:] = aO
+    # omega: absolute angular velocity; alpha_b, aGb: angular and CoM accelerations at vdot = 0 (ship terms
+    # included); G, J: CoM and joint points from O (J[4]: top of the head); Wcol: partial angular velocity
+    # of each speed (eq. 4.33 columns).  Matrices are read into 9-tuples (row-major) first: numba cannot
+    # tell that the work arrays do not overlap, and reads each array entry again after every store.
+    wp0, wp1, wp2 = z[ship_at + 3], z[ship_at + 4], z[ship_at + 5]
+    ap0, ap1, ap2 = z[ship_at + 6], z[ship_at + 7], z[ship_at + 8]
+    vJ0 = vJ1 = vJ2 = 0.0
+    aJ0, aJ1, aJ2 = aO[0], aO[1], aO[2]
+    J0 = J1 = J2 = 0.0
     for i in range(3):
         J[0, i] = 0.0
+    R = entries(R12)
     off = 0
     for j in range(4):
-        # Bryant angles of joint j, zero where locked (locking is exact), and its rates
-        wr0, wr1, wr2, nj, c2, s2, c3, s3 = joint_kinematics(q, v, off, j, free, mode, theta, thetadot, Rpk)
-        R = R1k[j]
-        matmul3(Rp, Rpk, R)
+        # joint j's rotation (Bryant angles zero where locked: locking is exact) and rates
+        wr0, wr1, wr2, c2, s2, c3, s3 = (joint_rates[j, 0], joint_rates[j, 1], joint_rates[j, 2], joint_rates[j, 3],
+                                         joint_rates[j, 4], joint_rates[j, 5], joint_rates[j, 6])
+        td1, td2, td3 = thetadot[j, 0], thetadot[j, 1], thetadot[j, 2]
+        nj = free[3 * j] + free[3 * j + 1] + free[3 * j + 2]
+        R = product_entries(R, entries_at(Rpk, j))
+        store_entries_at(R, R1k, j)
         k = 0
         for a in range(3):
             if free[3 * j + a]:
-                out[qdot_at + off + k] = thetadot[a]
+                out[qdot_at + off + k] = thetadot[j, a]
                 k += 1
-        # partial angular velocities H (child frame) and hdot = Hdot u
+        # partial angular velocities: the columns of H (child frame), to frame 1; hd = Hdot u
         if mode[j] == MODE_FREE:
-            for a in range(3):
-                for b in range(3):
-                    H[a, b] = 1.0 if a == b else 0.0
-                hdot[a] = 0.0
+            for k in range(3):
+                Wcol[off + k, 0], Wcol[off + k, 1], Wcol[off + k, 2] = matrix_vector_entries(
+                    R, 1.0 if k == 0 else 0.0, 1.0 if k == 1 else 0.0, 1.0 if k == 2 else 0.0)
+            hd0 = hd1 = hd2 = 0.0
         else:
             # the columns of E(theta) of the free angles: joint-specific partial angular velocities
             E = rate_matrix_entries(c2, s2, c3, s3)
@@ -258,107 +352,104 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
             for a in range(3):
                 if free[3 * j + a]:
                     if a == 0:
-                        H[0, k], H[1, k], H[2, k] = E[0], E[3], E[6]
+                        h0, h1, h2 = E[0], E[3], E[6]
                     elif a == 1:
-                        H[0, k], H[1, k], H[2, k] = E[1], E[4], E[7]
+                        h0, h1, h2 = E[1], E[4], E[7]
                     else:
-                        H[0, k], H[1, k], H[2, k] = E[2], E[5], E[8]
+                        h0, h1, h2 = E[2], E[5], E[8]
+                    Wcol[off + k, 0], Wcol[off + k, 1], Wcol[off + k, 2] = matrix_vector_entries(R, h0, h1, h2)
                     k += 1
-            td1, td2, td3 = thetadot[0], thetadot[1], thetadot[2]
-            hdot[0], hdot[1], hdot[2] = matrix_vector_entries(
+            hd0, hd1, hd2 = matrix_vector_entries(
                 rate_matrix_derivative_entries(c2, s2, c3, s3, td2, td3), td1, td2, td3)  # Edot theta_dot
-        # to frame 1
-        w0 = R[0, 0] * wr0 + R[0, 1] * wr1 + R[0, 2] * wr2
-        w1 = R[1, 0] * wr0 + R[1, 1] * wr1 + R[1, 2] * wr2
-        w2 = R[2, 0] * wr0 + R[2, 1] * wr1 + R[2, 2] * wr2
-        for k in range(nj if mode[j] != MODE_FREE else 3):
-            for a in range(3):
-                Wcol[off + k, a] = R[a, 0] * H[0, k] + R[a, 1] * H[1, k] + R[a, 2] * H[2, k]
+        for k in range(nj):
             joint_of[off + k] = j
+        # to frame 1
+        w0, w1, w2 = matrix_vector_entries(R, wr0, wr1, wr2)
         om0, om1, om2 = wp0 + w0, wp1 + w1, wp2 + w2
         cx0, cx1, cx2 = cross_entries(om0, om1, om2, w0, w1, w2)
-        al0 = ap0 + cx0 + R[0, 0] * hdot[0] + R[0, 1] * hdot[1] + R[0, 2] * hdot[2]
-        al1 = ap1 + cx1 + R[1, 0] * hdot[0] + R[1, 1] * hdot[1] + R[1, 2] * hdot[2]
-        al2 = ap2 + cx2 + R[2, 0] * hdot[0] + R[2, 1] * hdot[1] + R[2, 2] * hdot[2]
+        al0 = ap0 + cx0 + R[0] * hd0 + R[1] * hd1 + R[2] * hd2
+        al1 = ap1 + cx1 + R[3] * hd0 + R[4] * hd1 + R[5] * hd2
+        al2 = ap2 + cx2 + R[6] * hd0 + R[7] * hd1 + R[8] * hd2
         omega[j, 0], omega[j, 1], omega[j, 2] = om0, om1, om2
         alpha_b[j, 0], alpha_b[j, 1], alpha_b[j, 2] = al0, al1, al2
         # points: CoM (r^k) and next joint (q^k), eqs. 4.13-4.26 in recursive form
-        for which in range(2):
-            vec = com[j] if which == 0 else qvec[j]
-            r0 = R[0, 0] * vec[0] + R[0, 1] * vec[1] + R[0, 2] * vec[2]
-            r1 = R[1, 0] * vec[0] + R[1, 1] * vec[1] + R[1, 2] * vec[2]
-            r2 = R[2, 0] * vec[0] + R[2, 1] * vec[1] + R[2, 2] * vec[2]
-            x0, x1, x2 = cross_entries(om0, om1, om2, r0, r1, r2)
-            y0, y1, y2 = cross_entries(al0, al1, al2, r0, r1, r2)
-            c0, c1_, c2_ = cross_entries(om0, om1, om2, x0, x1, x2)
-            if which == 0:
-                G[j, 0], G[j, 1], G[j, 2] = J[j, 0] + r0, J[j, 1] + r1, J[j, 2] + r2
-                vG[j, 0], vG[j, 1], vG[j, 2] = vJ[0] + x0, vJ[1] + x1, vJ[2] + x2
-                aGb[j, 0], aGb[j, 1], aGb[j, 2] = aJ[0] + y0 + c0, aJ[1] + y1 + c1_, aJ[2] + y2 + c2_
-            else:
-                J[j + 1, 0], J[j + 1, 1], J[j + 1, 2] = J[j, 0] + r0, J[j, 1] + r1, J[j, 2] + r2
-                vJ[0], vJ[1], vJ[2] = vJ[0] + x0, vJ[1] + x1, vJ[2] + x2
-                aJ[0], aJ[1], aJ[2] = aJ[0] + y0 + c0, aJ[1] + y1 + c1_, aJ[2] + y2 + c2_
-        Rp[:, :] = R
+        r0, r1, r2 = matrix_vector_entries(R, com[j, 0], com[j, 1], com[j, 2])
+        x0, x1, x2 = cross_entries(om0, om1, om2, r0, r1, r2)
+        y0, y1, y2 = cross_entries(al0, al1, al2, r0, r1, r2)
+        c0, c1_, c2_ = cross_entries(om0, om1, om2, x0, x1, x2)
+        G[j, 0], G[j, 1], G[j, 2] = J0 + r0, J1 + r1, J2 + r2
+        vG[j, 0], vG[j, 1], vG[j, 2] = vJ0 + x0, vJ1 + x1, vJ2 + x2
+        aGb[j, 0], aGb[j, 1], aGb[j, 2] = aJ0 + y0 + c0, aJ1 + y1 + c1_, aJ2 + y2 + c2_
+        r0, r1, r2 = matrix_vector_entries(R, qvec[j, 0], qvec[j, 1], qvec[j, 2])
+        x0, x1, x2 = cross_entries(om0, om1, om2, r0, r1, r2)
+        y0, y1, y2 = cross_entries(al0, al1, al2, r0, r1, r2)
+        c0, c1_, c2_ = cross_entries(om0, om1, om2, x0, x1, x2)
+        J0, J1, J2 = J0 + r0, J1 + r1, J2 + r2
+        J[j + 1, 0], J[j + 1, 1], J[j + 1, 2] = J0, J1, J2
+        vJ0, vJ1, vJ2 = vJ0 + x0, vJ1 + x1, vJ2 + x2
+        aJ0, aJ1, aJ2 = aJ0 + y0 + c0, aJ1 + y1 + c1_, aJ2 + y2 + c2_
         wp0, wp1, wp2 = om0, om1, om2
         ap0, ap1, ap2 = al0, al1, al2
-        off += nj if mode[j] != MODE_FREE else 3
+        off += nj
 
     # ---- inertia in frame 1 (eq. 4.38) and applied moments (eqs. 4.46-4.47)
-    I1 = np.empty((4, 3, 3), dt)
-    Mnet = np.empty((4, 3), dt)
-    tau1 = np.empty((4, 3), dt)
     for k in range(4):
-        R = R1k[k]
+        R = entries_at(R1k, k)
+        i0, i1, i2 = inertia[k, 0], inertia[k, 1], inertia[k, 2]
+        u0, u1, u2 = z[tau_at + 3 * k], z[tau_at + 3 * k + 1], z[tau_at + 3 * k + 2]
         for a in range(3):
-            tau1[k, a] = R[a, 0] * tau[3 * k] + R[a, 1] * tau[3 * k + 1] + R[a, 2] * tau[3 * k + 2]
+            tau1[k, a] = R[3 * a] * u0 + R[3 * a + 1] * u1 + R[3 * a + 2] * u2
             for b in range(3):
-                I1[k, a, b] = (R[a, 0] * inertia[k, 0] * R[b, 0] + R[a, 1] * inertia[k, 1] * R[b, 1]
-                               + R[a, 2] * inertia[k, 2] * R[b, 2])
+                I1[k, a, b] = (R[3 * a] * i0 * R[3 * b] + R[3 * a + 1] * i1 * R[3 * b + 1]
+                               + R[3 * a + 2] * i2 * R[3 * b + 2])
     for k in range(4):
         for a in range(3):
             Mnet[k, a] = tau1[k, a] - (tau1[k + 1, a] if k < 3 else 0.0)
 
     # ---- partial velocities (eq. 4.20 columns) of every CoM w.r.t. every speed
-    Jv = np.zeros((4, max(n, 1), 3), dt)
     for k in range(4):
         for s in range(n):
             m = joint_of[s]
             if m <= k:
                 d0, d1, d2 = G[k, 0] - J[m, 0], G[k, 1] - J[m, 1], G[k, 2] - J[m, 2]
                 Jv[k, s, 0], Jv[k, s, 1], Jv[k, s, 2] = cross_entries(Wcol[s, 0], Wcol[s, 1], Wcol[s, 2], d0, d1, d2)
+            else:  # a speed of a joint above link k does not move it
+                Jv[k, s, 0] = Jv[k, s, 1] = Jv[k, s, 2] = 0.0
 
     # ---- generalized inertia forces and active forces
-    vdot = np.empty(max(n, 1), dt)
     if n > 0:
-        A = np.zeros((n, n), dt)  # A4 of eq. 4.49 (the pendulum block of eq. 4.40)
-        fa = np.zeros(n, dt)  # active forces f: gravity and control moments
-        fb = np.zeros(n, dt)  # bias forces b: velocity terms and ship-acceleration terms, negated
+        # A: A4 of eq. 4.49 (the pendulum block of eq. 4.40); fa: active forces f, gravity and control
+        # moments; fb: bias forces b, velocity terms and ship-acceleration terms, negated
+        for s in range(n):
+            fa[s] = fb[s] = 0.0
+            for t in range(n):
+                A[s, t] = 0.0
+        g0, g1_, g2 = g1[0], g1[1], g1[2]
         for k in range(4):
             mk = mass[k]
+            Ik = entries_at(I1, k)
+            om0, om1, om2 = omega[k, 0], omega[k, 1], omega[k, 2]
             # bias inertia torque and force, and active force/moment (gravity eq. 4.45, controls eq. 4.46)
-            Ia = np.empty(3, dt)
-            Iw = np.empty(3, dt)
-            for a in range(3):
-                Ia[a] = I1[k, a, 0] * alpha_b[k, 0] + I1[k, a, 1] * alpha_b[k, 1] + I1[k, a, 2] * alpha_b[k, 2]
-                Iw[a] = I1[k, a, 0] * omega[k, 0] + I1[k, a, 1] * omega[k, 1] + I1[k, a, 2] * omega[k, 2]
-            gy0, gy1, gy2 = cross_entries(omega[k, 0], omega[k, 1], omega[k, 2], Iw[0], Iw[1], Iw[2])  # eq. 4.42
-            bm0, bm1, bm2 = -Ia[0] - gy0, -Ia[1] - gy1, -Ia[2] - gy2
+            Ia0, Ia1, Ia2 = matrix_vector_entries(Ik, alpha_b[k, 0], alpha_b[k, 1], alpha_b[k, 2])
+            Iw0, Iw1, Iw2 = matrix_vector_entries(Ik, om0, om1, om2)
+            gy0, gy1, gy2 = cross_entries(om0, om1, om2, Iw0, Iw1, Iw2)  # eq. 4.42
+            bm0, bm1, bm2 = -Ia0 - gy0, -Ia1 - gy1, -Ia2 - gy2
             bf0, bf1, bf2 = -mk * aGb[k, 0], -mk * aGb[k, 1], -mk * aGb[k, 2]
+            mn0, mn1, mn2 = Mnet[k, 0], Mnet[k, 1], Mnet[k, 2]
             for s in range(n):
                 if joint_of[s] > k:
                     continue
-                fa[s] += (Jv[k, s, 0] * mk * g1[0] + Jv[k, s, 1] * mk * g1[1] + Jv[k, s, 2] * mk * g1[2]
-                          + Wcol[s, 0] * Mnet[k, 0] + Wcol[s, 1] * Mnet[k, 1] + Wcol[s, 2] * Mnet[k, 2])
-                fb[s] += (Jv[k, s, 0] * bf0 + Jv[k, s, 1] * bf1 + Jv[k, s, 2] * bf2
-                          + Wcol[s, 0] * bm0 + Wcol[s, 1] * bm1 + Wcol[s, 2] * bm2)
-                IW0 = I1[k, 0, 0] * Wcol[s, 0] + I1[k, 0, 1] * Wcol[s, 1] + I1[k, 0, 2] * Wcol[s, 2]
-                IW1 = I1[k, 1, 0] * Wcol[s, 0] + I1[k, 1, 1] * Wcol[s, 1] + I1[k, 1, 2] * Wcol[s, 2]
-                IW2 = I1[k, 2, 0] * Wcol[s, 0] + I1[k, 2, 1] * Wcol[s, 1] + I1[k, 2, 2] * Wcol[s, 2]
+                js0, js1, js2 = Jv[k, s, 0], Jv[k, s, 1], Jv[k, s, 2]
+                ws0, ws1, ws2 = Wcol[s, 0], Wcol[s, 1], Wcol[s, 2]
+                fa[s] += (js0 * mk * g0 + js1 * mk * g1_ + js2 * mk * g2
+                          + ws0 * mn0 + ws1 * mn1 + ws2 * mn2)
+                fb[s] += (js0 * bf0 + js1 * bf1 + js2 * bf2
+                          + ws0 * bm0 + ws1 * bm1 + ws2 * bm2)
+                IW0, IW1, IW2 = matrix_vector_entries(Ik, ws0, ws1, ws2)
                 for t in range(s + 1):
                     if joint_of[t] > k:
                         continue
-                    A[s, t] += (mk * (Jv[k, s, 0] * Jv[k, t, 0] + Jv[k, s, 1] * Jv[k, t, 1] + Jv[k, s, 2] * Jv[k, t, 2])
+                    A[s, t] += (mk * (js0 * Jv[k, t, 0] + js1 * Jv[k, t, 1] + js2 * Jv[k, t, 2])
                                 + IW0 * Wcol[t, 0] + IW1 * Wcol[t, 1] + IW2 * Wcol[t, 2])
         for i in range(n):
             for jj in range(i + 1):
@@ -366,8 +457,7 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
                 out[mass_matrix_at + jj * n + i] = A[i, jj]
             out[active_forces_at + i] = fa[i]
             out[bias_forces_at + i] = fb[i]
-        d = np.empty(n, dt)  # d2 - A3 ydot1 of eq. 4.50
-        for i in range(n):
+        for i in range(n):  # d2 - A3 ydot1 of eq. 4.50
             d[i] = fa[i] + fb[i]
     if prescribed == 1:
         for s in range(n):
@@ -396,10 +486,19 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
     for s in range(n):
         out[vdot_at + s] = vdot[s]
 
+    # ---- CoM in frame 2 (the fall monitor reads it)
+    mt = mass[0] + mass[1] + mass[2] + mass[3]
+    pc0 = pc1 = pc2 = 0.0
+    for k in range(4):
+        pc0 += mass[k] * G[k, 0] / mt
+        pc1 += mass[k] * G[k, 1] / mt
+        pc2 += mass[k] * G[k, 2] / mt
+    for a in range(3):
+        out[com_position_at + a] = R12[0, a] * pc0 + R12[1, a] * pc1 + R12[2, a] * pc2
+    if not reactions:
+        return out
+
     # ---- reactions by Newton-Euler on the solved accelerations
-    Fk = np.empty((4, 3), dt)
-    Nk = np.empty((4, 3), dt)
-    alpha = np.empty((4, 3), dt)
     for k in range(4):
         a0, a1, a2 = alpha_b[k, 0], alpha_b[k, 1], alpha_b[k, 2]
         l0, l1, l2 = aGb[k, 0], aGb[k, 1], aGb[k, 2]
@@ -440,20 +539,15 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
             M2 += Nk[k, 2] + c2_
         if j == 0:
             out[ankle_moment_at], out[ankle_moment_at + 1], out[ankle_moment_at + 2] = M0, M1, M2
-        R = R1k[j]
         for a in range(3):
-            mj = R[0, a] * M0 + R[1, a] * M1 + R[2, a] * M2  # child frame
+            mj = R1k[j, 0, a] * M0 + R1k[j, 1, a] * M1 + R1k[j, 2, a] * M2  # child frame
             out[joint_moments_at + 3 * j + a] = mj
-            out[constraint_moments_at + 3 * j + a] = mj - tau[3 * j + a]
-    # CoM in frame 2 and energy relative to O (non-rotating frame translating with O)
-    mt = mass[0] + mass[1] + mass[2] + mass[3]
-    energy = mt * 0.0
-    pc = np.zeros(3, dt)
+            out[constraint_moments_at + 3 * j + a] = mj - z[tau_at + 3 * j + a]
+    # energy relative to O (non-rotating frame translating with O)
+    energy = 0.0
     for a in range(3):
         out[momentum_at + a] = 0.0
     for k in range(4):
-        for a in range(3):
-            pc[a] += mass[k] * G[k, a] / mt
         Iw0 = I1[k, 0, 0] * omega[k, 0] + I1[k, 0, 1] * omega[k, 1] + I1[k, 0, 2] * omega[k, 2]
         Iw1 = I1[k, 1, 0] * omega[k, 0] + I1[k, 1, 1] * omega[k, 1] + I1[k, 1, 2] * omega[k, 2]
         Iw2 = I1[k, 2, 0] * omega[k, 0] + I1[k, 2, 1] * omega[k, 1] + I1[k, 2, 2] * omega[k, 2]
@@ -462,8 +556,6 @@ def evaluate(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translati
         energy -= mass[k] * (g1[0] * G[k, 0] + g1[1] * G[k, 1] + g1[2] * G[k, 2])
         for a in range(3):
             out[momentum_at + a] += mass[k] * vG[k, a]
-    for a in range(3):
-        out[com_position_at + a] = R12[0, a] * pc[0] + R12[1, a] * pc[1] + R12[2, a] * pc[2]
     out[energy_at] = energy
     return out
 
@@ -479,12 +571,15 @@ def evaluate_directional(z, dz, h, n, mass, com, qvec, inertia, gravity, R12, fr
     zc = np.empty(z.shape[0], np.complex128)
     vc = np.empty(vdot_given.shape[0], np.complex128)
     oc = np.empty(nout, np.complex128)
+    kinematics, work = kinematics_workspace(zc), workspace(zc, n)
     for c in range(dz.shape[1]):
         for i in range(z.shape[0]):
             zc[i] = z[i] + 1j * h * dz[i, c]
         for i in range(vdot_given.shape[0]):
             vc[i] = vdot_given[i] + 1j * h * dvdot_given[i, c]
-        evaluate(zc, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational, prescribed, vc, oc)
+        state_kinematics(zc, n, free, mode, kinematics)
+        evaluate_into(zc, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational, prescribed, vc,
+                      kinematics, work, True, oc)
         for i in range(nout):
             dout[i, c] = oc[i].imag / h
             if c == 0:
@@ -499,7 +594,9 @@ def evaluate_directional(z, dz, h, n, mass, com, qvec, inertia, gravity, R12, fr
 def evaluate_batch(Z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational,
                    prescribed, VDOT, OUT):
     """`evaluate` over rows of Z (and VDOT), for vectorised inverse dynamics."""
+    kinematics, work = kinematics_workspace(Z), workspace(Z, n)
     for i in range(Z.shape[0]):
-        evaluate(Z[i], n, mass, com, qvec, inertia, gravity, R12, free, mode, translational,
-                 prescribed, VDOT[i], OUT[i])
+        state_kinematics(Z[i], n, free, mode, kinematics)
+        evaluate_into(Z[i], n, mass, com, qvec, inertia, gravity, R12, free, mode, translational,
+                      prescribed, VDOT[i], kinematics, work, True, OUT[i])
     return OUT
