@@ -47,8 +47,9 @@ Three forms of the same functions
   (``register_jitable``, inlined where it is called), so compiled kernels call
   the very same function object; it compiles for float64 and complex128.
   numba's on-disk cache of a kernel is keyed on the kernel's own file only:
-  after editing this module, touch the kernel modules (or remove their
-  ``__pycache__`` numba caches) so that they recompile.
+  after editing this module (or a kernel that another kernel inlines),
+  remove the numba cache files (``__pycache__/*.nbi``, ``*.nbc``) of the
+  kernel modules so that they recompile.
 - The vectorised numpy wrappers (`bryant_rotation`, `bryant_rate_matrix`,
   `bryant_rate_matrix_derivative`, `cross`): arrays of shape (..., 3) to
   (..., 3, 3) (or (..., 3) for the cross product), any leading shape, float,
