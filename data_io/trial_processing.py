@@ -90,10 +90,31 @@ def nav_motion(paths: Sequence[str | Path], position: Sequence[float]) -> ShipMo
     if not logs:
         raise DataFormatError("no NAV files", field="nav", expected="at least one NAV_*.txt file")
     reference = mean_heading(np.concatenate([log.heading for log in logs]))
-    joined = concatenate_motions([seapath_motion(log, cutoffs=NAV_CUTOFFS, heading_reference=reference)
-                                  for log in logs])
+    motions = [seapath_motion(log, cutoffs=NAV_CUTOFFS, heading_reference=reference) for log in logs]
+    joined = concatenate_motions(_on_one_grid(motions))
     return ShipMotion(joined.time, joined.angles, joined.angular_velocity, joined.angular_acceleration,
                       joined.acceleration, deck_point=np.asarray(position, float))
+
+
+def _on_one_grid(motions: Sequence[ShipMotion]) -> list[ShipMotion]:
+    """Consecutive files' motions on one uniform grid: each file after the first resampled (cubic spline)
+    at the first file's sample times carried on. A logger stamps each file's samples on its own clock
+    reading, a few milliseconds either side of the grid (the NAV's jitter), which
+    :func:`~data_io.instruments.ship_imu.concatenate_motions` rightly refuses to join as they are."""
+    out = [motions[0]]
+    for motion in motions[1:]:
+        previous = out[-1]
+        h = float(np.mean(np.diff(previous.time)))
+        start = previous.time[-1] + h
+        if abs(motion.time[0] - start) > 0.5 * h:  # a real gap or overlap: let concatenate_motions name it
+            out.append(motion)
+            continue
+        count = int(np.floor((motion.time[-1] - start) / h + 0.5)) + 1  # to within half a sample of its end
+        grid = start + h * np.arange(count)
+        fields = [CubicSpline(motion.time, getattr(motion, name), axis=0, extrapolate=True)(grid)
+                  for name in ("angles", "angular_velocity", "angular_acceleration", "acceleration")]
+        out.append(ShipMotion(grid, *fields, deck_point=motion.deck_point))
+    return out
 
 
 @dataclass(frozen=True)

@@ -76,7 +76,7 @@ motion capture and a ship AHRS resolve together; the estimator's error for
 such subjects is reported by ``benchmarks/identification.py``. A subject on
 the ship's vertical has e = theta_CoM itself and is identified to about 1 %.
 
-Confidence intervals are a moving-block bootstrap over the frames of all
+Confidence intervals are a block bootstrap over the frames of all
 trials (blocks of :data:`BOOTSTRAP_BLOCK` s, longer than the residuals'
 correlation time), both stages refitted.
 """
@@ -100,15 +100,13 @@ from sysid.personal import ankle_midpoint, person_axes
 
 __all__ = ["BOOTSTRAP_BLOCK", "DELAYS", "FALL_RMS", "GainIdentification", "INSTRUMENT_LAGS", "TrialResponse",
            "identify_gains", "predict_response", "prediction_error", "refine_by_simulation", "response_from_simulation",
-           "thesis_gains",
-           "trial_response"]
+           "thesis_gains", "trial_response"]
 
-#: s, the block length of the moving-block bootstrap
+#: s, the block length of the block bootstrap
 BOOTSTRAP_BLOCK = 5.0
 #: s either side of the foot stomp left out (the lifted leg is not the model's, and the filters spread it)
 STOMP_MARGIN = 3.0
 _SLOTS = (0, 1)  # the ankle's roll and pitch moments among the twelve: the rows of the regression
-_ANKLE_ROWS = (0, 1)
 
 
 @dataclass(frozen=True)
@@ -317,6 +315,32 @@ def _fit(design: _Design, delays):
     return best
 
 
+def _block_bootstrap(X, y, Z, block: int, count: int, seed: int) -> np.ndarray:
+    """(count, 4) k1, k2, rf1, rf2 of two-stage fits to resampled blocks of ``block`` consecutive frames.
+
+    Each block's cross products (Z'Z, Z'X, Z'y) are formed once; a resample
+    sums those of the blocks drawn, so a draw costs a few small solves.
+    """
+    n = len(y) // block * block
+    if n == 0:
+        raise ValueError(f"too few frames ({len(y)}) for bootstrap blocks of {block}")
+    Zb = Z[:n].reshape(-1, block, Z.shape[1])
+    ZZ = np.einsum("bri,brj->bij", Zb, Zb)
+    ZX = [np.einsum("bri,brj->bij", Zb, X[:n, a].reshape(-1, block, 2)) for a in (0, 1)]
+    Zy = [np.einsum("bri,br->bi", Zb, y[:n, a].reshape(-1, block)) for a in (0, 1)]
+    rng = np.random.default_rng(seed)
+    draws = np.empty((count, 4))
+    for i in range(count):
+        picks = rng.integers(0, len(Zb), len(Zb))
+        zz = ZZ[picks].sum(axis=0)
+        for a in (0, 1):
+            zx, zy = ZX[a][picks].sum(axis=0), Zy[a][picks].sum(axis=0)
+            w = np.linalg.solve(zz, zx)  # first stage: X's projection on the instruments
+            beta = np.linalg.solve(zx.T @ w, w.T @ zy)
+            draws[i, a], draws[i, 2 + a] = beta[0], beta[1] / beta[0]
+    return draws
+
+
 def identify_gains(responses: Sequence[TrialResponse], *, error_reference: str | None = None,
                    distribution=(1.0, 0.88, 0.8, 0.1), delays=DELAYS, bootstrap: int = 200,
                    seed: int = 0) -> GainIdentification:
@@ -351,18 +375,9 @@ def identify_gains(responses: Sequence[TrialResponse], *, error_reference: str |
     (k1, c1), (k2, c2) = beta
     intervals = {}
     if bootstrap:
-        rng = np.random.default_rng(seed)
         rate = 1.0 / np.median(np.diff(responses[0].time))
-        block = max(1, int(round(BOOTSTRAP_BLOCK * rate)))
-        n = len(y)
-        starts = np.arange(0, max(1, n - block + 1))
-        draws = []
-        for _ in range(bootstrap):
-            picks = rng.choice(starts, size=int(np.ceil(n / block)))
-            rows = (picks[:, None] + np.arange(block)[None, :]).reshape(-1)[:n]
-            b = [_two_stage(X[rows, a], y[rows, a], Z[rows])[0] for a in (0, 1)]
-            draws.append((b[0][0], b[1][0], b[0][1] / b[0][0], b[1][1] / b[1][0]))
-        lo, hi = np.percentile(np.array(draws), [2.5, 97.5], axis=0)
+        draws = _block_bootstrap(X, y, Z, max(1, int(round(BOOTSTRAP_BLOCK * rate))), bootstrap, seed)
+        lo, hi = np.percentile(draws, [2.5, 97.5], axis=0)
         for k, name in enumerate(("roll_gain", "pitch_gain", "roll_rate_factor", "pitch_rate_factor")):
             intervals[name] = (float(lo[k]), float(hi[k]))
     return GainIdentification(roll_gain=float(k1), pitch_gain=float(k2), roll_rate_factor=float(c1 / k1),

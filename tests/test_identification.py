@@ -189,3 +189,30 @@ def test_identified_gains_predict_a_held_out_trial_better_than_the_thesis_gains(
     thesis_result, theirs = predict_response(responses[2], thesis)
     assert not result.fell
     assert thesis_result.fell or np.sqrt(np.mean(ours ** 2)) < 0.67 * np.sqrt(np.mean(theirs ** 2))
+
+
+def test_nav_files_with_jittered_stamps_join_on_one_grid():
+    """A logger's next file starts 1.6 ms early (clock jitter): the join resamples it onto the first file's
+    grid, exact to the spline (a 0.1 Hz roll to 1e-6 rad), and a real one-sample gap is still refused."""
+    from data_io.errors import DataFormatError
+    from data_io.instruments.ship_imu import concatenate_motions
+    from data_io.ship_motion import ShipMotion
+    from data_io.trial_processing import _on_one_grid
+
+    def motion(t):
+        w = 2 * np.pi * 0.1
+        zeros = np.zeros((len(t), 3))
+        angles = np.column_stack((0.05 * np.sin(w * t), 0.0 * t, 0.0 * t))
+        return ShipMotion(t, angles, np.column_stack((0.05 * w * np.cos(w * t), 0.0 * t, 0.0 * t)),
+                          np.column_stack((-0.05 * w * w * np.sin(w * t), 0.0 * t, 0.0 * t)), zeros)
+
+    first = motion(np.arange(0.0, 60.0, 0.1))
+    second = motion(first.time[-1] + 0.1 - 0.0016 + np.arange(0.0, 60.0, 0.1))
+    with pytest.raises(DataFormatError):
+        concatenate_motions([first, second])
+    joined = concatenate_motions(_on_one_grid([first, second]))
+    assert np.allclose(np.diff(joined.time), 0.1, rtol=0, atol=1e-9)
+    assert np.abs(joined.angles[:, 0] - 0.05 * np.sin(2 * np.pi * 0.1 * joined.time)).max() < 1e-6
+    gap = motion(first.time[-1] + 0.2 + np.arange(0.0, 60.0, 0.1))
+    with pytest.raises(DataFormatError, match="gap"):
+        concatenate_motions(_on_one_grid([first, gap]))
