@@ -1,0 +1,121 @@
+"""One trial's page of the thesis' Appendix C as one matplotlib figure (Agg; PNG and PDF).
+
+Layout, as Appendix C describes its pages: the title names the subject, trial and standing direction;
+top left the time-lapse of the feet, CoM and CoF on the deck (bow to the right); top right the
+direction plot of Figure 5.19 (ship RMS motion, 4BAR correlation and subject sway directions, with
+the angles between them); then, spanning the page, the reaction moments (4BAR, ID, EXP) roll and
+pitch with their Pearson coefficients in a table, and the CoM angles from the inertial vertical
+(4BAR, ACCEL, BVH) with theirs. The points and frames of every quantity are those of
+:mod:`diagrams.studies.pipeline` (moments about the ankles' midpoint A, person axes).
+
+The feet are drawn from motion capture (ankle to toe of each foot, their mean outline); the insoles'
+own outline (``data_io.analysis.base_of_support``) is not drawn: the pipeline does not process the
+insoles' pressure maps. The CoF is where the inverse-dynamics reaction puts it on the deck
+(:func:`sysid.identification.trial_response`).
+
+``page_figure(series, scalars)`` takes the arrays of :func:`page_series` (also what
+``trials/<key>.npz`` stores) and a trial's summary (``trials/<key>.json``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+__all__ = ["page_figure", "page_series", "write_page"]
+
+MOMENTS = ("4BAR", "ID", "EXP")
+ANGLES = ("4BAR", "ACCEL", "BVH")
+_MOMENT_PAIRS = (("4BAR", "ID"), ("4BAR", "EXP"), ("ID", "EXP"))
+_ANGLE_PAIRS = (("4BAR", "ACCEL"), ("4BAR", "BVH"), ("BVH", "ACCEL"))
+
+
+def page_series(comparison) -> dict:
+    """The arrays a page draws, from a ``pipeline.TrialComparison``: flat names for ``np.savez``."""
+    out = {"time": comparison.time}
+    for name in MOMENTS:
+        out[f"moment_{name}"] = comparison.moments[name]
+    for name in ANGLES:
+        out[f"angle_{name}"] = comparison.angles[name]
+    for name, path in comparison.feet.items():
+        out[f"deck_{name}"] = path
+    return out
+
+
+def page_figure(series: Mapping, scalars: Mapping):
+    """The Appendix C page (a matplotlib Figure; close it after saving)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8.27, 11.69))  # A4 portrait
+    grid = fig.add_gridspec(6, 4, height_ratios=[3.2, 0.2, 1.6, 1.6, 1.6, 1.6], hspace=0.55, wspace=0.45)
+    title = (f"{scalars['trial']}: standing at {scalars['orientation_deg']:.0f} deg"
+             + ("  (FELL at %.1f s)" % scalars["fall_time_s"] if scalars.get("fell") else ""))
+    fig.suptitle(title, fontsize=12)
+    # time-lapse of the feet, CoM and CoF (bow to the right)
+    ax = fig.add_subplot(grid[0, :2])
+    every = max(1, len(series["time"]) // 600)
+    k = slice(None, None, every)
+    la, lt, ra, rt = (series[f"deck_{n}"] for n in ("left_ankle", "left_toe", "right_ankle", "right_toe"))
+    outline = np.array([la.mean(0), lt.mean(0), rt.mean(0), ra.mean(0), la.mean(0)])
+    ax.plot(outline[:, 0], outline[:, 1], "-", color="C0", lw=1.0, label="mean feet (ankle-toe)")
+    ax.plot(la[k, 0], la[k, 1], ".", ms=1.5, color="C1", label="left ankle")
+    ax.plot(ra[k, 0], ra[k, 1], ".", ms=1.5, color="C4", label="right ankle")
+    ax.plot(series["deck_com"][k, 0], series["deck_com"][k, 1], ".", ms=1.5, color="black", label="CoM")
+    ax.plot(series["deck_cof"][k, 0], series["deck_cof"][k, 1], ".", ms=1.5, color="0.55", label="CoF")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("X (bow), m")
+    ax.set_ylabel("Y (port), m")
+    ax.legend(fontsize=6, loc="best", markerscale=4)
+    ax.set_title("feet, CoM and CoF on the deck", fontsize=9)
+    # Figure 5.19's directions
+    ax = fig.add_subplot(grid[0, 2:])
+    for name, label, color in (("ship", "ship RMS motion", "C0"), ("correlation", "4BAR correlation", "C3"),
+                               ("sway", "subject sway", "C2")):
+        angle = np.radians(scalars[f"direction_{name}_deg"])
+        ax.annotate("", xy=(np.cos(angle), np.sin(angle)), xytext=(0, 0),
+                    arrowprops=dict(arrowstyle="->", color=color, lw=1.5))
+        ax.plot([], [], color=color, label=f"{label} {np.degrees(angle):.1f} deg")
+    ax.set_xlim(0, 1.1)
+    ax.set_ylim(0, 1.1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("roll")
+    ax.set_ylabel("pitch")
+    ax.legend(fontsize=6, loc="upper right")
+    ax.set_title(f"ship vs 4BAR {scalars['direction_ship_vs_correlation_deg']:.1f} deg, "
+                 f"ship vs sway {scalars['direction_ship_vs_sway_deg']:.1f} deg", fontsize=8)
+    t = series["time"]
+    rows = ((2, "moment", MOMENTS, _MOMENT_PAIRS, 1.0, "N m", "reaction moment about A"),
+            (4, "angle", ANGLES, _ANGLE_PAIRS, 180.0 / np.pi, "deg", "CoM angle from inertial vertical"))
+    for first, group, names, pairs, scale, unit, what in rows:
+        for j, axis in enumerate(("roll", "pitch")):
+            ax = fig.add_subplot(grid[first + j, :3])
+            for name in names:
+                y = series[f"{group}_{name}"][:, j] * scale
+                ax.plot(t, y - y.mean() if group == "moment" else y, lw=0.6, label=name)
+            ax.set_ylabel(f"{axis} ({unit})", fontsize=8)
+            ax.set_title(f"{what}, {axis}" + (" (means removed)" if group == "moment" else ""), fontsize=8)
+            ax.tick_params(labelsize=7)
+            ax.grid(alpha=0.3)
+            if j == 0:
+                ax.legend(fontsize=6, loc="upper right", ncol=3)
+            else:
+                ax.set_xlabel("time (s)", fontsize=8)
+            table = fig.add_subplot(grid[first + j, 3])
+            table.axis("off")
+            cells = [[f"{a}-{b}", f"{scalars[f'{group}_{a}_{b}_{axis}']:.3f}"] for a, b in pairs]
+            drawn = table.table(cellText=cells, colLabels=["pair", "Pearson r"], loc="center")
+            drawn.set_fontsize(7)
+    return fig
+
+
+def write_page(series: Mapping, scalars: Mapping, stem: Path) -> list[Path]:
+    """``stem.png`` and ``stem.pdf`` of the page; returns their paths."""
+    fig = page_figure(series, scalars)
+    paths = [Path(f"{stem}.png"), Path(f"{stem}.pdf")]
+    fig.savefig(paths[0], dpi=100)
+    fig.savefig(paths[1])
+    return paths

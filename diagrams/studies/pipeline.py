@@ -1,0 +1,682 @@
+"""The study, end to end: a folder of sea-trial recordings in, per-trial results and section 5.8's statistics out.
+
+Stages (each a function, each used by a subcommand of ``shipbalance``, :mod:`diagrams.cli`):
+
+1. :func:`process_study`: every trial's recordings on the AHRS's clock, in ship axes
+   (:func:`data_io.trial_processing.process_trial`, the subject's NAV for the clock and a faulty
+   AHRS stretch);
+2. :func:`identify_subject`: the subject's mass (eq. 3.32), four-link model (:mod:`sysid.personal`),
+   inverse kinematics and dynamics of each trial and the gains of eq. 5.27
+   (:func:`sysid.identification.identify_gains`; Table 5.3's estimate kept beside it);
+3. :func:`simulate_trials`: each trial simulated with its subject's model and controller on that
+   trial's own recorded ship motion (at the ankles' midpoint A), from the recorded state at its first
+   valid frame (:func:`sysid.identification.predict_response`);
+4. :func:`judge_stability`: the closed loop linearized along each simulated trial
+   (:func:`diagrams.studies.stability.stability_along_trial`, section 5.7);
+5. :func:`compare_trial`: model against recording, Pearson r (Appendix C's tables) and the direction
+   quantities of Figure 5.19; :func:`direction_statistics` the section 5.8 statistics.
+
+Error reference of the controller. Issue 14 asks for ``acceleration_vector`` by default (the reference
+that makes the model's CoM follow the acceleration vector, positive r, as in Figures 5.10 and 5.16).
+:func:`identify_gains` fits both references and keeps the one whose fitted law, simulated on the
+recorded ship motion, reproduces the subject's recorded sway (statics makes the acceleration-vector law
+fit everyone's moments, so the misfit cannot choose; its docstring). The pipeline therefore uses the
+identified reference when identification can tell (``error_reference="identified"``, the default) and
+``acceleration_vector`` when it cannot (both fitted laws fall on the recorded motion); either reference
+can be forced (``error_reference="acceleration_vector"`` or ``"ship_vertical"``: the fit is then of that
+law only). On the bundled sample, subject01 balances on the ship's vertical and is identified so;
+forcing ``acceleration_vector`` on them gives k near m g h and a worse prediction.
+
+Points and frames of the comparison (the thesis compared moments about different points; here
+every moment is about one point):
+
+- all moments are the deck's reaction on the person about A, the ankles' midpoint (the model's ankle),
+  roll about the person's front axis, pitch about their left (person frame P, ``sysid.personal.person_axes``);
+- **4BAR**: the model's ankle moment (``TrialResult.ankle_moment``, about its ankle = A);
+- **ID**: inverse dynamics of the recorded motion (``TrialResponse.ankle_moment``, about A);
+- **EXP**: the human-ship moment of section 5.4.2, the deck's normal force acting at the centre of force,
+  ``(q - c) x F_n`` about the recorded CoM c (``TrialResponse.human_ship_moment``), moved to A by adding
+  ``(c - A) x F_n``: that is ``(q - A) x F_n``. It differs from ID by the shear force's moment (shear
+  times A's height above the deck) and the free moment, which the insoles do not measure.
+- CoM angles (Appendix C: from the inertial vertical, person axes): **4BAR** the model's CoM from its
+  ankle (``TrialResult.com_angles_inertial``), **ACCEL** the acceleration vector's
+  (eqs. 5.15-5.16 from the inertial vertical, the recorded ship motion at A), **BVH** the recorded CoM
+  from A (the same controller-kernel definition applied to the recorded state). The person-frame
+  angles (eq. 5.23, from the ship's vertical) are compared too (``*_person`` keys).
+- Pearson r over the valid frames (``TrialResponse.valid``) inside the simulated span (up to a fall).
+
+Figure 5.19's directions (section 5.8), each the angle ``atan2(pitch, roll)`` (deg, 0 = all roll,
+90 = all pitch) of a (roll, pitch) pair of non-negative magnitudes in person axes:
+
+- ship: the RMS about the mean of the ship's roll and pitch at A, turned into the person's axes;
+- 4BAR correlation: ``(|r_roll|, |r_pitch|)`` of the model's CoM angle with the acceleration angle in the
+  person frame (Figure 5.10's correlations);
+- subject sway: the RMS about the mean of the recorded CoM angles in the person frame (eq. 5.23).
+
+The thesis "scaled by their ranges" the RMS values; a common scale does not change a direction, so
+only directions are kept. Outliers (section 5.8 removed two "an order of magnitude greater" than the
+rest) are here the angle differences further than :data:`OUTLIER_MADS` scaled median absolute
+deviations (floor :data:`OUTLIER_FLOOR_DEG`) from the median of all trials.
+
+Parallel work: trials (processing, simulation, stability, comparison) and subjects (identification)
+run as tasks of a process pool (``concurrent.futures``, spawned workers); every task is a pure
+function of its inputs, so a run with any number of workers gives the same numbers as a serial run
+(``tests/test_pipeline.py``).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+__all__ = ["ERROR_REFERENCES", "OUTLIER_FLOOR_DEG", "OUTLIER_MADS", "STABILITY_INTERVAL", "SubjectModel",
+           "TrialComparison", "TrialSimulation", "compare_trial", "direction_statistics", "identify_study",
+           "identify_subject", "judge_stability", "open_study", "process_study", "simulate_trials", "trial_key",
+           "run_tasks", "available_workers"]
+
+#: the pipeline's error-reference choices (module docstring)
+ERROR_REFERENCES = ("identified", "acceleration_vector", "ship_vertical")
+#: s between the operating points of the stability study (the thesis' half second, section 5.7)
+STABILITY_INTERVAL = 0.5
+#: an angle difference further than this many scaled MADs from the median is an outlier (section 5.8)
+OUTLIER_MADS = 3.0
+#: deg, the least MAD used by the outlier rule (a handful of nearly equal trials would otherwise flag all)
+OUTLIER_FLOOR_DEG = 1.0
+#: the consistency constant of the MAD for normal data
+_MAD_SCALE = 1.4826
+
+
+# ---------------------------------------------------------------------------
+# the study and its tasks
+# ---------------------------------------------------------------------------
+
+def open_study(folder_or_index):
+    """A study's index (``data_io.synthetic.study.StudyIndex``) from its folder, or the index itself.
+
+    ``"sample"`` names the bundled sample sea trial.
+
+    Raises:
+        ParameterError: the folder is not a study (no ``trials.csv`` or ``platform.json``).
+        DataFormatError: its index cannot be read.
+    """
+    from data_io.errors import DataFormatError, ParameterError
+    from data_io.synthetic.study import StudyIndex, read_study
+
+    if isinstance(folder_or_index, StudyIndex):
+        return folder_or_index
+    if str(folder_or_index) == "sample":
+        from data_io.synthetic.sample import sample_study
+        return sample_study()
+    folder = Path(folder_or_index)
+    for name in ("trials.csv", "platform.json"):
+        if not (folder / name).is_file():
+            raise ParameterError(f"{str(folder)!r} is not a study folder: it has no {name}", name="STUDY",
+                                 expected="a folder laid out as the bundled sample (trials.csv, platform.json, "
+                                          "one folder per trial), or 'sample'")
+    try:
+        study = read_study(folder)
+    except (KeyError, ValueError) as error:
+        if isinstance(error, (DataFormatError, ParameterError)):
+            raise
+        raise DataFormatError(f"its index cannot be read ({type(error).__name__}: {error})",
+                              file=folder / "trials.csv", expected="columns subject, trial, orientation_deg, "
+                                                                    "folder") from None
+    if not study.trials:
+        raise ParameterError(f"{str(folder)!r} lists no trials", name="STUDY", expected="at least one trial")
+    return study
+
+
+def trial_key(trial) -> str:
+    """The trial's name in every output: ``<subject>_trial<k>``."""
+    return f"{trial.subject}_trial{trial.trial}"
+
+
+def run_tasks(function: Callable, tasks: Sequence[tuple], *, workers: int = 2,
+              progress: Callable[[str], None] | None = None, labels: Sequence[str] | None = None) -> list:
+    """``[function(*task) for task in tasks]``, on a pool of ``workers`` spawned processes (1: in this one).
+
+    Results come back in the order of ``tasks`` whatever the order they finish in; ``progress(label)``
+    is called as each finishes.
+    """
+    labels = list(labels) if labels is not None else [str(k) for k in range(len(tasks))]
+    if workers <= 1 or len(tasks) <= 1:
+        out = []
+        for task, label in zip(tasks, labels):
+            out.append(function(*task))
+            if progress:
+                progress(label)
+        return out
+    from concurrent.futures import as_completed
+
+    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)),
+                             mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {pool.submit(function, *task): k for k, task in enumerate(tasks)}
+        out = [None] * len(tasks)
+        for future in as_completed(futures):
+            k = futures[future]
+            out[k] = future.result()
+            if progress:
+                progress(labels[k])
+    return out
+
+
+# ---------------------------------------------------------------------------
+# 1. processing
+# ---------------------------------------------------------------------------
+
+def _process_one(folder, subject: str, number: int):
+    from data_io.trial_processing import nav_motion, process_trial
+
+    study = open_study(folder)
+    trial = next(t for t in study.trials if t.subject == subject and t.trial == number)
+    logs = study.nav_logs(subject)
+    nav = nav_motion(logs, study.platform["nav"]) if logs else None
+    return process_trial(trial, study.platform, nav=nav, name=trial_key(trial))
+
+
+def process_study(folder_or_index, *, subjects: Sequence[str] | None = None, workers: int = 2,
+                  progress=None) -> dict:
+    """``{trial key: ProcessedTrial}`` of every trial (of ``subjects``, default all), in the study's order."""
+    study = open_study(folder_or_index)
+    trials = [t for t in study.trials if subjects is None or t.subject in subjects]
+    tasks = [(str(study.folder), t.subject, t.trial) for t in trials]
+    keys = [trial_key(t) for t in trials]
+    results = run_tasks(_process_one, tasks, workers=workers, progress=progress, labels=keys)
+    return dict(zip(keys, results))
+
+
+# ---------------------------------------------------------------------------
+# 2. identification
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class SubjectModel:
+    """A subject's model and controller identified from their processed trials."""
+
+    subject: str
+    mass: float  # kg, eq. 3.32 (the median over trials)
+    params: object  # PendulumParameters (direction 0; each trial turns it)
+    identification: object  # sysid.identification.GainIdentification
+    controller: object  # SensoryControllerParameters used by the simulations
+    thesis_gains: tuple  # (k1, k2) N m/rad, Table 5.3's method, for comparison only
+    responses: dict  # trial key -> TrialResponse (inverse kinematics and dynamics)
+    reference_note: str  # how the error reference was chosen
+
+    def summary(self) -> dict:
+        fit = self.identification
+        c = self.controller
+        return {"subject": self.subject, "mass_kg": self.mass,
+                "stature_m": float(sum(link.joint_to_joint[2] for link in self.params.links)),
+                "error_reference": c.error_reference, "roll_gain": c.roll_gain, "pitch_gain": c.pitch_gain,
+                "rate_factor": c.rate_factor, "delay_s": fit.delay, "misfit": fit.misfit,
+                "identified_reference": fit.error_reference,
+                "roll_gain_low": fit.intervals.get("roll_gain", (np.nan, np.nan))[0],
+                "roll_gain_high": fit.intervals.get("roll_gain", (np.nan, np.nan))[1],
+                "pitch_gain_low": fit.intervals.get("pitch_gain", (np.nan, np.nan))[0],
+                "pitch_gain_high": fit.intervals.get("pitch_gain", (np.nan, np.nan))[1],
+                "thesis_roll_gain": self.thesis_gains[0], "thesis_pitch_gain": self.thesis_gains[1],
+                "reference_note": self.reference_note}
+
+
+def identify_subject(processed: Mapping, subject: str | None = None, *, error_reference: str = "identified",
+                     bootstrap: int = 200, delays=None) -> SubjectModel:
+    """The subject's model and gains from their processed trials ``{key: ProcessedTrial}`` (module docstring).
+
+    ``bootstrap``: resamples of the gains' 95 % intervals; ``delays``: the ankle delays scanned (s; default
+    ``sysid.identification.DELAYS``, 0 to 250 ms by 10 ms).
+    """
+    from data_io.errors import ParameterError
+    from sysid.identification import identify_gains, thesis_gains, trial_response
+    from sysid.personal import personal_parameters, subject_mass
+
+    if error_reference not in ERROR_REFERENCES:
+        raise ParameterError(f"error reference {error_reference!r}", name="error_reference",
+                             expected=" or ".join(ERROR_REFERENCES))
+    if not processed:
+        raise ParameterError("no processed trials", name="processed", expected="a subject's trials")
+    subject = subject or next(iter(processed)).rsplit("_trial", 1)[0]
+    trials = list(processed.values())
+    mass = float(subject_mass(trials).mass)
+    params = personal_parameters(trials, mass)
+    responses = {key: trial_response(p, params) for key, p in processed.items()}
+    listed = list(responses.values())
+    forced = None if error_reference == "identified" else error_reference
+    from sysid.identification import DELAYS
+    delays = DELAYS if delays is None else np.asarray(delays, float)
+    fit = identify_gains(listed, error_reference=forced, bootstrap=bootstrap, delays=delays)
+    if forced:
+        note = f"forced: {forced}"
+    elif all(np.isinf(v) for v in fit.predictions.values()):
+        fit = identify_gains(listed, error_reference="acceleration_vector", bootstrap=bootstrap, delays=delays)
+        note = "both fitted laws fall on the recorded motion: the default acceleration_vector"
+    else:
+        note = (f"identified by simulation: {fit.error_reference} (RMS CoM error "
+                + ", ".join(f"{k} {np.degrees(v):.3f} deg" for k, v in fit.predictions.items()) + ")")
+    roll, pitch = thesis_gains(listed)
+    return SubjectModel(subject=subject, mass=mass, params=params, identification=fit, controller=fit.controller(),
+                        thesis_gains=(float(roll.gain), float(pitch.gain)), responses=responses, reference_note=note)
+
+
+def identify_study(processed: Mapping, *, error_reference: str = "identified", bootstrap: int = 200,
+                   delays=None, workers: int = 2, progress=None) -> dict:
+    """``{subject: SubjectModel}``, one pool task per subject."""
+    subjects = sorted({key.rsplit("_trial", 1)[0] for key in processed})
+    tasks = [({k: p for k, p in processed.items() if k.rsplit("_trial", 1)[0] == s}, s, error_reference, bootstrap, delays)
+             for s in subjects]
+    models = run_tasks(_identify_one, tasks, workers=workers, progress=progress, labels=subjects)
+    return dict(zip(subjects, models))
+
+
+def _identify_one(processed, subject, error_reference, bootstrap, delays):
+    return identify_subject(processed, subject, error_reference=error_reference, bootstrap=bootstrap, delays=delays)
+
+
+# ---------------------------------------------------------------------------
+# 3.-5. simulation, stability, comparison
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class TrialComparison:
+    """Model against recording for one trial (module docstring for every point and frame)."""
+
+    time: np.ndarray  # (K,) s from the simulation's start, the compared frames
+    moments: dict  # "4BAR" | "ID" | "EXP" -> (K, 2) N m about A, person axes (roll, pitch)
+    angles: dict  # "4BAR" | "ACCEL" | "BVH" -> (K, 2) rad from the inertial vertical, person axes
+    angles_person: dict  # the same from the ship's vertical, person frame (eq. 5.23, eqs. 5.15-5.16)
+    correlations: dict  # name -> r, e.g. "moment_4BAR_ID_roll", "angle_4BAR_ACCEL_pitch"
+    directions: dict  # "ship", "correlation", "sway" (deg), "ship_vs_correlation", "ship_vs_sway" (deg)
+    feet: dict  # deck (x, y) m paths from the AHRS, ship axes: left/right ankle and toe, CoM, CoF
+
+    def scalars(self) -> dict:
+        return {**self.correlations, **{f"direction_{k}_deg": v for k, v in self.directions.items()}}
+
+
+@dataclass(frozen=True)
+class TrialSimulation:
+    """One trial simulated, judged and compared."""
+
+    key: str
+    subject: str
+    orientation_deg: float
+    result: object  # TrialResult
+    rms: np.ndarray  # (2,) rad, RMS simulated minus recorded CoM angle (predict_response)
+    stability: object  # StabilityAnalysis or None
+    comparison: TrialComparison
+
+    def summary(self) -> dict:
+        out = {"trial": self.key, "subject": self.subject, "orientation_deg": self.orientation_deg,
+               "fell": self.result.fell, "fall_time_s": self.result.fall.time if self.result.fell else np.nan,
+               "simulated_s": float(self.result.time[-1] - self.result.time[0]),
+               "rms_com_roll_deg": float(np.degrees(self.rms[0])), "rms_com_pitch_deg": float(np.degrees(self.rms[1]))}
+        if self.stability is not None:
+            s = self.stability
+            k = int(np.argmax(s.margin))
+            out.update(stable_throughout=s.stable_throughout, stability_margin_max=float(s.margin.max()),
+                       stability_margin_time_s=float(s.time[k]), stability_points=len(s.time))
+        out.update(self.comparison.scalars())
+        return out
+
+
+def _pearson(a, b) -> float:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if a.size < 3 or np.std(a) == 0 or np.std(b) == 0:
+        return float("nan")
+    return float(np.corrcoef(a, b)[0, 1])
+
+
+def _direction(roll, pitch) -> float:
+    """deg, atan2(|pitch|, |roll|): 0 all roll, 90 all pitch."""
+    return float(np.degrees(np.arctan2(abs(pitch), abs(roll))))
+
+
+def compare_trial(processed, response, result) -> TrialComparison:
+    """Model (``result``, from :func:`sysid.identification.predict_response`) against the recording."""
+    from diagrams.systems.controllers import SensoryController
+    from sysid.personal import person_axes
+
+    frames = np.flatnonzero(response.valid)
+    t0 = response.time[frames[0]]
+    frames = frames[response.time[frames] - t0 <= result.time[-1] + 1e-9]
+    t = response.time[frames] - t0
+
+    def sim(series):
+        return np.column_stack([np.interp(t, result.time, series[:, k]) for k in range(series.shape[1])])
+
+    R_SP = person_axes(response.params.direction)
+    front, left = R_SP[:, 0], R_SP[:, 1]
+    # recorded angles, inertial and person frame, with the controller kernel's own definitions
+    recorded = SensoryController(response.params).evaluate_batch(response.state[frames], response.ship[frames])
+    # moments about A, person axes
+    span = (processed.capture_time >= processed.ship.time[0]) & (processed.capture_time <= processed.ship.time[-1])
+    com = processed.body_com.position[span][frames]  # m, ship axes from the AHRS
+    d = com - response.deck_point  # c - A
+    Fz = response.reaction_force[frames, 2]
+    shift = np.column_stack((d[:, 1] * Fz, -d[:, 0] * Fz, np.zeros(len(Fz))))  # (c - A) x (Fz z)
+    exp = response.human_ship_moment[frames] + np.column_stack((shift @ front, shift @ left))
+    moments = {"4BAR": sim(result.ankle_moment_person_frame[:, :2]),
+               "ID": (response.ankle_moment[frames] @ R_SP)[:, :2], "EXP": exp}
+    angles = {"4BAR": sim(result.com_angles_inertial), "ACCEL": recorded[:, 18:20], "BVH": recorded[:, 16:18]}
+    person = {"4BAR": sim(result.com_angles), "ACCEL": recorded[:, 14:16], "BVH": recorded[:, 12:14]}
+    correlations = {}
+    for group, series, pairs in (("moment", moments, (("4BAR", "ID"), ("4BAR", "EXP"), ("ID", "EXP"))),
+                                 ("angle", angles, (("4BAR", "ACCEL"), ("4BAR", "BVH"), ("BVH", "ACCEL"))),
+                                 ("angle_person", person, (("4BAR", "ACCEL"), ("4BAR", "BVH"), ("BVH", "ACCEL")))):
+        for a, b in pairs:
+            for k, axis in enumerate(("roll", "pitch")):
+                correlations[f"{group}_{a}_{b}_{axis}"] = _pearson(series[a][:, k], series[b][:, k])
+    # Figure 5.19's directions
+    ship = response.ship[frames, 0:2]
+    ship_person = np.column_stack((ship @ front[:2], ship @ left[:2]))
+    ship_rms = ship_person.std(axis=0)
+    sway_rms = person["BVH"].std(axis=0)
+    directions = {"ship": _direction(*ship_rms),
+                  "correlation": _direction(correlations["angle_person_4BAR_ACCEL_roll"],
+                                            correlations["angle_person_4BAR_ACCEL_pitch"]),
+                  "sway": _direction(*sway_rms)}
+    directions["ship_vs_correlation"] = abs(directions["correlation"] - directions["ship"])
+    directions["ship_vs_sway"] = abs(directions["sway"] - directions["ship"])
+    # the feet, CoM and CoF on the deck (ship axes, from the AHRS)
+    from data_io.analysis.body_com import IPI_JOINT_MAP
+    name = IPI_JOINT_MAP.resolve
+    joints = {k: v[span][frames][:, :2] for k, v in processed.joints.items()}
+    M, F = response.ankle_moment[frames], response.reaction_force[frames]
+    A = response.deck_point
+    h = A[2] - processed.deck_height
+    cof = np.column_stack((A[0] + (-M[:, 1] - h * F[:, 0]) / F[:, 2], A[1] + (M[:, 0] - h * F[:, 1]) / F[:, 2]))
+    feet = {"left_ankle": joints[name("LFoot")], "right_ankle": joints[name("RFoot")],
+            "left_toe": joints[name("LToe")], "right_toe": joints[name("RToe")], "com": com[:, :2], "cof": cof}
+    return TrialComparison(time=t, moments=moments, angles=angles, angles_person=person, correlations=correlations,
+                           directions=directions, feet=feet)
+
+
+def judge_stability(result, controller, *, interval: float = STABILITY_INTERVAL):
+    """The closed loop linearized every ``interval`` s along a simulated trial (section 5.7)."""
+    from diagrams.studies.stability import stability_along_trial
+
+    return stability_along_trial(result, controller, interval=interval)
+
+
+def _simulate_one(key, subject, orientation_deg, processed, response, controller, stability_interval):
+    from sysid.identification import predict_response
+
+    result, rms = predict_response(response, controller)
+    stability = None if stability_interval is None else judge_stability(result, controller,
+                                                                        interval=stability_interval)
+    return TrialSimulation(key=key, subject=subject, orientation_deg=orientation_deg, result=result, rms=rms,
+                           stability=stability, comparison=compare_trial(processed, response, result))
+
+
+def simulate_trials(models: Mapping, processed: Mapping, *, keys: Sequence[str] | None = None,
+                    stability_interval: float | None = STABILITY_INTERVAL, workers: int = 2, progress=None) -> dict:
+    """``{trial key: TrialSimulation}``: each trial (of ``keys``, default all) simulated with its subject's
+    model and controller on its own recorded ship motion, judged (``stability_interval`` None: not) and
+    compared with its recording."""
+    keys = list(processed) if keys is None else list(keys)
+    tasks = []
+    for key in keys:
+        subject = key.rsplit("_trial", 1)[0]
+        model = models[subject]
+        p = processed[key]
+        tasks.append((key, subject, float(np.degrees(p.orientation)), p, model.responses[key], model.controller,
+                      stability_interval))
+    return dict(zip(keys, run_tasks(_simulate_one, tasks, workers=workers, progress=progress, labels=keys)))
+
+
+# ---------------------------------------------------------------------------
+# section 5.8's statistics
+# ---------------------------------------------------------------------------
+
+def _outliers(values: np.ndarray) -> np.ndarray:
+    """bool: further than OUTLIER_MADS scaled MADs (at least OUTLIER_FLOOR_DEG) from the median."""
+    finite = np.isfinite(values)
+    if not finite.any():
+        return ~finite
+    median = np.median(values[finite])
+    mad = max(_MAD_SCALE * np.median(np.abs(values[finite] - median)), OUTLIER_FLOOR_DEG)
+    return ~finite | (np.abs(values - median) > OUTLIER_MADS * mad)
+
+
+def direction_statistics(rows: Sequence[Mapping]) -> list[dict]:
+    """Section 5.8: mean and SD (deg) over trials of the angle between ship-motion and simulation-correlation
+    directions, and between ship-motion and subject-sway directions, outliers removed (module docstring)."""
+    out = []
+    for quantity in ("ship_vs_correlation", "ship_vs_sway"):
+        values = np.array([float(r[f"direction_{quantity}_deg"]) for r in rows], float)
+        drop = _outliers(values)
+        kept = values[~drop]
+        out.append({"quantity": quantity, "trials": len(values), "outliers": int(drop.sum()),
+                    "mean_deg": float(kept.mean()) if kept.size else np.nan,
+                    "sd_deg": float(kept.std(ddof=1)) if kept.size > 1 else np.nan,
+                    "median_deg": float(np.median(kept)) if kept.size else np.nan,
+                    "rule": f"|x - median| > {OUTLIER_MADS:g} x max({_MAD_SCALE} MAD, {OUTLIER_FLOOR_DEG:g} deg)",
+                    "outlier_trials": " ".join(str(r["trial"]) for r, d in zip(rows, drop) if d)})
+    return out
+
+
+def available_workers() -> int:
+    """2, or fewer on a machine with one core."""
+    return max(1, min(2, os.cpu_count() or 1))
+
+
+# ---------------------------------------------------------------------------
+# the output folder: written completely or not at all, reruns skip finished trials
+# ---------------------------------------------------------------------------
+
+#: the stages a run may stop after, in order (``report`` redraws from an output folder)
+STAGES = ("process", "identify", "simulate", "stability", "study")
+
+
+def _json_default(value):
+    if isinstance(value, (np.bool_,)):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, (np.floating,)):
+        return float(value)
+    raise TypeError(f"{type(value).__name__} is not JSON")
+
+
+def _write_json(path: Path, data) -> None:
+    import json
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data, indent=1, default=_json_default) + "\n", encoding="utf-8")
+
+
+def _write_csv(path: Path, rows: Sequence[Mapping]) -> None:
+    import csv
+    if not rows:
+        return
+    names = list(dict.fromkeys(k for row in rows for k in row))
+    with open(path, "w", newline="", encoding="utf-8") as stream:
+        writer = csv.DictWriter(stream, fieldnames=names)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+
+
+def trial_files(output: Path, key: str, stage: str) -> list[Path]:
+    """The files a finished trial has in ``output`` after ``stage``."""
+    files = [output / "trials" / f"{key}.json", output / "trials" / f"{key}.npz"]
+    if stage == "study":
+        files += [output / "pages" / f"{key}.png", output / "pages" / f"{key}.pdf"]
+    return files
+
+
+def _finished(output: Path, key: str, stage: str) -> bool:
+    import json
+    files = trial_files(output, key, stage)
+    if not all(f.is_file() for f in files):
+        return False
+    try:
+        done = json.loads(files[0].read_text(encoding="utf-8")).get("stage")
+    except ValueError:
+        return False
+    return STAGES.index(done) >= STAGES.index(stage) if done in STAGES else False
+
+
+def _processed_row(key, p) -> dict:
+    return {"trial": key, "orientation_deg": float(np.degrees(p.orientation)), "frames": len(p.capture_time),
+            "capture_rate_hz": p.capture_rate, "ahrs_samples": len(p.ship.time),
+            "ahrs_faulty_fraction": float(np.mean(p.fault)), "nav_offset_s": p.nav_offset, "stomp_time_s": p.stomp_time,
+            **{f"offset_{k}_s": v for k, v in p.offsets.items()}}
+
+
+def check_output_folder(output: Path) -> None:
+    """Refuse an output folder that cannot be written (as ``diagrams.main.check_output_folder``)."""
+    from diagrams.main import check_output_folder as check
+    check(output)
+
+
+def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force: bool = False,
+                 error_reference: str = "identified", bootstrap: int = 200, delays=None,
+                 stability_interval: float = STABILITY_INTERVAL, progress: bool = False) -> dict:
+    """Run the stages up to ``stage`` on ``study`` and write their outputs into ``output`` (module docstring).
+
+    Everything is written into a temporary folder beside ``output`` and moved in when complete (a new
+    ``output`` is one rename). Trials whose files of this stage are in ``output`` already are skipped
+    (their subjects not processed again) unless ``force``. Returns ``{"trials": [keys run], "skipped":
+    [keys], "output": path}``.
+    """
+    import shutil
+    import tempfile
+
+    from data_io.errors import ParameterError
+
+    if stage not in STAGES:
+        raise ParameterError(f"stage {stage!r}", name="stage", expected=" or ".join(STAGES))
+    output = Path(output)
+    check_output_folder(output)
+    study = open_study(study)
+    keys = [trial_key(t) for t in study.trials]
+    skipped = [] if force or stage in ("process", "identify") else [k for k in keys if _finished(output, k, stage)]
+    todo = [k for k in keys if k not in skipped]
+    subjects = sorted({t.subject for t in study.trials if trial_key(t) in todo})
+    bar = _progress_bar(progress, total=len(todo) * (1 + (STAGES.index(stage) >= 2)) + len(subjects)
+                        * (STAGES.index(stage) >= 1))
+    tick = (lambda label: bar.update(1)) if bar is not None else None
+    output.parent.mkdir(parents=True, exist_ok=True)
+    temporary = Path(tempfile.mkdtemp(prefix=f".{output.name}.", suffix=".partial", dir=output.parent))
+    try:
+        processed = process_study(study, subjects=subjects, workers=workers, progress=tick) if todo else {}
+        _write_csv(temporary / "processed.csv", [_processed_row(k, p) for k, p in processed.items()])
+        if STAGES.index(stage) >= 1 and processed:
+            models = identify_study(processed, error_reference=error_reference, bootstrap=bootstrap, delays=delays,
+                                    workers=workers, progress=tick)
+            for subject, model in models.items():
+                _write_json(temporary / "subjects" / f"{subject}.json", model.summary())
+        if STAGES.index(stage) >= 2 and processed:
+            interval = stability_interval if STAGES.index(stage) >= 3 else None
+            sims = simulate_trials(models, {k: processed[k] for k in todo}, stability_interval=interval,
+                                   workers=workers, progress=tick)
+            from diagrams.studies.appendix_c import page_series
+            for key, sim in sims.items():
+                (temporary / "trials").mkdir(parents=True, exist_ok=True)
+                np.savez_compressed(temporary / "trials" / f"{key}.npz", **page_series(sim.comparison))
+                _write_json(temporary / "trials" / f"{key}.json", {**sim.summary(), "stage": stage,
+                                                                    **{f"subject_{k}": v for k, v in
+                                                                       models[sim.subject].summary().items()
+                                                                       if k != "subject"}})
+        if stage == "study":
+            write_report(temporary, also=output, keys=keys)
+        if bar is not None:
+            bar.close()
+        _move_in(temporary, output)
+    finally:
+        shutil.rmtree(temporary, ignore_errors=True)
+    if STAGES.index(stage) >= 2:
+        write_report(output, keys=keys, pages=False, into=output)
+    return {"trials": todo, "skipped": skipped, "output": output}
+
+
+def _progress_bar(enabled: bool, total: int):
+    if not enabled:
+        return None
+    import sys
+    from tqdm import tqdm
+    return tqdm(total=total, unit="task", desc="shipbalance", file=sys.stderr)
+
+
+def _move_in(temporary: Path, output: Path) -> None:
+    """The finished temporary folder into ``output``: renamed when ``output`` is new, else file by file."""
+    if not output.exists():
+        os.rename(temporary, output)
+        temporary.mkdir()  # for the caller's clean-up
+        return
+    for path in sorted(temporary.rglob("*")):
+        if path.is_file():
+            target = output / path.relative_to(temporary)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(path, target)
+
+
+def read_trials(output: Path, keys: Sequence[str] | None = None) -> list[dict]:
+    """The trial summaries (``trials/<key>.json``) of an output folder, in ``keys``' order (default: by name)."""
+    import json
+    folder = Path(output) / "trials"
+    paths = sorted(folder.glob("*.json")) if keys is None else [folder / f"{k}.json" for k in keys]
+    return [json.loads(p.read_text(encoding="utf-8")) for p in paths if p.is_file()]
+
+
+def write_report(source: Path, *, keys: Sequence[str] | None = None, also: Path | None = None, pages: bool = True,
+                 into: Path | None = None) -> None:
+    """Pages, ``trials.csv``, ``statistics.csv`` and ``summary.txt`` from an output folder's trial files.
+
+    Trial files are read from ``source`` and, for trials it lacks, from ``also`` (a rerun's earlier
+    output); pages are drawn for the trials found in ``source`` (``pages`` False: none). Aggregates are
+    written into ``into`` (default ``source``), each file atomically.
+    """
+    from data_io._files import atomic_write
+    from diagrams.studies.appendix_c import write_page
+
+    source = Path(source)
+    into = Path(into) if into is not None else source
+    names = keys if keys is not None else sorted({p.stem for folder in (source, also) if folder is not None
+                                                  for p in (Path(folder) / "trials").glob("*.json")})
+    rows = []
+    for key in names:
+        for folder in (source, also):
+            if folder is not None and (Path(folder) / "trials" / f"{key}.json").is_file():
+                row = read_trials(folder, [key])[0]
+                rows.append(row)
+                if pages and folder == source:
+                    (source / "pages").mkdir(exist_ok=True)
+                    with np.load(source / "trials" / f"{key}.npz") as arrays:
+                        write_page({k: arrays[k] for k in arrays.files}, row, source / "pages" / key)
+                break
+    if not rows:
+        return
+    import io
+    import csv as _csv
+
+    def csv_bytes(table):
+        stream = io.StringIO()
+        names_ = list(dict.fromkeys(k for row in table for k in row))
+        writer = _csv.DictWriter(stream, fieldnames=names_, lineterminator="\n")
+        writer.writeheader()
+        for row in table:
+            writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+        return stream.getvalue().encode()
+
+    statistics = direction_statistics(rows)
+    atomic_write(into / "trials.csv", [csv_bytes(rows)])
+    atomic_write(into / "statistics.csv", [csv_bytes(statistics)])
+    lines = [f"{len(rows)} trials; Pearson r and directions per trial in trials.csv, Appendix C pages in pages/",
+             "section 5.8 (Figure 5.19), outliers removed by: " + statistics[0]["rule"]]
+    for s in statistics:
+        lines.append(f"  {s['quantity']}: mean {s['mean_deg']:.2f} deg, SD {s['sd_deg']:.2f} deg over "
+                     f"{s['trials'] - s['outliers']} trials ({s['outliers']} outliers {s['outlier_trials']})")
+    lines.append(f"{'trial':<20} {'dir':>4} {'fell':>5} {'r 4BAR-BVH roll,pitch':>22} {'r 4BAR-ACCEL roll,pitch':>24} "
+                 f"{'r 4BAR-ID roll,pitch':>21} {'stable':>6}")
+    for r in rows:
+        lines.append(f"{r['trial']:<20} {r['orientation_deg']:>4.0f} {str(r['fell']):>5} "
+                     f"{r['angle_4BAR_BVH_roll']:>11.3f},{r['angle_4BAR_BVH_pitch']:>6.3f}      "
+                     f"{r['angle_4BAR_ACCEL_roll']:>11.3f},{r['angle_4BAR_ACCEL_pitch']:>6.3f}      "
+                     f"{r['moment_4BAR_ID_roll']:>9.3f},{r['moment_4BAR_ID_pitch']:>6.3f}      "
+                     f"{str(r.get('stable_throughout', '-')):>6}")
+    atomic_write(into / "summary.txt", ["\n".join(lines).encode() + b"\n"])

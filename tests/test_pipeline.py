@@ -1,0 +1,104 @@
+"""The study pipeline end to end on the bundled sample (diagrams.studies.pipeline, the shipbalance command).
+
+Short mode: all 6 trials of 60 s as bundled, the ankle delays scanned every 50 ms, 20 bootstrap
+resamples, a linearization every 2 s.
+"""
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from diagrams.studies import pipeline
+
+SHORT = ["--bootstrap", "20", "--delay-step", "0.05", "--stability-interval", "2", "--no-progress"]
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _shipbalance(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "diagrams.cli", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, env={**__import__("os").environ, "PYTHONPATH": str(ROOT)})
+
+
+@pytest.fixture(scope="module")
+def study_output(tmp_path_factory):
+    out = tmp_path_factory.mktemp("study") / "results"
+    run = _shipbalance("study", "sample", out, *SHORT)
+    assert run.returncode == 0, run.stderr[-2000:]
+    return out, run
+
+
+def test_study_writes_every_output_completely(study_output):
+    out, _ = study_output
+    keys = [f"subject0{s}_trial{t}" for s in (1, 2) for t in (1, 2, 3)]
+    for key in keys:
+        for path in pipeline.trial_files(out, key, "study"):
+            assert path.is_file() and path.stat().st_size > 1000, path
+        assert (out / "pages" / f"{key}.png").read_bytes()[:4] == b"\x89PNG"
+        assert (out / "pages" / f"{key}.pdf").read_bytes()[:4] == b"%PDF"
+    rows = list(csv.DictReader(open(out / "trials.csv")))
+    assert [r["trial"] for r in rows] == keys
+    stats = {r["quantity"]: r for r in csv.DictReader(open(out / "statistics.csv"))}
+    assert set(stats) == {"ship_vs_correlation", "ship_vs_sway"}
+    assert all(0.0 <= float(s["mean_deg"]) <= 90.0 for s in stats.values())
+    assert not list(out.parent.glob(".*partial"))  # no temporary folder left behind
+
+
+def test_model_subject_is_predicted_and_stable(study_output):
+    out, _ = study_output
+    subject = json.loads((out / "subjects" / "subject01.json").read_text())
+    # subject01 balances like the model on the ship's vertical: identification says so by simulation
+    assert subject["error_reference"] == "ship_vertical"
+    trial = json.loads((out / "trials" / "subject01_trial3.json").read_text())
+    # at 90 deg the ship's roll is the person's pitch: the dominant axis of the sway is pitch
+    assert trial["direction_sway_deg"] > 60.0
+    # the model subject's simulated CoM follows the recorded one on that axis (frame of eq. 5.23)
+    assert trial["angle_person_4BAR_BVH_pitch"] > 0.9
+    assert trial["rms_com_pitch_deg"] < 0.5
+    # the same model's moment about A matches inverse dynamics of the recording
+    assert trial["moment_4BAR_ID_pitch"] > 0.9
+    for key in ("subject01_trial1", "subject01_trial2", "subject01_trial3"):
+        t = json.loads((out / "trials" / f"{key}.json").read_text())
+        assert not t["fell"] and t["stable_throughout"] and t["stability_margin_max"] < 0.0
+
+
+def test_rerun_skips_finished_trials(study_output):
+    out, _ = study_output
+    before = (out / "pages" / "subject01_trial1.png").stat().st_mtime_ns
+    run = _shipbalance("study", "sample", out, *SHORT)
+    assert run.returncode == 0, run.stderr
+    assert "0 trials run, 6 skipped" in run.stdout
+    assert (out / "pages" / "subject01_trial1.png").stat().st_mtime_ns == before
+
+
+def test_bad_folder_is_one_line_error(tmp_path):
+    run = _shipbalance("study", tmp_path / "no_such_study", tmp_path / "out")
+    assert run.returncode == 2
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("shipbalance: error: ") and "not a study folder" in lines[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_every_subcommand_has_help():
+    for command in ("process", "identify", "simulate", "stability", "study", "report"):
+        run = _shipbalance(command, "--help")
+        assert run.returncode == 0 and "--debug" in run.stdout, command
+
+
+def test_parallel_run_equals_serial_run():
+    processed = pipeline.process_study("sample", subjects=["subject01"], workers=2)
+    models = pipeline.identify_study(processed, bootstrap=0, delays=[0.0, 0.1], workers=1)
+    parallel = pipeline.simulate_trials(models, processed, stability_interval=10.0, workers=2)
+    serial = pipeline.simulate_trials(models, processed, stability_interval=10.0, workers=1)
+    for k in processed:
+        a, b = parallel[k], serial[k]
+        assert np.array_equal(a.result.positions, b.result.positions)
+        assert np.array_equal(a.stability.eigenvalues, b.stability.eigenvalues)
+        sa, sb = a.summary(), b.summary()
+        assert sa.keys() == sb.keys()
+        for name in sa:  # bit for bit, NaN where both are NaN
+            assert sa[name] == sb[name] or (sa[name] != sa[name] and sb[name] != sb[name]), name
