@@ -322,3 +322,14 @@ def test_the_command_has_help_for_every_option():
     for option in ("--sample", "--subjects", "--trials", "--duration", "--seed", "--balance", "--jobs", "--compress",
                    "--no-progress", "--overwrite"):
         assert option in out
+
+
+def test_nav_stamp_jitter_is_bounded_inside_what_the_reader_accepts():
+    """The NAV writer's jitter is clipped, so no study of any length draws a stamp the reader refuses
+    (an unbounded Gaussian drew a 5-sigma, 10.3 ms stamp in an eight-subject study)."""
+    from data_io.instruments.seapath import JITTER_TOLERANCE
+    from data_io.synthetic.instruments import NavModel
+    from data_io.synthetic.study import STAMP_JITTER_BOUND
+
+    model = NavModel()
+    assert STAMP_JITTER_BOUND * model.stamp_jitter < 0.6 * JITTER_TOLERANCE / model.sample_rate

@@ -57,6 +57,9 @@ __all__ = [
     "write_trial",
 ]
 
+#: RMS multiples beyond which a NAV time stamp's jitter is clipped (the logger's clock is bounded)
+STAMP_JITTER_BOUND = 2.5
+
 #: The recordings of one trial: stream -> file name.
 FILES = {"ahrs": "ahrs.csv", "head_imu": "head_imu.csv", "load_cell": "load_cell.csv",
          "left_insole": "left_insole.asf", "right_insole": "right_insole.asf", "motion_capture": "motion_capture.bvh"}
@@ -154,7 +157,10 @@ def write_nav_logs(plan: SessionPlan, folder: Path) -> list[Path]:
     point = np.asarray(plan.recipe.layout.nav, dtype=float)
     height = dof[:, 5] + (bryant_rotation(dof[:, :3]) @ point)[:, 2]
     roll, pitch, heading, heave = nav_reading(dof[:, :3], height, plan.sea.ship_heading, model, rng)
-    stamps = own + model.stamp_jitter * rng.standard_normal(own.size)
+    # a logger's stamp is early or late by a few milliseconds, never by a Gaussian tail's ten: bounded at
+    # STAMP_JITTER_BOUND RMS (a six-minute, eight-subject study drew a 5-sigma stamp its reader refuses)
+    stamps = own + model.stamp_jitter * np.clip(rng.standard_normal(own.size), -STAMP_JITTER_BOUND,
+                                                STAMP_JITTER_BOUND)
     midnight = plan.epoch.replace(hour=0, minute=0, second=0, microsecond=0)
     window = np.floor(own / model.file_duration)
     folder.mkdir(parents=True, exist_ok=True)
