@@ -231,11 +231,18 @@ def process_trial(trial, platform: Mapping, *, nav: ShipMotion | None = None,
     capture = read_bvh(trial.path("motion_capture"), length_unit=IPI_LENGTH_UNIT)
     kinematics = to_model_axes(forward_kinematics(capture))
     # clocks: foot stomps (section 2.13.1), NAV by cross-correlation (section 3.2.2)
-    stomps = {"load_cell": detect_stomp(cell_raw.force[:, 2], cell_raw.time, kind=LOAD_CELL_VERTICAL_FORCE),
-              "left_insole": detect_stomp(left.total(), left.time, kind=INSOLE_TOTAL_FORCE),
-              "motion_capture": detect_stomp(kinematics.position(joint_map.resolve("LFoot"))[:, 2], capture.time,
-                                             kind=FOOT_HEIGHT)}
-    head_stomp = detect_stomp(head.vertical_acceleration, head.time, kind=HEAD_IMU_VERTICAL_ACCELERATION)
+    def stomp(stream, values, time, kind):
+        try:
+            return detect_stomp(values, time, kind=kind)
+        except ValueError as error:  # name the file: a study has dozens
+            raise DataFormatError(f"{label}: {error}", file=trial.path(stream), field="stomp",
+                                  expected="the foot stomp that opens every trial (thesis section 2.13.1)") from None
+
+    stomps = {"load_cell": stomp("load_cell", cell_raw.force[:, 2], cell_raw.time, LOAD_CELL_VERTICAL_FORCE),
+              "left_insole": stomp("left_insole", left.total(), left.time, INSOLE_TOTAL_FORCE),
+              "motion_capture": stomp("motion_capture", kinematics.position(joint_map.resolve("LFoot"))[:, 2],
+                                      capture.time, FOOT_HEIGHT)}
+    head_stomp = stomp("head_imu", head.vertical_acceleration, head.time, HEAD_IMU_VERTICAL_ACCELERATION)
     offsets = dict(offsets_to_ahrs_clock(head_stomp, stomps))
     offsets["right_insole"] = offsets["left_insole"]  # one Tekscan system, one clock
     nav_offset = float("nan")

@@ -156,8 +156,11 @@ def _run(args) -> int:
     summary = args.output_dir / "summary.txt"
     if summary.is_file() and args.command in ("simulate", "stability", "study"):
         sys.stdout.write(summary.read_text())
+    for failure in outcome["failed"]:
+        sys.stderr.write(f"{PROG}: trial {failure.key} left out: {failure.message}\n")
+    failed = f", {len(outcome['failed'])} failed (failed.csv)" if outcome["failed"] else ""
     sys.stdout.write(f"{len(outcome['trials'])} trials run, {len(outcome['skipped'])} skipped (finished; --force "
-                     f"runs them again); results in {args.output_dir}\n")
+                     f"runs them again){failed}; results in {args.output_dir}\n")
     return 0
 
 

@@ -102,3 +102,23 @@ def test_parallel_run_equals_serial_run():
         assert sa.keys() == sb.keys()
         for name in sa:  # bit for bit, NaN where both are NaN
             assert sa[name] == sb[name] or (sa[name] != sa[name] and sb[name] != sb[name]), name
+
+
+def test_a_trial_whose_recordings_cannot_be_read_is_left_out_with_its_file_named(tmp_path):
+    """One trial's load-cell file replaced by the AHRS's: the study goes on without that trial, and the
+    failure names the trial and says what is wrong; without a failure list the error is raised."""
+    import shutil
+
+    from data_io.errors import DataFormatError
+    from data_io.synthetic.sample import sample_trial_folder
+
+    folder = tmp_path / "study"
+    shutil.copytree(sample_trial_folder(), folder)  # the plain copy
+    trial = folder / "subject02" / "trial03"
+    shutil.copy(trial / "ahrs.csv", trial / "load_cell.csv")
+    failures = []
+    processed = pipeline.process_study(folder, subjects=["subject02"], workers=1, failures=failures)
+    assert len(processed) == 2 and [f.key for f in failures] == ["subject02_trial3"]
+    assert "load_cell" in failures[0].message or "load cell" in failures[0].message.lower()
+    with pytest.raises(DataFormatError):
+        pipeline.process_study(folder, subjects=["subject02"], workers=1)

@@ -170,25 +170,49 @@ def run_tasks(function: Callable, tasks: Sequence[tuple], *, workers: int = 2,
 # 1. processing
 # ---------------------------------------------------------------------------
 
+@dataclass(frozen=True)
+class TrialFailure:
+    """A trial whose recordings could not be processed, and why (the error's one line)."""
+
+    key: str
+    message: str
+
+
 def _process_one(folder, subject: str, number: int):
     from data_io.trial_processing import nav_motion, process_trial
 
     study = open_study(folder)
     trial = next(t for t in study.trials if t.subject == subject and t.trial == number)
     logs = study.nav_logs(subject)
-    nav = nav_motion(logs, study.platform["nav"]) if logs else None
-    return process_trial(trial, study.platform, nav=nav, name=trial_key(trial))
+    try:
+        nav = nav_motion(logs, study.platform["nav"]) if logs else None
+        return process_trial(trial, study.platform, nav=nav, name=trial_key(trial))
+    except ValueError as error:  # DataFormatError and the readers' own: bad recordings, not a bug
+        return TrialFailure(trial_key(trial), str(error))
 
 
 def process_study(folder_or_index, *, subjects: Sequence[str] | None = None, workers: int = 2,
-                  progress=None) -> dict:
-    """``{trial key: ProcessedTrial}`` of every trial (of ``subjects``, default all), in the study's order."""
+                  progress=None, failures: list | None = None) -> dict:
+    """``{trial key: ProcessedTrial}`` of every trial (of ``subjects``, default all), in the study's order.
+
+    A trial whose recordings cannot be processed raises its error, or, when ``failures`` is a list,
+    is left out and recorded there as a :class:`TrialFailure` (a study of dozens of trials goes on).
+    """
     study = open_study(folder_or_index)
     trials = [t for t in study.trials if subjects is None or t.subject in subjects]
     tasks = [(str(study.folder), t.subject, t.trial) for t in trials]
     keys = [trial_key(t) for t in trials]
     results = run_tasks(_process_one, tasks, workers=workers, progress=progress, labels=keys)
-    return dict(zip(keys, results))
+    out = {}
+    for key, result in zip(keys, results):
+        if isinstance(result, TrialFailure):
+            if failures is None:
+                from data_io.errors import DataFormatError
+                raise DataFormatError(result.message)
+            failures.append(result)
+        else:
+            out[key] = result
+    return out
 
 
 # ---------------------------------------------------------------------------
@@ -563,8 +587,13 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
     output.parent.mkdir(parents=True, exist_ok=True)
     temporary = Path(tempfile.mkdtemp(prefix=f".{output.name}.", suffix=".partial", dir=output.parent))
     try:
-        processed = process_study(study, subjects=subjects, workers=workers, progress=tick) if todo else {}
+        failures = []
+        processed = process_study(study, subjects=subjects, workers=workers, progress=tick,
+                                  failures=failures) if todo else {}
+        todo = [k for k in todo if k in processed]
         _write_csv(temporary / "processed.csv", [_processed_row(k, p) for k, p in processed.items()])
+        if failures:
+            _write_csv(temporary / "failed.csv", [{"trial": f.key, "error": f.message} for f in failures])
         if STAGES.index(stage) >= 1 and processed:
             models = identify_study(processed, error_reference=error_reference, bootstrap=bootstrap, delays=delays,
                                     workers=workers, progress=tick)
@@ -591,7 +620,7 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
         shutil.rmtree(temporary, ignore_errors=True)
     if STAGES.index(stage) >= 2:
         write_report(output, keys=keys, pages=False, into=output)
-    return {"trials": todo, "skipped": skipped, "output": output}
+    return {"trials": todo, "skipped": skipped, "output": output, "failed": failures}
 
 
 def _progress_bar(enabled: bool, total: int):
