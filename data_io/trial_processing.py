@@ -11,9 +11,9 @@ subject), as the bundled sample sea trial has it
 2. clocks: each recording's foot stomp (thesis section 2.13.1) against the
    head IMU's, which shares the AHRS's clock (:func:`data_io.sync.offsets_to_ahrs_clock`);
    the NAV by cross-correlation of the ship motion (section 3.2.2);
-3. the ship's motion from the AHRS (Table 3.1 filters), a faulty
-   accelerometer stretch (Figure 3.8: frozen readings or spikes) replaced by
-   the NAV's motion carried to the AHRS's point by rigid-ship kinematics;
+3. the ship's motion from the AHRS (Table 3.1 filters), the accelerations of
+   a faulty accelerometer stretch (Figure 3.8: frozen readings or spikes)
+   replaced by the NAV's, carried to the AHRS's point by rigid-ship kinematics;
 4. motion capture: joint positions in ship axes relative to the AHRS
    (eq. 3.11 and the platform survey), link and whole-body CoMs (eqs.
    3.12-3.13, Table 5.1), both ankles, and the CoM's filtered velocity and
@@ -179,7 +179,7 @@ class ProcessedTrial:
 
 
 def _splice_nav(ship: ShipMotion, fault: np.ndarray, nav: ShipMotion | None, nav_offset: float) -> ShipMotion:
-    """The AHRS's motion with its faulty samples replaced by the NAV's (at the AHRS's point, AHRS clock)."""
+    """The AHRS's motion with its faulty accelerations replaced by the NAV's (at the AHRS's point, AHRS clock)."""
     if not fault.any():
         return ship
     if nav is None:
@@ -191,12 +191,12 @@ def _splice_nav(ship: ShipMotion, fault: np.ndarray, nav: ShipMotion | None, nav
     if t.min() < moved.time[0] or t.max() > moved.time[-1]:
         raise DataFormatError("the NAV does not cover the AHRS's faulty stretch", field="nav",
                               expected="NAV files spanning the trial")
-    fields = []
-    for name in ("angles", "angular_velocity", "angular_acceleration", "acceleration"):
-        value = np.array(getattr(ship, name))
-        value[fault] = CubicSpline(moved.time, getattr(moved, name), axis=0)(t)
-        fields.append(value)
-    return ShipMotion(ship.time, *fields, deck_point=ship.deck_point)
+    # only the accelerations: the AHRS's angles and rates stay good through an accelerometer fault (Figure
+    # 3.8), and the NAV's yaw is measured from its own heading reference (splicing it made a yaw step)
+    acceleration = np.array(ship.acceleration)
+    acceleration[fault] = CubicSpline(moved.time, moved.acceleration, axis=0)(t)
+    return ShipMotion(ship.time, ship.angles, ship.angular_velocity, ship.angular_acceleration, acceleration,
+                      deck_point=ship.deck_point)
 
 
 def process_trial(trial, platform: Mapping, *, nav: ShipMotion | None = None,
