@@ -25,20 +25,16 @@ import argparse
 import sys
 from pathlib import Path
 
+from diagrams.main import _fail, run_reporting_errors
+
 PROG = "shipbalance"
-EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED = 2, 1, 130
-
-
-def _fail(message: str, status: int = EXIT_BAD_INPUT):
-    sys.stderr.write(f"{PROG}: error: {' '.join(str(message).split())}\n")
-    raise SystemExit(status)
 
 
 class _Parser(argparse.ArgumentParser):
     """argparse, its errors as the one line every bad input gets."""
 
     def error(self, message):
-        _fail(f"{message} (see {self.prog} --help)")
+        _fail(f"{message} (see {self.prog} --help)", prog=PROG)
 
 
 def _positive(text):
@@ -112,23 +108,7 @@ def main(argv=None) -> int:
     if argv[:1] == ["demo"]:
         from diagrams import main as demo
         return demo.main(argv[1:])
-    args = _parser().parse_args(argv)
-    if args.debug:
-        return _run(args)
-    from data_io.errors import DataFormatError, ParameterError
-    try:
-        return _run(args)
-    except (DataFormatError, ParameterError) as error:
-        _fail(error)
-    except FileNotFoundError as error:
-        _fail(f"{error.strerror or error}: {str(error.filename)!r}" if error.filename else error)
-    except OSError as error:
-        where = f" {str(error.filename)!r}" if error.filename else ""
-        _fail(f"{error.strerror or error}{':' if where else ''}{where}")
-    except KeyboardInterrupt:
-        _fail("interrupted", EXIT_INTERRUPTED)
-    except Exception as error:  # a failure of the package itself, not of the input
-        _fail(f"unexpected {type(error).__name__}: {error} (run with --debug for the traceback)", EXIT_FAILURE)
+    return run_reporting_errors(_run, _parser().parse_args(argv), PROG)
 
 
 def _run(args) -> int:

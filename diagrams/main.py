@@ -127,9 +127,32 @@ class _Parser(argparse.ArgumentParser):
         _fail(f"{message} (see {PROG} --help)")
 
 
-def _fail(message: str, status: int = EXIT_BAD_INPUT):
-    sys.stderr.write(f"{PROG}: error: {' '.join(str(message).split())}\n")
+def _fail(message: str, status: int = EXIT_BAD_INPUT, prog: str = PROG):
+    sys.stderr.write(f"{prog}: error: {' '.join(str(message).split())}\n")
     raise SystemExit(status)
+
+
+def run_reporting_errors(run, args, prog: str = PROG) -> int:
+    """``run(args)``, bad input and failures reported as one line ``PROG: error: ...`` (``--debug``: raised).
+
+    The console scripts' one error policy: the package's input errors and OS errors exit with
+    `EXIT_BAD_INPUT`, an interrupt with `EXIT_INTERRUPTED`, anything else (a failure of the
+    package itself) with `EXIT_FAILURE`.
+    """
+    if args.debug:
+        return run(args)
+    from data_io.errors import DataFormatError, ParameterError
+    try:
+        return run(args)
+    except (DataFormatError, ParameterError) as error:
+        _fail(error, prog=prog)
+    except OSError as error:
+        where = f" {str(error.filename)!r}" if error.filename else ""
+        _fail(f"{error.strerror or error}{':' if where else ''}{where}", prog=prog)
+    except KeyboardInterrupt:
+        _fail("interrupted", EXIT_INTERRUPTED, prog)
+    except Exception as error:  # a failure of the package itself, not of the input
+        _fail(f"unexpected {type(error).__name__}: {error} (run with --debug for the traceback)", EXIT_FAILURE, prog)
 
 
 def _ranged(low, high, unit, *, low_open=False):
@@ -207,21 +230,7 @@ def _parse(argv):
 
 
 def main(argv=None) -> int:
-    args = _parse(argv)
-    if args.debug:
-        return _run(args)
-    from data_io.errors import DataFormatError, ParameterError
-    try:
-        return _run(args)
-    except (DataFormatError, ParameterError) as error:
-        _fail(error)
-    except OSError as error:
-        where = f" {str(error.filename)!r}" if error.filename else ""
-        _fail(f"{error.strerror or error}{':' if where else ''}{where}")
-    except KeyboardInterrupt:
-        _fail("interrupted", EXIT_INTERRUPTED)
-    except Exception as error:  # a failure of the package itself, not of the input
-        _fail(f"unexpected {type(error).__name__}: {error} (run with --debug for the traceback)", EXIT_FAILURE)
+    return run_reporting_errors(_run, _parse(argv))
 
 
 def _run(args) -> int:
