@@ -57,6 +57,11 @@ class UnitTable:
     lines: np.ndarray
     units: tuple[str, ...]
 
+    def located(self, error: DataFormatError, path: str | os.PathLike) -> DataFormatError:
+        """``error`` (raised by a recording built from ``data``, naming a frame) as the file's: its line."""
+        line = None if error.frame is None else int(self.lines[min(error.frame, len(self.lines) - 1)])
+        return DataFormatError(error.message, file=path, line=line, field=error.field, expected=error.expected)
+
 
 def read_unit_csv(path: str | os.PathLike, columns: Sequence[UnitColumn], *, kind: str) -> UnitTable:
     """Read a file of the module's format whose header names exactly ``columns``, in order.

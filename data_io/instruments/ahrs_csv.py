@@ -70,9 +70,7 @@ def read_ahrs_csv(path: str | os.PathLike) -> AhrsRecording:
     try:
         return AhrsRecording(d[:, 0], d[:, 1:4], d[:, 4:7], d[:, 7:10], source=str(path))
     except DataFormatError as error:
-        line = None if error.frame is None else int(table.lines[min(error.frame, len(table.lines) - 1)])
-        raise DataFormatError(error.message, file=path, line=line, field=error.field,
-                              expected=error.expected) from None
+        raise table.located(error, path) from None
 
 
 def write_ahrs_csv(path: str | os.PathLike, recording: AhrsRecording, *, comments=(), metadata=None,

@@ -120,9 +120,7 @@ def read_head_imu_csv(path: str | os.PathLike) -> HeadImuRecording:
     try:
         return HeadImuRecording(d[:, 0], d[:, 1:4], d[:, 4:7], source=str(path))
     except DataFormatError as error:
-        line = None if error.frame is None else int(table.lines[min(error.frame, len(table.lines) - 1)])
-        raise DataFormatError(error.message, file=path, line=line, field=error.field,
-                              expected=error.expected) from None
+        raise table.located(error, path) from None
 
 
 def write_head_imu_csv(path: str | os.PathLike, recording: HeadImuRecording, *, comments=(), metadata=None,
