@@ -71,6 +71,7 @@ __all__ = [
     "inverse_rate_matrix_entries",
     "matrix_transpose_vector_entries",
     "matrix_vector_entries",
+    "person_rotation",
     "rate_matrix_derivative_entries",
     "rate_matrix_entries",
 ]
@@ -166,6 +167,12 @@ def _matrices(entries, leading_shape, dtype) -> np.ndarray:
     for k, entry in enumerate(entries):
         out[..., k] = entry
     return out.reshape(leading_shape + (3, 3))
+
+
+def person_rotation(direction: float) -> np.ndarray:
+    """``R_SP`` (3, 3): the person frame P in the ship frame S, turned by ``direction`` (rad) about +Z."""
+    c, s = np.cos(direction), np.sin(direction)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def bryant_rotation(angles) -> np.ndarray:

@@ -228,6 +228,7 @@ def process_trial(trial, platform: Mapping, *, nav: ShipMotion | None = None,
     cell_raw = read_load_cell_csv(trial.path("load_cell"))
     left = read_tekscan_ascii(trial.path("left_insole"))
     right = read_tekscan_ascii(trial.path("right_insole"))
+    left_total, right_total = left.total(), right.total()
     capture = read_bvh(trial.path("motion_capture"), length_unit=IPI_LENGTH_UNIT)
     kinematics = to_model_axes(forward_kinematics(capture))
     # clocks: foot stomps (section 2.13.1), NAV by cross-correlation (section 3.2.2)
@@ -239,7 +240,7 @@ def process_trial(trial, platform: Mapping, *, nav: ShipMotion | None = None,
                                   expected="the foot stomp that opens every trial (thesis section 2.13.1)") from None
 
     stomps = {"load_cell": stomp("load_cell", cell_raw.force[:, 2], cell_raw.time, LOAD_CELL_VERTICAL_FORCE),
-              "left_insole": stomp("left_insole", left.total(), left.time, INSOLE_TOTAL_FORCE),
+              "left_insole": stomp("left_insole", left_total, left.time, INSOLE_TOTAL_FORCE),
               "motion_capture": stomp("motion_capture", kinematics.position(joint_map.resolve("LFoot"))[:, 2],
                                       capture.time, FOOT_HEIGHT)}
     head_stomp = stomp("head_imu", head.vertical_acceleration, head.time, HEAD_IMU_VERTICAL_ACCELERATION)
@@ -286,13 +287,14 @@ def process_trial(trial, platform: Mapping, *, nav: ShipMotion | None = None,
         com=at(body_com.position), com_velocity=at(body_com.velocity), com_acceleration=at(body_com.acceleration),
         left_force=resample_load_cell(cell, t[inside], offset=offsets["load_cell"]).force[keep[inside]],
         left_foot=foot[0], right_foot=foot[1],
-        left_insole=np.interp(insole_time, left.time, lowpass(left.total(), left.sample_rate, band)),
-        right_insole=np.interp(insole_time, right.time, lowpass(right.total(), right.sample_rate, band)),
+        left_insole=np.interp(insole_time, left.time, lowpass(left_total, left.sample_rate, band)),
+        right_insole=np.interp(insole_time, right.time, lowpass(right_total, right.sample_rate, band)),
         left_load=np.interp(t[keep], cell.time + offsets["load_cell"], lowpass(cell.force[:, 2], cell.sample_rate,
                                                                                band)))
     return ProcessedTrial(
         name=label, orientation=float(np.radians(trial.orientation_deg)), deck_height=deck, offsets=offsets,
-        nav_offset=nav_offset, stomp_time=float(head_stomp.time), ship=ship, fault=fault, capture_time=capture_time, capture_rate=capture.sample_rate,
+        nav_offset=nav_offset, stomp_time=float(head_stomp.time), ship=ship, fault=fault, capture_time=capture_time,
+        capture_rate=capture.sample_rate,
         joints=joints, link_coms=link_coms, body_com=body_com, ankles=ankles, load_cell=cell,
-        left_insole_total=left.total(), right_insole_total=right.total(), insole_time=left.time,
+        left_insole_total=left_total, right_insole_total=right_total, insole_time=left.time,
         mass_samples=mass_samples)

@@ -83,20 +83,20 @@ correlation time), both stages refitted.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 
 from data_io.analysis.base_of_support import human_ship_moment
+from data_io.kinematics import person_rotation
 from data_io.trial_processing import EDGE, ProcessedTrial
 from diagrams.parameters import PendulumParameters
 from diagrams.systems.controllers import SensoryController, SensoryControllerParameters
 from diagrams.systems.kane_plant import inverse_dynamics
 from sysid.gains import GainEstimate, identify_gain
 from sysid.inverse_kinematics import pendulum_kinematics
-from sysid.personal import ankle_midpoint, person_axes
+from sysid.personal import ankle_midpoint
 
 __all__ = ["BOOTSTRAP_BLOCK", "DELAYS", "FALL_RMS", "GainIdentification", "INSTRUMENT_LAGS", "TrialResponse",
            "identify_gains", "predict_response", "prediction_error", "refine_by_simulation", "response_from_simulation",
@@ -137,12 +137,13 @@ class TrialResponse:
 def trial_response(trial: ProcessedTrial, params: PendulumParameters, *, edge: float = EDGE,
                    stomp_margin: float = STOMP_MARGIN) -> TrialResponse:
     """Inverse kinematics and dynamics of one processed trial with the subject's model (module docstring)."""
-    params = dataclasses.replace(params, direction=trial.orientation)
+    params = params.with_direction(trial.orientation)
     t = trial.capture_time
     span = (t >= trial.ship.time[0]) & (t <= trial.ship.time[-1])  # the frames the AHRS recorded the ship for
-    valid = trial.capture_inside(edge, stomp_margin)[span]
-    A = ankle_midpoint(trial, trial.capture_inside(edge, stomp_margin))
-    R_SP = person_axes(trial.orientation)
+    inside = trial.capture_inside(edge, stomp_margin)
+    valid = inside[span]
+    A = ankle_midpoint(trial, inside)
+    R_SP = person_rotation(trial.orientation)
     t = t[span]
     kin = pendulum_kinematics(t, (trial.link_coms[span] - A) @ R_SP, params)
     ship = trial.ship_at(A, t)
@@ -174,7 +175,7 @@ def response_from_simulation(result, name: str = "simulated") -> TrialResponse:
     joint = inverse_dynamics(params, result.ship_motion, result.positions, result.velocities, result.accelerations)
     F, M = joint["reaction_force"], joint["ankle_moment"]
     cof = np.column_stack((-M[:, 1] / F[:, 2], M[:, 0] / F[:, 2]))
-    R_SP = person_axes(params.direction)
+    R_SP = person_rotation(params.direction)
     moment = human_ship_moment(cof, result.com_position @ R_SP.T, F[:, 2], direction=params.direction)
     return TrialResponse(
         name=name, time=result.time, valid=np.ones(len(result.time), bool), params=params,
@@ -274,22 +275,21 @@ class _Design:
                         *_instruments(r)) for r in responses]
 
     def arrays(self, delay: float = 0.0):
-        """X (N, 2, 2), y (N, 2), Z (N, m), trial index (N,): valid frames, demeaned per trial.
+        """X (N, 2, 2), y (N, 2), Z (N, m): every trial's valid frames, demeaned per trial.
 
         ``X[:, a]`` are axis a's regressors (its gain's error term and rate
         term) ``delay`` s earlier: the ankle's roll moment depends on k1 only,
         its pitch moment on k2.
         """
-        Xs, ys, Zs, ids = [], [], [], []
-        for i, (r, X, y, Z, z_ok) in enumerate(self.trials):
+        Xs, ys, Zs = [], [], []
+        for r, X, y, Z, z_ok in self.trials:
             shifted, ok = _delayed(np.moveaxis(X, 0, -1), r.time, delay)  # (F, 2, 4)
             keep = r.valid & z_ok & ok
             Xa = shifted[keep]
             Xk = np.stack((Xa[:, 0, [0, 2]], Xa[:, 1, [1, 3]]), axis=1)  # (N, axis, (gain, rate))
             for arr, out in ((Xk, Xs), (y[keep], ys), (Z[keep], Zs)):
                 out.append(arr - arr.mean(axis=0))
-            ids.append(np.full(np.count_nonzero(keep), i))
-        return np.concatenate(Xs), np.concatenate(ys), np.concatenate(Zs), np.concatenate(ids)
+        return np.concatenate(Xs), np.concatenate(ys), np.concatenate(Zs)
 
 
 def _two_stage(X, y, Z):
@@ -307,7 +307,7 @@ def _fit(design: _Design, delays):
     """(beta (2, 2), misfit, X, y, Z, delay): both axes' two-stage fits at the delay of least misfit."""
     best = None
     for d in delays:
-        X, y, Z, _ = design.arrays(float(d))
+        X, y, Z = design.arrays(float(d))
         fits = [_two_stage(X[:, a], y[:, a], Z) for a in (0, 1)]
         misfit = fits[0][1] + fits[1][1]
         if best is None or misfit < best[1]:
@@ -403,7 +403,7 @@ def predict_response(response: TrialResponse, controller: SensoryControllerParam
     from data_io.ship_motion import ShipMotion
     from diagrams.sea_trial import simulate_trial
 
-    params = response.params if params is None else dataclasses.replace(params, direction=response.params.direction)
+    params = response.params if params is None else params.with_direction(response.params.direction)
     frames = np.flatnonzero(response.valid)
     first, last = frames[0], frames[-1]
     s = response.ship[first:last + 1]
@@ -453,7 +453,7 @@ def refine_by_simulation(responses: Sequence[TrialResponse], start: GainIdentifi
     """
     from scipy.optimize import least_squares
 
-    mgh = min(_mgh(r.params) for r in responses)
+    mgh = min(r.params.total_mass * r.params.gravity * r.params.upright_com_height() for r in responses)
     low, high = REFINE_GAIN_RANGE[0] * mgh, REFINE_GAIN_RANGE[1]
     base = start.controller()
 
@@ -475,13 +475,3 @@ def refine_by_simulation(responses: Sequence[TrialResponse], start: GainIdentifi
     solution = least_squares(residual, x0, bounds=bounds, diff_step=1e-3, x_scale=[0.1, 0.1, 0.05],
                              max_nfev=max_evaluations)
     return law(solution.x)
-
-
-def _mgh(params: PendulumParameters) -> float:
-    """N m/rad: m g h of the upright model (h the whole-body CoM's height above the ankle)."""
-    z, moment = 0.0, 0.0
-    for link in params.links:
-        moment += link.mass * (z + link.com[2])
-        z += link.joint_to_joint[2]
-    return moment * params.gravity
-

@@ -43,15 +43,16 @@ from data_io.analysis.subject_mass import (
     spatial_mass_estimate,
     whole_body_inertia,
 )
+from data_io.kinematics import person_rotation
 from data_io.trial_processing import ProcessedTrial
 from diagrams.parameters import CONTROLLED, THESIS_GRAVITY, LinkParameters, PendulumParameters, human_like
 
-__all__ = ["ankle_midpoint", "link_mass_fractions", "person_axes", "personal_parameters", "subject_mass"]
+__all__ = ["ankle_midpoint", "link_mass_fractions", "personal_parameters", "subject_mass"]
 
 _LINK_NAMES = ("shank", "thigh", "trunk", "head")
 
 
-def person_axes(orientation: float) -> np.ndarray:
+def person_rotation(orientation: float) -> np.ndarray:
     """``R_SP`` (3, 3): the person frame P in ship axes, turned by ``orientation`` (rad) about +Z."""
     c, s = np.cos(orientation), np.sin(orientation)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -78,7 +79,7 @@ def _chain(trial: ProcessedTrial, joint_map: JointNameMap) -> tuple[np.ndarray, 
     points = np.stack([trial.ankles.mean(axis=1), 0.5 * (j[name("LShin")] + j[name("RShin")]), j[name("Hip")],
                        j[name("Neck")], j[head_top[0]]], axis=1)
     A = ankle_midpoint(trial)
-    R_SP = person_axes(trial.orientation)
+    R_SP = person_rotation(trial.orientation)
     return (points - A) @ R_SP, (trial.link_coms - A) @ R_SP
 
 

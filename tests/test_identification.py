@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
 
+from data_io.kinematics import person_rotation
 from data_io.ship_motion import load_sample_ship_motion
 from data_io.synthetic.sample import sample_study
 from data_io.trial_processing import nav_motion, process_trial
@@ -20,7 +21,6 @@ from diagrams.parameters import THESIS_GRAVITY, human_like
 from diagrams.sea_trial import simulate_trial
 from diagrams.systems.controllers import JointSpringDamperController, SensoryControllerParameters
 from sysid.identification import (
-    _mgh,
     identify_gains,
     predict_response,
     refine_by_simulation,
@@ -28,9 +28,13 @@ from sysid.identification import (
     thesis_gains,
     trial_response,
 )
-from sysid.personal import personal_parameters, person_axes, subject_mass
+from sysid.personal import personal_parameters, subject_mass
 
 DURATION = 90.0  # s of the sample ship motion per simulated trial
+
+
+def _mgh(params) -> float:
+    return params.total_mass * params.gravity * params.upright_com_height()
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +58,7 @@ def test_the_thesis_method_measures_statics_a_rigid_body_gives_m_f_h(person):
     rigid = _simulated(person, JointSpringDamperController(person, stiffness, damping))
     roll, pitch = thesis_gains([rigid])
     f = np.linalg.norm(rigid.ship[:, 9:12] - [0.0, 0.0, -THESIS_GRAVITY], axis=1).mean()
-    mfh = _mgh(person) * f / THESIS_GRAVITY
+    mfh = _mgh(person) * f / person.gravity
     assert roll.gain == pytest.approx(mfh, rel=0.10) and pitch.gain == pytest.approx(mfh, rel=0.10)
     assert min(roll.trials[0].correlation, pitch.trials[0].correlation) > 0.95  # and it looks convincing
 
@@ -136,7 +140,7 @@ def test_inverse_dynamics_of_the_recordings_is_the_simulated_ankle_moment(subjec
             if b.std() < 10.0:  # the axis the ship hardly moves the person about
                 continue
             assert np.std(a - b) < 0.12 * np.std(b), (processed.name, axis)
-        R_SP = person_axes(processed.orientation)
+        R_SP = person_rotation(processed.orientation)
         O = np.array(truth["stand_point_O"]) - _ahrs_position()
         set_back = (O - response.deck_point) @ R_SP[:, 0]
         expected = -response.reaction_force[response.valid, 2].mean() * set_back

@@ -24,15 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from data_io.kinematics import bryant_rotation
+from data_io.kinematics import bryant_rotation, person_rotation
 
 __all__ = ["BodyMotion", "body_motion", "person_rotation"]
-
-
-def person_rotation(direction: float) -> np.ndarray:
-    """``R_SP`` (3, 3): the person frame P in the ship frame S, turned by ``direction`` (rad) about +Z."""
-    c, s = np.cos(direction), np.sin(direction)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 @dataclass(frozen=True)

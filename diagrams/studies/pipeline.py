@@ -31,7 +31,7 @@ Points and frames of the comparison (the thesis compared moments about different
 every moment is about one point):
 
 - all moments are the deck's reaction on the person about A, the ankles' midpoint (the model's ankle),
-  roll about the person's front axis, pitch about their left (person frame P, ``sysid.personal.person_axes``);
+  roll about the person's front axis, pitch about their left (person frame P, ``data_io.kinematics.person_rotation``);
 - **4BAR**: the model's ankle moment (``TrialResult.ankle_moment``, about its ankle = A);
 - **ID**: inverse dynamics of the recorded motion (``TrialResponse.ankle_moment``, about A);
 - **EXP**: the human-ship moment of section 5.4.2, the deck's normal force acting at the centre of force,
@@ -362,7 +362,7 @@ def _direction(roll, pitch) -> float:
 def compare_trial(processed, response, result) -> TrialComparison:
     """Model (``result``, from :func:`sysid.identification.predict_response`) against the recording."""
     from diagrams.systems.controllers import SensoryController
-    from sysid.personal import person_axes
+    from data_io.kinematics import person_rotation
 
     frames = np.flatnonzero(response.valid)
     t0 = response.time[frames[0]]
@@ -372,7 +372,7 @@ def compare_trial(processed, response, result) -> TrialComparison:
     def sim(series):
         return np.column_stack([np.interp(t, result.time, series[:, k]) for k in range(series.shape[1])])
 
-    R_SP = person_axes(response.params.direction)
+    R_SP = person_rotation(response.params.direction)
     front, left = R_SP[:, 0], R_SP[:, 1]
     # recorded angles, inertial and person frame, with the controller kernel's own definitions
     recorded = SensoryController(response.params).evaluate_batch(response.state[frames], response.ship[frames])
