@@ -50,13 +50,41 @@ Choices in it, each forced by something the data do:
   few milliradians, the size of the motion capture's error on them, so
   their rows are errors in variables (their moments predicted from measured
   angles scatter ten times their true size);
-- two-stage least squares with the ship's motion as instruments (the
-  acceleration angles, ship angles, angular velocities and accelerations at
-  A, at :data:`INSTRUMENT_LAGS`): the angles' measurement noise enters the
-  inverse-dynamics moment with slope m g h (statics) and the regressor with
-  slope 1, which pulls an ordinary least-squares slope towards m g h; motor
-  noise moves the body and so correlates with the regressors too. The
-  ship's motion is independent of both;
+- instrumental variables with the ship's motion as instruments (the
+  acceleration angles, ship angles, angular velocities and linear
+  accelerations at A, at :data:`INSTRUMENT_LAGS`): the angles' measurement
+  noise enters the inverse-dynamics moment with slope m g h (statics) and the
+  regressor with slope 1, which pulls an ordinary least-squares slope towards
+  m g h; motor noise moves the body and so correlates with the regressors
+  too. The ship's motion is independent of both, but its own measurement is
+  not: the AHRS's noise enters the acceleration angle (a regressor) and the
+  inverse-dynamics moment (through the deck's acceleration) together, with
+  the same statics slope. Hence two measures, each worth most of the error
+  on an acceleration-vector subject of a thesis-sized study (with the pivot
+  regressor below: -7.5 %/-16.8 %
+  with neither, -4.0 %/-7.2 % cross-fitted only, -1.3 %/-0.4 % with both;
+  the true ship motion gives -0.2 %/-0.9 %):
+
+  - the instruments are lagged by 1 s or more: the AHRS noise, low-passed at
+    Table 3.1's 0.4-0.7 Hz, has lost its correlation by then, while the
+    ship's narrow-band motion is still predictable from it;
+  - the first stage is cross-fitted (split-sample instrumental variables):
+    every trial is cut into :data:`FOLDS` consecutive stretches, and each
+    stretch's regressors are predicted from the instruments by a fit to the
+    other stretches, so that no frame's own noise enters its instrument.
+    An in-sample first stage with 50 instruments fits part of the noise too
+    and leans back towards least squares (the many-instruments bias);
+- a pivot regressor, the deck's normal force F_z (undelayed), on both axes:
+  the moments are taken about A, the ankles' midpoint, but a person's law
+  acts about their own pivot, a few centimetres from it (the CoM of quiet
+  standing is ahead of the ankles); the moment about A then carries
+  ``r x F``, of which the heave-modulated part ``r_x F_z`` correlates with
+  the ship's motion and biased the pitch gain (-19 % on that subject with
+  the true ship motion and state). The coefficients are the pivot's offset
+  from A (:attr:`GainIdentification.pivot_offset`), a nuisance parameter:
+  exact on exact signals (tests), on recordings of acceleration-vector
+  subjects within about a centimetre of the synthetic subjects' set-back
+  (3.4 and 3.7 cm for 3.2 and 4.8 cm), of ship-vertical ones within 1-6 cm;
 - per-trial demeaning (a habitual lean, the ankle placed at the ankles'
   midpoint rather than the person's pivot);
 - a neural delay on the ankle loop: the regressors delayed by ``tau``,
@@ -103,7 +131,9 @@ e = theta_CoM itself and is identified to about 1 %.
 
 Confidence intervals are a block bootstrap over the frames of all
 trials (blocks of :data:`BOOTSTRAP_BLOCK` s, longer than the residuals'
-correlation time), both stages refitted.
+correlation time), the second stage refitted on the cross-fitted
+instruments (the first stage's own sampling error is second order in an
+instrumental-variables estimate).
 """
 
 from __future__ import annotations
@@ -123,10 +153,12 @@ from sysid.gains import GainEstimate, identify_gain
 from sysid.inverse_kinematics import pendulum_kinematics
 from sysid.personal import ankle_midpoint
 
-__all__ = ["BOOTSTRAP_BLOCK", "DELAYS", "FALL_RMS", "GainIdentification", "INSTRUMENT_LAGS", "TrialResponse",
+__all__ = ["BOOTSTRAP_BLOCK", "DELAYS", "FALL_RMS", "FOLDS", "GainIdentification", "INSTRUMENT_LAGS", "TrialResponse",
            "identify_gains", "predict_response", "prediction_error", "refine_by_simulation", "response_from_simulation",
            "thesis_gains", "trial_response"]
 
+#: consecutive stretches of every trial the first stage is cross-fitted over (module docstring)
+FOLDS = 5
 #: s, the block length of the block bootstrap
 BOOTSTRAP_BLOCK = 5.0
 #: s either side of the foot stomp left out (the lifted leg is not the model's, and the filters spread it)
@@ -238,6 +270,7 @@ class GainIdentification:
     samples: int  # frames used
     misfits: dict  # error reference -> its misfit
     predictions: dict  # error reference -> RMS CoM-angle error (rad) of its fitted law simulated (the choice)
+    pivot_offset: tuple = (0.0, 0.0)  # m, (forward, left) of the law's pivot from A, person axes (module docstring)
 
     @property
     def rate_factor(self) -> float:
@@ -277,15 +310,15 @@ def _delayed(series: np.ndarray, time: np.ndarray, delay: float) -> tuple[np.nda
 #: s, the neural delays of the ankle loop scanned by :func:`identify_gains` (0 to 250 ms)
 DELAYS = np.round(np.arange(0.0, 0.2501, 0.01), 10)
 #: s, the lags of the ship-motion instruments (the body answers the ship through dynamics of a few seconds)
-INSTRUMENT_LAGS = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0)
+INSTRUMENT_LAGS = (1.0, 1.5, 2.0, 3.0, 4.0)
 
 
-def _instruments(response: TrialResponse) -> tuple[np.ndarray, np.ndarray]:
-    """(F, m) exogenous signals (the ship's motion at A only) and where every lag is defined."""
+def _instruments(response: TrialResponse, lags=INSTRUMENT_LAGS) -> tuple[np.ndarray, np.ndarray]:
+    """(F, m) exogenous signals (the ship's motion at A only) at ``lags`` s and where every lag is defined."""
     s = response.ship
-    base = np.column_stack((response.acceleration_angles, s[:, 0:2], s[:, 3:5], s[:, 9:11]))
+    base = np.column_stack((response.acceleration_angles, s[:, 0:2], s[:, 3:5], s[:, 9:12]))
     columns, ok = [], np.ones(len(response.time), bool)
-    for lag in INSTRUMENT_LAGS:
+    for lag in lags:
         shifted, defined = _delayed(base, response.time, lag)
         columns.append(shifted)
         ok &= defined
@@ -293,103 +326,141 @@ def _instruments(response: TrialResponse) -> tuple[np.ndarray, np.ndarray]:
 
 
 class _Design:
-    """Per trial: regressors (4, F, 2), ankle moments (F, 2), instruments, for one error reference."""
+    """Per trial: regressors (4, F, 2), ankle moments (F, 2), instruments, normal force, for one error
+    reference."""
 
-    def __init__(self, responses, error_reference, distribution):
+    def __init__(self, responses, error_reference, distribution, lags=INSTRUMENT_LAGS, folds: int = FOLDS):
+        self.folds = folds
         self.trials = [(r, _regressors(r, error_reference, distribution), r.joint_moments[:, _SLOTS],
-                        *_instruments(r)) for r in responses]
+                        *_instruments(r, lags)) for r in responses]
 
     def arrays(self, delay: float = 0.0):
-        """X (N, 2, 2), y (N, 2), Z (N, m): every trial's valid frames, demeaned per trial.
+        """X (N, 2, 3), y (N, 2), Z (N, m), folds (N,): every trial's valid frames, demeaned per trial.
 
-        ``X[:, a]`` are axis a's regressors (its gain's error term and rate
-        term) ``delay`` s earlier: the ankle's roll moment depends on k1 only,
-        its pitch moment on k2.
+        ``X[:, a]`` are axis a's regressors: its gain's error term and rate
+        term ``delay`` s earlier (the ankle's roll moment depends on k1 only,
+        its pitch moment on k2), and the deck's normal force on the person
+        (undelayed: the pivot regressor, module docstring). ``folds``: each
+        frame's cross-fitting fold, :data:`FOLDS` consecutive stretches of
+        every trial (all 0 for one fold).
         """
-        Xs, ys, Zs = [], [], []
+        Xs, ys, Zs, fs = [], [], [], []
         for r, X, y, Z, z_ok in self.trials:
             shifted, ok = _delayed(np.moveaxis(X, 0, -1), r.time, delay)  # (F, 2, 4)
             keep = r.valid & z_ok & ok
             Xa = shifted[keep]
-            Xk = np.stack((Xa[:, 0, [0, 2]], Xa[:, 1, [1, 3]]), axis=1)  # (N, axis, (gain, rate))
+            normal = r.reaction_force[keep, 2]
+            Xk = np.stack((np.column_stack((Xa[:, 0, [0, 2]], normal)),
+                           np.column_stack((Xa[:, 1, [1, 3]], normal))), axis=1)  # (N, axis, (gain, rate, F_z))
             for arr, out in ((Xk, Xs), (y[keep], ys), (Z[keep], Zs)):
                 out.append(arr - arr.mean(axis=0))
-        return np.concatenate(Xs), np.concatenate(ys), np.concatenate(Zs)
+            fs.append(np.arange(len(Xk)) * self.folds // max(len(Xk), 1))
+        return np.concatenate(Xs), np.concatenate(ys), np.concatenate(Zs), np.concatenate(fs)
 
 
-def _two_stage(X, y, Z, Q=None):
-    """Two-stage least squares of y (N,) on X (N, p) with instruments Z (N, m): beta, and the
-    fraction of the instrument-explained moment the fit leaves unexplained (the model's misfit).
-    ``Q``: an orthonormal basis of Z's columns if known (``np.linalg.qr(Z)[0]``)."""
-    if Q is None:
-        Q, _ = np.linalg.qr(Z)
-    Xh = Q @ (Q.T @ X)
-    beta, *_ = np.linalg.lstsq(Xh, y, rcond=None)
-    explained = Q.T @ y
-    misfit = float(np.sum((explained - Q.T @ (X @ beta)) ** 2) / np.sum(explained ** 2))
-    return beta, misfit
+class _CrossFit:
+    """The first stage fitted out of fold: each fold's frames predicted from the instruments by a fit
+    to the other folds (``predict``), so that a frame's own measurement noise never enters its
+    prediction; with one fold, in sample (ordinary two-stage least squares). Per-fold Gram matrices
+    are formed once for the instruments Z (N, m)."""
+
+    def __init__(self, Z: np.ndarray, folds: np.ndarray):
+        self.Z, self.folds = Z, folds
+        self.masks = [folds == f for f in range(int(folds.max()) + 1)]
+        self.grams = [Z[m].T @ Z[m] for m in self.masks]
+        self.total = sum(self.grams)
+
+    def matches(self, Z: np.ndarray, folds: np.ndarray) -> bool:
+        return self.Z.shape == Z.shape and np.array_equal(self.Z, Z) and np.array_equal(self.folds, folds)
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        """(N, ...) out-of-fold least-squares predictions of X (N, ...) from Z."""
+        flat = X.reshape(len(X), -1)
+        cross = [self.Z[m].T @ flat[m] for m in self.masks]
+        whole = sum(cross)
+        out = np.empty_like(flat)
+        in_sample = len(self.masks) == 1
+        for m, gram, c in zip(self.masks, self.grams, cross):
+            coef = np.linalg.lstsq(gram if in_sample else self.total - gram, c if in_sample else whole - c,
+                                   rcond=None)[0]
+            out[m] = self.Z[m] @ coef
+        return out.reshape(X.shape)
+
+
+def _two_stage(X, y, first: _CrossFit):
+    """Instrumental variables of y (N,) on X (N, p), the instruments X's out-of-fold first-stage
+    predictions (``first``): beta, and the fraction of the ship-explained moment (y's out-of-fold
+    prediction) the fit leaves unexplained (the model's misfit)."""
+    predicted = first.predict(np.column_stack((X, y)))
+    Xh, yh = predicted[:, :-1], predicted[:, -1]
+    beta = np.linalg.solve(Xh.T @ X, Xh.T @ y)
+    misfit = float(np.sum((yh - Xh @ beta) ** 2) / np.sum(yh ** 2))
+    return beta, misfit, Xh
 
 
 def _fit(design: _Design, delays):
-    """(beta (2, 2), misfit, X, y, Z, delay): both axes' two-stage fits at the delay of least misfit."""
-    best, basis = None, None
+    """(beta (2, 3), misfit, X, Xh, y, delay): both axes' fits at the delay of least misfit (Xh: the
+    out-of-fold instruments, (N, 2, 3))."""
+    best, first = None, None
     for d in delays:
-        X, y, Z = design.arrays(float(d))
-        if basis is None or basis[0].shape != Z.shape or not np.array_equal(basis[0], Z):
-            basis = (Z, np.linalg.qr(Z)[0])  # the instruments' frames rarely change with the delay: factor once
-        fits = [_two_stage(X[:, a], y[:, a], Z, basis[1]) for a in (0, 1)]
+        X, y, Z, folds = design.arrays(float(d))
+        if first is None or not first.matches(Z, folds):
+            first = _CrossFit(Z, folds)  # the instruments' frames rarely change with the delay: once
+        fits = [_two_stage(X[:, a], y[:, a], first) for a in (0, 1)]
         misfit = fits[0][1] + fits[1][1]
         if best is None or misfit < best[1]:
-            best = (np.array([f[0] for f in fits]), misfit, X, y, Z, float(d))
+            best = (np.array([f[0] for f in fits]), misfit, X, np.stack([f[2] for f in fits], axis=1), y, float(d))
     return best
 
 
-def _block_bootstrap(X, y, Z, block: int, count: int, seed: int) -> np.ndarray:
-    """(count, 4) k1, k2, rf1, rf2 of two-stage fits to resampled blocks of ``block`` consecutive frames.
+def _block_bootstrap(X, Xh, y, block: int, count: int, seed: int) -> np.ndarray:
+    """(count, 4) k1, k2, rf1, rf2 of the instrumental-variable fits (instruments Xh) to resampled
+    blocks of ``block`` consecutive frames.
 
-    Each block's cross products (Z'Z, Z'X, Z'y) are formed once; a resample
-    sums those of the blocks drawn, so a draw costs a few small solves.
+    Each block's cross products (Xh'X, Xh'y) are formed once; a resample
+    sums those of the blocks drawn, so a draw costs two small solves.
     """
     n = len(y) // block * block
     if n == 0:
         raise ValueError(f"too few frames ({len(y)}) for bootstrap blocks of {block}")
-    Zb = Z[:n].reshape(-1, block, Z.shape[1])
-    ZZ = np.einsum("bri,brj->bij", Zb, Zb)
-    ZX = [np.einsum("bri,brj->bij", Zb, X[:n, a].reshape(-1, block, 2)) for a in (0, 1)]
-    Zy = [np.einsum("bri,br->bi", Zb, y[:n, a].reshape(-1, block)) for a in (0, 1)]
+    p = X.shape[2]
+    HX = [np.einsum("bri,brj->bij", Xh[:n, a].reshape(-1, block, p), X[:n, a].reshape(-1, block, p))
+          for a in (0, 1)]
+    Hy = [np.einsum("bri,br->bi", Xh[:n, a].reshape(-1, block, p), y[:n, a].reshape(-1, block)) for a in (0, 1)]
     rng = np.random.default_rng(seed)
     draws = np.empty((count, 4))
     for i in range(count):
-        picks = rng.integers(0, len(Zb), len(Zb))
-        zz = ZZ[picks].sum(axis=0)
+        picks = rng.integers(0, n // block, n // block)
         for a in (0, 1):
-            zx, zy = ZX[a][picks].sum(axis=0), Zy[a][picks].sum(axis=0)
-            w = np.linalg.solve(zz, zx)  # first stage: X's projection on the instruments
-            beta = np.linalg.solve(zx.T @ w, w.T @ zy)
+            beta = np.linalg.solve(HX[a][picks].sum(axis=0), Hy[a][picks].sum(axis=0))
             draws[i, a], draws[i, 2 + a] = beta[0], beta[1] / beta[0]
     return draws
 
 
 def identify_gains(responses: Sequence[TrialResponse], *, error_reference: str | None = None,
-                   distribution=(1.0, 0.88, 0.8, 0.1), delays=DELAYS, bootstrap: int = 200,
-                   seed: int = 0) -> GainIdentification:
+                   distribution=(1.0, 0.88, 0.8, 0.1), delays=DELAYS, instrument_lags=INSTRUMENT_LAGS,
+                   folds: int = FOLDS, bootstrap: int = 200, seed: int = 0) -> GainIdentification:
     """k1, k2, rate factors and error reference of one subject from their trials (module docstring).
 
     error_reference: ``"ship_vertical"``, ``"acceleration_vector"`` or None
     (both fitted; kept is the one whose fitted law, simulated on the recorded
     ship motion, reproduces the recorded CoM angles best). bootstrap:
-    resamples for the 95 % intervals (0: none).
+    resamples for the 95 % intervals (0: none). instrument_lags (s) and
+    folds (1: an in-sample first stage, two-stage least squares): the
+    instruments (module docstring).
     """
     if not responses:
         raise ValueError("identify_gains needs at least one trial")
     references = (error_reference,) if error_reference else ("ship_vertical", "acceleration_vector")
-    fits = {ref: _fit(_Design(responses, ref, distribution), delays) for ref in references}
+    if folds < 1 or not instrument_lags:
+        raise ValueError(f"identify_gains needs folds >= 1 and instrument lags, got {folds} and {instrument_lags!r}")
+    fits = {ref: _fit(_Design(responses, ref, distribution, instrument_lags, folds), delays) for ref in references}
     predictions = {}
     if len(fits) > 1:
         # not by misfit: statics makes the acceleration-vector law fit every subject with k near m g h
         # (module docstring); the law that, simulated, reproduces the recorded sway is the subject's
         for r_, fit in fits.items():
-            (g1, c1_), (g2, c2_) = fit[0]
+            (g1, c1_, _), (g2, c2_, _) = fit[0]
             try:
                 law = SensoryControllerParameters(roll_gain=g1, pitch_gain=g2, distribution=tuple(distribution),
                                                   rate_factor=(c1_ + c2_) / (g1 + g2), error_reference=r_)
@@ -399,13 +470,13 @@ def identify_gains(responses: Sequence[TrialResponse], *, error_reference: str |
         ref = min(predictions, key=predictions.get)
     else:
         ref = references[0]
-    beta, misfit, X, y, Z, delay = fits[ref]
+    beta, misfit, X, Xh, y, delay = fits[ref]
     residual = np.column_stack([y[:, a] - X[:, a] @ beta[a] for a in (0, 1)])
-    (k1, c1), (k2, c2) = beta
+    (k1, c1, roll_arm), (k2, c2, pitch_arm) = beta
     intervals = {}
     if bootstrap:
         rate = 1.0 / np.median(np.diff(responses[0].time))
-        draws = _block_bootstrap(X, y, Z, max(1, int(round(BOOTSTRAP_BLOCK * rate))), bootstrap, seed)
+        draws = _block_bootstrap(X, Xh, y, max(1, int(round(BOOTSTRAP_BLOCK * rate))), bootstrap, seed)
         lo, hi = np.percentile(draws, [2.5, 97.5], axis=0)
         for k, name in enumerate(("roll_gain", "pitch_gain", "roll_rate_factor", "pitch_rate_factor")):
             intervals[name] = (float(lo[k]), float(hi[k]))
@@ -413,7 +484,8 @@ def identify_gains(responses: Sequence[TrialResponse], *, error_reference: str |
                               pitch_rate_factor=float(c2 / k2), delay=delay, error_reference=ref,
                               intervals=intervals, residual_rms=np.sqrt(residual.var(axis=0)),
                               misfit=float(misfit), samples=len(y),
-                              misfits={r: float(f[1]) for r, f in fits.items()}, predictions=predictions)
+                              misfits={r: float(f[1]) for r, f in fits.items()}, predictions=predictions,
+                              pivot_offset=(float(-pitch_arm), float(roll_arm)))
 
 
 def predict_response(response: TrialResponse, controller: SensoryControllerParameters, *,

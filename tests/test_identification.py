@@ -9,6 +9,8 @@ cent while the thesis' method finds m g h again.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
@@ -98,6 +100,58 @@ def test_a_neural_delay_is_found_by_the_scan_and_the_gains_with_it(person):
     assert fit.roll_gain == pytest.approx(1662.0, rel=0.01) and fit.pitch_gain == pytest.approx(1742.0, rel=0.01)
     undelayed = identify_gains([response], error_reference="acceleration_vector", delays=(0.0,), bootstrap=0)
     assert abs(undelayed.roll_gain / 1662.0 - 1) > 0.05
+
+
+def test_lagged_cross_fitted_instruments_resist_the_ship_sensors_noise():
+    """The AHRS's noise enters the acceleration angle (a regressor) and the inverse-dynamics moment (through
+    the deck's acceleration) together. On an acceleration-vector person facing the bow (pitch, the axis the
+    ship hardly moves them about, is the weak one), with five times the synthetic AHRS's noise on the ship
+    motion (0.1 m/s^2 white at 30 Hz on the accelerations, 0.25 deg on the angles, low-passed at Table 3.1's
+    cutoffs): an in-sample first stage on unlagged instruments loses 16 % of the pitch gain; lagged (1 s and
+    more) and cross-fitted instruments, the default, less than half of that."""
+    from data_io.filtering import lowpass
+    from diagrams.systems.controllers import SensoryController
+    from diagrams.systems.kane_plant import inverse_dynamics
+
+    person = human_like(1.75, 78.0, direction=0.0)
+    law = SensoryControllerParameters(roll_gain=1500.0, pitch_gain=1600.0, rate_factor=0.2,
+                                      error_reference="acceleration_vector")
+    result = simulate_trial(load_sample_ship_motion(), person, law, duration=120.0, output_rate=30.0)
+    exact = response_from_simulation(result)
+    rng = np.random.default_rng(1)
+    ship = exact.ship.copy()
+    ship[:, 9:12] += lowpass(rng.normal(0.0, 0.1, (len(ship), 3)), 30.0, 0.7)
+    ship[:, 0:3] += lowpass(rng.normal(0.0, np.radians(0.25), (len(ship), 3)), 30.0, 0.5)
+    joint = inverse_dynamics(person, ship, exact.positions, exact.velocities, exact.accelerations)
+    angles = SensoryController(person).evaluate_batch(exact.state, ship)[:, 12:16]
+    noisy = dataclasses.replace(exact, ship=ship, joint_moments=joint["joint_moments"],
+                                reaction_force=joint["reaction_force"], acceleration_angles=angles[:, 2:])
+    kwargs = dict(error_reference="acceleration_vector", bootstrap=0)
+    assert identify_gains([exact], **kwargs).pitch_gain == pytest.approx(1600.0, rel=0.005)
+    naive = identify_gains([noisy], instrument_lags=(0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0), folds=1, **kwargs)
+    default = identify_gains([noisy], **kwargs)
+    naive_error, default_error = abs(naive.pitch_gain / 1600.0 - 1), abs(default.pitch_gain / 1600.0 - 1)
+    assert naive_error > 0.10
+    assert default_error < 0.5 * naive_error and default_error < 0.08
+    assert default.roll_gain == pytest.approx(1500.0, rel=0.05)
+
+
+def test_moments_about_a_point_off_the_pivot_are_fitted_with_the_pivot_regressor():
+    """The moments are taken about A, the ankles' midpoint; a person's law acts about their own pivot, here
+    5 cm ahead of A (quiet standing's CoM is ahead of the ankles). The moment about A carries -r_x F_z in
+    pitch, heave-modulated and so correlated with the ship's motion; the normal force's coefficient takes
+    it up: the gains to 1 % and the offset to a millimetre."""
+    person = human_like(1.75, 78.0, direction=0.0)
+    law = SensoryControllerParameters(roll_gain=1500.0, pitch_gain=1600.0, rate_factor=0.2,
+                                      error_reference="acceleration_vector")
+    result = simulate_trial(load_sample_ship_motion(), person, law, duration=DURATION, output_rate=30.0)
+    exact = response_from_simulation(result)
+    moments = exact.joint_moments.copy()
+    moments[:, 1] -= 0.05 * exact.reaction_force[:, 2]
+    fit = identify_gains([dataclasses.replace(exact, joint_moments=moments)], error_reference="acceleration_vector",
+                         bootstrap=0)
+    assert fit.roll_gain == pytest.approx(1500.0, rel=0.01) and fit.pitch_gain == pytest.approx(1600.0, rel=0.01)
+    assert fit.pivot_offset == pytest.approx((0.05, 0.0), abs=0.001)
 
 
 # ---------------------------------------------------------------------------
