@@ -60,10 +60,10 @@ Choices in it, each forced by something the data do:
   not: the AHRS's noise enters the acceleration angle (a regressor) and the
   inverse-dynamics moment (through the deck's acceleration) together, with
   the same statics slope. Hence two measures, each worth most of the error
-  on an acceleration-vector subject of a thesis-sized study (with the pivot
-  regressor below: -7.5 %/-16.8 %
-  with neither, -4.0 %/-7.2 % cross-fitted only, -1.3 %/-0.4 % with both;
-  the true ship motion gives -0.2 %/-0.9 %):
+  on an acceleration-vector subject of a thesis-sized study (three of its
+  6-minute trials, with the pivot regressor below: -7.5 %/-16.8 % with
+  neither, -4.0 %/-7.2 % cross-fitted only, -1.3 %/-0.4 % with both; the
+  true ship motion gives -0.2 %/-0.9 %):
 
   - the instruments are lagged by 1 s or more: the AHRS noise, low-passed at
     Table 3.1's 0.4-0.7 Hz, has lost its correlation by then, while the
@@ -97,37 +97,38 @@ Choices in it, each forced by something the data do:
 
 Identifiability: a subject whose error reference is the acceleration vector
 and whose gain is well above m g h keeps the error e = theta_CoM - phi small,
-about ``J phi'' / (k - m g h)`` (a few per cent of the sway: 1-4 mrad on the
-bundled sample), and every moment the ankle makes is k times that error.
-What limits the estimate is motor noise, not measurement: on the bundled
-off-model subject (k 1662/1742, m g h 679, 109 ms delay, intrinsic damping
-99 N m s/rad, 3.6 N m of motor noise) the measured e correlates with the
-true e at 0.97-0.99, and the fit on the exact simulated signals of the same
-person is as far off as on the recordings. Measured there, on exact signals:
+about ``J phi'' / (k - m g h)``, and every moment the ankle makes is k times
+that error. On the on-model subjects of a thesis-sized synthetic study (8
+subjects, 6 trials of 6 minutes each, both references) the estimator is
+within 2.3 % (``benchmarks/identification.py --study``).
+On the bundled off-model subject (k 1662/1742, m g h 679, 109 ms delay,
+intrinsic damping 99 N m s/rad, 3.6 N m of motor noise, three 60-s trials in
+a calm spell) it returns about half the gains, with bootstrap intervals that
+span zero; what limits it is the data, not measurement:
 
-- with no motor noise, this fit (the delay scanned) recovers the gains to 2 %,
-  and to 0.1 % at the true delay with an intrinsic-damping regressor;
-- with motor noise alone (no delay, no intrinsic damping), this two-stage fit
-  gives 707/728 N m/rad, about m g h, the slope statics gives the noise's
-  own response: the ship drives e by about 1 mrad, the noise by about
-  3.6 mrad. The instruments are exogenous (without the acceleration angles,
-  or with only them, the same), but the ship's motion fills a narrow band,
-  about 0.05-0.3 Hz, of which 3 minutes hold only some 90 independent
-  samples; 14 to 56 lagged instruments span much of that band, so they pass
-  the noise-driven sway inside it as well as the ship-driven one, and the
-  fit leans to the noise response's slope. Limited-information maximum
-  likelihood gives the same (-58 %/-58 %): its correction counts the 5400
-  frames, not the band's samples;
-- instruments simulated from the fitted law on the recorded ship motion
-  (refined instrumental variables, iterated) give 1491/1948 (-10 %/+12 %)
-  there, and 1368/1427 (-18 %/-18 %) with every off-model feature at the true
-  delay; on the recorded signals they do not converge (the simulated e of an
-  undelayed model correlates with the recorded one at 0.1-0.5 in pitch), so
-  they are not used.
+- persons like them, with their delay, noise and damping and 0.7 or 1.4
+  times their gains, simulated on their trials' recorded ship motion and
+  identified from the exact signals, come out at the same 700-900 N m/rad
+  (``benchmarks/identification.py``): these three minutes do not tell such
+  persons apart. The ship drives e by about 1 mrad, the motor noise by about
+  3.6 mrad; the sway the noise drives inside the ship's narrow band is
+  indistinguishable from ship-driven sway for any instrument, and what the
+  noise reveals elsewhere (the closed loop's own dynamics) lies in an
+  overdamped response with no resonance to locate;
+- the measured e correlates with the true e at 0.97-0.99;
+- earlier variants measured there on exact signals: with no motor noise
+  the fit (the delay scanned) recovers the gains to 2 %; limited-information
+  maximum likelihood gives the same as two-stage least squares; instruments
+  simulated from the fitted law (refined instrumental variables) reach
+  -10 %/+12 % with noise alone and -18 %/-18 % with every off-model feature
+  on exact signals, but do not converge on the recorded ones.
 
-The estimator's error for such subjects is reported by
-``benchmarks/identification.py``. A subject on the ship's vertical has
-e = theta_CoM itself and is identified to about 1 %.
+For such a subject :func:`refine_by_simulation` gives gains that predict a
+held-out trial's sway better than Table 5.3's (0.24-0.38 of their RMS
+CoM-angle error on the sample, Table 5.3's gains falling in one trial), but
+not the person's gains: output error on an acceleration-vector person runs
+the pitch gain towards its upper bound (a stiffer law tracks the
+acceleration vector more closely), up to 27000 N m/rad there.
 
 Confidence intervals are a block bootstrap over the frames of all
 trials (blocks of :data:`BOOTSTRAP_BLOCK` s, longer than the residuals'

@@ -256,6 +256,7 @@ class SubjectModel:
                 "pitch_gain_low": fit.intervals.get("pitch_gain", (np.nan, np.nan))[0],
                 "pitch_gain_high": fit.intervals.get("pitch_gain", (np.nan, np.nan))[1],
                 "thesis_roll_gain": self.thesis_gains[0], "thesis_pitch_gain": self.thesis_gains[1],
+                "pivot_forward_m": fit.pivot_offset[0], "pivot_left_m": fit.pivot_offset[1],
                 "reference_note": self.reference_note}
 
 
