@@ -40,6 +40,8 @@ from scipy.interpolate import CubicSpline
 
 from data_io.analysis.body_com import IPI_JOINT_MAP, CenterOfMassKinematics, JointNameMap, center_of_mass_kinematics, \
     centers_of_mass
+from data_io.analysis.insole_footprint import estimate_ankle_location, fill_convex_hull, insole_mask, sensel_centres
+from data_io.analysis.insole_force_centre import ForceCentre, force_centre, suppress_stuck_sensels
 from data_io.analysis.mii import STEP_MARGIN, stepping_events, stepping_mask
 from data_io.checks import TIME_LIMIT, check_parameter
 from data_io.errors import DataFormatError
@@ -164,6 +166,10 @@ class ProcessedTrial:
     right_insole_total: np.ndarray
     insole_time: np.ndarray  # s, the insoles' own clock
     mass_samples: MassSamples
+    # each insole's centre of force in its foot frame (x to the toe, y left, from the ankle; section 3.4.6),
+    # the insoles' own clock
+    left_insole_centre: ForceCentre | None = None
+    right_insole_centre: ForceCentre | None = None
 
     def ship_at(self, point: np.ndarray, time: np.ndarray) -> np.ndarray:
         """(N, 12) the ship's motion at deck ``point`` (m, from the AHRS) at AHRS-clock ``time``: plant layout."""
@@ -330,4 +336,18 @@ def process_trial(trial, platform: Mapping, *, nav: ShipMotion | None = None,
         capture_rate=capture.sample_rate,
         joints=joints, link_coms=link_coms, body_com=body_com, ankles=ankles, steps=steps, load_cell=cell,
         left_insole_total=left_total, right_insole_total=right_total, insole_time=left.time,
-        mass_samples=mass_samples)
+        mass_samples=mass_samples, left_insole_centre=insole_centre(left), right_insole_centre=insole_centre(right))
+
+
+def insole_centre(recording) -> ForceCentre:
+    """One insole's centre of force in its foot frame, every frame (thesis sections 3.4.4-3.4.6).
+
+    The trial's own footprint (the OR of its active sensels, hull filled), the
+    ankle placed in it by :func:`data_io.analysis.insole_footprint.estimate_ankle_location`,
+    stuck sensels smoothed, then the value-weighted mean sensel centre;
+    unloaded frames are flagged (``loaded``) and NaN.
+    """
+    filled = fill_convex_hull(insole_mask(recording))
+    ankle = estimate_ankle_location(filled)
+    centres = sensel_centres(recording.shape, ankle, recording.row_spacing, recording.col_spacing)
+    return force_centre(suppress_stuck_sensels(recording.values), centres)

@@ -155,7 +155,7 @@ from sysid.inverse_kinematics import pendulum_kinematics
 from sysid.personal import ankle_midpoint
 
 __all__ = ["BOOTSTRAP_BLOCK", "DELAYS", "FALL_RMS", "FOLDS", "GainIdentification", "INSTRUMENT_LAGS", "TrialResponse",
-           "identify_gains", "predict_response", "prediction_error", "refine_by_simulation", "response_from_simulation",
+           "identify_gains", "measured_reaction", "predict_response", "prediction_error", "refine_by_simulation", "response_from_simulation",
            "thesis_gains", "trial_response"]
 
 #: consecutive stretches of every trial the first stage is cross-fitted over (module docstring)
@@ -186,6 +186,11 @@ class TrialResponse:
     com_angles: np.ndarray  # (F, 2) rad, roll and pitch of the CoM from A in P (eq. 5.23)
     acceleration_angles: np.ndarray  # (F, 2) rad, eqs. 5.15-5.16 in P
     human_ship_moment: np.ndarray  # (F, 2) N m, roll and pitch about the CoM, person axes (section 5.4.2)
+    # measured, not inverse dynamics: the load cell (left foot) and the calibrated right insole, each foot's
+    # centre of force from its insole (measured_reaction); NaN where unmeasured
+    measured_normal_force: np.ndarray | None = None  # (F,) N
+    measured_cof: np.ndarray | None = None  # (F, 2) m, on the deck, ship axes from the AHRS
+    measured_moment: np.ndarray | None = None  # (F, 2) N m, (q - A) x F_n, roll and pitch, person axes
 
     @property
     def state(self) -> np.ndarray:
@@ -214,11 +219,79 @@ def trial_response(trial: ProcessedTrial, params: PendulumParameters, *, edge: f
     cof = np.column_stack((A[0] + (-M[:, 1] - h * F[:, 0]) / F[:, 2], A[1] + (M[:, 0] - h * F[:, 1]) / F[:, 2]))
     moment = human_ship_moment(cof, trial.body_com.position[span], F[:, 2], direction=trial.orientation,
                                deck_height=trial.deck_height)
+    force, measured_cof = measured_reaction(trial, params.total_mass, t, span)
+    d = measured_cof - A[:2]
+    measured = np.column_stack((d[:, 1] * force, -d[:, 0] * force, np.zeros(len(t)))) @ R_SP[:, :2]
     return TrialResponse(
         name=trial.name, time=t, valid=valid, params=params, deck_point=A, ship=ship, positions=kin.positions,
         velocities=kin.velocities, accelerations=kin.accelerations, joint_moments=joint["joint_moments"],
         reaction_force=F, ankle_moment=M, com_angles=angles[:, :2], acceleration_angles=angles[:, 2:4],
-        human_ship_moment=np.column_stack((moment.roll, moment.pitch)))
+        human_ship_moment=np.column_stack((moment.roll, moment.pitch)), measured_normal_force=force,
+        measured_cof=measured_cof, measured_moment=measured)
+
+
+def measured_reaction(trial: ProcessedTrial, mass: float, time: np.ndarray,
+                      span: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The deck's normal force on the person (K,) N and its centre on the deck (K, 2) m, ship axes from
+    the AHRS, measured at AHRS-clock ``time`` (the motion capture's frames ``span`` of the trial, all by
+    default); NaN where unmeasured.
+
+    Forces (section 3.4.3): the load cell under the left foot, and the right insole's summed reading
+    calibrated on the trial against eq. 3.33 with the subject's ``mass``
+    (:func:`data_io.analysis.insole_calibration.calibrate_insole`), both low-passed at Table 3.4's
+    vertical-force cutoff. The calibration ties the right foot's force to the motion capture's CoM
+    acceleration by two constants per trial, so the total is not wholly independent of the inverse
+    dynamics (the thesis' check of its calculations, section 5.3, was the same). Centres (sections
+    3.4.5-3.5): each insole's centre of force in its foot frame
+    (:attr:`~data_io.trial_processing.ProcessedTrial.left_insole_centre`), placed on the deck at the
+    BVH's ankle and turned to its ankle-to-toe heading, the two weighted by their forces. So the moment
+    ``(q - A) x F_n`` these give owes nothing to the inverse dynamics' moments.
+    """
+    from data_io.analysis.base_of_support import foot_heading, foot_to_ship
+    from data_io.analysis.body_com import IPI_JOINT_MAP
+    from data_io.analysis.insole_calibration import calibrate_insole
+    from data_io.analysis.subject_mass import com_specific_force, right_foot_force
+    from data_io.filtering import COM_CUTOFFS, LOAD_CELL_CUTOFFS, lowpass
+
+    t = np.asarray(time, float)
+    span = np.ones(len(trial.capture_time), bool) if span is None else span
+    nan = np.full(len(t), np.nan)
+    if trial.left_insole_centre is None or trial.right_insole_centre is None:
+        return nan, np.column_stack((nan, nan))
+    band = LOAD_CELL_CUTOFFS.force_z
+    cell = trial.load_cell
+    left = np.interp(t, cell.time + trial.offsets["load_cell"], lowpass(cell.force[:, 2], 1.0 / np.median(
+        np.diff(cell.time)), band), left=np.nan, right=np.nan)
+    m = trial.mass_samples
+    try:
+        a = com_specific_force(m.ship, m.com, m.com_velocity, m.com_acceleration)
+        calibration = calibrate_insole(m.right_insole, right_foot_force(mass, a, m.left_force)[:, 2])
+    except ValueError:  # DataFormatError: a reading that does not vary, too few samples
+        return nan, np.column_stack((nan, nan))
+    insole_rate = 1.0 / np.median(np.diff(trial.insole_time))
+    insole_clock = t - trial.offsets["right_insole"]
+    right = calibration.gain * np.interp(insole_clock, trial.insole_time,
+                                         lowpass(trial.right_insole_total, insole_rate, band),
+                                         left=np.nan, right=np.nan) + calibration.offset
+    centres = []
+    for side, centre, force in (("L", trial.left_insole_centre, left), ("R", trial.right_insole_centre, right)):
+        ankle = lowpass(trial.ankles[span][:, 0 if side == "L" else 1], trial.capture_rate, COM_CUTOFFS.position)
+        toe = lowpass(trial.joints[IPI_JOINT_MAP.resolve(f"{side}Toe")][span], trial.capture_rate,
+                      COM_CUTOFFS.position)
+        loaded = centre.loaded
+        foot = np.column_stack([np.interp(insole_clock, trial.insole_time[loaded], centre.position[loaded, k],
+                                          left=np.nan, right=np.nan) for k in (0, 1)])
+        # an unloaded frame of the insole's own: no centre there
+        nearest = np.clip(np.searchsorted(trial.insole_time, insole_clock), 0, len(loaded) - 1)
+        foot[~loaded[nearest]] = np.nan
+        centres.append(foot_to_ship(foot[:, None, :], ankle, foot_heading(ankle, toe))[:, 0, :])
+    total = left + right
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cof = (left[:, None] * centres[0] + right[:, None] * centres[1]) / total[:, None]
+    bad = ~(np.isfinite(cof).all(axis=1) & np.isfinite(total) & (total > 0))
+    total[bad] = np.nan
+    cof[bad] = np.nan
+    return total, cof
 
 
 def response_from_simulation(result, name: str = "simulated") -> TrialResponse:
@@ -240,7 +313,8 @@ def response_from_simulation(result, name: str = "simulated") -> TrialResponse:
         deck_point=np.zeros(3), ship=result.ship_motion, positions=result.positions, velocities=result.velocities,
         accelerations=result.accelerations, joint_moments=joint["joint_moments"], reaction_force=F,
         ankle_moment=M, com_angles=result.com_angles, acceleration_angles=result.acceleration_angles,
-        human_ship_moment=np.column_stack((moment.roll, moment.pitch)))
+        human_ship_moment=np.column_stack((moment.roll, moment.pitch)), measured_normal_force=F[:, 2].copy(),
+        measured_cof=cof, measured_moment=(M @ R_SP)[:, :2])
 
 
 def thesis_gains(responses: Sequence[TrialResponse]) -> tuple[GainEstimate, GainEstimate]:

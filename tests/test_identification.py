@@ -224,6 +224,30 @@ def test_the_model_subjects_gains_are_identified_within_10_percent(subject01):
         assert min(abs(truth[name] - low), abs(truth[name] - high)) < 0.02 * truth[name] or low < truth[name] < high
 
 
+def test_the_measured_moment_from_the_insoles_is_the_inverse_dynamics_normal_force_moment(subject01):
+    """EXP, measured: the load cell's and the calibrated right insole's normal forces at the two insoles'
+    centres of force, ``(q - A) x F_n`` about A, against the same part of the inverse-dynamics reaction
+    about A (its moment plus h e_z x F: the shear's moment taken out). On every axis the ship moves the
+    person about (ID's variation above 10 N m): r above 0.95 and the RMS difference below 0.4 of ID's
+    variation (the insoles' own sensel gains and the automatic ankle placement); the forces within 1.1 N RMS
+    of ID's."""
+    study, trials, params, responses, _ = subject01
+    for (_, processed), r in zip(trials, responses):
+        ok = r.valid & np.isfinite(r.measured_normal_force)
+        assert ok.mean() > 0.6, processed.name
+        R_SP = person_rotation(processed.orientation)
+        h = r.deck_point[2] - processed.deck_height
+        F = r.reaction_force
+        normal_part = ((r.ankle_moment + h * np.column_stack((-F[:, 1], F[:, 0], np.zeros(len(F))))) @ R_SP)[:, :2]
+        assert np.std(r.measured_normal_force[ok] - F[ok, 2]) < 1.1, processed.name
+        for axis in (0, 1):
+            a, b = r.measured_moment[ok, axis], normal_part[ok, axis]
+            if np.std(b) < 10.0:
+                continue
+            assert np.corrcoef(a, b)[0, 1] > 0.95, (processed.name, axis)
+            assert np.std(a - b) < 0.4 * np.std(b), (processed.name, axis)
+
+
 def test_the_thesis_method_gives_the_model_subject_m_g_h_not_their_gains(subject01):
     study, _, params, responses, _ = subject01
     truth = study.subject_truth("subject01")

@@ -108,7 +108,7 @@ def page_figure(series: Mapping, scalars: Mapping):
             ax = fig.add_subplot(grid[first + j, :3])
             for name in names:
                 y = series[f"{group}_{name}"][:, j] * scale
-                ax.plot(t, y - y.mean() if group == "moment" else y, lw=0.6, label=name)
+                ax.plot(t, y - np.nanmean(y) if group == "moment" else y, lw=0.6, label=name)
             ax.set_ylabel(f"{axis} ({unit})", fontsize=8)
             ax.set_title(f"{what}, {axis}" + (" (means removed)" if group == "moment" else ""), fontsize=8)
             ax.tick_params(labelsize=7)

@@ -35,10 +35,13 @@ every moment is about one point):
   roll about the person's front axis, pitch about their left (person frame P, ``data_io.kinematics.person_rotation``);
 - **4BAR**: the model's ankle moment (``TrialResult.ankle_moment``, about its ankle = A);
 - **ID**: inverse dynamics of the recorded motion (``TrialResponse.ankle_moment``, about A);
-- **EXP**: the human-ship moment of section 5.4.2, the deck's normal force acting at the centre of force,
-  ``(q - c) x F_n`` about the recorded CoM c (``TrialResponse.human_ship_moment``), moved to A by adding
-  ``(c - A) x F_n``: that is ``(q - A) x F_n``. It differs from ID by the shear force's moment (shear
-  times A's height above the deck) and the free moment, which the insoles do not measure.
+- **EXP**: measured, ``(q - A) x F_n``, the deck's normal force (the load cell under the left foot and the
+  calibrated right insole) at the centre of force of the two insoles (each foot's placed on the deck by the
+  BVH's ankle and toe), ``TrialResponse.measured_moment`` (``sysid.identification.measured_reaction``):
+  the human-ship moment of section 5.4.2 moved from the CoM to A, with nothing from the inverse dynamics
+  but the right insole's calibration. It differs from ID by the shear force's moment (shear times A's
+  height above the deck) and the free moment, which the insoles do not measure; NaN where a foot is
+  unmeasured.
 - **ID joints** (Figures 5.8, 5.18): inverse dynamics' knee, hip and neck moments (the parent link's on the
   distal links about the joint) turned from their link frames into P as the ankle's is; the keys
   ``joint_ID_ankle_<joint>_<axis>`` correlate each with the ankle's on the axes the joint turns about
@@ -365,7 +368,10 @@ class TrialSimulation:
 
 
 def _pearson(a, b) -> float:
+    """Pearson r of the frames where both are finite (a measured series is NaN where unmeasured)."""
     a, b = np.asarray(a, float), np.asarray(b, float)
+    both = np.isfinite(a) & np.isfinite(b)
+    a, b = a[both], b[both]
     if a.size < 3 or np.std(a) == 0 or np.std(b) == 0:
         return float("nan")
     return float(np.corrcoef(a, b)[0, 1])
@@ -399,37 +405,6 @@ def _joint_moments_person(response, frames) -> dict:
     return out
 
 
-def _measured_normal_force(processed, response, time) -> np.ndarray:
-    """(K,) N, the deck's normal force on the person measured at AHRS-clock ``time``, NaN where unmeasured.
-
-    The load cell under the left foot plus the right insole's summed reading calibrated on this trial
-    against eq. 3.33 with the subject's model mass (section 3.4.3,
-    :func:`data_io.analysis.insole_calibration.calibrate_insole`), both in the load cell's Fz band, on
-    the samples ``ProcessedTrial.mass_samples`` keeps (away from the ends, the stomp and a faulty AHRS
-    stretch). The calibration ties the right foot's force to the motion-capture CoM's acceleration by
-    two constants per trial, so the total is not wholly independent of the inverse dynamics (the
-    thesis' check of its calculations, section 5.3, was the same).
-    """
-    from data_io.analysis.insole_calibration import calibrate_insole
-    from data_io.analysis.subject_mass import com_specific_force, right_foot_force
-
-    m = processed.mass_samples
-    mass = float(sum(link.mass for link in response.params.links))
-    try:
-        a = com_specific_force(m.ship, m.com, m.com_velocity, m.com_acceleration)
-        right = calibrate_insole(m.right_insole, right_foot_force(mass, a, m.left_force)[:, 2])
-    except ValueError:  # DataFormatError: a reading that does not vary, too few samples
-        return np.full(len(time), np.nan)
-    total = m.left_load + right.gain * m.right_insole + right.offset
-    t = m.ship.time
-    force = np.interp(time, t, total, left=np.nan, right=np.nan)
-    step = np.median(np.diff(t)) if len(t) > 1 else np.inf
-    k = np.clip(np.searchsorted(t, time), 1, len(t) - 1)
-    gap = np.minimum(np.abs(time - t[k - 1]), np.abs(t[k] - time))
-    force[gap > 2.0 * step] = np.nan  # inside a stretch the mass samples leave out
-    return force
-
-
 def compare_trial(processed, response, result) -> TrialComparison:
     """Model (``result``, from :func:`sysid.identification.predict_response`) against the recording."""
     from diagrams.systems.controllers import SensoryController
@@ -451,12 +426,8 @@ def compare_trial(processed, response, result) -> TrialComparison:
     # moments about A, person axes
     span = (processed.capture_time >= processed.ship.time[0]) & (processed.capture_time <= processed.ship.time[-1])
     com = processed.body_com.position[span][frames]  # m, ship axes from the AHRS
-    d = com - response.deck_point  # c - A
-    Fz = response.reaction_force[frames, 2]
-    shift = np.column_stack((d[:, 1] * Fz, -d[:, 0] * Fz, np.zeros(len(Fz))))  # (c - A) x (Fz z)
-    exp = response.human_ship_moment[frames] + np.column_stack((shift @ front, shift @ left))
     moments = {"4BAR": sim(result.ankle_moment_person_frame[:, :2]),
-               "ID": (response.ankle_moment[frames] @ R_SP)[:, :2], "EXP": exp}
+               "ID": (response.ankle_moment[frames] @ R_SP)[:, :2], "EXP": response.measured_moment[frames]}
     angles = {"4BAR": sim(result.com_angles_inertial), "ACCEL": recorded[:, 18:20], "BVH": recorded[:, 16:18]}
     person = {"4BAR": sim(result.com_angles), "ACCEL": recorded[:, 14:16], "BVH": recorded[:, 12:14]}
     correlations = {}
@@ -476,10 +447,8 @@ def compare_trial(processed, response, result) -> TrialComparison:
                 correlations[f"joint_ID_ankle_{joint}_{axis}"] = _pearson(joint_moments["ankle"][:, k],
                                                                           joint_moments[joint][:, k])
     # Figure 5.2's normal forces: inverse dynamics and the load cell with the right insole
-    forces = {"ID": response.reaction_force[frames, 2],
-              "EXP": _measured_normal_force(processed, response, response.time[frames])}
-    measured = np.isfinite(forces["EXP"])
-    correlations["force_ID_EXP"] = _pearson(forces["ID"][measured], forces["EXP"][measured])
+    forces = {"ID": response.reaction_force[frames, 2], "EXP": response.measured_normal_force[frames]}
+    correlations["force_ID_EXP"] = _pearson(forces["ID"], forces["EXP"])
     # Figure 5.19's directions
     ship = response.ship[frames, 0:2]
     ship_person = np.column_stack((ship @ front[:2], ship @ left[:2]))
