@@ -15,10 +15,14 @@ the subject's model (:func:`sysid.personal.personal_parameters`),
 - the human-ship reaction moment of the thesis' section 5.4.2 about the
   whole-body CoM: the deck's normal force at the centre of force, ``(q - c) x
   F_n`` (:func:`data_io.analysis.base_of_support.human_ship_moment`), with the
-  centre of force where the inverse-dynamics reaction puts it on the deck.
-  Model and experiment must be compared about one point; the thesis compared
-  this moment (about the CoM) with the model's ankle moment (about the
-  ankle), which differ by about m g h theta.
+  centre of force where the inverse-dynamics reaction puts it on the deck
+  (what :func:`thesis_gains` regresses);
+- the measured reaction (:func:`measured_reaction`): the load cell's and the
+  calibrated right insole's normal forces at the insoles' centres of force,
+  and their moment ``(q - A) x F_n`` about A (``measured_moment``, the
+  pipeline's EXP). Model and experiment must be compared about one point;
+  the thesis compared the human-ship moment (about the CoM) with the model's
+  ankle moment (about the ankle), which differ by about m g h theta.
 
 Two estimators of the roll and pitch gains k1, k2 of eq. 5.27:
 
