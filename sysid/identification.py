@@ -248,7 +248,8 @@ def measured_reaction(trial: ProcessedTrial, mass: float, time: np.ndarray,
     dynamics (the thesis' check of its calculations, section 5.3, was the same). Centres (sections
     3.4.5-3.5): each insole's centre of force in its foot frame
     (:attr:`~data_io.trial_processing.ProcessedTrial.left_insole_centre`), placed on the deck at the
-    BVH's ankle and turned to its ankle-to-toe heading, the two weighted by their forces. So the moment
+    BVH's ankle and turned to its ankle-to-toe heading (iPi's toe joints; NaN without them), the two
+    weighted by their forces. So the moment
     ``(q - A) x F_n`` these give owes nothing to the inverse dynamics' moments.
     """
     from data_io.analysis.base_of_support import foot_heading, foot_to_ship
@@ -277,11 +278,13 @@ def measured_reaction(trial: ProcessedTrial, mass: float, time: np.ndarray,
     right = calibration.gain * np.interp(insole_clock, trial.insole_time,
                                          lowpass(trial.right_insole_total, insole_rate, band),
                                          left=np.nan, right=np.nan) + calibration.offset
+    toes = [trial.joints.get(IPI_JOINT_MAP.resolve(f"{side}Toe")) for side in "LR"]
+    if any(toe is None for toe in toes):  # a skeleton without iPi's toe joints: no foot heading
+        return nan, np.column_stack((nan, nan))
     centres = []
-    for side, centre, force in (("L", trial.left_insole_centre, left), ("R", trial.right_insole_centre, right)):
-        ankle = lowpass(trial.ankles[span][:, 0 if side == "L" else 1], trial.capture_rate, COM_CUTOFFS.position)
-        toe = lowpass(trial.joints[IPI_JOINT_MAP.resolve(f"{side}Toe")][span], trial.capture_rate,
-                      COM_CUTOFFS.position)
+    for k, centre in enumerate((trial.left_insole_centre, trial.right_insole_centre)):
+        ankle = lowpass(trial.ankles[span][:, k], trial.capture_rate, COM_CUTOFFS.position)
+        toe = lowpass(toes[k][span], trial.capture_rate, COM_CUTOFFS.position)
         loaded = centre.loaded
         foot = np.column_stack([np.interp(insole_clock, trial.insole_time[loaded], centre.position[loaded, k],
                                           left=np.nan, right=np.nan) for k in (0, 1)])
