@@ -61,6 +61,7 @@ from functools import cached_property
 
 import numpy as np
 from scipy import integrate
+from threadpoolctl import threadpool_limits
 
 from data_io.checks import (
     DECK_POINT_LIMIT,
@@ -543,8 +544,10 @@ class HarmonicMotion:
         w, c = self.complex_columns
         weights = np.concatenate([c, 1j * w[:, None] * c, -(w**2)[:, None] * c], axis=1)
         out = np.empty((time.size, 18))
-        for start, block in _exponential_blocks(time, w):
-            out[start : start + block.shape[0]] = (block @ weights).real
+        # one BLAS thread: the same bits in any process (pyproject.toml says why)
+        with threadpool_limits(limits=1, user_api="blas"):
+            for start, block in _exponential_blocks(time, w):
+                out[start : start + block.shape[0]] = (block @ weights).real
         return out.reshape(time.size, 3, 6).transpose(1, 0, 2)
 
     def evaluate(self, time: np.ndarray) -> ShipMotion:
