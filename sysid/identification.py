@@ -265,8 +265,8 @@ def measured_reaction(trial: ProcessedTrial, mass: float, time: np.ndarray,
         return nan, np.column_stack((nan, nan))
     band = LOAD_CELL_CUTOFFS.force_z
     cell = trial.load_cell
-    left = np.interp(t, cell.time + trial.offsets["load_cell"], lowpass(cell.force[:, 2], 1.0 / np.median(
-        np.diff(cell.time)), band), left=np.nan, right=np.nan)
+    left = np.interp(t, cell.time + trial.offsets["load_cell"], lowpass(cell.force[:, 2], cell.sample_rate, band),
+                     left=np.nan, right=np.nan)
     m = trial.mass_samples
     try:
         a = com_specific_force(m.ship, m.com, m.com_velocity, m.com_acceleration)
