@@ -330,13 +330,20 @@ def process_trial(trial, platform: Mapping, *, nav: ShipMotion | None = None,
         right_insole=np.interp(insole_time, right.time, lowpass(right_total, right.sample_rate, band)),
         left_load=np.interp(t[keep], cell.time + offsets["load_cell"], lowpass(cell.force[:, 2], cell.sample_rate,
                                                                                band)))
+    centres = {}
+    for stream, recording in (("left_insole", left), ("right_insole", right)):
+        try:
+            centres[stream] = insole_centre(recording)
+        except DataFormatError as error:  # an insole that never read a load: name its file
+            raise DataFormatError(f"{label}: {error}", file=trial.path(stream), field="values",
+                                  expected="an insole loaded in some frame (thesis section 3.4.4)") from None
     return ProcessedTrial(
         name=label, orientation=float(np.radians(trial.orientation_deg)), deck_height=deck, offsets=offsets,
         nav_offset=nav_offset, stomp_time=float(head_stomp.time), ship=ship, fault=fault, capture_time=capture_time,
         capture_rate=capture.sample_rate,
         joints=joints, link_coms=link_coms, body_com=body_com, ankles=ankles, steps=steps, load_cell=cell,
         left_insole_total=left_total, right_insole_total=right_total, insole_time=left.time,
-        mass_samples=mass_samples, left_insole_centre=insole_centre(left), right_insole_centre=insole_centre(right))
+        mass_samples=mass_samples, left_insole_centre=centres["left_insole"], right_insole_centre=centres["right_insole"])
 
 
 def insole_centre(recording) -> ForceCentre:

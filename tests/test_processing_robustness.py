@@ -92,3 +92,25 @@ def test_an_ambiguous_place_in_the_nav_names_the_ahrs_file_and_its_time(plain):
                                               r"offsets .* s \(r = .*\) and .* s") as error:
         process_trial(trial, plain.platform, nav=nav)
     assert error.value.file == str(trial.path("ahrs")) and error.value.field == "time"
+
+
+def test_an_insole_that_never_read_a_load_names_its_file(plain, monkeypatch):
+    # The right insole's sensels all zero (unplugged): no footprint, so no ankle in it and no centre of force;
+    # the error names that insole's file, not an empty mask somewhere in the insole analysis.
+    import dataclasses
+
+    import data_io.trial_processing as processing
+
+    trial = plain.trials[0]
+    nav = nav_motion(plain.nav_logs(trial.subject), plain.platform["nav"])
+    blank_path = str(trial.path("right_insole"))
+
+    def reader(path):
+        recording = read_tekscan_ascii(path)
+        return dataclasses.replace(recording, values=np.zeros_like(recording.values)) if str(path) == blank_path \
+            else recording
+
+    monkeypatch.setattr(processing, "read_tekscan_ascii", reader)
+    with pytest.raises(DataFormatError, match=r"empty insole mask.*an insole loaded in some frame") as error:
+        process_trial(trial, plain.platform, nav=nav)
+    assert error.value.file == blank_path and error.value.field == "values"
