@@ -50,21 +50,22 @@ TRANSLATIONAL_INPUTS = ("acceleration", "specific_force")
 #: Smallest step of either engine, s: a step that must shrink below it ends the run as an
 #: ``integrator_failure`` `Fall` (the compiled engine's ``min_step``, Drake's requested minimum).
 MIN_STEP = 1e-10
-#: Wall-time budget of a run per simulated second, s, and its floor (`simulate_trial`'s
-#: ``max_wall_time`` default): a Drake trial takes about 0.04 s per simulated second, the
-#: compiled engine 0.005 s, the MultibodyPlant twin and a live Meshcat display (real time) up to 1.
-WALL_TIME_PER_SIMULATED_SECOND = 5.0
-WALL_TIME_FLOOR = 30.0  # s
+#: Step-attempt budget of a run (`simulate_trial`'s ``max_steps`` default): this many attempts
+#: (accepted or rejected steps) per simulated second, at least `STEP_FLOOR`, and at least twice the
+#: steps the largest step needs. A person on the deck takes about 175 accepted steps per simulated
+#: second at the default accuracy; a closed loop that needs a hundred times more is too stiff for an
+#: explicit scheme and ends as an ``integrator_failure`` `Fall`, on every machine at every load.
+STEPS_PER_SIMULATED_SECOND = 20_000
+STEP_FLOOR = 100_000
+#: Largest ``max_steps`` a user may give: a count, not an allocation, but a run of 1e12 attempts is years.
+MAX_STEPS_LIMIT = 1e12
 #: Largest |initial angle|, rad, and |initial speed|, rad/s: two turns, and a limb spinning at 16 turns/s.
 INITIAL_ANGLE_LIMIT = 4 * np.pi
 INITIAL_SPEED_LIMIT = 100.0
 #: Error-controlled accuracy range: tighter than 1e-12 stalls at rounding; looser than 1 is no control.
 ACCURACY_RANGE = (1e-12, 1.0)
 MAX_STEP_LIMIT = 10.0  # s, largest integrator step (ship motion has periods of seconds)
-#: Wall time of one step attempt of the compiled engine, s, taken generously (seven free DOF, sensory
-#: controller: about 1e-5 s measured): the run's ``max_wall_time`` becomes a budget of step attempts,
-#: and a closed loop so stiff that it exhausts it ends as an ``integrator_failure`` `Fall`.
-COMPILED_SECONDS_PER_STEP = 2e-5
+
 
 
 def make_plant(params: PendulumParameters, plant: str = "kane", translational_input: str = "acceleration"):
@@ -172,7 +173,7 @@ class Fall:
     """Why and when a trial ended early."""
 
     time: float  # s
-    reason: str  # "com_angle", "stop_condition" or "integrator_failure"
+    reason: str  # "com_angle", "stop_condition" or "integrator_failure" (the step budget or a stall)
     com_angle: float  # rad, CoM angle from the ship's vertical at that time (nan if unknown)
     message: str = ""
 
@@ -203,12 +204,20 @@ class TrialResult:
     plant: str
     translational_input: str
     params: PendulumParameters = field(repr=False)
-    wall_time: float = 0.0  # s spent in the simulator
+    wall_time: float = 0.0  # s spent in the simulator (a reading of the clock: never part of a result)
     num_steps: int = 0
+    #: why the run stopped short of its end without a `Fall`: a user's ``max_wall_time`` expired (the
+    #: message says when); empty when it ran to its end or fell
+    interruption: str = ""
 
     @property
     def fell(self) -> bool:
         return self.fall is not None
+
+    @property
+    def complete(self) -> bool:
+        """Whether the run reached its end or its `Fall` (False: cut short by a user's ``max_wall_time``)."""
+        return not self.interruption
 
     @property
     def ankle_moment_person_frame(self) -> np.ndarray:
@@ -315,7 +324,7 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
                    integrator: IntegratorSettings = IntegratorSettings(), output_rate: float = 100.0,
                    fall_angle: float | None = np.radians(60.0), stop_condition=None, initial_state=None,
                    translational_input: str = "acceleration", engine: str = "auto", meshcat=None,
-                   max_wall_time: float | None = None) -> TrialResult:
+                   max_steps: int | None = None, max_wall_time: float | None = None) -> TrialResult:
     """Simulate a person on the deck and return a `TrialResult` (never raises on a fall).
 
     The one runner of the package: the main job, the studies and the
@@ -344,14 +353,21 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
     (`diagrams.visualization.AddPersonVisualizer`; `publish_trial` replays a
     finished trial instead).
 
-    max_wall_time: s of wall time a run may take (default ``max(WALL_TIME_FLOOR,
-    WALL_TIME_PER_SIMULATED_SECOND * duration)``). A Drake run that exceeds it, or
-    whose step would have to be shorter than `MIN_STEP`, ends as an
-    ``integrator_failure`` `Fall`; the compiled engine, which cannot be stopped
-    midway, turns the budget into a number of step attempts
-    (`COMPILED_SECONDS_PER_STEP`), and a non-finite state or a step below
-    `MIN_STEP` that still misses the accuracy ends its run too. So no run
-    hangs.
+    max_steps: the run's budget of step attempts, accepted or rejected
+    (default `default_step_budget`: `STEPS_PER_SIMULATED_SECOND` per simulated
+    second, at least `STEP_FLOOR`). A run that would need more, or whose step
+    would have to be shorter than `MIN_STEP`, or whose state stops being finite,
+    ends as an ``integrator_failure`` `Fall`. The budget is a count, so the same
+    trial gives the same result, fall or not, on any machine at any load
+    (`tests/test_sea_trial.py::test_a_trial_under_cpu_hogs_is_bit_identical`);
+    and no run hangs.
+
+    max_wall_time: None (default: no clock is read), or s of wall time after
+    which a Drake run is cut short where it is: the result holds the samples
+    up to then, ``fall`` None and `TrialResult.interruption` saying so (it is
+    not a fall, and it depends on the machine: a result to be compared or
+    stored should not have one). The compiled engine cannot be stopped midway,
+    so ``engine="auto"`` takes the Drake engine when it is given.
 
     Every input is checked before anything runs (`check_trial_inputs`): a NaN
     or infinite parameter, gain, gravity, direction, duration, output rate,
@@ -363,7 +379,7 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
 
     trial = _prepare(ship_motion, params, controller, duration, output_rate, translational_input,
                      integrator=integrator, fall_angle=fall_angle, initial_state=initial_state,
-                     max_wall_time=max_wall_time)
+                     max_steps=max_steps, max_wall_time=max_wall_time)
     controller, source, t0, duration, time_offset = (trial.controller, trial.source, trial.t0, trial.duration,
                                                      trial.time_offset)
     n = params.num_free
@@ -372,10 +388,11 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
         if engine == "compiled":
             raise ValueError("live Meshcat display needs engine='drake' (or 'auto')")
         engine = "drake"
-    engine = _choose_engine(engine, trial.ship_motion, plant, controller, integrator, stop_condition, n)
+    engine = _choose_engine(engine, trial.ship_motion, plant, controller, integrator, stop_condition, n,
+                            wall_clock=max_wall_time is not None)
     if engine == "compiled":
         spec = TrialSpec(ship_motion, params, controller, duration, output_rate, integrator, fall_angle,
-                         initial_state, translational_input, max_wall_time)
+                         initial_state, translational_input, max_steps)
         return _simulate_compiled([spec], [trial])[0]
     diagram = MakeSeaTrialDiagram(params, source, controller, plant=plant, translational_input=translational_input)
     plant_system = diagram.GetSubsystemByName("plant")
@@ -411,16 +428,24 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
     fall = None
     args = (n, model.free, model.mode, model.mass, model.com, model.qvec)
     stopped_by = []
-    budget = trial.max_wall_time
+    budget, clock_limit = trial.max_steps, max_wall_time
     start = _time.perf_counter()
 
     if n:
         state_vector = plant_context.get_continuous_state_vector()
 
         def monitor(root_context):
-            if _time.perf_counter() - start > budget:
+            attempts = (integ.get_num_steps_taken() + integ.get_num_step_shrinkages_from_error_control()
+                        + integ.get_num_step_shrinkages_from_substep_failures())
+            if attempts > budget:
                 stopped_by.append("integrator_failure")
-                return EventStatus.ReachedTermination(root, f"the run took more than {budget:g} s of wall time")
+                return EventStatus.ReachedTermination(
+                    root, f"the run needed more than {budget} step attempts (max_steps; a closed loop this stiff "
+                          f"needs lower gains)")
+            if clock_limit is not None and _time.perf_counter() - start > clock_limit:
+                stopped_by.append("max_wall_time")
+                return EventStatus.ReachedTermination(root, f"max_wall_time: cut short after {clock_limit:g} s "
+                                                            f"of wall time, at t = {root_context.get_time():g} s")
             if fall_angle is None and stop_condition is None:
                 return EventStatus.Succeeded()
             x = state_vector.CopyToVector()
@@ -437,9 +462,13 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
     start = _time.perf_counter()
     message = ""
     failed = False
+    interruption = ""
     try:
         status = simulator.AdvanceTo(t0 + duration)
-        if n and status.reason() == status.ReturnReason.kReachedTerminationCondition:
+        if n and status.reason() == status.ReturnReason.kReachedTerminationCondition \
+                and stopped_by[-1] == "max_wall_time":
+            interruption = status.message()
+        elif n and status.reason() == status.ReturnReason.kReachedTerminationCondition:
             x = plant_context.get_continuous_state_vector().CopyToVector()
             cosv = ck.com_tilt_cosine(x, *args)
             fall = Fall(time=context.get_time(), reason=stopped_by[-1],
@@ -462,8 +491,15 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
         cosv = ck.com_tilt_cosine(states[-1], *args) if n and times.size else np.nan
         fall = Fall(time=last, reason="integrator_failure", com_angle=float(np.arccos(np.clip(cosv, -1, 1))),
                     message=message)
-    return _result(params, model, plant, translational_input, controller, source, times, states, fall, wall,
-                   num_steps, time_offset)
+    return dataclasses.replace(_result(params, model, plant, translational_input, controller, source, times,
+                                       states, fall, wall, num_steps, time_offset), interruption=interruption)
+
+
+def default_step_budget(duration: float, max_step: float) -> int:
+    """`simulate_trial`'s default ``max_steps`` for a run of ``duration`` s whose steps are at most
+    ``max_step`` s: `STEPS_PER_SIMULATED_SECOND` per simulated second, at least `STEP_FLOOR`, and at least
+    twice the steps ``max_step`` needs (a fixed-step run)."""
+    return int(max(STEP_FLOOR, np.ceil(STEPS_PER_SIMULATED_SECOND * duration), np.ceil(2.0 * duration / max_step)))
 
 
 @dataclass(frozen=True)
@@ -474,11 +510,11 @@ class _PreparedTrial:
     t0: float
     duration: float
     time_offset: float  # s, added back to the result's times
-    max_wall_time: float = np.inf  # s, the run's wall-time budget
+    max_steps: int = STEP_FLOOR  # the run's budget of step attempts
 
 
 def check_trial_inputs(params, controller, *, duration, output_rate, integrator, fall_angle, initial_state,
-                       max_wall_time) -> None:
+                       max_steps=None, max_wall_time=None) -> None:
     """Refuse, before anything runs, every input that would make a trial hang, fail obscurely or lie.
 
     The one check of `simulate_trial` and `simulate_batch` (through `_prepare`):
@@ -489,7 +525,8 @@ def check_trial_inputs(params, controller, *, duration, output_rate, integrator,
     ``fall_angle`` None or finite in (0, pi] rad, ``initial_state`` None or
     (2n,) finite, within `INITIAL_ANGLE_LIMIT` and `INITIAL_SPEED_LIMIT`,
     ``integrator`` an `IntegratorSettings` with its accuracy in `ACCURACY_RANGE`
-    and its step in (0, `MAX_STEP_LIMIT`] s, ``max_wall_time`` None or finite > 0.
+    and its step in (0, `MAX_STEP_LIMIT`] s, ``max_steps`` None or a whole number in
+    [1, `MAX_STEPS_LIMIT`], ``max_wall_time`` None or finite > 0.
 
     Raises:
         ParameterError: naming the input and its range.
@@ -503,6 +540,10 @@ def check_trial_inputs(params, controller, *, duration, output_rate, integrator,
         check_parameter(fall_angle, "fall_angle", 0.0, np.pi, "rad", low_open=True)
     if max_wall_time is not None:
         check_parameter(max_wall_time, "max_wall_time", 0.0, np.inf, "s", low_open=True, high_open=True)
+    if max_steps is not None:
+        if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)):
+            raise ParameterError(f"got {max_steps!r}", name="max_steps", expected="a whole number of step attempts")
+        check_parameter(float(max_steps), "max_steps", 1.0, MAX_STEPS_LIMIT, "step attempts")
     if not isinstance(integrator, IntegratorSettings):
         raise ParameterError(f"got {type(integrator).__name__}", name="integrator",
                              expected="an IntegratorSettings")
@@ -528,10 +569,11 @@ def check_trial_inputs(params, controller, *, duration, output_rate, integrator,
 
 def _prepare(ship_motion, params, controller, duration, output_rate, translational_input, *,
              integrator=IntegratorSettings(), fall_angle=None, initial_state=None,
-             max_wall_time=None) -> _PreparedTrial:
+             max_steps=None, max_wall_time=None) -> _PreparedTrial:
     """What both engines need: the inputs checked, the controller system, the source, the time span."""
     check_trial_inputs(params, controller, duration=duration, output_rate=output_rate, integrator=integrator,
-                       fall_angle=fall_angle, initial_state=initial_state, max_wall_time=max_wall_time)
+                       fall_angle=fall_angle, initial_state=initial_state, max_steps=max_steps,
+                       max_wall_time=max_wall_time)
     if isinstance(controller, SensoryControllerParameters):
         controller = SensoryController(params, controller, translational_input)
     ship_motion, time_offset = _local_time(ship_motion)
@@ -549,10 +591,9 @@ def _prepare(ship_motion, params, controller, duration, output_rate, translation
     # bounded before allocating: logged samples, and the fewest steps the largest step allows
     check_count(duration * output_rate + 1, "duration * output_rate", what="output samples")
     check_count(duration / integrator.max_step, "duration / integrator.max_step", what="integration steps")
-    if max_wall_time is None:
-        max_wall_time = max(WALL_TIME_FLOOR, WALL_TIME_PER_SIMULATED_SECOND * duration)
-    return _PreparedTrial(ship_motion, controller, source, float(t0), float(duration), time_offset,
-                          float(max_wall_time))
+    if max_steps is None:
+        max_steps = default_step_budget(duration, integrator.max_step)
+    return _PreparedTrial(ship_motion, controller, source, float(t0), float(duration), time_offset, int(max_steps))
 
 
 def _result(params, model, plant, translational_input, controller, source, times, states, fall, wall, num_steps,
@@ -577,7 +618,8 @@ def _result(params, model, plant, translational_input, controller, source, times
 ENGINES = ("auto", "compiled", "drake")
 
 
-def _choose_engine(engine, ship_motion, plant, controller, integrator, stop_condition, n) -> str:
+def _choose_engine(engine, ship_motion, plant, controller, integrator, stop_condition, n, *,
+                   wall_clock: bool = False) -> str:
     """"compiled" or "drake" for this trial; a clear error when "compiled" cannot serve it."""
     from data_io.ship_motion import ShipMotion
     if engine not in ENGINES:
@@ -595,6 +637,8 @@ def _choose_engine(engine, ship_motion, plant, controller, integrator, stop_cond
         reasons.append("a Python stop_condition")
     if n == 0:
         reasons.append("no free DOF")
+    if wall_clock:
+        reasons.append("a max_wall_time (the compiled engine cannot be stopped midway; max_steps bounds its runs)")
     if engine == "compiled":
         if reasons:
             raise ValueError("engine='compiled' cannot run this trial: " + "; ".join(reasons))
@@ -631,7 +675,7 @@ class TrialSpec:
     fall_angle: float | None = np.radians(60.0)
     initial_state: object = None
     translational_input: str = "acceleration"
-    max_wall_time: float | None = None  # s, default as simulate_trial's
+    max_steps: int | None = None  # step attempts, default as simulate_trial's
 
 
 def simulate_batch(trials, *, threads: int | None = None) -> list[TrialResult]:
@@ -653,7 +697,7 @@ def simulate_batch(trials, *, threads: int | None = None) -> list[TrialResult]:
             raise TypeError(f"trial {k}: expected a TrialSpec, got {type(spec).__name__}")
         trial = _prepare(spec.ship_motion, spec.params, spec.controller, spec.duration, spec.output_rate,
                          spec.translational_input, integrator=spec.integrator, fall_angle=spec.fall_angle,
-                         initial_state=spec.initial_state, max_wall_time=spec.max_wall_time)
+                         initial_state=spec.initial_state, max_steps=spec.max_steps)
         _choose_engine("compiled", trial.ship_motion, "kane", trial.controller, spec.integrator, None,
                        spec.params.num_free)
         prepared.append(trial)
@@ -735,9 +779,9 @@ def _integrate_group(clk, specs, prepared, models, controls, kind, timer):
     inertia, gravity = per_trial(lambda m, s: m.inertia), per_trial(lambda m, s: s.params.gravity)
     R12, direction = per_trial(lambda m, s: m.R12), per_trial(lambda m, s: s.params.direction)
     t0 = np.array([t.t0 for t in prepared])
-    # the wall-time budget as a number of step attempts: a closed loop too stiff for the explicit
-    # RK3(2) ends as an integrator failure instead of running for hours
-    max_steps = np.array([min(1e15, t.max_wall_time / COMPILED_SECONDS_PER_STEP) for t in prepared]).astype(np.int64)
+    # the budget of step attempts: a closed loop too stiff for the explicit RK3(2) ends as an integrator
+    # failure instead of running for hours
+    max_steps = np.array([t.max_steps for t in prepared], np.int64)
     start = timer.perf_counter()
     previous_chunksize = numba.set_parallel_chunksize(1)  # threads take one trial at a time
     try:
@@ -759,8 +803,8 @@ def _integrate_group(clk, specs, prepared, models, controls, kind, timer):
             cosv = ck.com_tilt_cosine(x_end[j], n, model.free, model.mode, model.mass, model.com, model.qvec)
             message = "" if outcome[j] == clk.FELL else (
                 f"the compiled integrator could not go on at t = {end_time[j]:g} s: a non-finite state, a step "
-                f"below {MIN_STEP:g} s, or more than {max_steps[j]} step attempts (max_wall_time "
-                f"{trial.max_wall_time:g} s; a closed loop this stiff needs lower gains)")
+                f"below {MIN_STEP:g} s, or more than {max_steps[j]} step attempts (max_steps; a closed loop this "
+                f"stiff needs lower gains)")
             fall = Fall(time=float(end_time[j]), reason="com_angle" if outcome[j] == clk.FELL else "integrator_failure",
                         com_angle=float(np.arccos(np.clip(cosv, -1, 1))) if np.isfinite(cosv) else np.nan,
                         message=message)

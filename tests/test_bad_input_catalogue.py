@@ -334,6 +334,9 @@ def _entry_point_cases(folder: Path) -> list[Case]:
         cases.append(Case("simulate_trial", f"duration {value} (drake)", trial(duration=value, engine="drake")))
         cases.append(Case("simulate_trial", f"fall_angle {value}", trial(fall_angle=value)))
         cases.append(Case("simulate_trial", f"max_wall_time {value}", trial(max_wall_time=-abs(value))))
+        cases.append(Case("simulate_trial", f"max_steps {value}", trial(max_steps=-abs(value))))
+    for value in (-1, 0, 1.5, 10 ** 13, True):
+        cases.append(Case("simulate_trial", f"max_steps {value!r}", trial(max_steps=value)))
     for value in (-1.0, 0.0, 1e7):
         cases.append(Case("simulate_trial", f"output_rate {value}", trial(output_rate=value)))
         cases.append(Case("simulate_trial", f"duration {value}", trial(duration=value)))

@@ -281,7 +281,7 @@ def test_simulate_trial_refuses_or_returns_finite_results(short_motion, gain, gr
         controller = SensoryControllerParameters(roll_gain=gain, pitch_gain=gain)
         initial = np.r_[np.zeros(7), np.full(7, speed)]
         result = simulate_trial(short_motion, params, controller, duration=duration, output_rate=output_rate,
-                                fall_angle=fall_angle, initial_state=initial, engine="compiled", max_wall_time=10.0)
+                                fall_angle=fall_angle, initial_state=initial, engine="compiled")
     except PACKAGE_ERRORS:
         return
     assert result.time.size >= 1
@@ -323,18 +323,18 @@ def test_command_line_bad_options_are_one_line_and_exit_2(tmp_path_factory, opti
 
 
 @pytest.mark.parametrize("engine", ["compiled", "drake"])
-def test_a_stalling_run_ends_as_an_integrator_failure_within_its_wall_time(short_motion, engine):
-    """A closed loop this stiff (finite, in-range gains) needs millions of steps per second: the
-    compiled engine refuses it before starting, the Drake engine stops at ``max_wall_time``."""
-    import time
-
+def test_a_stalling_run_ends_as_an_integrator_failure_within_its_step_budget(short_motion, engine):
+    """A closed loop this stiff (finite, in-range gains) needs millions of steps per second: either
+    engine ends it as an integrator failure once its budget of step attempts is spent, a count, so
+    it ends at the same time on any machine at any load."""
     from diagrams.parameters import human_like
     from diagrams.sea_trial import simulate_trial
     from diagrams.systems.controllers import SensoryControllerParameters
     stiff = SensoryControllerParameters(roll_gain=-1e5, pitch_gain=-1e5, rate_factor=-10.0)
-    start = time.perf_counter()
-    result = simulate_trial(short_motion, human_like(), stiff, duration=1.0, engine=engine, fall_angle=None,
-                            max_wall_time=1.0)
-    assert result.fall is not None and result.fall.reason == "integrator_failure", result.fall
-    assert time.perf_counter() - start < 15.0
-    assert np.isfinite(result.positions).all()
+    runs = [simulate_trial(short_motion, human_like(), stiff, duration=1.0, engine=engine, fall_angle=None,
+                           max_steps=3000) for _ in range(2)]
+    for result in runs:
+        assert result.fall is not None and result.fall.reason == "integrator_failure", result.fall
+        assert "step attempts" in result.fall.message and result.complete
+        assert result.time[-1] < 1.0 and np.isfinite(result.positions).all()
+    assert runs[0].fall.time == runs[1].fall.time and np.array_equal(runs[0].positions, runs[1].positions)

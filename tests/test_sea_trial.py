@@ -148,3 +148,53 @@ def test_specific_force_and_acceleration_conventions_give_the_same_trial(sample_
     np.testing.assert_allclose(f.ankle_moment, a.ankle_moment, rtol=0, atol=1e-6 * np.abs(a.ankle_moment).max())
     np.testing.assert_allclose(f.com_angles, a.com_angles, rtol=0, atol=1e-8)
     np.testing.assert_allclose(f.acceleration_angles, a.acceleration_angles, rtol=0, atol=1e-8)
+
+
+@pytest.fixture
+def cpu_hogs():
+    """Two processes that spin on a core each for as long as the test runs (a loaded laptop)."""
+    import subprocess
+    import sys
+    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
+    try:
+        yield hogs
+    finally:
+        for hog in hogs:
+            hog.kill()
+            hog.wait()
+
+
+@pytest.mark.parametrize("engine", ["compiled", "drake"])
+def test_a_trial_under_cpu_hogs_is_bit_identical(sample_motion, cpu_hogs, engine):
+    """No result depends on the clock: a trial run beside two CPU hogs gives the same samples, steps and
+    outcome, to the bit, as the same trial on its own; the hogs are started after the quiet run and
+    checked to be running throughout, and a fall (gains below m g h) ends at the same instant."""
+    params = human_like(direction=0.4)
+    mgh = params.total_mass * params.gravity * params.upright_com_height()
+    duration = 20.0 if engine == "compiled" else 4.0
+    cases = [SensoryControllerParameters(error_reference="acceleration_vector"),
+             SensoryControllerParameters(roll_gain=0.8 * mgh, pitch_gain=0.8 * mgh)]
+    for gains in cases:
+        quiet = simulate_trial(sample_motion, params, gains, duration=duration, engine=engine)
+        for hog in cpu_hogs:
+            hog.poll()
+        loaded = simulate_trial(sample_motion, params, gains, duration=duration, engine=engine)
+        assert all(hog.poll() is None for hog in cpu_hogs), "a CPU hog stopped before the loaded run ended"
+        assert loaded.num_steps == quiet.num_steps and loaded.complete and quiet.complete
+        assert np.array_equal(loaded.time, quiet.time) and np.array_equal(loaded.positions, quiet.positions)
+        assert np.array_equal(loaded.velocities, quiet.velocities)
+        assert loaded.fall == quiet.fall
+    assert quiet.fall is not None or engine == "drake"  # the 20-s compiled run of the weak gains falls
+
+
+def test_a_wall_time_limit_cuts_a_run_short_and_says_so_without_a_fall(sample_motion):
+    """``max_wall_time`` is read only when given; its expiry is an interruption, never a `Fall`, and the
+    compiled engine, which cannot be stopped midway, refuses it (``auto`` takes the Drake engine)."""
+    result = simulate_trial(sample_motion, human_like(), SensoryControllerParameters(), duration=30.0,
+                            max_wall_time=1e-3)
+    assert result.fall is None and not result.fell and not result.complete
+    assert "max_wall_time" in result.interruption
+    assert 0.0 < result.time[-1] < 30.0 and np.isfinite(result.positions).all()
+    with pytest.raises(ValueError, match="max_wall_time"):
+        simulate_trial(sample_motion, human_like(), SensoryControllerParameters(), duration=1.0,
+                       max_wall_time=10.0, engine="compiled")

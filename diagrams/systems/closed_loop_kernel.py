@@ -22,8 +22,8 @@ Drake's default) against the target accuracy per step, step growth at most
 ``max_step`` and landing on every output sample (as Drake's periodic logging
 makes its steps land).  A step that cannot be made small enough
 (``min_step``), a non-finite state, or more step attempts than the run's
-budget (``max_steps``, from `simulate_trial`'s ``max_wall_time``) ends the run
-as an integrator failure, so no run hangs.
+budget (``max_steps``, `simulate_trial`'s count) ends the run as an integrator
+failure, so no run hangs, and the same run ends the same way on any machine.
 Fall detection: after each accepted step, the CoM angle from the ship's
 vertical, as Drake's monitor does (`controller_kernels.com_tilt_cosine`),
 here from the plant's CoM output of the step's last evaluation, which is at
