@@ -42,6 +42,7 @@ def test_batch_is_the_single_compiled_trial_bitwise(specs, batch):
         assert b.fall == c.fall
 
 
+@pytest.mark.slow
 def test_compiled_engine_matches_drake_to_a_micro_degree_including_a_fall(specs, batch):
     """Issue bar: 1e-6 degree and 1e-6 N m against simulate_trial's Drake run, several trials, one falling."""
     falls = 0
@@ -74,6 +75,7 @@ def test_default_engine_is_compiled_and_close_to_drake_at_the_default_accuracy(m
     assert np.abs(compiled.positions - drake.positions).max() < 1e-3 * swing
 
 
+@pytest.mark.slow
 def test_psm3d_and_a_locking_pattern_of_its_own(motion):
     """Another controller kind and pattern: the single rigid link on the ankle (PSM3D)."""
     params = four_equal_links(free=PSM3D)

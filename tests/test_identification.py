@@ -50,6 +50,7 @@ def _simulated(params, controller):
     return response_from_simulation(result)
 
 
+@pytest.mark.slow
 def test_the_thesis_method_measures_statics_a_rigid_body_gives_m_f_h(person):
     """A body held rigid (joint springs of 1e5 N m/rad) has no balance control at all, yet Table 5.3's slope
     is m |f| h, |f| the mean specific force (about g), to within the rigid body's rotational inertia (the
@@ -65,6 +66,7 @@ def test_the_thesis_method_measures_statics_a_rigid_body_gives_m_f_h(person):
     assert min(roll.trials[0].correlation, pitch.trials[0].correlation) > 0.95  # and it looks convincing
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("reference", ["acceleration_vector", "ship_vertical"])
 def test_exact_signals_give_back_the_gains_the_thesis_method_does_not(person, reference):
     """Gains 1000 and 4000 N m/rad (m g h = 722): the estimator returns them to 1 %, rate factor to 3 %;
@@ -81,6 +83,7 @@ def test_exact_signals_give_back_the_gains_the_thesis_method_does_not(person, re
             assert estimate.gain == pytest.approx(mgh, rel=0.15)
 
 
+@pytest.mark.slow
 def test_a_neural_delay_is_found_by_the_scan_and_the_gains_with_it(person):
     """A 109 ms delayed law (the sample's off-model subject, without its noise and damping), sampled and held
     at 30 Hz: the scan finds the delay to one step and the gains to 1 %; the undelayed fit would not."""
@@ -102,6 +105,7 @@ def test_a_neural_delay_is_found_by_the_scan_and_the_gains_with_it(person):
     assert abs(undelayed.roll_gain / 1662.0 - 1) > 0.05
 
 
+@pytest.mark.slow
 def test_lagged_cross_fitted_instruments_resist_the_ship_sensors_noise():
     """The AHRS's noise enters the acceleration angle (a regressor) and the inverse-dynamics moment (through
     the deck's acceleration) together. On an acceleration-vector person facing the bow (pitch, the axis the
@@ -256,6 +260,7 @@ def test_the_thesis_method_gives_the_model_subject_m_g_h_not_their_gains(subject
         assert estimate.gain < 0.5 * gain
 
 
+@pytest.mark.slow
 def test_identified_gains_predict_a_held_out_trial_better_than_the_thesis_gains(sample):
     """Off-model subject (delay, motor noise, intrinsic damping; acceleration-vector reference): fitted on
     two trials (equation error, then output error), simulated on the third's recorded ship motion; the RMS

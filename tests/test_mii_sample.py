@@ -31,6 +31,7 @@ def comparison():
             trial_mii_comparison(processed[KEY], response, result, stance_offset=False), truth)
 
 
+@pytest.mark.slow
 def test_the_90_degree_step_is_predicted_a_hit_with_no_false_alarm(comparison):
     matched, _, truth = comparison
     assert len(truth["steps"]) == 1
@@ -42,6 +43,7 @@ def test_the_90_degree_step_is_predicted_a_hit_with_no_false_alarm(comparison):
     assert 0.2 < matched.time_errors[0] < 0.8
 
 
+@pytest.mark.slow
 def test_without_the_stance_offset_the_model_sways_behind_the_person(comparison):
     """The identified model balances its CoM over the ankles, the person 4-5 cm ahead of them."""
     matched, raw, _ = comparison

@@ -32,6 +32,7 @@ def study_output(tmp_path_factory):
     return out, run
 
 
+@pytest.mark.slow
 def test_study_writes_every_output_completely(study_output):
     out, _ = study_output
     keys = [f"subject0{s}_trial{t}" for s in (1, 2) for t in (1, 2, 3)]
@@ -48,6 +49,7 @@ def test_study_writes_every_output_completely(study_output):
     assert not list(out.parent.glob(".*partial"))  # no temporary folder left behind
 
 
+@pytest.mark.slow
 def test_model_subject_is_predicted_and_stable(study_output):
     out, _ = study_output
     subject = json.loads((out / "subjects" / "subject01.json").read_text())
@@ -66,6 +68,7 @@ def test_model_subject_is_predicted_and_stable(study_output):
         assert not t["fell"] and t["stable_throughout"] and t["stability_margin_max"] < 0.0
 
 
+@pytest.mark.slow
 def test_rerun_skips_finished_trials(study_output):
     out, _ = study_output
     before = (out / "pages" / "subject01_trial1.png").stat().st_mtime_ns
@@ -75,6 +78,7 @@ def test_rerun_skips_finished_trials(study_output):
     assert (out / "pages" / "subject01_trial1.png").stat().st_mtime_ns == before
 
 
+@pytest.mark.slow
 def test_process_and_identify_reruns_skip_finished_work_and_keep_every_row(tmp_path):
     """A rerun of ``process`` or ``identify`` skips the trials (and subjects) done and keeps their rows."""
     out = tmp_path / "results"
@@ -109,6 +113,7 @@ def test_every_subcommand_has_help():
         assert run.returncode == 0 and "--debug" in run.stdout, command
 
 
+@pytest.mark.slow
 def test_parallel_run_equals_serial_run():
     processed = pipeline.process_study("sample", subjects=["subject01"], workers=2)
     models = pipeline.identify_study(processed, bootstrap=0, delays=[0.0, 0.1], workers=1)
@@ -124,6 +129,7 @@ def test_parallel_run_equals_serial_run():
             assert sa[name] == sb[name] or (sa[name] != sa[name] and sb[name] != sb[name]), name
 
 
+@pytest.mark.slow
 def test_a_trial_whose_recordings_cannot_be_read_is_left_out_with_its_file_named(tmp_path):
     """One trial's load-cell file replaced by the AHRS's: the study goes on without that trial, and the
     failure names the trial and says what is wrong; without a failure list the error is raised."""

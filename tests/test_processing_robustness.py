@@ -64,6 +64,7 @@ def test_nav_logs_read_compressed_as_they_read_plain(plain, compressed):
     np.testing.assert_array_equal(a.angles, b.angles)
 
 
+@pytest.mark.slow
 def test_a_trial_processes_from_the_compressed_bundle_as_from_its_plain_copy(plain, compressed):
     # subject01 trial 2: a faulty AHRS stretch the NAV stands in for, a NAV file boundary inside it
     results = []

@@ -46,6 +46,7 @@ def test_acceleration_vector_reference_aligns_the_com_with_the_apparent_vertical
     assert result.com_angles[-1, 0] == pytest.approx(result.acceleration_angles[-1, 0], rel=0.02)
 
 
+@pytest.mark.slow
 def test_published_controller_stays_upright_on_the_sample_at_three_directions(sample_motion):
     for direction in (0.0, 45.0, 90.0):
         params = human_like(direction=np.radians(direction))
@@ -112,6 +113,7 @@ def nrmse_percent(reference, validated):
     return 100.0 * np.sqrt(np.mean((reference - validated) ** 2)) / (validated.max() - validated.min())
 
 
+@pytest.mark.slow
 def test_kane_and_multibody_diagrams_give_the_same_trajectories(sample_motion):
     params = human_like(direction=np.radians(45.0))
     settings = IntegratorSettings(scheme="runge_kutta3", fixed_step=True, max_step=1e-3)
@@ -124,6 +126,7 @@ def test_kane_and_multibody_diagrams_give_the_same_trajectories(sample_motion):
         assert nrmse_percent(mbp.positions[:, i], kane.positions[:, i]) < 1e-4, name
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("plant, engine", [("kane", "drake"), ("multibody", "drake"), ("kane", "compiled")])
 def test_specific_force_and_acceleration_conventions_give_the_same_trial(sample_motion, plant, engine):
     """The source produces what the plant reads: a specific-force plant fed by simulate_trial

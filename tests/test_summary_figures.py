@@ -50,6 +50,7 @@ def _compared_frames(response, result):
     return frames[(since >= pipeline.SETTLING) & (since <= result.time[-1] + 1e-9)]
 
 
+@pytest.mark.slow
 def test_the_pipeline_writes_every_figure_as_a_png_and_names_them_in_the_summary(pipeline_output):
     out = pipeline_output
     written = sorted(p.name for p in (out / "figures").iterdir())
@@ -69,6 +70,7 @@ def test_the_pipeline_writes_every_figure_as_a_png_and_names_them_in_the_summary
     assert picked == {0.0: f"{SUBJECT}_trial1", 45.0: f"{SUBJECT}_trial2", 90.0: f"{SUBJECT}_trial3"}
 
 
+@pytest.mark.slow
 def test_figures_name_their_thesis_figure_and_label_their_axes_with_units(study):
     _, _, _, out = study
     rows = pipeline.read_trials(out)
@@ -82,6 +84,7 @@ def test_figures_name_their_thesis_figure_and_label_their_axes_with_units(study)
                 assert "(" in label and label.endswith(")"), (name, label)  # a unit in brackets
 
 
+@pytest.mark.slow
 def test_id_joint_correlations_are_pearson_r_of_the_joint_moments_in_person_axes(study):
     """The knee, hip and neck moments of inverse dynamics (child link frames) turned into P by an independent
     rotation (scipy's intrinsic XYZ = Rx Ry Rz); the ankle's equals ID's ankle moment about A."""
@@ -110,6 +113,7 @@ def test_id_joint_correlations_are_pearson_r_of_the_joint_moments_in_person_axes
             np.testing.assert_allclose(comparison.joint_moments[joint], person[joint], atol=1e-9)
 
 
+@pytest.mark.slow
 def test_joints_higher_up_carry_a_smaller_share_of_the_ankle_pitch_moment(study):
     """Figure 5.8's slopes: each joint's pitch moment supports the links above it, fewer the higher it is."""
     _, _, sims, _ = study
@@ -119,6 +123,7 @@ def test_joints_higher_up_carry_a_smaller_share_of_the_ankle_pitch_moment(study)
         assert 1.0 > slopes[0] > slopes[1] > slopes[2] > 0.0, (key, slopes)
 
 
+@pytest.mark.slow
 def test_normal_forces_of_inverse_dynamics_and_instruments_carry_the_subjects_weight(study):
     """Figure 5.2's forces: the mean deck normal force is m g (the ship's heave averages out), both ways."""
     _, models, sims, _ = study
@@ -153,6 +158,7 @@ def test_representative_trial_is_the_median_of_its_direction_among_those_standin
     assert summary_figures.representative_trials(rows)[0.0] == "j"
 
 
+@pytest.mark.slow
 def test_an_output_without_the_joint_series_draws_what_it_can(study):
     _, _, _, out = study
     rows = pipeline.read_trials(out)

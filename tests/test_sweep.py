@@ -196,6 +196,7 @@ def test_a_case_row_agrees_with_the_operability_study_for_the_same_case():
     assert row["mii_count"] >= 1 and row["max_com_tilt"] == outcome.max_com_angle and math.isnan(row["fall_time"])
 
 
+@pytest.mark.slow
 def test_serial_processes_and_dask_give_bitwise_identical_results(tmp_path):
     base = SweepCase(duration=15.0, sample_rate=50.0)
     cases = [base,
@@ -218,6 +219,7 @@ def test_serial_processes_and_dask_give_bitwise_identical_results(tmp_path):
     assert tables[0] == tables[1] == tables[2] == _exact(runs["serial"].rows)
 
 
+@pytest.mark.slow
 def test_dask_runs_on_an_existing_scheduler_and_a_rerun_there_skips_everything(tmp_path, capsys):
     from dask.distributed import LocalCluster
 

@@ -44,6 +44,7 @@ def regenerated(tmp_path_factory):
     return expand_study(staging, staging.parent / "plain")
 
 
+@pytest.mark.slow
 def test_regenerating_a_bundled_trial_from_the_seed_gives_its_files(regenerated):
     bundled = sample_trial_folder()
     for stream, name in FILES.items():
@@ -65,6 +66,7 @@ def _columns(text: str) -> np.ndarray:
     return np.array([[float(v) for v in line.split(",")] for line in rows])
 
 
+@pytest.mark.slow
 def test_regenerating_gives_the_same_truth(regenerated):
     bundled = sample_trial_folder()
     a = json.loads((regenerated / "truth" / "subject01_trial01.json").read_text())

@@ -170,6 +170,7 @@ PSM3D_CASES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", list(PSM3D_CASES))
 def test_tables_4_3_4_4_psm3d(case):
     motion, window = PSM3D_CASES[case]()
@@ -206,6 +207,7 @@ def test_cartip_mass_matrix_is_the_kinetic_energy():
     assert printed[0, 0] - A[0, 0] == pytest.approx(m)
 
 
+@pytest.mark.slow
 def test_table_4_6_cartip_and_sim3d():
     result = V.cartip_comparison(V.CARTIP_TABLE_ACCELERATION, 60.0)
     linear = result["nrmse"]["CARTIP"]
@@ -218,6 +220,7 @@ def test_table_4_6_cartip_and_sim3d():
     assert printed[4] > 10 * linear[4] and printed[4] > 1.0
 
 
+@pytest.mark.slow
 def test_cartip_difference_is_second_order_in_amplitude():
     sweep = V.cartip_amplitude_sweep((0.003, 0.03), duration=30.0)
     small, large = sweep["nrmse"]

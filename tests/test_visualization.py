@@ -333,6 +333,7 @@ def _check_drew_and_moved(shots):
     return masks
 
 
+@pytest.mark.slow
 def test_browser_shows_the_person_move_on_the_live_page(browser, live_meshcat, rolling_trial, clip):
     publish_trial(rolling_trial, live_meshcat, bvh=clip, autoplay=False)
     duration, shots = _screenshots_at(browser, live_meshcat.web_url(), (0.0, 2.0))
@@ -340,6 +341,7 @@ def test_browser_shows_the_person_move_on_the_live_page(browser, live_meshcat, r
     _check_drew_and_moved(shots)
 
 
+@pytest.mark.slow
 def test_browser_shows_the_person_move_in_the_exported_html(browser, live_meshcat, rolling_trial, clip, tmp_path):
     """The standalone file, by file:// with no server running, draws what the live page draws."""
     path = export_trial_html(rolling_trial, tmp_path / "trial.html", bvh=clip, autoplay=False)
