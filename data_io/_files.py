@@ -12,6 +12,7 @@ them) reads as the plain file would.
 from __future__ import annotations
 
 import gzip
+import io
 import lzma
 import os
 import secrets
@@ -22,32 +23,67 @@ from typing import Callable, Sequence
 
 from data_io.errors import DataFormatError, ParameterError
 
-__all__ = ["COMPRESSION_MAGIC", "atomic_write", "check_destination", "read_file_bytes"]
+__all__ = ["COMPRESSION_MAGIC", "FILE_SIZE_LIMIT", "atomic_write", "check_destination", "read_file_bytes"]
 
 COMPRESSION_MAGIC = {"xz": b"\xfd7zXZ\x00", "gzip": b"\x1f\x8b"}
 """The first bytes of an xz (``.xz``) and a gzip (``.gz``) file, by which :func:`read_file_bytes`
 knows them whatever their names; no text file starts with either."""
 
+FILE_SIZE_LIMIT = 2**31
+"""bytes (2 GiB), the largest recording :func:`read_file_bytes` reads, plain or decompressed: ten times
+the largest real one (a 6-minute Tekscan export of two 60 x 21 insoles at 100 Hz is about 200 MB);
+an xz file of 1 MB can expand to 8 GB, and this stops it before it exhausts the memory."""
 
-def read_file_bytes(path: str | os.PathLike) -> bytes:
+_CHUNK = 2**20
+"""bytes decompressed at a time by :func:`read_file_bytes`."""
+
+
+def read_file_bytes(path: str | os.PathLike, *, limit: int | None = None) -> bytes:
     """The bytes of the file at ``path``, decompressed when it is xz- or gzip-compressed.
 
     The format is told by the file's first bytes (:data:`COMPRESSION_MAGIC`), not its name, so a plain
-    file reads as it is and a compressed one as the plain file it holds.
+    file reads as it is and a compressed one as the plain file it holds. Neither may exceed ``limit``
+    bytes (default :data:`FILE_SIZE_LIMIT`): a plain file is measured before it is read, a compressed
+    one is decompressed in pieces of :data:`_CHUNK` bytes and refused as soon as its content passes the
+    limit, so a small file that expands to gigabytes (a decompression bomb) never allocates more than
+    the limit.
 
     Raises:
-        DataFormatError: a compressed file that does not decompress (cut short or corrupt), naming it.
+        DataFormatError: a compressed file that does not decompress (cut short or corrupt), or a file
+            (or its decompressed content) larger than the limit, naming it and the limit.
         OSError: the file system's own failures (no such file).
     """
-    data = Path(path).read_bytes()
+    limit = FILE_SIZE_LIMIT if limit is None else limit
+    path = Path(path)
+    size = path.stat().st_size
+    if size > limit:
+        raise DataFormatError(f"{size} bytes, larger than any recording", file=path,
+                              expected=f"at most {limit} bytes (data_io._files.FILE_SIZE_LIMIT)")
+    with open(path, "rb") as stream:
+        data = stream.read(limit + 1)
+    if len(data) > limit:  # grew since it was measured
+        raise DataFormatError(f"more than {limit} bytes, larger than any recording", file=path,
+                              expected=f"at most {limit} bytes (data_io._files.FILE_SIZE_LIMIT)")
     for kind, magic in COMPRESSION_MAGIC.items():
         if not data.startswith(magic):
             continue
+        packed = io.BytesIO(data)
+        pieces, total = [], 0
         try:
-            return lzma.decompress(data, format=lzma.FORMAT_XZ) if kind == "xz" else gzip.decompress(data)
+            with (lzma.LZMAFile(packed, mode="rb", format=lzma.FORMAT_XZ) if kind == "xz"
+                  else gzip.GzipFile(fileobj=packed, mode="rb")) as unpacked:
+                while piece := unpacked.read(_CHUNK):
+                    total += len(piece)
+                    if total > limit:
+                        raise DataFormatError(
+                            f"{kind}-compressed, {len(data)} bytes that expand to more than {limit} bytes",
+                            file=path, expected=f"a recording of at most {limit} bytes when decompressed "
+                                                f"(data_io._files.FILE_SIZE_LIMIT)")  # fmt: skip
+                    pieces.append(piece)
         except (lzma.LZMAError, EOFError, OSError, zlib.error) as error:
             raise DataFormatError(f"{kind}-compressed but does not decompress ({error})", file=path,
                                   expected=f"a complete {kind} file, or the plain file") from None
+        return b"".join(pieces)
     return data
 
 

@@ -444,11 +444,65 @@ def _cli(main, argv):
     raise AssertionError(f"exit {status}, stderr {err.getvalue()!r}")
 
 
+def _limited(limit: int, run):
+    """``run`` with :data:`data_io._files.FILE_SIZE_LIMIT` at ``limit`` bytes, so that a bomb is small."""
+    def call():
+        import data_io._files as files
+        saved = files.FILE_SIZE_LIMIT
+        files.FILE_SIZE_LIMIT = limit
+        try:
+            run()
+        finally:
+            files.FILE_SIZE_LIMIT = saved
+    return call
+
+
+def _bomb_cases(files: dict[str, Path], folder: Path) -> list[Case]:
+    """Decompression bombs (issue 31): a valid recording padded with 8 MiB of blanks and compressed (a few kB),
+    read with the limit at 4 MiB; the reader refuses it naming the file and the limit, not a MemoryError."""
+    import gzip
+    import lzma
+
+    from data_io.instruments.bvh import read_bvh
+    from data_io.instruments.load_cell import read_load_cell_csv
+    from data_io.instruments.seapath import read_seapath
+    from data_io.instruments.tekscan import read_tekscan_ascii
+    from data_io.synthetic.study import expand_study
+
+    readers = {"bvh": ("read_bvh", lambda p: read_bvh(p, length_unit=0.01)),
+               "load_cell": ("read_load_cell_csv", read_load_cell_csv),
+               "tekscan": ("read_tekscan_ascii", read_tekscan_ascii), "seapath": ("read_seapath", read_seapath)}
+    limit, padding = 4 << 20, b" " * (8 << 20)
+    cases = []
+    for kind, (target, reader) in readers.items():
+        for suffix, compress in ((".xz", lambda b: lzma.compress(b, format=lzma.FORMAT_XZ)),
+                                 (".gz", lambda b: gzip.compress(b, mtime=0))):
+            path = folder / f"bomb_{kind}{files[kind].suffix}{suffix}"
+            path.write_bytes(compress(files[kind].read_bytes() + padding))
+            cases.append(Case(target, f"{suffix} bomb ({path.stat().st_size} bytes, 8 MiB expanded; limit 4 MiB)",
+                              _limited(limit, lambda p=path, r=reader: r(p)), path))
+        plain = folder / f"big_{kind}{files[kind].suffix}"
+        plain.write_bytes(files[kind].read_bytes() + padding)
+        cases.append(Case(target, "plain file larger than the limit", _limited(limit, lambda p=plain, r=reader: r(p)),
+                          plain))
+    study = folder / "bomb_study"
+    (study / "trial01").mkdir(parents=True, exist_ok=True)
+    bomb = study / "trial01" / "load_cell.csv.xz"
+    bomb.write_bytes(lzma.compress(files["load_cell"].read_bytes() + padding, format=lzma.FORMAT_XZ))
+
+    def expand():
+        expand_study(study, folder / "bomb_study_expanded")
+        raise AssertionError("expand_study accepted a bomb")
+
+    cases.append(Case("expand_study", "an xz bomb in the study", _limited(limit, expand), bomb))
+    return cases
+
+
 def catalogue(folder: Path) -> list[Case]:
     files = write_valid_files(folder / "valid")
     (folder / "existing.txt").write_text("keep me")
     return (_reader_cases(files, folder) + _writer_cases(folder) + _entry_point_cases(folder)
-            + _cli_cases(files, folder))
+            + _cli_cases(files, folder) + _bomb_cases(files, folder))
 
 
 # ---------------------------------------------------------------------------
