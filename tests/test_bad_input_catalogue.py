@@ -429,8 +429,9 @@ def _cli_cases(files: dict[str, Path], folder: Path) -> list[Case]:
     return [Case("shipbalance-run", " ".join(argv[1:]) or argv[0], lambda argv=argv: _cli(main, argv)) for argv in argvs]
 
 
-def _cli(main, argv):
-    """Run the command; refuse (as a ParameterError) anything but one error line and exit 2."""
+def _cli(main, argv, prog="shipbalance-run", naming=""):
+    """Run the command; refuse (as a ParameterError) anything but one error line (containing ``naming``)
+    and exit 2."""
     err, out = io.StringIO(), io.StringIO()
     with redirect_stderr(err), redirect_stdout(out):
         try:
@@ -438,10 +439,69 @@ def _cli(main, argv):
         except SystemExit as exit_:
             status = exit_.code
     lines = err.getvalue().splitlines()
-    if status == 2 and len(lines) == 1 and lines[0].startswith("shipbalance-run: error: ") \
+    if status == 2 and len(lines) == 1 and lines[0].startswith(f"{prog}: error: ") and naming in lines[0] \
             and "Traceback" not in err.getvalue():
         raise ParameterError(lines[0])
     raise AssertionError(f"exit {status}, stderr {err.getvalue()!r}")
+
+
+def small_study(folder: Path) -> Path:
+    """A study folder's index (``trials.csv``, the bundled sample's ``platform.json``) for one trial whose
+    recordings are not there: enough for the checks made before anything is read."""
+    import shutil
+
+    from data_io.synthetic.sample import bundled_folder
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "trials.csv").write_text("subject,trial,orientation_deg,folder\nsubject01,1,0,subject01/trial01\n")
+    shutil.copyfile(bundled_folder() / "platform.json", folder / "platform.json")
+    return folder
+
+
+def _unchanged(files: list[Path], run):
+    """``run``, and an AssertionError (a crash, not a clean refusal) if any of ``files`` changed."""
+    def call():
+        before = [f.read_bytes() for f in files]
+        try:
+            run()
+        finally:
+            assert [f.read_bytes() for f in files] == before, "an input of the study was overwritten"
+    return call
+
+
+def _output_cases(folder: Path) -> list[Case]:
+    """``shipbalance SUBCOMMAND STUDY OUTPUT_DIR`` with OUTPUT_DIR the study folder, inside it, containing it
+    or a symbolic link to it (issue 31: ``simulate S S`` overwrote the study's trials.csv)."""
+    from diagrams.cli import main
+    from diagrams.studies.pipeline import run_pipeline
+
+    study = small_study(folder / "outputs" / "study")
+    link = folder / "outputs" / "link_to_study"
+    if not link.is_symlink():
+        link.symlink_to(study, target_is_directory=True)
+    inputs = [study / "trials.csv", study / "platform.json"]
+    cases = []
+    for command in ("process", "identify", "simulate", "stability", "study"):
+        for relation, output in (("the study folder", study), ("inside it", study / "results"),
+                                 ("its parent", study.parent), ("a link to it", link),
+                                 ("its trial folder", study / "subject01" / "trial01"),
+                                 ("the study folder, spelt with ..", study / ".." / study.name)):
+            argv = [command, str(study), str(output), "--workers", "1", "--no-progress"]
+            cases.append(Case("shipbalance", f"{command}: OUTPUT_DIR is {relation}",
+                              _unchanged(inputs, lambda argv=argv: _cli(main, argv, prog="shipbalance",
+                                                                         naming="OUTPUT_DIR"))))
+    for name, output in (("the study folder", study), ("a link to the study folder", link)):
+        cases.append(Case("run_pipeline", f"output is {name}", _unchanged(inputs, lambda output=output: _naming(
+            "OUTPUT_DIR", lambda: run_pipeline(study, output, stage="simulate", workers=1)))))
+    return cases
+
+
+def _naming(name: str, run):
+    """``run``; a ParameterError it raises must name ``name`` (else an AssertionError, a crash)."""
+    try:
+        run()
+    except ParameterError as error:
+        assert error.name == name, f"{error} names {error.name!r}, not {name!r}"
+        raise
 
 
 def _limited(limit: int, run):
@@ -502,7 +562,7 @@ def catalogue(folder: Path) -> list[Case]:
     files = write_valid_files(folder / "valid")
     (folder / "existing.txt").write_text("keep me")
     return (_reader_cases(files, folder) + _writer_cases(folder) + _entry_point_cases(folder)
-            + _cli_cases(files, folder) + _bomb_cases(files, folder))
+            + _cli_cases(files, folder) + _bomb_cases(files, folder) + _output_cases(folder))
 
 
 # ---------------------------------------------------------------------------

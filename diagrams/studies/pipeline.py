@@ -86,7 +86,8 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 __all__ = ["ERROR_REFERENCES", "OUTLIER_FLOOR_DEG", "OUTLIER_MADS", "STABILITY_INTERVAL", "SubjectModel",
-           "TrialComparison", "TrialSimulation", "compare_trial", "direction_statistics", "identify_study",
+           "TrialComparison", "TrialSimulation", "check_output_apart", "compare_trial", "direction_statistics",
+           "identify_study",
            "identify_subject", "judge_stability", "open_study", "process_study", "simulate_trials", "trial_key",
            "run_tasks", "available_workers"]
 
@@ -636,6 +637,30 @@ def check_output_folder(output: Path) -> None:
     check(output)
 
 
+def check_output_apart(output: Path, study) -> None:
+    """Refuse an output folder that is, is inside or contains the study's folder or one of its trial folders.
+
+    Nothing may overwrite an input: a run writes ``trials.csv``, ``processed.csv`` and folders by the
+    names a study uses. Paths are compared with their symbolic links resolved, so a link to the study
+    folder is the study folder.
+
+    Raises:
+        ParameterError: naming ``OUTPUT_DIR`` and the input folder it overlaps.
+    """
+    from data_io.errors import ParameterError
+
+    out = Path(output).resolve()
+    for folder in dict.fromkeys([Path(study.folder), *(Path(t.folder) for t in study.trials)]):
+        source = folder.resolve()
+        relation = ("is" if out == source else "is inside" if source in out.parents
+                    else "contains" if out in source.parents else None)
+        if relation:
+            raise ParameterError(f"{str(output)!r} {relation} the input folder {str(folder)!r}, whose files it "
+                                 "would overwrite", name="OUTPUT_DIR",
+                                 expected="a folder apart from the study folder: neither it, inside it nor "
+                                          "containing it")
+
+
 def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force: bool = False,
                  error_reference: str = "identified", bootstrap: int = 200, delays=None,
                  stability_interval: float = STABILITY_INTERVAL, progress: bool = False) -> dict:
@@ -656,6 +681,7 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
     output = Path(output)
     check_output_folder(output)
     study = open_study(study)
+    check_output_apart(output, study)
     keys = [trial_key(t) for t in study.trials]
     processed_before = {row.get("trial") for row in _csv_rows(output / "processed.csv")}
     skipped = [] if force else [k for k in keys if _finished(output, k, stage, processed_before)]
