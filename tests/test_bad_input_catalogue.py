@@ -495,6 +495,78 @@ def _output_cases(folder: Path) -> list[Case]:
     return cases
 
 
+def trial_summary(key="subject01_trial1") -> dict:
+    """A trial summary with every field the report draws (``trials/<key>.json``)."""
+    from diagrams.studies.pipeline import _report_numbers
+    return {"trial": key, "fell": False, **{name: 0.5 for name in _report_numbers()}, "stage": "simulate"}
+
+
+def _study_file_cases(folder: Path) -> list[Case]:
+    """Corrupt files of a study or of an earlier run's output (issue 31): a trial summary or its arrays that
+    ``report`` reads, ``{}`` as ``platform.json``, a binary ``processed.csv``; each a DataFormatError naming
+    the file (and the field), through the command line and through the function."""
+    import json
+
+    from data_io.synthetic.study import read_study
+    from diagrams.cli import main
+    from diagrams.studies.pipeline import run_pipeline, write_report
+
+    cases = []
+    base = folder / "study_files"
+    summaries = {"not UTF-8": b"\xff\xfe{\x00}", "not JSON": b'{"trial": ', "a JSON list": b"[1, 2]",
+                 "empty": b"", "nested 100,000 deep": b"[" * 100_000,
+                 "no fell": json.dumps({k: v for k, v in trial_summary().items() if k != "fell"}).encode(),
+                 "trial a number": json.dumps({**trial_summary(), "trial": 3}).encode(),
+                 "orientation_deg a text": json.dumps({**trial_summary(), "orientation_deg": "0"}).encode(),
+                 "a correlation null": json.dumps({**trial_summary(), "angle_4BAR_BVH_roll": None}).encode()}
+    arrays = {"not a zip": b"PK\x03\x04 cut", "empty": b"", "one .npy array": None, "no moments": None,
+              "time of another length": None}
+    good = {"time": np.arange(5) * 0.1, **{f"moment_{n}": np.zeros((5, 2)) for n in ("4BAR", "ID", "EXP")},
+            **{f"angle_{n}": np.zeros((5, 2)) for n in ("4BAR", "ACCEL", "BVH")},
+            **{f"deck_{n}": np.zeros((5, 2)) for n in ("left_ankle", "left_toe", "right_ankle", "right_toe", "com",
+                                                      "cof")}}
+    for k, (kind, label, data) in enumerate([*(("json", n, d) for n, d in summaries.items()),
+                                             *(("npz", n, d) for n, d in arrays.items())]):
+        output = base / f"report_{k}"
+        (output / "trials").mkdir(parents=True, exist_ok=True)
+        bad = output / "trials" / f"subject01_trial1.{kind}"
+        (output / "trials" / "subject01_trial1.json").write_text(json.dumps(trial_summary()))
+        np.savez(output / "trials" / "subject01_trial1.npz", **good)
+        if label == "one .npy array":
+            np.save(output / "one.npy", np.zeros(3))
+            bad.write_bytes((output / "one.npy").read_bytes())
+        elif label == "no moments":
+            np.savez(bad, **{k: v for k, v in good.items() if not k.startswith("moment")})
+        elif label == "time of another length":
+            np.savez(bad, **{**good, "time": np.arange(7) * 0.1})
+        else:
+            bad.write_bytes(data)
+        cases.append(Case("shipbalance report", f"trial {kind}: {label}", _unchanged([bad], lambda output=output, bad=bad: _cli(
+            main, ["report", str(output)], prog="shipbalance", naming=bad.name))))
+        cases.append(Case("write_report", f"trial {kind}: {label}", lambda output=output: write_report(output), bad))
+    for name, data in (("{}", b"{}"), ("a list", b"[]"), ("not UTF-8", b"\xff{}"), ("deck_height NaN", json.dumps(
+            {"deck_height": float("nan"), "motion_capture_origin": [0, 0, 0], "nav": [0, 0, 0]}).encode()),
+            ("nav of two numbers", b'{"deck_height": 0, "motion_capture_origin": [0, 0, 0], "nav": [0, 0]}')):
+        study = small_study(base / f"platform_{len(cases)}")
+        (study / "platform.json").write_bytes(data)
+        argv = ["process", str(study), str(base / f"out_{len(cases)}"), "--workers", "1", "--no-progress"]
+        cases.append(Case("shipbalance process", f"platform.json {name}", _unchanged(
+            [study / "platform.json"], lambda argv=argv: _cli(main, argv, prog="shipbalance", naming="platform.json"))))
+        cases.append(Case("read_study", f"platform.json {name}", lambda study=study: read_study(study),
+                          study / "platform.json"))
+    for name, data in (("not UTF-8", bytes(range(256))), ("no trial column", b"a,b\n1,2\n")):
+        study = small_study(base / f"processed_{len(cases)}")
+        output = base / f"processed_out_{len(cases)}"
+        output.mkdir(parents=True, exist_ok=True)
+        (output / "processed.csv").write_bytes(data)
+        argv = ["process", str(study), str(output), "--workers", "1", "--no-progress"]
+        cases.append(Case("shipbalance process", f"an earlier processed.csv {name}", _unchanged(
+            [output / "processed.csv"], lambda argv=argv: _cli(main, argv, prog="shipbalance", naming="processed.csv"))))
+        cases.append(Case("run_pipeline", f"an earlier processed.csv {name}", lambda study=study, output=output:
+                          run_pipeline(study, output, stage="process", workers=1), output / "processed.csv"))
+    return cases
+
+
 def _naming(name: str, run):
     """``run``; a ParameterError it raises must name ``name`` (else an AssertionError, a crash)."""
     try:
@@ -562,7 +634,8 @@ def catalogue(folder: Path) -> list[Case]:
     files = write_valid_files(folder / "valid")
     (folder / "existing.txt").write_text("keep me")
     return (_reader_cases(files, folder) + _writer_cases(folder) + _entry_point_cases(folder)
-            + _cli_cases(files, folder) + _bomb_cases(files, folder) + _output_cases(folder))
+            + _cli_cases(files, folder) + _bomb_cases(files, folder) + _output_cases(folder)
+            + _study_file_cases(folder))
 
 
 # ---------------------------------------------------------------------------

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import csv
 import gzip
+import io
 import json
 import lzma
 import os
@@ -34,6 +35,8 @@ from pathlib import Path
 import numpy as np
 
 from data_io._files import read_file_bytes
+from data_io.checks import DECK_POINT_LIMIT, parse_decimal
+from data_io.errors import DataFormatError
 from data_io.instruments.ahrs_csv import write_ahrs_csv
 from data_io.instruments.bvh import IPI_LENGTH_UNIT, write_bvh
 from data_io.instruments.head_imu import write_head_imu_csv
@@ -223,15 +226,85 @@ class StudyIndex:
         return json.loads((self.folder / "truth" / f"{subject}.json").read_text(encoding="utf-8"))
 
 
+#: The protocol sheet's columns (``trials.csv``).
+TRIAL_COLUMNS = ("subject", "trial", "orientation_deg", "folder")
+#: The platform survey's fields (``platform.json``) processing reads, each a number or three (m, ship axes,
+#: from the AHRS); ``load_cell_rotation_deg`` (deg) may be left out (135).
+PLATFORM_FIELDS = {"deck_height": 1, "motion_capture_origin": 3, "nav": 3, "load_cell_rotation_deg": 1}
+
+
+def _text(path: Path, expected: str) -> str:
+    """The UTF-8 text of an index file, or a DataFormatError naming it and the line of the first bad byte."""
+    data = read_file_bytes(path)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise DataFormatError(f"not UTF-8 text ({error.reason} at byte {error.start})", file=path,
+                              line=data[:error.start].count(b"\n") + 1, expected=expected) from None
+
+
+def _platform(path: Path) -> dict:
+    """``platform.json``'s survey, every field of :data:`PLATFORM_FIELDS` a finite number (or three)."""
+    expected = "a JSON object with deck_height (m), motion_capture_origin and nav (3 numbers each, m)"
+    try:
+        platform = json.loads(_text(path, expected))
+    except json.JSONDecodeError as error:
+        raise DataFormatError(f"not JSON ({error.msg})", file=path, line=error.lineno, expected=expected) from None
+    except RecursionError:
+        raise DataFormatError("nested too deeply", file=path, expected=expected) from None
+    if not isinstance(platform, dict):
+        raise DataFormatError(f"a JSON {type(platform).__name__}, not an object", file=path, expected=expected)
+    for name, size in PLATFORM_FIELDS.items():
+        if name not in platform:
+            if name == "load_cell_rotation_deg":
+                continue
+            raise DataFormatError("missing", file=path, field=name, expected=expected)
+        value = platform[name]
+        values = value if isinstance(value, list) and size > 1 else [value]
+        what = "a number" if size == 1 else f"a list of {size} numbers"
+        if len(values) != size or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                          and np.isfinite(v) and abs(v) <= DECK_POINT_LIMIT for v in values):
+            raise DataFormatError(f"{value!r} is not {what}", file=path, field=name,
+                                  expected=f"{what}, finite, within +-{DECK_POINT_LIMIT:g}")
+    return platform
+
+
 def read_study(folder: str | os.PathLike) -> StudyIndex:
-    """The index of a study folder written by :func:`write_study` (plain or compressed)."""
+    """The index of a study folder written by :func:`write_study` (plain or compressed).
+
+    Raises:
+        DataFormatError: ``trials.csv`` or ``platform.json`` does not read (not UTF-8, a column or field
+            missing, a trial number that is not a whole number, an orientation that is not a finite
+            number of degrees, a survey value that is not a finite number), naming the file, line and field.
+    """
     folder = Path(folder)
-    with open(folder / "trials.csv", newline="", encoding="utf-8") as stream:
-        rows = list(csv.DictReader(stream))
-    trials = tuple(StudyTrial(subject=r["subject"], trial=int(r["trial"]), orientation_deg=float(r["orientation_deg"]),
-                              folder=folder / r["folder"]) for r in rows)
-    platform = json.loads((folder / "platform.json").read_text(encoding="utf-8"))
-    return StudyIndex(folder=folder, trials=trials, platform=platform)
+    index = folder / "trials.csv"
+    expected = "a CSV of columns " + ", ".join(TRIAL_COLUMNS)
+    reader = csv.DictReader(io.StringIO(_text(index, expected), newline=""))
+    trials = []
+    try:
+        missing = [c for c in TRIAL_COLUMNS if c not in (reader.fieldnames or ())]
+        if missing:
+            raise DataFormatError("no such column", file=index, line=1, field=missing[0], expected=expected)
+        for row in reader:
+            where = {"file": index, "line": reader.line_num}
+            if any(row.get(c) is None for c in TRIAL_COLUMNS):
+                raise DataFormatError("too few fields", **where, expected=expected)
+            if not row["trial"].strip().isdecimal() or not row["trial"].strip().isascii():
+                raise DataFormatError(f"{row['trial']!r} is not a trial number", **where, field="trial",
+                                      expected="a whole number (1, 2, ...)")
+            orientation = parse_decimal(row["orientation_deg"])
+            if orientation is None or not abs(orientation) <= 360.0:
+                raise DataFormatError(f"{row['orientation_deg']!r} is not an orientation", **where,
+                                      field="orientation_deg", expected="a finite number of degrees within +-360")
+            if not row["folder"].strip() or not row["subject"].strip():
+                name = "folder" if not row["folder"].strip() else "subject"
+                raise DataFormatError("empty", **where, field=name, expected=expected)
+            trials.append(StudyTrial(subject=row["subject"], trial=int(row["trial"]), orientation_deg=orientation,
+                                     folder=folder / row["folder"]))
+    except csv.Error as error:
+        raise DataFormatError(f"not CSV ({error})", file=index, line=reader.line_num, expected=expected) from None
+    return StudyIndex(folder=folder, trials=tuple(trials), platform=_platform(folder / "platform.json"))
 
 
 def expand_study(source: str | os.PathLike, target: str | os.PathLike) -> Path:

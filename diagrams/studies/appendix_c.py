@@ -22,14 +22,22 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Mapping
 
+import zipfile
+
 import numpy as np
 
-__all__ = ["page_figure", "page_series", "write_page"]
+from data_io import _files
+from data_io.errors import DataFormatError
+
+__all__ = ["PAGE_ARRAYS", "page_figure", "page_series", "read_page_series", "write_page"]
 
 MOMENTS = ("4BAR", "ID", "EXP")
 ANGLES = ("4BAR", "ACCEL", "BVH")
 _MOMENT_PAIRS = (("4BAR", "ID"), ("4BAR", "EXP"), ("ID", "EXP"))
 _ANGLE_PAIRS = (("4BAR", "ACCEL"), ("4BAR", "BVH"), ("BVH", "ACCEL"))
+#: the arrays a page draws, each (K, 2) but ``time`` (K,): what :func:`read_page_series` requires of a file
+PAGE_ARRAYS = ("time", *(f"moment_{n}" for n in MOMENTS), *(f"angle_{n}" for n in ANGLES),
+               *(f"deck_{n}" for n in ("left_ankle", "left_toe", "right_ankle", "right_toe", "com", "cof")))
 
 
 def page_series(comparison) -> dict:
@@ -55,6 +63,50 @@ def page_series(comparison) -> dict:
     for name, force in comparison.forces.items():
         out[f"force_{name}"] = force
     return out
+
+
+def read_page_series(path: str | Path) -> dict:
+    """The arrays of a ``trials/<key>.npz`` (:func:`page_series`), checked for what a page draws.
+
+    Only arrays are read (``allow_pickle=False``); every one of :data:`PAGE_ARRAYS` must be there, of
+    float type, ``time`` (K,) and the others (K, 2) with the same K; others (the joint moments, forces)
+    are passed on as stored.
+
+    Raises:
+        DataFormatError: the file is not a NumPy ``.npz`` archive (corrupt, cut short, another format)
+            or lacks one of those arrays or has it in another shape, naming the file and the array.
+    """
+    expected = "a trial's arrays written by shipbalance simulate, stability or study (numpy .npz)"
+    try:
+        loaded = np.load(path, allow_pickle=False)
+        if not isinstance(loaded, np.lib.npyio.NpzFile):
+            raise DataFormatError("a single array, not an archive of arrays", file=path, expected=expected)
+        with loaded as arrays:
+            size = sum(info.file_size for info in arrays.zip.infolist())
+            if size > _files.FILE_SIZE_LIMIT:
+                raise DataFormatError(f"arrays of {size} bytes, larger than any trial's", file=path,
+                                      expected=f"at most {_files.FILE_SIZE_LIMIT} bytes "
+                                               "(data_io._files.FILE_SIZE_LIMIT)")
+            series = {k: arrays[k] for k in arrays.files}
+    except DataFormatError:
+        raise
+    except FileNotFoundError:
+        raise
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError, KeyError, zipfile.LargeZipFile) as error:
+        raise DataFormatError(f"cannot be read as arrays ({type(error).__name__}: {error})", file=path,
+                              expected=expected) from None
+    frames = None
+    for name in PAGE_ARRAYS:
+        if name not in series:
+            raise DataFormatError("missing", file=path, field=name, expected=expected)
+        array = series[name]
+        shape = "(K,)" if name == "time" else "(K, 2)"
+        if array.dtype.kind != "f" or array.ndim != (1 if name == "time" else 2) or (
+                name != "time" and array.shape[1] != 2) or (frames is not None and len(array) != frames):
+            raise DataFormatError(f"{array.dtype} array of shape {array.shape}", file=path, field=name,
+                                  expected=f"a float array of shape {shape}, K = {frames} as 'time'")
+        frames = len(array) if frames is None else frames
+    return series
 
 
 def page_figure(series: Mapping, scalars: Mapping):

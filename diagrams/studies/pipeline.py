@@ -590,12 +590,34 @@ def trial_files(output: Path, key: str, stage: str) -> list[Path]:
 
 
 def _csv_rows(path: Path) -> list[dict]:
-    """The rows of a CSV the pipeline wrote (none if there is no such file)."""
+    """The rows of a CSV the pipeline wrote (none if there is no such file).
+
+    Raises:
+        DataFormatError: the file is not UTF-8 text, not CSV, or has no ``trial`` column, naming the file
+            (and the line or the field): an earlier run's file that something else overwrote.
+    """
     import csv
+    import io
+
+    from data_io.errors import DataFormatError
+
     if not path.is_file():
         return []
-    with open(path, newline="", encoding="utf-8") as stream:
-        return list(csv.DictReader(stream))
+    expected = "a CSV written by an earlier shipbalance run into this folder (remove it to start afresh)"
+    data = path.read_bytes()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise DataFormatError(f"not UTF-8 text ({error.reason} at byte {error.start})", file=path,
+                              line=data[:error.start].count(b"\n") + 1, expected=expected) from None
+    reader = csv.DictReader(io.StringIO(text, newline=""))
+    try:
+        rows = list(reader)
+    except csv.Error as error:
+        raise DataFormatError(f"not CSV ({error})", file=path, line=reader.line_num, expected=expected) from None
+    if rows and "trial" not in (reader.fieldnames or ()):
+        raise DataFormatError("no such column", file=path, line=1, field="trial", expected=expected)
+    return rows
 
 
 def _finished(output: Path, key: str, stage: str, processed: set) -> bool:
@@ -610,9 +632,10 @@ def _finished(output: Path, key: str, stage: str, processed: set) -> bool:
     if not all(f.is_file() for f in files):
         return False
     try:
-        done = json.loads(files[0].read_text(encoding="utf-8")).get("stage")
-    except ValueError:
+        summary = json.loads(files[0].read_text(encoding="utf-8"))
+    except (ValueError, RecursionError):  # not JSON, or not UTF-8: not finished (it is run again)
         return False
+    done = summary.get("stage") if isinstance(summary, dict) else None
     return STAGES.index(done) >= STAGES.index(stage) if done in STAGES else False
 
 
@@ -756,12 +779,57 @@ def _move_in(temporary: Path, output: Path) -> None:
             os.replace(path, target)
 
 
-def read_trials(output: Path, keys: Sequence[str] | None = None) -> list[dict]:
-    """The trial summaries (``trials/<key>.json``) of an output folder, in ``keys``' order (default: by name)."""
+def _report_numbers() -> tuple[str, ...]:
+    """The number fields of a trial summary that the report's pages and ``summary.txt`` draw."""
+    from diagrams.studies.appendix_c import _ANGLE_PAIRS, _MOMENT_PAIRS
+    pairs = [f"{group}_{a}_{b}_{axis}" for group, table in (("moment", _MOMENT_PAIRS), ("angle", _ANGLE_PAIRS))
+             for a, b in table for axis in ("roll", "pitch")]
+    directions = [f"direction_{k}_deg" for k in ("ship", "correlation", "sway", "ship_vs_correlation",
+                                                 "ship_vs_sway")]
+    return ("orientation_deg", "fall_time_s", *pairs, *directions)
+
+
+def read_trial_summary(path: Path) -> dict:
+    """A trial summary (``trials/<key>.json``), checked for the fields the report draws.
+
+    Raises:
+        DataFormatError: the file is not UTF-8 JSON (line named), not a JSON object, or lacks one of
+            the report's fields (``trial``, ``fell`` and the numbers of :func:`_report_numbers`) or has
+            it of another type, naming the file and the field.
+    """
     import json
+
+    from data_io.errors import DataFormatError
+
+    expected = "a trial summary (a JSON object) written by shipbalance simulate, stability or study"
+    data = Path(path).read_bytes()
+    try:
+        row = json.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as error:
+        raise DataFormatError(f"not UTF-8 text ({error.reason} at byte {error.start})", file=path,
+                              line=data[:error.start].count(b"\n") + 1, expected=expected) from None
+    except json.JSONDecodeError as error:
+        raise DataFormatError(f"not JSON ({error.msg})", file=path, line=error.lineno, expected=expected) from None
+    except RecursionError:
+        raise DataFormatError("nested too deeply", file=path, expected=expected) from None
+    if not isinstance(row, dict):
+        raise DataFormatError(f"a JSON {type(row).__name__}, not an object", file=path, expected=expected)
+    checks = [("trial", str, "a text"), ("fell", bool, "true or false")]
+    checks += [(name, (int, float), "a number") for name in _report_numbers()]
+    for name, kind, what in checks:
+        value = row.get(name)
+        if name not in row or not isinstance(value, kind) or (kind != bool and isinstance(value, bool)):
+            raise DataFormatError("missing" if name not in row else f"{value!r} is not {what}", file=path,
+                                  field=name, expected=f"{what} ({expected})")
+    return row
+
+
+def read_trials(output: Path, keys: Sequence[str] | None = None) -> list[dict]:
+    """The trial summaries (``trials/<key>.json``) of an output folder, in ``keys``' order (default: by name),
+    each checked by :func:`read_trial_summary`."""
     folder = Path(output) / "trials"
     paths = sorted(folder.glob("*.json")) if keys is None else [folder / f"{k}.json" for k in keys]
-    return [json.loads(p.read_text(encoding="utf-8")) for p in paths if p.is_file()]
+    return [read_trial_summary(p) for p in paths if p.is_file()]
 
 
 def write_report(source: Path, *, keys: Sequence[str] | None = None, also: Path | None = None, pages: bool = True,
@@ -776,7 +844,7 @@ def write_report(source: Path, *, keys: Sequence[str] | None = None, also: Path 
     False: not drawn).
     """
     from data_io._files import atomic_write
-    from diagrams.studies.appendix_c import write_page
+    from diagrams.studies.appendix_c import read_page_series, write_page
     from diagrams.studies.summary_figures import write_summary_figures
 
     source = Path(source)
@@ -791,8 +859,7 @@ def write_report(source: Path, *, keys: Sequence[str] | None = None, also: Path 
                 rows.append(row)
                 if pages and folder == source:
                     (source / "pages").mkdir(exist_ok=True)
-                    with np.load(source / "trials" / f"{key}.npz") as arrays:
-                        write_page({k: arrays[k] for k in arrays.files}, row, source / "pages" / key)
+                    write_page(read_page_series(source / "trials" / f"{key}.npz"), row, source / "pages" / key)
                 break
     if not rows:
         return

@@ -48,6 +48,8 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from diagrams.studies.appendix_c import read_page_series
+
 __all__ = ["FIGURE_NAMES", "SPREAD_DEG", "representative_trials", "study_figures", "summary_figures",
            "trial_figures", "write_summary_figures"]
 
@@ -401,8 +403,7 @@ def _npz_reader(folders: Sequence[Path]) -> Callable[[str], dict | None]:
         for folder in folders:
             path = Path(folder) / "trials" / f"{key}.npz"
             if path.is_file():
-                with np.load(path) as arrays:
-                    return {k: arrays[k] for k in arrays.files}
+                return read_page_series(path)
         return None
 
     return read
