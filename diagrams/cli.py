@@ -28,6 +28,9 @@ from pathlib import Path
 from diagrams.main import _fail, run_reporting_errors
 
 PROG = "shipbalance"
+#: run_pipeline's arguments by the options that set them (for its errors)
+_OPTIONS = {"stability_interval": "--stability-interval", "delays": "--delay-step", "bootstrap": "--bootstrap",
+            "workers": "--workers", "error_reference": "--error-reference"}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -114,6 +117,7 @@ def main(argv=None) -> int:
 def _run(args) -> int:
     import numpy as np
 
+    from data_io.checks import check_count
     from data_io.errors import ParameterError
     from diagrams.studies import pipeline
 
@@ -127,12 +131,20 @@ def _run(args) -> int:
     study = pipeline.open_study(args.study)  # a bad folder is refused before anything runs
     delays = None
     if getattr(args, "delay_step", None):
+        from sysid.identification import MAX_DELAYS  # the identification's own bound, before the grid is made
+        check_count(0.25 / args.delay_step + 1, "--delay-step", MAX_DELAYS, what="ankle delays from 0 to 0.25 s",
+                    limit_name="sysid.identification.MAX_DELAYS")
         delays = np.round(np.arange(0.0, 0.25 + 1e-9, args.delay_step), 10)
-    outcome = pipeline.run_pipeline(
-        study, args.output_dir, stage=args.command, workers=args.workers, force=args.force,
-        error_reference=getattr(args, "error_reference", "identified"), bootstrap=getattr(args, "bootstrap", 0),
-        delays=delays, stability_interval=getattr(args, "stability_interval", pipeline.STABILITY_INTERVAL),
-        progress=not args.no_progress)
+    try:
+        outcome = pipeline.run_pipeline(
+            study, args.output_dir, stage=args.command, workers=args.workers, force=args.force,
+            error_reference=getattr(args, "error_reference", "identified"), bootstrap=getattr(args, "bootstrap", 0),
+            delays=delays, stability_interval=getattr(args, "stability_interval", pipeline.STABILITY_INTERVAL),
+            progress=not args.no_progress)
+    except ParameterError as error:  # the function's argument by the option's name
+        if error.name not in _OPTIONS:
+            raise
+        raise ParameterError(error.message, name=_OPTIONS[error.name], expected=error.expected) from None
     summary = args.output_dir / "summary.txt"
     if summary.is_file() and args.command in ("simulate", "stability", "study"):
         sys.stdout.write(summary.read_text())

@@ -149,6 +149,8 @@ from typing import Sequence
 import numpy as np
 
 from data_io.analysis.base_of_support import human_ship_moment
+from data_io.checks import check_count
+from data_io.errors import ParameterError
 from data_io.kinematics import person_rotation
 from data_io.trial_processing import EDGE, ProcessedTrial
 from diagrams.parameters import PendulumParameters
@@ -158,7 +160,7 @@ from sysid.gains import GainEstimate, identify_gain
 from sysid.inverse_kinematics import pendulum_kinematics
 from sysid.personal import ankle_midpoint
 
-__all__ = ["BOOTSTRAP_BLOCK", "DELAYS", "FALL_RMS", "FOLDS", "GainIdentification", "INSTRUMENT_LAGS", "TrialResponse",
+__all__ = ["BOOTSTRAP_BLOCK", "DELAYS", "FALL_RMS", "MAX_DELAYS", "FOLDS", "GainIdentification", "INSTRUMENT_LAGS", "TrialResponse",
            "identify_gains", "measured_reaction", "predict_response", "prediction_error", "refine_by_simulation", "response_from_simulation",
            "thesis_gains", "trial_response"]
 
@@ -391,6 +393,9 @@ def _delayed(series: np.ndarray, time: np.ndarray, delay: float) -> tuple[np.nda
 
 #: s, the neural delays of the ankle loop scanned by :func:`identify_gains` (0 to 250 ms)
 DELAYS = np.round(np.arange(0.0, 0.2501, 0.01), 10)
+#: most delays :func:`identify_gains` scans, checked before the scan: a delay every 0.25 ms from 0 to 250 ms,
+#: finer than any recording's frame (10 ms); each delay is a fit of both axes
+MAX_DELAYS = 1001
 #: s, the lags of the ship-motion instruments (the body answers the ship through dynamics of a few seconds)
 INSTRUMENT_LAGS = (1.0, 1.5, 2.0, 3.0, 4.0)
 
@@ -532,7 +537,12 @@ def identify_gains(responses: Sequence[TrialResponse], *, error_reference: str |
     instruments (module docstring).
     """
     if not responses:
-        raise ValueError("identify_gains needs at least one trial")
+        raise ParameterError("no trials", name="responses", expected="at least one trial")
+    check_count(np.size(delays), "delays", MAX_DELAYS, what="ankle delays",
+                limit_name="sysid.identification.MAX_DELAYS")
+    delays = np.asarray(delays, float).reshape(-1)
+    if delays.size == 0 or not np.all(np.isfinite(delays)) or np.any(delays < 0) or np.any(delays > 1.0):
+        raise ParameterError(f"{delays!r}", name="delays", expected="one or more finite delays within [0, 1] s")
     references = (error_reference,) if error_reference else ("ship_vertical", "acceleration_vector")
     if folds < 1 or not instrument_lags:
         raise ValueError(f"identify_gains needs folds >= 1 and instrument lags, got {folds} and {instrument_lags!r}")

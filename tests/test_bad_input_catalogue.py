@@ -567,6 +567,51 @@ def _study_file_cases(folder: Path) -> list[Case]:
     return cases
 
 
+def one_trial_study(folder: Path) -> Path:
+    """A study of the bundled sample's first trial (its recordings and its subject's NAV logs, plain)."""
+    import shutil
+
+    from data_io.synthetic.sample import sample_trial_folder
+    source = sample_trial_folder()
+    if not (folder / "trials.csv").exists():
+        for part in ("trial01", "nav"):
+            shutil.copytree(source / "subject01" / part, folder / "subject01" / part)
+        shutil.copyfile(source / "platform.json", folder / "platform.json")
+        (folder / "trials.csv").write_text("subject,trial,orientation_deg,folder\nsubject01,1,0,subject01/trial01\n")
+    return folder
+
+
+def _grid_cases(folder: Path) -> list[Case]:
+    """Grids that would ask for gigabytes to terabytes (issue 31): the ankle delays identification scans, the
+    operating points of the stability study; refused by count before anything is allocated, naming the option."""
+    import types
+
+    from diagrams.cli import main
+    from diagrams.studies.stability import compare_with_thesis_method, stability_along_trial
+    from sysid.identification import identify_gains
+
+    study = small_study(folder / "grids" / "study")
+    cases = []
+    for step in ("1e-9", "1e-6", "1e-300"):
+        argv = ["identify", str(study), str(folder / "grids" / "out"), "--delay-step", step, "--no-progress"]
+        cases.append(Case("shipbalance identify", f"--delay-step {step}",
+                          lambda argv=argv: _cli(main, argv, prog="shipbalance", naming="--delay-step")))
+    for delays in (np.arange(0.0, 0.25, 1e-6), [np.nan], [], [-0.01], [1e9]):
+        cases.append(Case("identify_gains", f"{np.size(delays)} delays {np.asarray(delays)[:1]}",
+                          lambda d=delays: _naming("delays", lambda: identify_gains([object()], delays=d))))
+    trial = types.SimpleNamespace(params=None, time=np.arange(0.0, 60.0, 0.01))  # checked before it is used
+    for interval in (1e-12, 1e-4, 0.0, -0.5, np.nan, np.inf):
+        for name, function in (("stability_along_trial", stability_along_trial),
+                               ("compare_with_thesis_method", compare_with_thesis_method)):
+            cases.append(Case(name, f"interval {interval}", lambda f=function, i=interval: _naming(
+                "interval", lambda: f(trial, None, interval=i))))
+    argv = ["stability", str(one_trial_study(folder / "grids" / "one_trial")), str(folder / "grids" / "out_stability"),
+            "--stability-interval", "1e-9", "--workers", "1", "--no-progress"]
+    cases.append(Case("shipbalance stability", "--stability-interval 1e-9 (refused once the trial's span is known)",
+                      lambda: _cli(main, argv, prog="shipbalance", naming="--stability-interval")))
+    return cases
+
+
 def _naming(name: str, run):
     """``run``; a ParameterError it raises must name ``name`` (else an AssertionError, a crash)."""
     try:
@@ -635,7 +680,7 @@ def catalogue(folder: Path) -> list[Case]:
     (folder / "existing.txt").write_text("keep me")
     return (_reader_cases(files, folder) + _writer_cases(folder) + _entry_point_cases(folder)
             + _cli_cases(files, folder) + _bomb_cases(files, folder) + _output_cases(folder)
-            + _study_file_cases(folder))
+            + _study_file_cases(folder) + _grid_cases(folder))
 
 
 # ---------------------------------------------------------------------------

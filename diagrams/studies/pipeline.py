@@ -697,10 +697,13 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
     import shutil
     import tempfile
 
+    from data_io.checks import TIME_LIMIT, check_count, check_parameter
     from data_io.errors import ParameterError
 
     if stage not in STAGES:
         raise ParameterError(f"stage {stage!r}", name="stage", expected=" or ".join(STAGES))
+    if STAGES.index(stage) >= 3:
+        check_parameter(stability_interval, "stability_interval", 0.0, TIME_LIMIT, "s", low_open=True)
     output = Path(output)
     check_output_folder(output)
     study = open_study(study)
@@ -720,6 +723,13 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
         processed = process_study(study, subjects=subjects, workers=workers, progress=tick,
                                   failures=failures) if todo else {}
         todo = [k for k in todo if k in processed]
+        if STAGES.index(stage) >= 3:  # the linearizations' grid, bounded before identification starts
+            from diagrams.studies.stability import MAX_OPERATING_POINTS
+            for key in todo:
+                span = processed[key].ship.time[-1] - processed[key].ship.time[0]
+                check_count(span / stability_interval + 1, "stability_interval", MAX_OPERATING_POINTS,
+                            what=f"operating points along {key}",
+                            limit_name="diagrams.studies.stability.MAX_OPERATING_POINTS")
         rerun = set(todo) | {f.key for f in failures}  # an earlier run's rows of these are replaced
         _write_csv(temporary / "processed.csv", _merged_rows(output / "processed.csv", rerun, keys,
                                                             [_processed_row(k, p) for k, p in processed.items()]))

@@ -45,6 +45,7 @@ from scipy.optimize import linear_sum_assignment
 
 from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
 
+from data_io.checks import TIME_LIMIT, check_count, check_parameter
 from diagrams.parameters import PendulumParameters
 from diagrams.sea_trial import MakeSeaTrialDiagram
 
@@ -322,8 +323,22 @@ class StabilityAnalysis:
         return ax_eigen
 
 
+#: most operating points one trial is linearized at, checked before the grid is made: a 1-hour trial every
+#: 0.05 s is 72,000 (each point a 28 x 28 state matrix, 6 kB, and a Drake linearization, milliseconds);
+#: ``interval=1e-12`` would ask for terabytes
+MAX_OPERATING_POINTS = 100_000
+
+
 def _operating_points(times, interval):
-    """Indices of the samples nearest below each multiple of `interval` from the start."""
+    """Indices of the samples nearest below each multiple of `interval` from the start.
+
+    Raises:
+        ParameterError: ``interval`` is not a finite number of seconds > 0, or asks for more than
+            :data:`MAX_OPERATING_POINTS` points along ``times``.
+    """
+    interval = check_parameter(interval, "interval", 0.0, TIME_LIMIT, "s", low_open=True)
+    check_count((times[-1] - times[0]) / interval + 1, "interval", MAX_OPERATING_POINTS, what="operating points",
+                limit_name="diagrams.studies.stability.MAX_OPERATING_POINTS")
     picks = np.unique(np.searchsorted(times, np.arange(times[0], times[-1] + 1e-9, interval) - 1e-9))
     return picks[picks < times.size]
 
