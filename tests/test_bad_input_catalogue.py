@@ -612,6 +612,50 @@ def _grid_cases(folder: Path) -> list[Case]:
     return cases
 
 
+def _synthetic_cases(folder: Path) -> list[Case]:
+    """``shipbalance-synth`` with options outside their ranges and output folders it cannot or must not write,
+    and a sweep definition that is not TOML text (issue 31): one line ``...: error: ...``, exit 2."""
+    from diagrams.studies.sweep import Sweep, SweepDefinitionError
+    from diagrams.studies.sweep import main as sweep_main
+    from diagrams.studies.synthetic.cli import main as synth_main
+
+    base = folder / "synthetic"
+    base.mkdir(parents=True, exist_ok=True)
+    (base / "a_file").write_text("x")
+    (base / "existing").mkdir(exist_ok=True)
+    for name, target in (("link", base / "existing"), ("dangling", base / "nowhere")):
+        if not (base / name).is_symlink():
+            (base / name).symlink_to(target)
+    out = str(base / "new_study")
+    argvs = [[out, "--duration", v] for v in ("1e9", "nan", "inf", "-1", "0", "x")]
+    argvs += [[out, "--seed", v] for v in ("-5", "1.5", "1e3", "99999999999999999999999", "\u0661")]
+    argvs += [[out, "--subjects", v] for v in ("0", "-1", "1000000")] + [[out, "--trials", "0"], [out, "--jobs", "0"]]
+    argvs += [[str(base / "a_file" / "sub")], [str(base / "link")], [str(base / "link"), "--overwrite"],
+              [str(base / "dangling")], [str(base / "existing")], [str(base / "a_file")]]
+    cases = [Case("shipbalance-synth", " ".join(a[1:] if a[0] == out else [f"OUTPUT {Path(a[0]).name}", *a[1:]]),
+                  lambda a=a: _cli(synth_main, a, prog="shipbalance-synth")) for a in argvs]
+    from data_io.synthetic.recipe import StudyRecipe
+    for field, value in (("seed", -5), ("seed", 1.5), ("duration", 1e9), ("duration", np.nan), ("subjects", 0),
+                         ("subjects", True), ("trials_per_subject", 10**6), ("balance", "wobbly")):
+        cases.append(Case("StudyRecipe", f"{field} {value!r}", lambda f=field, v=value: _naming(
+            f, lambda: StudyRecipe(**{f: v}))))
+    for name, data in (("binary", bytes(range(256))), ("UTF-16", "[base]\nduration = 1.0\n".encode("utf-16")),
+                       ("nested 100,000 deep", b"a = " + b"[" * 100_000)):
+        path = base / f"sweep_{len(cases)}.toml"
+        path.write_bytes(data)
+
+        def read(path=path):
+            try:
+                Sweep.from_toml(path)
+            except SweepDefinitionError as error:
+                assert str(error).startswith(f"{path}: "), error
+                raise
+        cases.append(Case("Sweep.from_toml", f"definition {name}", read))
+        cases.append(Case("shipbalance-sweep", f"definition {name}", lambda path=path: _cli(
+            sweep_main, [str(path), str(base / "sweep_out")], prog="shipbalance-sweep", naming=str(path))))
+    return cases
+
+
 def _naming(name: str, run):
     """``run``; a ParameterError it raises must name ``name`` (else an AssertionError, a crash)."""
     try:
@@ -680,7 +724,7 @@ def catalogue(folder: Path) -> list[Case]:
     (folder / "existing.txt").write_text("keep me")
     return (_reader_cases(files, folder) + _writer_cases(folder) + _entry_point_cases(folder)
             + _cli_cases(files, folder) + _bomb_cases(files, folder) + _output_cases(folder)
-            + _study_file_cases(folder) + _grid_cases(folder))
+            + _study_file_cases(folder) + _grid_cases(folder) + _synthetic_cases(folder))
 
 
 # ---------------------------------------------------------------------------

@@ -45,6 +45,8 @@ from datetime import datetime, timedelta, timezone
 
 import numpy as np
 
+from data_io.checks import check_parameter
+from data_io.errors import ParameterError
 from data_io.sea_state import HarmonicMotion, SeaState, SmallShipParticulars, ship_motion_harmonics
 from data_io.synthetic.body_motion import person_rotation
 from data_io.synthetic.instruments import (
@@ -60,6 +62,10 @@ from data_io.synthetic.subjects import SubjectSpread, VirtualSubject, draw_subje
 
 __all__ = [
     "BALANCE_VARIANTS",
+    "MAX_DURATION",
+    "MAX_SEED",
+    "MAX_SUBJECTS",
+    "MAX_TRIALS_PER_SUBJECT",
     "STREAMS",
     "PlatformLayout",
     "SeaConditions",
@@ -136,6 +142,18 @@ class SeaConditions:
                                      deck_point=np.asarray(deck_point, dtype=float))
 
 
+#: s, longest recording of a synthetic trial: 20 minutes, over three times the thesis' 6-minute trials; its two
+#: insoles alone are 60 x 21 sensels at 100 Hz, 2.4 GB of float64 over 20 minutes (``--duration 1e9`` asked for
+#: petabytes)
+MAX_DURATION = 1200.0
+#: most subjects of a synthetic study (their folders are named with two digits, subject01 to subject99)
+MAX_SUBJECTS = 99
+#: most trials per subject (named with two digits, trial01 to trial99)
+MAX_TRIALS_PER_SUBJECT = 99
+#: largest seed: NumPy's SeedSequence takes any non-negative integer; 2**63 - 1 keeps it an int64
+MAX_SEED = 2**63 - 1
+
+
 @dataclass(frozen=True)
 class StudyRecipe:
     """Everything a synthetic study is made from; the same recipe gives the same files.
@@ -179,9 +197,15 @@ class StudyRecipe:
 
     def __post_init__(self):
         if self.balance not in BALANCE_VARIANTS:
-            raise ValueError(f"balance must be one of {BALANCE_VARIANTS}, got {self.balance!r}")
-        if self.subjects < 1 or self.trials_per_subject < 1 or not self.duration > 0:
-            raise ValueError("a study needs at least one subject and trial and a positive duration")
+            raise ParameterError(f"{self.balance!r}", name="balance", expected=" or ".join(BALANCE_VARIANTS))
+        for name, limit in (("subjects", MAX_SUBJECTS), ("trials_per_subject", MAX_TRIALS_PER_SUBJECT),
+                            ("seed", MAX_SEED)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not (
+                    (0 if name == "seed" else 1) <= value <= limit):
+                raise ParameterError(f"{value!r}", name=name,
+                                     expected=f"a whole number from {0 if name == 'seed' else 1} to {limit}")
+        check_parameter(self.duration, "duration", 0.0, MAX_DURATION, "s", low_open=True)
 
     def balance_kind(self, subject: int) -> str:
         """``"model"`` or ``"off_model"`` for subject ``subject`` (1-based)."""

@@ -103,6 +103,8 @@ from pathlib import Path
 
 import numpy as np
 
+from data_io.errors import DataFormatError
+
 __all__ = [
     "BACKENDS",
     "RESULT_COLUMNS",
@@ -128,8 +130,15 @@ REFERENCE_STATURE = 1.75
 for (`diagrams.studies.operability`); `SweepCase.base_of_support` scales them to the case's stature."""
 
 
-class SweepDefinitionError(ValueError):
-    """A sweep definition that cannot be run; the message names the file, section and field."""
+class SweepDefinitionError(DataFormatError):
+    """A sweep definition that cannot be run; the message names the file, section and field.
+
+    A :class:`~data_io.errors.DataFormatError` (so a :class:`ValueError`), the package's error for a file
+    that does not read; the file is in the message (``"<path>: ..."``).
+    """
+
+    def __reduce__(self):
+        return (SweepDefinitionError, (self.message,))
 
 
 # ---------------------------------------------------------------------------
@@ -357,6 +366,11 @@ class Sweep:
             raise SweepDefinitionError(f"{path}: cannot read the definition: {err.strerror or err}") from None
         except tomllib.TOMLDecodeError as err:
             raise SweepDefinitionError(f"{path}: not valid TOML: {err}") from None
+        except UnicodeDecodeError as err:  # TOML is UTF-8 text; a binary file is not a definition
+            raise SweepDefinitionError(f"{path}: not valid TOML: not UTF-8 text ({err.reason} at byte "
+                                       f"{err.start})") from None
+        except RecursionError:
+            raise SweepDefinitionError(f"{path}: not valid TOML: nested too deeply") from None
         unknown = sorted(set(document) - {"base", "axes"})
         if unknown:
             raise SweepDefinitionError(f"{path}: unknown section(s) {', '.join(unknown)}: a definition has "

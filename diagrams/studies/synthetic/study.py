@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from data_io.errors import ParameterError
 from data_io.synthetic.recipe import StudyRecipe, plan_session, subject_name, trial_name
 from data_io.synthetic.study import COMPRESSIONS, compress_file, write_nav_logs, write_trial
 from data_io.synthetic.subjects import link_properties
@@ -190,8 +191,11 @@ def write_study(folder: str | os.PathLike, recipe: StudyRecipe = StudyRecipe(), 
         A summary: seconds, per subject the trials written and the attempts it took.
     """
     if compress not in COMPRESSIONS:
-        raise ValueError(f"compress must be one of {COMPRESSIONS}, got {compress!r}")
+        raise ParameterError(f"{compress!r}", name="compress", expected=" or ".join(COMPRESSIONS))
     folder = Path(folder)
+    if folder.is_symlink():
+        raise ParameterError(f"{str(folder)!r} is a symbolic link; the study is not written through links",
+                             name="folder", expected="a new folder's name, or an existing folder with overwrite")
     if folder.exists() and not overwrite:
         raise FileExistsError(f"{folder} exists; choose another folder or overwrite it")
     folder.parent.mkdir(parents=True, exist_ok=True)
