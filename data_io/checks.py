@@ -45,6 +45,7 @@ __all__ = [
     "STATURE_RANGE",
     "TIME_LIMIT",
     "check_count",
+    "check_finite_argument",
     "check_finite_in_range",
     "check_parameter",
     "parse_decimal",
@@ -217,6 +218,32 @@ def check_parameter(
     if not inside:
         raise ParameterError(f"{number!r}{unit_text} is outside its range", name=name, expected=expected)
     return number
+
+
+def check_finite_argument(values, name: str, *, columns=None, frame_name: str = "frame") -> np.ndarray:
+    """``values`` (an argument: samples, the first axis the frame) as a float array, every one finite.
+
+    Args:
+        values: The samples.
+        name: The argument (``"result.positions"``).
+        columns: Names of the second axis' entries, for the message (a NaN names its column).
+        frame_name: What one row is (``"frame"``, ``"sample"``).
+
+    Raises:
+        ParameterError: naming the argument, the column and the first frame holding NaN or infinity.
+    """
+    array = np.asarray(values, dtype=float)
+    flat = array.reshape(array.shape[0], -1) if array.ndim > 1 else array.reshape(-1, 1)
+    bad = ~np.isfinite(flat)
+    rows = np.flatnonzero(bad.any(axis=1))
+    if rows.size:
+        frame = int(rows[0])
+        column = int(np.flatnonzero(bad[frame])[0])
+        field = f"[{frame_name} {frame}" + ("" if array.ndim < 2 else f", {columns[column]!r}" if columns is not None
+                                            and column < len(columns) else f", column {column}") + "]"
+        raise ParameterError(f"{float(flat[frame, column])!r} at {frame_name} {frame}", name=f"{name}{field}",
+                             expected=f"finite values in every {frame_name}")
+    return array
 
 
 def check_count(count: float, name: str, limit: float = MAX_SAMPLES, *, what: str = "samples",

@@ -92,12 +92,16 @@ time in seconds: the only place the package writes degrees.
 
 from __future__ import annotations
 
+import io
+import tempfile
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
 
 import numpy as np
 
+from data_io._files import atomic_write, check_destination
+from data_io.checks import check_finite_argument
 from data_io.kinematics import bryant_rate_matrix, bryant_rate_matrix_derivative, bryant_rotation
 from diagrams.parameters import DOF_NAMES, JOINT_NAMES, PendulumParameters
 
@@ -238,12 +242,15 @@ def _draw_link(osim, body, q):
 def write_osim_model(params: PendulumParameters, path: str | PathLike, *,
                      name: str = "shipbalance_person") -> Path:
     """Write the person on the deck as an OpenSim model file (``.osim``, SI units); returns the path."""
-    path = Path(path)
+    path = check_destination(path)  # not through a link, not over a folder
     model = build_osim_model(params, name=name)
     model.initSystem()  # checks the model before it is written
     path.parent.mkdir(parents=True, exist_ok=True)
-    if not model.printToXML(str(path)):
-        raise OSError(f"OpenSim could not write {path}")
+    with tempfile.TemporaryDirectory() as folder:  # OpenSim writes a file; the package's writer puts it in place
+        written = Path(folder) / path.name
+        if not model.printToXML(str(written)):
+            raise OSError(f"OpenSim could not write {path}")
+        atomic_write(path, [written.read_bytes()])
     return path
 
 
@@ -466,23 +473,33 @@ def write_motion(result, path: str | PathLike, *, deck_position=None, name: str 
     position in W (m), or None (module docstring: a history whose second
     derivative is O's acceleration).  Returns the path.
     """
+    check_destination(path)
+    for field, names in (("time", None), ("positions", "position_names"), ("velocities", "velocity_names"),
+                         ("accelerations", "velocity_names"), ("ship_motion", None)):
+        check_finite_argument(getattr(result, field), f"result.{field}", frame_name="sample",
+                              columns=getattr(result, names, None) if names else None)
+    if deck_position is not None:
+        check_finite_argument(deck_position, "deck_position", frame_name="sample")
     coordinates = trial_coordinates(result, deck_position=deck_position)
     return write_coordinates(coordinates, path, name=name)
 
 
 def write_coordinates(coordinates: OpenSimCoordinates, path: str | PathLike, *, name: str = "Coordinates") -> Path:
     """Write coordinate values as an OpenSim Storage (version 1) motion file, rotations in degrees."""
-    path = Path(path)
-    values = coordinates.values.copy()
+    path = check_destination(path)  # not through a link, not over a folder
+    check_finite_argument(coordinates.time, "coordinates.time", frame_name="sample")
+    check_finite_argument(coordinates.values, "coordinates.values", columns=coordinates.names, frame_name="sample")
+    values = np.array(coordinates.values, float)
     rotational = np.array(_ROTATIONAL)
     values[:, rotational] = np.degrees(values[:, rotational])  # the .mot boundary: degrees, named inDegrees=yes
     table = np.column_stack([coordinates.time, values])
     header = (f"{name}\nversion=1\nnRows={table.shape[0]}\nnColumns={table.shape[1]}\ninDegrees=yes\n\n"
               f"{_UNITS_NOTE}\nendheader\n" + "\t".join(("time",) + tuple(coordinates.names)) + "\n")
     path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", encoding="ascii", newline="\n") as f:
-        f.write(header)
-        np.savetxt(f, table, fmt="%.16g", delimiter="\t")
+    text = io.StringIO(newline="\n")
+    text.write(header)
+    np.savetxt(text, table, fmt="%.16g", delimiter="\t")
+    atomic_write(path, [text.getvalue().encode("ascii")])  # complete or not at all, never through a link
     return path
 
 

@@ -64,6 +64,8 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
+from data_io._files import atomic_write, check_destination
+from data_io.checks import check_finite_argument
 from data_io.kinematics import bryant_rotation
 from diagrams.parameters import PendulumParameters
 from diagrams.systems.scalar_generic import SCALAR_TYPES
@@ -434,13 +436,18 @@ def export_trial_html(result, path: str | PathLike, *, meshcat: Meshcat | None =
     animation and the viewer (``Meshcat.StaticHtml``); the "Animations" folder
     of its controls plays, pauses and scrubs.
     """
+    path = check_destination(path)  # not through a link, not over a folder: refused before drawing
+    for field in ("time", "positions", "ship_motion", "reaction_force", "ankle_moment"):
+        check_finite_argument(getattr(result, field), f"result.{field}", frame_name="sample",
+                              columns=getattr(result, "position_names", None) if field == "positions" else None)
+    if options.get("deck_position") is not None:
+        check_finite_argument(options["deck_position"], "deck_position", frame_name="sample")
     own = meshcat is None
     if own:
         meshcat = Meshcat()
     publish_trial(result, meshcat, **options)
-    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(meshcat.StaticHtml(), encoding="utf-8")
+    atomic_write(path, [meshcat.StaticHtml().encode("utf-8")])  # complete or not at all
     return path
 
 

@@ -656,6 +656,68 @@ def _synthetic_cases(folder: Path) -> list[Case]:
     return cases
 
 
+def _export_cases(folder: Path) -> list[Case]:
+    """The OpenSim and HTML writers (issue 31): a destination that is a symbolic link or a folder, and a trial
+    holding NaN or infinity (refused naming the field and sample, before anything is drawn or written)."""
+    import types
+
+    from diagrams.opensim_export import OpenSimCoordinates, write_coordinates, write_motion, write_osim_model
+    from diagrams.parameters import human_like
+    from diagrams.visualization import export_trial_html
+
+    base = folder / "exports"
+    base.mkdir(parents=True, exist_ok=True)
+    target = base / "elsewhere.txt"
+    target.write_text("not yours")
+    link = base / "link"
+    if not link.is_symlink():
+        link.symlink_to(target)
+    n = 6
+    finite = dict(time=np.arange(n) * 0.01, positions=np.zeros((n, 7)), velocities=np.zeros((n, 7)),
+                  accelerations=np.zeros((n, 7)), ship_motion=np.zeros((n, 18)), reaction_force=np.ones((n, 3)),
+                  ankle_moment=np.zeros((n, 3)), position_names=tuple(f"q{k}" for k in range(7)),
+                  velocity_names=tuple(f"v{k}" for k in range(7)), params=None)
+    writers = {"write_motion": lambda result, path, **kw: write_motion(result, path, **kw),
+               "export_trial_html": lambda result, path, **kw: export_trial_html(result, path, **kw)}
+    cases = []
+    for name, write in writers.items():
+        for where, path in (("a symbolic link", link), ("a folder", base)):
+            cases.append(Case(name, f"destination is {where}", _unchanged([target], lambda w=write, p=path: _naming(
+                "path", lambda: w(types.SimpleNamespace(**finite), p)))))
+        for field in ("time", "positions", "ship_motion") + (("velocities",) if name == "write_motion" else
+                                                             ("reaction_force", "ankle_moment")):
+            for value in (np.nan, np.inf):
+                array = finite[field].copy()
+                array.reshape(n, -1)[3, -1] = value
+                result = types.SimpleNamespace(**{**finite, field: array})
+                cases.append(Case(name, f"{field} {value} at sample 3", lambda w=write, r=result, f=field: _prefixed(
+                    f"result.{f}[sample 3", lambda: w(r, base / "out.file"))))
+        deck = np.zeros((n, 3))
+        deck[2, 1] = np.nan
+        cases.append(Case(name, "deck_position NaN at sample 2", lambda w=write: _prefixed(
+            "deck_position[sample 2", lambda: w(types.SimpleNamespace(**finite), base / "out.file", deck_position=deck))))
+    names = tuple(f"c{k}" for k in range(18))
+    values = np.zeros((n, 18))
+    values[4, 5] = np.nan
+    cases.append(Case("write_coordinates", "a coordinate NaN at sample 4", lambda: _prefixed(
+        "coordinates.values[sample 4, 'c5'", lambda: write_coordinates(
+            OpenSimCoordinates(finite["time"], values, values, values, names), base / "out.mot"))))
+    cases.append(Case("write_osim_model", "destination is a symbolic link", _unchanged(
+        [target], lambda: _naming("path", lambda: write_osim_model(human_like(), link)))))
+    cases.append(Case("write_osim_model", "destination is a folder", lambda: _naming(
+        "path", lambda: write_osim_model(human_like(), base))))
+    return cases
+
+
+def _prefixed(prefix: str, run):
+    """``run``; a ParameterError it raises must name an argument starting with ``prefix``."""
+    try:
+        run()
+    except ParameterError as error:
+        assert (error.name or "").startswith(prefix), f"{error} names {error.name!r}, not {prefix!r}..."
+        raise
+
+
 def _naming(name: str, run):
     """``run``; a ParameterError it raises must name ``name`` (else an AssertionError, a crash)."""
     try:
@@ -724,7 +786,8 @@ def catalogue(folder: Path) -> list[Case]:
     (folder / "existing.txt").write_text("keep me")
     return (_reader_cases(files, folder) + _writer_cases(folder) + _entry_point_cases(folder)
             + _cli_cases(files, folder) + _bomb_cases(files, folder) + _output_cases(folder)
-            + _study_file_cases(folder) + _grid_cases(folder) + _synthetic_cases(folder))
+            + _study_file_cases(folder) + _grid_cases(folder) + _synthetic_cases(folder)
+            + _export_cases(folder))
 
 
 # ---------------------------------------------------------------------------
