@@ -561,10 +561,15 @@ def offsets_to_ahrs_clock(
 
     Returns:
         Recording name -> offset, s.
+
+    Raises:
+        ParameterError: a stomp time that is not a finite number within +-TIME_LIMIT s, naming it
+            (a NaN offset would put a recording nowhere on the clock, silently).
     """
 
-    def seconds(stomp):
-        return float(stomp.time if isinstance(stomp, Stomp) else stomp)
+    def seconds(stomp, name):
+        return check_parameter(stomp.time if isinstance(stomp, Stomp) else stomp, name, -TIME_LIMIT, TIME_LIMIT,
+                               "s")
 
-    reference = seconds(head_imu_stomp)
-    return {name: reference - seconds(stomp) for name, stomp in stomps.items()}
+    reference = seconds(head_imu_stomp, "head_imu_stomp")
+    return {name: reference - seconds(stomp, f"stomps[{name!r}]") for name, stomp in stomps.items()}

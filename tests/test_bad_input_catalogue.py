@@ -718,6 +718,58 @@ def _prefixed(prefix: str, run):
         raise
 
 
+def _parser_cases(files: dict[str, Path], folder: Path) -> list[Case]:
+    """Values read wrongly rather than refused (issue 31): a Tekscan exponent of twenty digits (it wrapped to
+    50.0), a literal -1 in every frame of a sensel (read as blank), a Latin-1 joint name in a BVH (read as
+    U+FFFD); and functions that returned NaN for NaN: stomp offsets, a polygon's centroid, stepping thresholds."""
+    from data_io.analysis.base_of_support import polygon_centroid
+    from data_io.analysis.mii import detect_stepping_events, stepping_mask
+    from data_io.instruments.bvh import read_bvh
+    from data_io.instruments.tekscan import read_tekscan_ascii
+    from data_io.sync import offsets_to_ahrs_clock
+
+    cases = []
+    tek = _lines(files["tekscan"])
+    frames = [i for i, line in enumerate(tek) if line.startswith("Frame ")]
+    for token in ("5e99999999999999999999", "5e18446744073709551617", "1e9223372036854775808", "-1", "-1.0", "-0.5"):
+        edited = list(tek)
+        for first in frames:  # the same sensel (row 1, column 1) in every frame
+            edited = replace_field(edited, first + 2, 1, token, ",")
+        path = folder / f"parser_tekscan_{len(cases)}.asf"
+        path.write_bytes("".join(edited).encode())
+        cases.append(Case("read_tekscan_ascii", f"sensel {token!r} in every frame", lambda p=path: read_tekscan_ascii(p),
+                          path))
+    bvh = files["bvh"].read_bytes()
+    for name, edited in (("Latin-1 joint name", bvh.replace(b"Spine", b"Sp\xefne")),
+                         ("cp1252 joint name", bvh.replace(b"Head", b"H\x93ead\x94")),
+                         ("Latin-1 byte in a frame", bvh.replace(b"Frame Time:", b"Frame\xa0Time:"))):
+        path = folder / f"parser_bvh_{len(cases)}.bvh"
+        path.write_bytes(edited)
+        cases.append(Case("read_bvh", name, lambda p=path: read_bvh(p, length_unit=0.01), path))
+    for value in (np.nan, np.inf, -np.inf, 1e300, "x", None):
+        cases.append(Case("offsets_to_ahrs_clock", f"head IMU stomp {value!r}", lambda v=value: _naming(
+            "head_imu_stomp", lambda: offsets_to_ahrs_clock(v, {"load_cell": 12.0}))))
+        cases.append(Case("offsets_to_ahrs_clock", f"load-cell stomp {value!r}", lambda v=value: _naming(
+            "stomps['load_cell']", lambda: offsets_to_ahrs_clock(12.0, {"load_cell": v}))))
+    square = np.array([[0.0, 0.0], [0.2, 0.0], [0.2, 0.1], [0.0, 0.1]])
+    line = np.array([[0.0, 0.0], [0.1, 0.05], [0.2, 0.1]])
+    for name, polygon in (("a single point", square[:1]), ("two points", square[:2]), ("three points on a line", line),
+                          ("no points", np.zeros((0, 2))), ("a NaN corner", np.where(square == 0.2, np.nan, square)),
+                          ("one instant of three without area", np.stack([square[:3], line, square[1:]])),
+                          ("points of three coordinates", np.zeros((4, 3)))):
+        cases.append(Case("polygon_centroid", name, lambda p=polygon: _naming("polygon", lambda: polygon_centroid(p))))
+    t = np.arange(200) * 0.01
+    ankle = np.column_stack([np.where(t > 1.0, 0.3, 0.0), np.zeros(t.size)])
+    for option, value in (("speed_threshold", np.nan), ("speed_threshold", 0.0), ("speed_threshold", -1.0),
+                          ("min_displacement", np.nan), ("min_duration", np.nan), ("min_duration", -0.1),
+                          ("cutoff", 1e4), ("cutoff", np.nan)):
+        cases.append(Case("detect_stepping_events", f"{option} {value}", lambda o=option, v=value: _naming(
+            o, lambda: detect_stepping_events(t, ankle, np.zeros_like(ankle), **{o: v}))))
+    cases.append(Case("stepping_mask", "margin nan", lambda: _naming("margin", lambda: stepping_mask(t, [],
+                                                                                                    margin=np.nan))))
+    return cases
+
+
 def _naming(name: str, run):
     """``run``; a ParameterError it raises must name ``name`` (else an AssertionError, a crash)."""
     try:
@@ -787,7 +839,7 @@ def catalogue(folder: Path) -> list[Case]:
     return (_reader_cases(files, folder) + _writer_cases(folder) + _entry_point_cases(folder)
             + _cli_cases(files, folder) + _bomb_cases(files, folder) + _output_cases(folder)
             + _study_file_cases(folder) + _grid_cases(folder) + _synthetic_cases(folder)
-            + _export_cases(folder))
+            + _export_cases(folder) + _parser_cases(files, folder))
 
 
 # ---------------------------------------------------------------------------

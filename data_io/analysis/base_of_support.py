@@ -41,7 +41,7 @@ import numpy as np
 from data_io.analysis.insole_footprint import InsoleOutline
 from data_io.analysis.insole_force_centre import ForceCentre
 from data_io.checks import DECK_POINT_LIMIT, FORCE_LIMIT, check_count, check_parameter
-from data_io.errors import DataFormatError
+from data_io.errors import DataFormatError, ParameterError
 from data_io.ship_motion import rotation_ship_to_inertial
 
 __all__ = [
@@ -110,11 +110,27 @@ def foot_to_ship(points: np.ndarray, ankle: np.ndarray, heading: np.ndarray) -> 
 
 
 def polygon_centroid(polygon: np.ndarray) -> np.ndarray:
-    """Area centroid of closed polygons (..., P, 2) (shoelace formula), m; the BoS centre."""
+    """Area centroid of closed polygons (..., P, 2) (shoelace formula), m; the BoS centre.
+
+    Raises:
+        ParameterError: fewer than 3 points, a coordinate that is not finite, or a polygon without area
+            (its points on one line), whose centroid is 0 / 0: named by its index, not returned as NaN.
+    """
+    polygon = np.asarray(polygon, dtype=float)
+    if polygon.ndim < 2 or polygon.shape[-1] != 2 or polygon.shape[-2] < 3:
+        raise ParameterError(f"shape {polygon.shape}", name="polygon",
+                             expected="(..., P, 2) points of polygons with P >= 3")
     x, y = polygon[..., 0], polygon[..., 1]
     xn, yn = np.roll(x, -1, axis=-1), np.roll(y, -1, axis=-1)
     cross = x * yn - xn * y
     area = 0.5 * cross.sum(axis=-1)
+    extent = np.ptp(polygon, axis=-2).max(axis=-1)
+    degenerate = ~(np.abs(area) > 1e-12 * extent**2)  # NaN and infinite coordinates too
+    if np.any(degenerate):
+        index = tuple(int(k) for k in np.argwhere(np.atleast_1d(degenerate))[0]) if polygon.ndim > 2 else ()
+        what = "has a coordinate that is not finite" if not np.isfinite(polygon[index]).all() else "has no area"
+        raise ParameterError(f"polygon{list(index) if index else ''} {what}", name="polygon",
+                             expected="finite points enclosing an area (not all on one line)")
     cx = ((x + xn) * cross).sum(axis=-1) / (6.0 * area)
     cy = ((y + yn) * cross).sum(axis=-1) / (6.0 * area)
     return np.stack([cx, cy], axis=-1)

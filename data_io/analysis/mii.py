@@ -21,7 +21,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from data_io.analysis.base_of_support import BaseOfSupport
-from data_io.errors import DataFormatError
+from data_io.checks import DECK_POINT_LIMIT, TIME_LIMIT, check_parameter
+from data_io.errors import DataFormatError, ParameterError
 from data_io.filtering import central_difference, lowpass, sample_interval
 
 __all__ = [
@@ -135,6 +136,10 @@ class SteppingEvent:
     kind: str = "unlabelled"
 
 
+#: m/s, largest speed threshold of a stepping event: no foot moves across a deck at 100 m/s
+SPEED_LIMIT = 100.0
+
+
 def detect_stepping_events(
     time: np.ndarray,
     left_ankle: np.ndarray,
@@ -165,15 +170,21 @@ def detect_stepping_events(
         Events of both feet, sorted by ``time``.
 
     Raises:
-        ValueError: ``cutoff`` at or above the Nyquist frequency (or not
-            positive); it is not silently skipped.
+        ParameterError: ``cutoff`` at or above the Nyquist frequency (or not
+            positive); it is not silently skipped. ``speed_threshold`` not a
+            finite speed in (0, SPEED_LIMIT] m/s, ``min_displacement`` or
+            ``min_duration`` not finite and >= 0 (a NaN threshold found no
+            event, silently).
     """
+    check_parameter(speed_threshold, "speed_threshold", 0.0, SPEED_LIMIT, "m/s", low_open=True)
+    check_parameter(min_displacement, "min_displacement", 0.0, DECK_POINT_LIMIT, "m")
+    check_parameter(min_duration, "min_duration", 0.0, TIME_LIMIT, "s")
     time = np.asarray(time, dtype=float)
     dt = sample_interval(time)
     if cutoff is not None and not 0 < cutoff < 0.5 / dt:
-        raise ValueError(f"cutoff {cutoff!r} Hz is not between 0 and the Nyquist frequency {0.5 / dt:g} Hz "
-                         f"of the ankle positions sampled at {1 / dt:g} Hz; lower it, or pass cutoff=None "
-                         f"for no low-pass")
+        raise ParameterError(f"{cutoff!r} Hz is not between 0 and the Nyquist frequency {0.5 / dt:g} Hz "
+                             f"of the ankle positions sampled at {1 / dt:g} Hz", name="cutoff",
+                             expected="a lower cutoff, or cutoff=None for no low-pass")
     events = []
     for foot, ankle in (("left", left_ankle), ("right", right_ankle)):
         xy = np.asarray(ankle, dtype=float)[:, :2]
@@ -262,6 +273,7 @@ def stepping_mask(time: np.ndarray, events, *, margin: float = STEP_MARGIN) -> n
     time from its start to the stop of the same foot's next repositioning (the foot is off its stance place
     all that while; to the end of ``time`` if it never comes back), each event not so covered its own span;
     every span widened by ``margin`` s either side."""
+    check_parameter(margin, "margin", 0.0, TIME_LIMIT, "s")
     time = np.asarray(time, dtype=float)
     events = list(events)
     out = np.zeros(time.size, bool)

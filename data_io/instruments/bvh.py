@@ -66,7 +66,7 @@ from pathlib import Path
 import numpy as np
 
 from data_io._files import atomic_write, read_file_bytes
-from data_io.checks import MAX_SAMPLES, POSITION_LIMIT, SAMPLE_RATE_LIMIT, parse_decimal
+from data_io.checks import MAX_SAMPLES, POSITION_LIMIT, SAMPLE_RATE_LIMIT, check_parameter, parse_decimal
 from data_io.errors import DataFormatError, ParameterError
 
 __all__ = [
@@ -555,17 +555,27 @@ def read_bvh(path: str | PathLike, *, length_unit: float) -> MotionCapture:
         radians, ``frame_time`` in seconds.
 
     Raises:
-        DataFormatError: Truncated file, unknown channel or keyword, a frame
+        DataFormatError: A file that is not UTF-8 (a Latin-1 joint name, naming its line: refused rather
+            than decoded by a guess, since joints are found by their names, and a Latin-1 or cp1252 guess,
+            or U+FFFD replacement, would give a name the file does not hold), truncated file, unknown
+            channel or keyword, a frame
             with the wrong number of values, a non-numeric, NaN or infinite
             value, a frame count that does not match ``Frames:``, or a frame
             time that is not a positive number. The message names the file,
             the line (and frame), the field and what was expected.
     """
-    if not (np.isfinite(length_unit) and length_unit > 0):
-        raise ValueError(f"length_unit must be a positive number of metres per file unit, got {length_unit!r}")
+    check_parameter(length_unit, "length_unit", 0.0, POSITION_LIMIT, "m per file unit", low_open=True)
     path = Path(path)
     file = str(path)
-    lines = read_file_bytes(path).decode("utf-8-sig", errors="replace").splitlines()
+    data = read_file_bytes(path)
+    try:  # UTF-8 or refused: a joint found by its name must be the name the file holds
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as error:
+        raise DataFormatError(f"not UTF-8 text ({error.reason}: byte {data[error.start]:#04x})", file=path,
+                              line=data[:error.start].count(b"\n") + 1,
+                              expected="UTF-8 (or ASCII) text; convert a file in another encoding "
+                                       "(iconv -f latin1 -t utf-8)") from None
+    lines = text.splitlines()
 
     # HIERARCHY: everything up to the MOTION line.
     motion_index = next((k for k, text in enumerate(lines) if text.strip() == "MOTION"), None)

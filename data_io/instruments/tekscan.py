@@ -262,15 +262,19 @@ class InsoleRecording:
 # Kernel status codes.
 _OK, _BAD_TOKEN, _TOO_FEW, _TOO_MANY, _CUT_SHORT, _EXTRA_FRAME, _NO_FRAME_LINE, _FEW_FRAMES = range(8)
 _FRAME_LINE = re.compile(r"^frame\s+\d+", re.IGNORECASE)
-_BLANK = -1.0  # marker of a 'B' token in the kernel's output (values are checked >= 0 otherwise)
+#: largest decimal exponent the kernel accumulates: beyond it every value is 0 or infinite in float64 (and
+#: refused as infinite), and an exponent of twenty digits would wrap the int64 it is summed in (5e99999999999999999999
+#: read as 50.0)
+_EXPONENT_CAP = 10_000
 _FRAME_TIME_RANGE = (1.0 / SAMPLE_RATE_LIMIT, 1e3)  # s, SECONDS_PER_FRAME
 
 
 @numba.njit(cache=True)
-def _parse_frames(buf, rows, cols, n_frames, values, frame_numbers, frame_lines):
+def _parse_frames(buf, rows, cols, n_frames, values, blank, frame_numbers, frame_lines):
     """Parse ``Frame N`` blocks from ``buf`` (uint8). Returns (status, line, frame, row, col).
 
-    ``line`` is 1-based within ``buf``. 'B'/'b' tokens are written as _BLANK.
+    ``line`` is 1-based within ``buf``. 'B'/'b' tokens are marked in ``blank`` (bool, the shape of
+    ``values``; their values stay 0), so that every number read, -1 included, is a value.
     """
     n = buf.size
     pos = 0
@@ -327,7 +331,7 @@ def _parse_frames(buf, rows, cols, n_frames, values, frame_numbers, frame_lines)
                     return _TOO_MANY, line, frame, r, c
                 ch = buf[pos]
                 if ch == 66 or ch == 98:  # 'B' / 'b'
-                    values[frame, r, c] = _BLANK
+                    blank[frame, r, c] = True
                     pos += 1
                 else:
                     sign = 1.0
@@ -362,7 +366,8 @@ def _parse_frames(buf, rows, cols, n_frames, values, frame_numbers, frame_lines)
                         ev = 0
                         ed = 0
                         while pos < n and 48 <= buf[pos] <= 57:
-                            ev = ev * 10 + (buf[pos] - 48)
+                            if ev < _EXPONENT_CAP:  # saturates instead of wrapping
+                                ev = ev * 10 + (buf[pos] - 48)
                             ed += 1
                             pos += 1
                         if ed == 0:
@@ -536,9 +541,10 @@ def read_tekscan_ascii(path: str | os.PathLike) -> InsoleRecording:
 
     buf = np.frombuffer(data, dtype=np.uint8, offset=pos)
     values = np.zeros((n_frames, rows, cols))
+    blank = np.zeros((n_frames, rows, cols), dtype=np.bool_)
     frame_numbers = np.zeros(n_frames, dtype=np.int64)
     frame_lines = np.zeros(n_frames, dtype=np.int64)
-    status, line, frame, row, col = _parse_frames(buf, rows, cols, n_frames, values, frame_numbers,
+    status, line, frame, row, col = _parse_frames(buf, rows, cols, n_frames, values, blank, frame_numbers,
                                                   frame_lines)
     line = first_frame_line - 1 + int(line)
     if status != _OK:
@@ -551,7 +557,6 @@ def read_tekscan_ascii(path: str | os.PathLike) -> InsoleRecording:
         raise DataFormatError(f"frame number {frame_numbers[k]} out of sequence", file=path,
                               line=first_frame_line - 1 + int(frame_lines[k]), frame=k, field="Frame",
                               expected=f"Frame {expected_numbers[k]}")
-    blank = values == _BLANK
     valid = ~blank[0]
     if blank.any() and not (blank == blank[0]).all():
         f, r, c = (int(x) for x in np.argwhere(blank != blank[0])[0])
