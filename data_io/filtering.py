@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import signal
 
-from data_io.errors import DataFormatError
+from data_io.errors import DataFormatError, ParameterError
 
 __all__ = [
     "BUTTERWORTH_ORDER",
@@ -231,7 +231,7 @@ PENDULUM_LINK_CUTOFFS = _PendulumCutoffTable()
 def _butter_sos(order: int, cutoff: float, sample_rate: float) -> np.ndarray:
     nyquist = 0.5 * sample_rate
     if not np.isfinite(cutoff) or cutoff <= 0.0:
-        raise ValueError(f"cutoff must be a positive frequency in Hz, got {cutoff!r}")
+        raise ParameterError(f"cutoff must be a positive frequency in Hz, got {cutoff!r}", name="cutoff")
     if cutoff >= nyquist:
         raise ValueError(
             f"cutoff {cutoff} Hz must be below the Nyquist frequency "
@@ -319,9 +319,10 @@ def lowpass(
     """
     x = np.asarray(x, dtype=float)
     if sample_rate <= 0 or not np.isfinite(sample_rate):
-        raise ValueError(f"sample_rate must be a positive number of Hz, got {sample_rate!r}")
+        raise ParameterError(f"sample_rate must be a positive number of Hz, got {sample_rate!r}", name="sample_rate")
     if not (isinstance(order, (int, np.integer)) and 1 <= order <= MAX_BUTTERWORTH_ORDER):
-        raise ValueError(f"order must be a whole number from 1 to {MAX_BUTTERWORTH_ORDER}, got {order!r}")
+        raise ParameterError(f"order must be a whole number from 1 to {MAX_BUTTERWORTH_ORDER}, got {order!r}",
+                             name="order")
     if x.ndim == 0 or not -x.ndim <= axis < x.ndim:
         raise ValueError(f"axis {axis!r} does not exist in a signal of shape {x.shape}")
     axis = axis % x.ndim
@@ -467,7 +468,7 @@ def central_difference(
     if np.ndim(dt_or_time) == 0:
         h = float(dt_or_time)
         if not np.isfinite(h) or h <= 0:
-            raise ValueError(f"dt must be a positive number of seconds, got {dt_or_time!r}")
+            raise ParameterError(f"dt must be a positive number of seconds, got {dt_or_time!r}", name="dt")
     else:
         time = np.asarray(dt_or_time, dtype=float)
         if time.shape != (n,):

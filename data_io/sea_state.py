@@ -70,6 +70,7 @@ from data_io.checks import (
     check_count,
     check_parameter,
 )
+from data_io.errors import ParameterError
 from data_io.ship_motion import (
     GRAVITY,
     ShipMotion,
@@ -634,11 +635,12 @@ def wave_components(
     check_count(number_of_frequencies, "number_of_frequencies", MAX_FREQUENCIES, what="wave components",
                 limit_name="data_io.sea_state.MAX_FREQUENCIES")
     if not (isinstance(number_of_frequencies, (int, np.integer)) and number_of_frequencies >= 1):
-        raise ValueError(f"number_of_frequencies must be a whole number >= 1, got {number_of_frequencies!r}")
+        raise ParameterError(f"number_of_frequencies must be a whole number >= 1, got {number_of_frequencies!r}",
+                             name="number_of_frequencies")
     low, high = (check_parameter(f, "frequency_range", 0.0, 1e3, low_open=True) * sea_state.peak_frequency
                  for f in frequency_range)
     if not high > low:
-        raise ValueError(f"frequency_range must increase, got {frequency_range!r}")
+        raise ParameterError(f"frequency_range must increase, got {frequency_range!r}", name="frequency_range")
     spacing = (high - low) / number_of_frequencies
     frequency = low + spacing * (np.arange(number_of_frequencies) + 0.5)
     amplitude = np.sqrt(2 * sea_state.spectral_density(frequency) * spacing)
@@ -759,7 +761,7 @@ def generate_ship_motion(
         start_time: s.
     """
     if not (duration > 0 and sample_rate > 0):
-        raise ValueError("duration and sample_rate must be positive")
+        raise ParameterError("duration and sample_rate must be positive", name="duration")
     check_parameter(duration, "duration", 0.0, TIME_LIMIT, "s", low_open=True)
     check_parameter(sample_rate, "sample_rate", 0.0, SAMPLE_RATE_LIMIT, "Hz", low_open=True)
     check_parameter(start_time, "start_time", -TIME_LIMIT, TIME_LIMIT, "s")

@@ -435,7 +435,7 @@ class ShipMotion:
         """
         point = np.asarray(point, dtype=float)
         if point.shape != (3,) or not np.isfinite(point).all():
-            raise ValueError(f"point must be three finite coordinates, m; got {point!r}")
+            raise ParameterError(f"point must be three finite coordinates, m; got {point!r}", name="point")
         r = point - self.deck_point
         w = self.angular_velocity
         acceleration = (

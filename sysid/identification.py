@@ -545,7 +545,8 @@ def identify_gains(responses: Sequence[TrialResponse], *, error_reference: str |
         raise ParameterError(f"{delays!r}", name="delays", expected="one or more finite delays within [0, 1] s")
     references = (error_reference,) if error_reference else ("ship_vertical", "acceleration_vector")
     if folds < 1 or not instrument_lags:
-        raise ValueError(f"identify_gains needs folds >= 1 and instrument lags, got {folds} and {instrument_lags!r}")
+        raise ParameterError(f"identify_gains needs folds >= 1 and instrument lags, got {folds} and "
+                             f"{instrument_lags!r}", name="folds")
     fits = {ref: _fit(_Design(responses, ref, distribution, instrument_lags, folds), delays) for ref in references}
     predictions = {}
     if len(fits) > 1:

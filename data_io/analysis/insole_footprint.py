@@ -38,7 +38,7 @@ from typing import Sequence
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from data_io.errors import DataFormatError
+from data_io.errors import DataFormatError, ParameterError
 from data_io.instruments.tekscan import InsoleRecording
 
 __all__ = [
@@ -81,7 +81,7 @@ def insole_mask(recordings: Sequence[InsoleRecording] | InsoleRecording, *, thre
     if isinstance(recordings, InsoleRecording):
         recordings = [recordings]
     if not recordings:
-        raise ValueError("no recordings")
+        raise ParameterError("no recordings", name="recordings")
     shape = recordings[0].shape
     mask = np.zeros(shape, dtype=bool)
     for k, recording in enumerate(recordings):
@@ -224,7 +224,7 @@ def insole_outline(
         (not centres) of the sensels, so it encloses their area.
     """
     if side not in ("left", "right"):
-        raise ValueError(f"side must be 'left' or 'right', got {side!r}")
+        raise ParameterError(f"side must be 'left' or 'right', got {side!r}", name="side")
     mask = np.asarray(filled_mask, dtype=bool).copy()
     rows, cols = mask.shape
     r0, r1 = row_limits if row_limits is not None else (0, rows - 1)

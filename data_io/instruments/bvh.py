@@ -700,7 +700,7 @@ def write_bvh(
         The path written.
     """
     if not (np.isfinite(length_unit) and length_unit > 0):
-        raise ValueError(f"length_unit must be positive, got {length_unit!r}")
+        raise ParameterError(f"length_unit must be positive, got {length_unit!r}", name="length_unit")
     if not (isinstance(decimals, (int, np.integer)) and 0 <= decimals <= 12):
         raise ParameterError(f"{decimals!r}", name="decimals", expected="a whole number of digits, 0 to 12")
     if delimiter not in (" ", "\t"):

@@ -60,7 +60,7 @@ import numpy as np
 
 from data_io._files import atomic_write, read_file_bytes
 from data_io.checks import FORCE_LIMIT, MOMENT_LIMIT, TIME_LIMIT, check_finite_in_range, parse_decimal
-from data_io.errors import DataFormatError
+from data_io.errors import DataFormatError, ParameterError
 from data_io.filtering import LOAD_CELL_CUTOFFS, LoadCellCutoffs, lowpass, sample_interval
 
 __all__ = [
@@ -237,7 +237,7 @@ def read_load_cell_csv(path: str | os.PathLike, *, force_sign: int = +1) -> Load
         ValueError: ``force_sign`` is not +1 or -1.
     """
     if force_sign not in (1, -1):
-        raise ValueError(f"force_sign must be +1 or -1, got {force_sign!r}")
+        raise ParameterError(f"force_sign must be +1 or -1, got {force_sign!r}", name="force_sign")
     path = Path(path)
     try:
         text = read_file_bytes(path).decode("utf-8")

@@ -58,7 +58,7 @@ import numpy as np
 
 from data_io._files import read_file_bytes
 from data_io.checks import HEAVE_LIMIT, PITCH_LIMIT, ROLL_LIMIT, parse_decimal
-from data_io.errors import DataFormatError
+from data_io.errors import DataFormatError, ParameterError
 from data_io.filtering import central_difference, lowpass
 from data_io.instruments.ship_imu import DEGREES, zyx_euler_to_bryant
 from data_io.ship_motion import ShipMotion, fill_derivatives, rotation_ship_to_inertial
@@ -355,7 +355,7 @@ def read_seapath(path: str | os.PathLike, *, epoch: datetime | None = None) -> S
         first = stamps[0]
         epoch = datetime(first.year, first.month, first.day, tzinfo=timezone.utc)
     elif epoch.tzinfo is None:
-        raise ValueError("epoch must be timezone-aware (UTC)")
+        raise ParameterError("epoch must be timezone-aware (UTC)", name="epoch")
     timestamp = np.array([(stamp - epoch).total_seconds() for stamp in stamps])
     line_array = np.array(lines)
     time = _uniform_time(timestamp, line_array, path)
@@ -455,7 +455,7 @@ def seapath_time_offset(
     """
     other_shift = (other.epoch - reference.epoch).total_seconds()  # 0 for one epoch
     if channel not in ("roll", "pitch", "heave"):
-        raise ValueError(f"channel must be 'roll', 'pitch' or 'heave', got {channel!r}")
+        raise ParameterError(f"channel must be 'roll', 'pitch' or 'heave', got {channel!r}", name="channel")
     a, b = getattr(reference, channel), getattr(other, channel)
     if a is None or b is None:
         raise ValueError(f"a log has no {channel}")

@@ -252,7 +252,8 @@ def zyx_euler_to_bryant(
     euler = np.array(euler_zyx, dtype=float)
     if isinstance(heading_reference, str):
         if heading_reference != "mean":
-            raise ValueError(f"heading_reference must be a number or 'mean', got {heading_reference!r}")
+            raise ParameterError(f"heading_reference must be a number or 'mean', got {heading_reference!r}",
+                                 name="heading_reference")
         heading_reference = mean_heading(euler[..., 2])
     euler[..., 2] = euler[..., 2] - heading_reference
     R_NA = np.swapaxes(ahrs_rotation_matrix(euler), -1, -2)
@@ -450,7 +451,7 @@ def process_ahrs(
             ``recording.source``.
     """
     if gravity_mode not in ("subtract", "keep"):
-        raise ValueError(f"gravity_mode must be 'subtract' or 'keep', got {gravity_mode!r}")
+        raise ParameterError(f"gravity_mode must be 'subtract' or 'keep', got {gravity_mode!r}", name="gravity_mode")
     check_parameter(gravity, "gravity", 0.0, GRAVITY_LIMIT, "m/s^2", low_open=True)
     if not isinstance(heading_reference, str):
         check_parameter(heading_reference, "heading_reference", -HEADING_LIMIT, HEADING_LIMIT, "rad")

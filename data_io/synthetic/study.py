@@ -36,7 +36,7 @@ import numpy as np
 
 from data_io._files import read_file_bytes
 from data_io.checks import DECK_POINT_LIMIT, parse_decimal
-from data_io.errors import DataFormatError
+from data_io.errors import DataFormatError, ParameterError
 from data_io.instruments.ahrs_csv import write_ahrs_csv
 from data_io.instruments.bvh import IPI_LENGTH_UNIT, write_bvh
 from data_io.instruments.head_imu import write_head_imu_csv
@@ -82,7 +82,7 @@ def compress_file(path: Path, kind: str) -> Path:
     Every xz file is standard (``xz -d`` and :func:`expand_study` read it).
     """
     if kind not in COMPRESSIONS:
-        raise ValueError(f"compression must be one of {COMPRESSIONS}, got {kind!r}")
+        raise ParameterError(f"compression must be one of {COMPRESSIONS}, got {kind!r}", name="kind")
     if kind == "none":
         return path
     data = path.read_bytes()

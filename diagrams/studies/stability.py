@@ -46,6 +46,7 @@ from scipy.optimize import linear_sum_assignment
 from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
 
 from data_io.checks import TIME_LIMIT, check_count, check_parameter
+from data_io.errors import ParameterError
 from diagrams.parameters import PendulumParameters
 from diagrams.sea_trial import MakeSeaTrialDiagram
 
@@ -161,7 +162,7 @@ def thesis_linearization(params: PendulumParameters, controller, state, ship_mot
     to reuse across points.
     """
     if difference not in ("forward", "central"):
-        raise ValueError(f"difference must be 'forward' or 'central', got {difference!r}")
+        raise ParameterError(f"difference must be 'forward' or 'central', got {difference!r}", name="difference")
     eq = equations or ClosedLoopEquations(params, controller)
     n = params.num_free
     x = np.asarray(state, float)

@@ -103,7 +103,7 @@ from pathlib import Path
 
 import numpy as np
 
-from data_io.errors import DataFormatError
+from data_io.errors import DataFormatError, ParameterError
 
 __all__ = [
     "BACKENDS",
@@ -702,11 +702,11 @@ def run_sweep(sweep, folder, *, backend: str = "dask", scheduler=None, workers: 
     where to stderr.  rerun: run finished cases again.
     """
     if backend not in BACKENDS:
-        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        raise ParameterError(f"backend must be one of {BACKENDS}, got {backend!r}", name="backend")
     if scheduler is not None and backend != "dask":
-        raise ValueError(f"a scheduler is for the dask backend, not {backend!r}")
+        raise ParameterError(f"a scheduler is for the dask backend, not {backend!r}", name="scheduler")
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"workers must be a positive integer, got {workers!r}")
+        raise ParameterError(f"workers must be a positive integer, got {workers!r}", name="workers")
     cases = sweep.cases() if isinstance(sweep, Sweep) else list(sweep)
     if not all(isinstance(case, SweepCase) for case in cases):
         raise TypeError("sweep must be a Sweep or a sequence of SweepCase")
