@@ -770,6 +770,27 @@ def _parser_cases(files: dict[str, Path], folder: Path) -> list[Case]:
     return cases
 
 
+def _argument_cases(files: dict[str, Path], folder: Path) -> list[Case]:
+    """Arguments refused with a bare ValueError before issue 31 (finding 8): now a ParameterError naming them."""
+    from data_io.filtering import lowpass
+    from data_io.instruments.load_cell import read_load_cell_csv
+    from data_io.synthetic.study import compress_file
+    from diagrams.studies.sweep import run_sweep
+    from sysid.identification import identify_gains
+
+    x = np.sin(np.arange(200) * 0.05)
+    calls = [("lowpass", "cutoff", lambda: lowpass(x, 100.0, -1.0)),
+             ("lowpass", "sample_rate", lambda: lowpass(x, np.nan, 5.0)),
+             ("lowpass", "order", lambda: lowpass(x, 100.0, 5.0, order=2.5)),
+             ("read_load_cell_csv", "force_sign", lambda: read_load_cell_csv(files["load_cell"], force_sign=2)),
+             ("compress_file", "kind", lambda: compress_file(folder / "existing.txt", "zip")),
+             ("run_sweep", "backend", lambda: run_sweep([], folder / "sweep_out", backend="cloud")),
+             ("run_sweep", "workers", lambda: run_sweep([], folder / "sweep_out", backend="serial", workers=0)),
+             ("identify_gains", "folds", lambda: identify_gains([object()], folds=0))]
+    return [Case(target, f"{name} out of range", lambda name=name, call=call: _naming(name, call))
+            for target, name, call in calls]
+
+
 def _naming(name: str, run):
     """``run``; a ParameterError it raises must name ``name`` (else an AssertionError, a crash)."""
     try:
@@ -839,7 +860,7 @@ def catalogue(folder: Path) -> list[Case]:
     return (_reader_cases(files, folder) + _writer_cases(folder) + _entry_point_cases(folder)
             + _cli_cases(files, folder) + _bomb_cases(files, folder) + _output_cases(folder)
             + _study_file_cases(folder) + _grid_cases(folder) + _synthetic_cases(folder)
-            + _export_cases(folder) + _parser_cases(files, folder))
+            + _export_cases(folder) + _parser_cases(files, folder) + _argument_cases(files, folder))
 
 
 # ---------------------------------------------------------------------------
