@@ -432,8 +432,9 @@ def _cli_cases(files: dict[str, Path], folder: Path) -> list[Case]:
     return [Case("shipbalance-run", " ".join(argv[1:]) or argv[0], lambda argv=argv: _cli(main, argv)) for argv in argvs]
 
 
-def _cli(main, argv):
-    """Run the command; refuse (as a ParameterError) anything but one error line and exit 2."""
+def _cli(main, argv, prog="shipbalance-run", naming=""):
+    """Run the command; refuse (as a ParameterError) anything but one error line (containing ``naming``)
+    and exit 2."""
     err, out = io.StringIO(), io.StringIO()
     with redirect_stderr(err), redirect_stdout(out):
         try:
@@ -441,17 +442,428 @@ def _cli(main, argv):
         except SystemExit as exit_:
             status = exit_.code
     lines = err.getvalue().splitlines()
-    if status == 2 and len(lines) == 1 and lines[0].startswith("shipbalance-run: error: ") \
+    if status == 2 and len(lines) == 1 and lines[0].startswith(f"{prog}: error: ") and naming in lines[0] \
             and "Traceback" not in err.getvalue():
         raise ParameterError(lines[0])
     raise AssertionError(f"exit {status}, stderr {err.getvalue()!r}")
+
+
+def small_study(folder: Path) -> Path:
+    """A study folder's index (``trials.csv``, the bundled sample's ``platform.json``) for one trial whose
+    recordings are not there: enough for the checks made before anything is read."""
+    import shutil
+
+    from data_io.synthetic.sample import bundled_folder
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "trials.csv").write_text("subject,trial,orientation_deg,folder\nsubject01,1,0,subject01/trial01\n")
+    shutil.copyfile(bundled_folder() / "platform.json", folder / "platform.json")
+    return folder
+
+
+def _unchanged(files: list[Path], run):
+    """``run``, and an AssertionError (a crash, not a clean refusal) if any of ``files`` changed."""
+    def call():
+        before = [f.read_bytes() for f in files]
+        try:
+            run()
+        finally:
+            assert [f.read_bytes() for f in files] == before, "an input of the study was overwritten"
+    return call
+
+
+def _output_cases(folder: Path) -> list[Case]:
+    """``shipbalance SUBCOMMAND STUDY OUTPUT_DIR`` with OUTPUT_DIR the study folder, inside it, containing it
+    or a symbolic link to it (issue 31: ``simulate S S`` overwrote the study's trials.csv)."""
+    from diagrams.cli import main
+    from diagrams.studies.pipeline import run_pipeline
+
+    study = small_study(folder / "outputs" / "study")
+    link = folder / "outputs" / "link_to_study"
+    if not link.is_symlink():
+        link.symlink_to(study, target_is_directory=True)
+    inputs = [study / "trials.csv", study / "platform.json"]
+    cases = []
+    for command in ("process", "identify", "simulate", "stability", "study"):
+        for relation, output in (("the study folder", study), ("inside it", study / "results"),
+                                 ("its parent", study.parent), ("a link to it", link),
+                                 ("its trial folder", study / "subject01" / "trial01"),
+                                 ("the study folder, spelt with ..", study / ".." / study.name)):
+            argv = [command, str(study), str(output), "--workers", "1", "--no-progress"]
+            cases.append(Case("shipbalance", f"{command}: OUTPUT_DIR is {relation}",
+                              _unchanged(inputs, lambda argv=argv: _cli(main, argv, prog="shipbalance",
+                                                                         naming="OUTPUT_DIR"))))
+    for name, output in (("the study folder", study), ("a link to the study folder", link)):
+        cases.append(Case("run_pipeline", f"output is {name}", _unchanged(inputs, lambda output=output: _naming(
+            "OUTPUT_DIR", lambda: run_pipeline(study, output, stage="simulate", workers=1)))))
+    return cases
+
+
+def trial_summary(key="subject01_trial1") -> dict:
+    """A trial summary with every field the report draws (``trials/<key>.json``)."""
+    from diagrams.studies.pipeline import _report_numbers
+    return {"trial": key, "fell": False, **{name: 0.5 for name in _report_numbers()}, "stage": "simulate"}
+
+
+def _study_file_cases(folder: Path) -> list[Case]:
+    """Corrupt files of a study or of an earlier run's output (issue 31): a trial summary or its arrays that
+    ``report`` reads, ``{}`` as ``platform.json``, a binary ``processed.csv``; each a DataFormatError naming
+    the file (and the field), through the command line and through the function."""
+    import json
+
+    from data_io.synthetic.study import read_study
+    from diagrams.cli import main
+    from diagrams.studies.pipeline import run_pipeline, write_report
+
+    cases = []
+    base = folder / "study_files"
+    summaries = {"not UTF-8": b"\xff\xfe{\x00}", "not JSON": b'{"trial": ', "a JSON list": b"[1, 2]",
+                 "empty": b"", "nested 100,000 deep": b"[" * 100_000,
+                 "no fell": json.dumps({k: v for k, v in trial_summary().items() if k != "fell"}).encode(),
+                 "trial a number": json.dumps({**trial_summary(), "trial": 3}).encode(),
+                 "orientation_deg a text": json.dumps({**trial_summary(), "orientation_deg": "0"}).encode(),
+                 "a correlation null": json.dumps({**trial_summary(), "angle_4BAR_BVH_roll": None}).encode()}
+    arrays = {"not a zip": b"PK\x03\x04 cut", "empty": b"", "one .npy array": None, "no moments": None,
+              "time of another length": None}
+    good = {"time": np.arange(5) * 0.1, **{f"moment_{n}": np.zeros((5, 2)) for n in ("4BAR", "ID", "EXP")},
+            **{f"angle_{n}": np.zeros((5, 2)) for n in ("4BAR", "ACCEL", "BVH")},
+            **{f"deck_{n}": np.zeros((5, 2)) for n in ("left_ankle", "left_toe", "right_ankle", "right_toe", "com",
+                                                      "cof")}}
+    for k, (kind, label, data) in enumerate([*(("json", n, d) for n, d in summaries.items()),
+                                             *(("npz", n, d) for n, d in arrays.items())]):
+        output = base / f"report_{k}"
+        (output / "trials").mkdir(parents=True, exist_ok=True)
+        bad = output / "trials" / f"subject01_trial1.{kind}"
+        (output / "trials" / "subject01_trial1.json").write_text(json.dumps(trial_summary()))
+        np.savez(output / "trials" / "subject01_trial1.npz", **good)
+        if label == "one .npy array":
+            np.save(output / "one.npy", np.zeros(3))
+            bad.write_bytes((output / "one.npy").read_bytes())
+        elif label == "no moments":
+            np.savez(bad, **{k: v for k, v in good.items() if not k.startswith("moment")})
+        elif label == "time of another length":
+            np.savez(bad, **{**good, "time": np.arange(7) * 0.1})
+        else:
+            bad.write_bytes(data)
+        cases.append(Case("shipbalance report", f"trial {kind}: {label}", _unchanged([bad], lambda output=output, bad=bad: _cli(
+            main, ["report", str(output)], prog="shipbalance", naming=bad.name))))
+        cases.append(Case("write_report", f"trial {kind}: {label}", lambda output=output: write_report(output), bad))
+    for name, data in (("{}", b"{}"), ("a list", b"[]"), ("not UTF-8", b"\xff{}"), ("deck_height NaN", json.dumps(
+            {"deck_height": float("nan"), "motion_capture_origin": [0, 0, 0], "nav": [0, 0, 0]}).encode()),
+            ("nav of two numbers", b'{"deck_height": 0, "motion_capture_origin": [0, 0, 0], "nav": [0, 0]}')):
+        study = small_study(base / f"platform_{len(cases)}")
+        (study / "platform.json").write_bytes(data)
+        argv = ["process", str(study), str(base / f"out_{len(cases)}"), "--workers", "1", "--no-progress"]
+        cases.append(Case("shipbalance process", f"platform.json {name}", _unchanged(
+            [study / "platform.json"], lambda argv=argv: _cli(main, argv, prog="shipbalance", naming="platform.json"))))
+        cases.append(Case("read_study", f"platform.json {name}", lambda study=study: read_study(study),
+                          study / "platform.json"))
+    for name, data in (("not UTF-8", bytes(range(256))), ("no trial column", b"a,b\n1,2\n")):
+        study = small_study(base / f"processed_{len(cases)}")
+        output = base / f"processed_out_{len(cases)}"
+        output.mkdir(parents=True, exist_ok=True)
+        (output / "processed.csv").write_bytes(data)
+        argv = ["process", str(study), str(output), "--workers", "1", "--no-progress"]
+        cases.append(Case("shipbalance process", f"an earlier processed.csv {name}", _unchanged(
+            [output / "processed.csv"], lambda argv=argv: _cli(main, argv, prog="shipbalance", naming="processed.csv"))))
+        cases.append(Case("run_pipeline", f"an earlier processed.csv {name}", lambda study=study, output=output:
+                          run_pipeline(study, output, stage="process", workers=1), output / "processed.csv"))
+    return cases
+
+
+def one_trial_study(folder: Path) -> Path:
+    """A study of the bundled sample's first trial (its recordings and its subject's NAV logs, plain)."""
+    import shutil
+
+    from data_io.synthetic.sample import sample_trial_folder
+    source = sample_trial_folder()
+    if not (folder / "trials.csv").exists():
+        for part in ("trial01", "nav"):
+            shutil.copytree(source / "subject01" / part, folder / "subject01" / part)
+        shutil.copyfile(source / "platform.json", folder / "platform.json")
+        (folder / "trials.csv").write_text("subject,trial,orientation_deg,folder\nsubject01,1,0,subject01/trial01\n")
+    return folder
+
+
+def _grid_cases(folder: Path) -> list[Case]:
+    """Grids that would ask for gigabytes to terabytes (issue 31): the ankle delays identification scans, the
+    operating points of the stability study; refused by count before anything is allocated, naming the option."""
+    import types
+
+    from diagrams.cli import main
+    from diagrams.studies.stability import compare_with_thesis_method, stability_along_trial
+    from sysid.identification import identify_gains
+
+    study = small_study(folder / "grids" / "study")
+    cases = []
+    for step in ("1e-9", "1e-6", "1e-300"):
+        argv = ["identify", str(study), str(folder / "grids" / "out"), "--delay-step", step, "--no-progress"]
+        cases.append(Case("shipbalance identify", f"--delay-step {step}",
+                          lambda argv=argv: _cli(main, argv, prog="shipbalance", naming="--delay-step")))
+    for delays in (np.arange(0.0, 0.25, 1e-6), [np.nan], [], [-0.01], [1e9]):
+        cases.append(Case("identify_gains", f"{np.size(delays)} delays {np.asarray(delays)[:1]}",
+                          lambda d=delays: _naming("delays", lambda: identify_gains([object()], delays=d))))
+    trial = types.SimpleNamespace(params=None, time=np.arange(0.0, 60.0, 0.01))  # checked before it is used
+    for interval in (1e-12, 1e-4, 0.0, -0.5, np.nan, np.inf):
+        for name, function in (("stability_along_trial", stability_along_trial),
+                               ("compare_with_thesis_method", compare_with_thesis_method)):
+            cases.append(Case(name, f"interval {interval}", lambda f=function, i=interval: _naming(
+                "interval", lambda: f(trial, None, interval=i))))
+    argv = ["stability", str(one_trial_study(folder / "grids" / "one_trial")), str(folder / "grids" / "out_stability"),
+            "--stability-interval", "1e-9", "--workers", "1", "--no-progress"]
+    cases.append(Case("shipbalance stability", "--stability-interval 1e-9 (refused once the trial's span is known)",
+                      lambda: _cli(main, argv, prog="shipbalance", naming="--stability-interval")))
+    return cases
+
+
+def _synthetic_cases(folder: Path) -> list[Case]:
+    """``shipbalance-synth`` with options outside their ranges and output folders it cannot or must not write,
+    and a sweep definition that is not TOML text (issue 31): one line ``...: error: ...``, exit 2."""
+    from diagrams.studies.sweep import Sweep, SweepDefinitionError
+    from diagrams.studies.sweep import main as sweep_main
+    from diagrams.studies.synthetic.cli import main as synth_main
+
+    base = folder / "synthetic"
+    base.mkdir(parents=True, exist_ok=True)
+    (base / "a_file").write_text("x")
+    (base / "existing").mkdir(exist_ok=True)
+    for name, target in (("link", base / "existing"), ("dangling", base / "nowhere")):
+        if not (base / name).is_symlink():
+            (base / name).symlink_to(target)
+    out = str(base / "new_study")
+    argvs = [[out, "--duration", v] for v in ("1e9", "nan", "inf", "-1", "0", "x")]
+    argvs += [[out, "--seed", v] for v in ("-5", "1.5", "1e3", "99999999999999999999999", "\u0661")]
+    argvs += [[out, "--subjects", v] for v in ("0", "-1", "1000000")] + [[out, "--trials", "0"], [out, "--jobs", "0"]]
+    argvs += [[str(base / "a_file" / "sub")], [str(base / "link")], [str(base / "link"), "--overwrite"],
+              [str(base / "dangling")], [str(base / "existing")], [str(base / "a_file")]]
+    cases = [Case("shipbalance-synth", " ".join(a[1:] if a[0] == out else [f"OUTPUT {Path(a[0]).name}", *a[1:]]),
+                  lambda a=a: _cli(synth_main, a, prog="shipbalance-synth")) for a in argvs]
+    from data_io.synthetic.recipe import StudyRecipe
+    for field, value in (("seed", -5), ("seed", 1.5), ("duration", 1e9), ("duration", np.nan), ("subjects", 0),
+                         ("subjects", True), ("trials_per_subject", 10**6), ("balance", "wobbly")):
+        cases.append(Case("StudyRecipe", f"{field} {value!r}", lambda f=field, v=value: _naming(
+            f, lambda: StudyRecipe(**{f: v}))))
+    for name, data in (("binary", bytes(range(256))), ("UTF-16", "[base]\nduration = 1.0\n".encode("utf-16")),
+                       ("nested 100,000 deep", b"a = " + b"[" * 100_000)):
+        path = base / f"sweep_{len(cases)}.toml"
+        path.write_bytes(data)
+
+        def read(path=path):
+            try:
+                Sweep.from_toml(path)
+            except SweepDefinitionError as error:
+                assert str(error).startswith(f"{path}: "), error
+                raise
+        cases.append(Case("Sweep.from_toml", f"definition {name}", read))
+        cases.append(Case("shipbalance-sweep", f"definition {name}", lambda path=path: _cli(
+            sweep_main, [str(path), str(base / "sweep_out")], prog="shipbalance-sweep", naming=str(path))))
+    return cases
+
+
+def _export_cases(folder: Path) -> list[Case]:
+    """The OpenSim and HTML writers (issue 31): a destination that is a symbolic link or a folder, and a trial
+    holding NaN or infinity (refused naming the field and sample, before anything is drawn or written)."""
+    import types
+
+    from diagrams.opensim_export import OpenSimCoordinates, write_coordinates, write_motion, write_osim_model
+    from diagrams.parameters import human_like
+    from diagrams.visualization import export_trial_html
+
+    base = folder / "exports"
+    base.mkdir(parents=True, exist_ok=True)
+    target = base / "elsewhere.txt"
+    target.write_text("not yours")
+    link = base / "link"
+    if not link.is_symlink():
+        link.symlink_to(target)
+    n = 6
+    finite = dict(time=np.arange(n) * 0.01, positions=np.zeros((n, 7)), velocities=np.zeros((n, 7)),
+                  accelerations=np.zeros((n, 7)), ship_motion=np.zeros((n, 18)), reaction_force=np.ones((n, 3)),
+                  ankle_moment=np.zeros((n, 3)), position_names=tuple(f"q{k}" for k in range(7)),
+                  velocity_names=tuple(f"v{k}" for k in range(7)), params=None)
+    writers = {"write_motion": lambda result, path, **kw: write_motion(result, path, **kw),
+               "export_trial_html": lambda result, path, **kw: export_trial_html(result, path, **kw)}
+    cases = []
+    for name, write in writers.items():
+        for where, path in (("a symbolic link", link), ("a folder", base)):
+            cases.append(Case(name, f"destination is {where}", _unchanged([target], lambda w=write, p=path: _naming(
+                "path", lambda: w(types.SimpleNamespace(**finite), p)))))
+        for field in ("time", "positions", "ship_motion") + (("velocities",) if name == "write_motion" else
+                                                             ("reaction_force", "ankle_moment")):
+            for value in (np.nan, np.inf):
+                array = finite[field].copy()
+                array.reshape(n, -1)[3, -1] = value
+                result = types.SimpleNamespace(**{**finite, field: array})
+                cases.append(Case(name, f"{field} {value} at sample 3", lambda w=write, r=result, f=field: _prefixed(
+                    f"result.{f}[sample 3", lambda: w(r, base / "out.file"))))
+        deck = np.zeros((n, 3))
+        deck[2, 1] = np.nan
+        cases.append(Case(name, "deck_position NaN at sample 2", lambda w=write: _prefixed(
+            "deck_position[sample 2", lambda: w(types.SimpleNamespace(**finite), base / "out.file", deck_position=deck))))
+    names = tuple(f"c{k}" for k in range(18))
+    values = np.zeros((n, 18))
+    values[4, 5] = np.nan
+    cases.append(Case("write_coordinates", "a coordinate NaN at sample 4", lambda: _prefixed(
+        "coordinates.values[sample 4, 'c5'", lambda: write_coordinates(
+            OpenSimCoordinates(finite["time"], values, values, values, names), base / "out.mot"))))
+    cases.append(Case("write_osim_model", "destination is a symbolic link", _unchanged(
+        [target], lambda: _naming("path", lambda: write_osim_model(human_like(), link)))))
+    cases.append(Case("write_osim_model", "destination is a folder", lambda: _naming(
+        "path", lambda: write_osim_model(human_like(), base))))
+    return cases
+
+
+def _prefixed(prefix: str, run):
+    """``run``; a ParameterError it raises must name an argument starting with ``prefix``."""
+    try:
+        run()
+    except ParameterError as error:
+        assert (error.name or "").startswith(prefix), f"{error} names {error.name!r}, not {prefix!r}..."
+        raise
+
+
+def _parser_cases(files: dict[str, Path], folder: Path) -> list[Case]:
+    """Values read wrongly rather than refused (issue 31): a Tekscan exponent of twenty digits (it wrapped to
+    50.0), a literal -1 in every frame of a sensel (read as blank), a Latin-1 joint name in a BVH (read as
+    U+FFFD); and functions that returned NaN for NaN: stomp offsets, a polygon's centroid, stepping thresholds."""
+    from data_io.analysis.base_of_support import polygon_centroid
+    from data_io.analysis.mii import detect_stepping_events, stepping_mask
+    from data_io.instruments.bvh import read_bvh
+    from data_io.instruments.tekscan import read_tekscan_ascii
+    from data_io.sync import offsets_to_ahrs_clock
+
+    cases = []
+    tek = _lines(files["tekscan"])
+    frames = [i for i, line in enumerate(tek) if line.startswith("Frame ")]
+    for token in ("5e99999999999999999999", "5e18446744073709551617", "1e9223372036854775808", "-1", "-1.0", "-0.5"):
+        edited = list(tek)
+        for first in frames:  # the same sensel (row 1, column 1) in every frame
+            edited = replace_field(edited, first + 2, 1, token, ",")
+        path = folder / f"parser_tekscan_{len(cases)}.asf"
+        path.write_bytes("".join(edited).encode())
+        cases.append(Case("read_tekscan_ascii", f"sensel {token!r} in every frame", lambda p=path: read_tekscan_ascii(p),
+                          path))
+    bvh = files["bvh"].read_bytes()
+    for name, edited in (("Latin-1 joint name", bvh.replace(b"Spine", b"Sp\xefne")),
+                         ("cp1252 joint name", bvh.replace(b"Head", b"H\x93ead\x94")),
+                         ("Latin-1 byte in a frame", bvh.replace(b"Frame Time:", b"Frame\xa0Time:"))):
+        path = folder / f"parser_bvh_{len(cases)}.bvh"
+        path.write_bytes(edited)
+        cases.append(Case("read_bvh", name, lambda p=path: read_bvh(p, length_unit=0.01), path))
+    for value in (np.nan, np.inf, -np.inf, 1e300, "x", None):
+        cases.append(Case("offsets_to_ahrs_clock", f"head IMU stomp {value!r}", lambda v=value: _naming(
+            "head_imu_stomp", lambda: offsets_to_ahrs_clock(v, {"load_cell": 12.0}))))
+        cases.append(Case("offsets_to_ahrs_clock", f"load-cell stomp {value!r}", lambda v=value: _naming(
+            "stomps['load_cell']", lambda: offsets_to_ahrs_clock(12.0, {"load_cell": v}))))
+    square = np.array([[0.0, 0.0], [0.2, 0.0], [0.2, 0.1], [0.0, 0.1]])
+    line = np.array([[0.0, 0.0], [0.1, 0.05], [0.2, 0.1]])
+    for name, polygon in (("a single point", square[:1]), ("two points", square[:2]), ("three points on a line", line),
+                          ("no points", np.zeros((0, 2))), ("a NaN corner", np.where(square == 0.2, np.nan, square)),
+                          ("one instant of three without area", np.stack([square[:3], line, square[1:]])),
+                          ("points of three coordinates", np.zeros((4, 3)))):
+        cases.append(Case("polygon_centroid", name, lambda p=polygon: _naming("polygon", lambda: polygon_centroid(p))))
+    t = np.arange(200) * 0.01
+    ankle = np.column_stack([np.where(t > 1.0, 0.3, 0.0), np.zeros(t.size)])
+    for option, value in (("speed_threshold", np.nan), ("speed_threshold", 0.0), ("speed_threshold", -1.0),
+                          ("min_displacement", np.nan), ("min_duration", np.nan), ("min_duration", -0.1),
+                          ("cutoff", 1e4), ("cutoff", np.nan)):
+        cases.append(Case("detect_stepping_events", f"{option} {value}", lambda o=option, v=value: _naming(
+            o, lambda: detect_stepping_events(t, ankle, np.zeros_like(ankle), **{o: v}))))
+    cases.append(Case("stepping_mask", "margin nan", lambda: _naming("margin", lambda: stepping_mask(t, [],
+                                                                                                    margin=np.nan))))
+    return cases
+
+
+def _argument_cases(files: dict[str, Path], folder: Path) -> list[Case]:
+    """Arguments refused with a bare ValueError before issue 31 (finding 8): now a ParameterError naming them."""
+    from data_io.filtering import lowpass
+    from data_io.instruments.load_cell import read_load_cell_csv
+    from data_io.synthetic.study import compress_file
+    from diagrams.studies.sweep import run_sweep
+    from sysid.identification import identify_gains
+
+    x = np.sin(np.arange(200) * 0.05)
+    calls = [("lowpass", "cutoff", lambda: lowpass(x, 100.0, -1.0)),
+             ("lowpass", "sample_rate", lambda: lowpass(x, np.nan, 5.0)),
+             ("lowpass", "order", lambda: lowpass(x, 100.0, 5.0, order=2.5)),
+             ("read_load_cell_csv", "force_sign", lambda: read_load_cell_csv(files["load_cell"], force_sign=2)),
+             ("compress_file", "kind", lambda: compress_file(folder / "existing.txt", "zip")),
+             ("run_sweep", "backend", lambda: run_sweep([], folder / "sweep_out", backend="cloud")),
+             ("run_sweep", "workers", lambda: run_sweep([], folder / "sweep_out", backend="serial", workers=0)),
+             ("identify_gains", "folds", lambda: identify_gains([object()], folds=0))]
+    return [Case(target, f"{name} out of range", lambda name=name, call=call: _naming(name, call))
+            for target, name, call in calls]
+
+
+def _naming(name: str, run):
+    """``run``; a ParameterError it raises must name ``name`` (else an AssertionError, a crash)."""
+    try:
+        run()
+    except ParameterError as error:
+        assert error.name == name, f"{error} names {error.name!r}, not {name!r}"
+        raise
+
+
+def _limited(limit: int, run):
+    """``run`` with :data:`data_io._files.FILE_SIZE_LIMIT` at ``limit`` bytes, so that a bomb is small."""
+    def call():
+        import data_io._files as files
+        saved = files.FILE_SIZE_LIMIT
+        files.FILE_SIZE_LIMIT = limit
+        try:
+            run()
+        finally:
+            files.FILE_SIZE_LIMIT = saved
+    return call
+
+
+def _bomb_cases(files: dict[str, Path], folder: Path) -> list[Case]:
+    """Decompression bombs (issue 31): a valid recording padded with 8 MiB of blanks and compressed (a few kB),
+    read with the limit at 4 MiB; the reader refuses it naming the file and the limit, not a MemoryError."""
+    import gzip
+    import lzma
+
+    from data_io.instruments.bvh import read_bvh
+    from data_io.instruments.load_cell import read_load_cell_csv
+    from data_io.instruments.seapath import read_seapath
+    from data_io.instruments.tekscan import read_tekscan_ascii
+    from data_io.synthetic.study import expand_study
+
+    readers = {"bvh": ("read_bvh", lambda p: read_bvh(p, length_unit=0.01)),
+               "load_cell": ("read_load_cell_csv", read_load_cell_csv),
+               "tekscan": ("read_tekscan_ascii", read_tekscan_ascii), "seapath": ("read_seapath", read_seapath)}
+    limit, padding = 4 << 20, b" " * (8 << 20)
+    cases = []
+    for kind, (target, reader) in readers.items():
+        for suffix, compress in ((".xz", lambda b: lzma.compress(b, format=lzma.FORMAT_XZ)),
+                                 (".gz", lambda b: gzip.compress(b, mtime=0))):
+            path = folder / f"bomb_{kind}{files[kind].suffix}{suffix}"
+            path.write_bytes(compress(files[kind].read_bytes() + padding))
+            cases.append(Case(target, f"{suffix} bomb ({path.stat().st_size} bytes, 8 MiB expanded; limit 4 MiB)",
+                              _limited(limit, lambda p=path, r=reader: r(p)), path))
+        plain = folder / f"big_{kind}{files[kind].suffix}"
+        plain.write_bytes(files[kind].read_bytes() + padding)
+        cases.append(Case(target, "plain file larger than the limit", _limited(limit, lambda p=plain, r=reader: r(p)),
+                          plain))
+    study = folder / "bomb_study"
+    (study / "trial01").mkdir(parents=True, exist_ok=True)
+    bomb = study / "trial01" / "load_cell.csv.xz"
+    bomb.write_bytes(lzma.compress(files["load_cell"].read_bytes() + padding, format=lzma.FORMAT_XZ))
+
+    def expand():
+        expand_study(study, folder / "bomb_study_expanded")
+        raise AssertionError("expand_study accepted a bomb")
+
+    cases.append(Case("expand_study", "an xz bomb in the study", _limited(limit, expand), bomb))
+    return cases
 
 
 def catalogue(folder: Path) -> list[Case]:
     files = write_valid_files(folder / "valid")
     (folder / "existing.txt").write_text("keep me")
     return (_reader_cases(files, folder) + _writer_cases(folder) + _entry_point_cases(folder)
-            + _cli_cases(files, folder))
+            + _cli_cases(files, folder) + _bomb_cases(files, folder) + _output_cases(folder)
+            + _study_file_cases(folder) + _grid_cases(folder) + _synthetic_cases(folder)
+            + _export_cases(folder) + _parser_cases(files, folder) + _argument_cases(files, folder))
 
 
 # ---------------------------------------------------------------------------
