@@ -15,8 +15,11 @@ Subcommands (``shipbalance SUBCOMMAND --help`` explains each option):
 STUDY is a study folder laid out as the bundled sample (``trials.csv``, ``platform.json``, one folder
 per trial, ``<subject>/nav``), or ``sample`` for the bundled sample sea trial. Outputs are written into
 a temporary folder beside OUTPUT_DIR and moved in when complete; a rerun skips the trials whose files
-are there unless ``--force``. Bad input is one line ``shipbalance: error: ...`` with exit status 2
-(``--debug``: the traceback).
+are there unless ``--force``; a run killed at any point and run again ends as an uninterrupted one.
+The last line counts the trials run, skipped, failed (bad recordings) and lost (their worker process
+died, twice), and the pool's tasks (ok, failed, lost, retried after a worker died under them); exit
+status 1 when any trial failed or was lost (``failed.csv`` names each, and a rerun runs them again). Bad
+input is one line ``shipbalance: error: ...`` with exit status 2 (``--debug``: the traceback).
 """
 
 from __future__ import annotations
@@ -121,7 +124,7 @@ def _run(args) -> int:
         if not (args.output_dir / "trials").is_dir():
             raise ParameterError(f"{str(args.output_dir)!r} has no trials folder", name="OUTPUT_DIR",
                                  expected="a folder written by shipbalance simulate, stability or study")
-        pipeline.write_report(args.output_dir)
+        pipeline.rewrite_report(args.output_dir)
         sys.stdout.write((args.output_dir / "summary.txt").read_text())
         return 0
     study = pipeline.open_study(args.study)  # a bad folder is refused before anything runs
@@ -137,11 +140,14 @@ def _run(args) -> int:
     if summary.is_file() and args.command in ("simulate", "stability", "study"):
         sys.stdout.write(summary.read_text())
     for failure in outcome["failed"]:
-        sys.stderr.write(f"{PROG}: trial {failure.key} left out: {failure.message}\n")
-    failed = f", {len(outcome['failed'])} failed (failed.csv)" if outcome["failed"] else ""
+        sys.stderr.write(f"{PROG}: trial {failure.key} left out{' (worker lost)' if failure.lost else ''}: "
+                         f"{failure.message}\n")
+    lost = sum(f.lost for f in outcome["failed"])
+    failed = (f", {len(outcome['failed']) - lost} failed, {lost} lost (failed.csv; a rerun runs them again)"
+              if outcome["failed"] else "")
     sys.stdout.write(f"{len(outcome['trials'])} trials run, {len(outcome['skipped'])} skipped (finished; --force "
-                     f"runs them again){failed}; results in {args.output_dir}\n")
-    return 0
+                     f"runs them again){failed}; tasks: {outcome['tasks'].line()}; results in {args.output_dir}\n")
+    return 1 if outcome["failed"] or not outcome["tasks"].all_ok else 0
 
 
 if __name__ == "__main__":

@@ -71,24 +71,36 @@ deviations (floor :data:`OUTLIER_FLOOR_DEG`) from the median of all trials.
 Parallel work: trials (processing, simulation, stability, comparison) and subjects (identification)
 run as tasks of a process pool (``concurrent.futures``, spawned workers); every task is a pure
 function of its inputs, so a run with any number of workers gives the same numbers as a serial run
-(``tests/test_pipeline.py``).
+(``tests/test_pipeline.py``). A task whose worker process dies (killed, out of memory) is run again
+alone and, if it kills that one too, its trial (or subject's trials) is left out as lost (``failed.csv``),
+the other tasks going on (:mod:`diagrams.studies.tasks`).
+
+Output folder: a run writes into a temporary folder beside it, commits and moves its files in
+(:func:`publish`); a run killed at any point (SIGKILL) leaves the output as it was or, once committed,
+for the next run to complete (:func:`recover`, called first by every run), so that the rerun ends with the
+files of an uninterrupted run (``tests/test_crash_safety.py``).
 """
 
 from __future__ import annotations
 
-import multiprocessing
+import fcntl
+import glob
+import json
 import os
-from concurrent.futures import ProcessPoolExecutor
+import shutil
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from diagrams.studies.tasks import TaskCounts, TaskPool, crash_point
+
 __all__ = ["ERROR_REFERENCES", "OUTLIER_FLOOR_DEG", "OUTLIER_MADS", "STABILITY_INTERVAL", "SubjectModel",
            "TrialComparison", "TrialSimulation", "compare_trial", "direction_statistics", "identify_study",
            "identify_subject", "judge_stability", "open_study", "process_study", "simulate_trials", "trial_key",
-           "run_tasks", "available_workers"]
+           "run_tasks", "available_workers", "LostTask", "TrialFailure"]
 
 #: the pipeline's error-reference choices (module docstring)
 ERROR_REFERENCES = ("identified", "acceleration_vector", "ship_vertical")
@@ -151,30 +163,46 @@ def trial_key(trial) -> str:
     return f"{trial.subject}_trial{trial.trial}"
 
 
+@dataclass(frozen=True)
+class LostTask:
+    """A task whose worker process died running it, alone as well (killed, out of memory): its label and the
+    pool's error (:mod:`diagrams.studies.tasks`)."""
+
+    label: str
+    message: str
+
+
 def run_tasks(function: Callable, tasks: Sequence[tuple], *, workers: int = 2,
-              progress: Callable[[str], None] | None = None, labels: Sequence[str] | None = None) -> list:
+              progress: Callable[[str], None] | None = None, labels: Sequence[str] | None = None,
+              counts: TaskCounts | None = None) -> list:
     """``[function(*task) for task in tasks]``, on a pool of ``workers`` spawned processes (1: in this one).
 
     Results come back in the order of ``tasks`` whatever the order they finish in; ``progress(label)``
-    is called as each finishes.
+    is called as each finishes. A task whose worker dies is run again alone (``diagrams.studies.tasks.TaskPool``;
+    the others go on on a fresh pool): if it kills that worker too, its result is a :class:`LostTask`. A
+    task that raises raises here, as it would serially. ``counts`` (a ``TaskCounts``) adds every task's end.
     """
     labels = list(labels) if labels is not None else [str(k) for k in range(len(tasks))]
+    counts = counts if counts is not None else TaskCounts()
+    out = [None] * len(tasks)
     if workers <= 1 or len(tasks) <= 1:
-        out = []
-        for task, label in zip(tasks, labels):
-            out.append(function(*task))
+        for k, (task, label) in enumerate(zip(tasks, labels)):
+            out[k] = function(*task)
+            counts.ok += 1
+            crash_point(f"task {label}")
             if progress:
                 progress(label)
         return out
-    from concurrent.futures import as_completed
-
-    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)),
-                             mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(function, *task): k for k, task in enumerate(tasks)}
-        out = [None] * len(tasks)
-        for future in as_completed(futures):
-            k = futures[future]
-            out[k] = future.result()
+    with TaskPool(function, min(workers, len(tasks))) as pool:
+        for k, task in enumerate(tasks):
+            pool.submit(k, *task)
+        for outcome in pool.outcomes():
+            counts.add(outcome)
+            k = outcome.key
+            if outcome.status == "error":
+                raise outcome.exception
+            out[k] = outcome.value if outcome.ok else LostTask(labels[k], outcome.error)
+            crash_point(f"task {labels[k]}")
             if progress:
                 progress(labels[k])
     return out
@@ -190,6 +218,15 @@ class TrialFailure:
 
     key: str
     message: str
+    lost: bool = False  # its worker died (diagrams.studies.tasks): not the recordings' fault, run again by a rerun
+
+
+def _failure_or_raise(failure: TrialFailure, failures: list | None) -> None:
+    """Record ``failure`` in ``failures``, or raise it when there is no list."""
+    if failures is None:
+        from data_io.errors import DataFormatError
+        raise (RuntimeError if failure.lost else DataFormatError)(f"{failure.key}: {failure.message}")
+    failures.append(failure)
 
 
 def _process_one(folder, subject: str, number: int):
@@ -206,24 +243,24 @@ def _process_one(folder, subject: str, number: int):
 
 
 def process_study(folder_or_index, *, subjects: Sequence[str] | None = None, workers: int = 2,
-                  progress=None, failures: list | None = None) -> dict:
+                  progress=None, failures: list | None = None, counts: TaskCounts | None = None) -> dict:
     """``{trial key: ProcessedTrial}`` of every trial (of ``subjects``, default all), in the study's order.
 
-    A trial whose recordings cannot be processed raises its error, or, when ``failures`` is a list,
-    is left out and recorded there as a :class:`TrialFailure` (a study of dozens of trials goes on).
+    A trial whose recordings cannot be processed, or whose worker died processing it (:func:`run_tasks`),
+    raises its error, or, when ``failures`` is a list, is left out and recorded there as a
+    :class:`TrialFailure` (a study of dozens of trials goes on). ``counts``: as :func:`run_tasks`.
     """
     study = open_study(folder_or_index)
     trials = [t for t in study.trials if subjects is None or t.subject in subjects]
     tasks = [(str(study.folder), t.subject, t.trial) for t in trials]
     keys = [trial_key(t) for t in trials]
-    results = run_tasks(_process_one, tasks, workers=workers, progress=progress, labels=keys)
+    results = run_tasks(_process_one, tasks, workers=workers, progress=progress, labels=keys, counts=counts)
     out = {}
     for key, result in zip(keys, results):
+        if isinstance(result, LostTask):
+            result = TrialFailure(key, f"its worker died: {result.message}", lost=True)
         if isinstance(result, TrialFailure):
-            if failures is None:
-                from data_io.errors import DataFormatError
-                raise DataFormatError(result.message)
-            failures.append(result)
+            _failure_or_raise(result, failures)
         else:
             out[key] = result
     return out
@@ -303,13 +340,27 @@ def identify_subject(processed: Mapping, subject: str | None = None, *, error_re
 
 
 def identify_study(processed: Mapping, *, error_reference: str = "identified", bootstrap: int = 200,
-                   delays=None, workers: int = 2, progress=None) -> dict:
-    """``{subject: SubjectModel}``, one pool task per subject."""
+                   delays=None, workers: int = 2, progress=None, failures: list | None = None,
+                   counts: TaskCounts | None = None) -> dict:
+    """``{subject: SubjectModel}``, one pool task per subject.
+
+    A subject whose worker died identifying them (:func:`run_tasks`) raises, or, when ``failures`` is a
+    list, is left out and each of their trials recorded there as a :class:`TrialFailure`.
+    """
     subjects = sorted({key.rsplit("_trial", 1)[0] for key in processed})
     tasks = [({k: p for k, p in processed.items() if k.rsplit("_trial", 1)[0] == s}, s, error_reference, bootstrap,
               delays) for s in subjects]
-    models = run_tasks(_identify_one, tasks, workers=workers, progress=progress, labels=subjects)
-    return dict(zip(subjects, models))
+    models = run_tasks(_identify_one, tasks, workers=workers, progress=progress, labels=subjects, counts=counts)
+    out = {}
+    for subject, model in zip(subjects, models):
+        if isinstance(model, LostTask):
+            for key in processed:
+                if key.rsplit("_trial", 1)[0] == subject:
+                    _failure_or_raise(TrialFailure(key, f"its subject's identification lost its worker: "
+                                                        f"{model.message}", lost=True), failures)
+        else:
+            out[subject] = model
+    return out
 
 
 def _identify_one(processed, subject, error_reference, bootstrap, delays):
@@ -492,10 +543,12 @@ def _simulate_one(key, subject, orientation_deg, processed, response, controller
 
 
 def simulate_trials(models: Mapping, processed: Mapping, *, keys: Sequence[str] | None = None,
-                    stability_interval: float | None = STABILITY_INTERVAL, workers: int = 2, progress=None) -> dict:
+                    stability_interval: float | None = STABILITY_INTERVAL, workers: int = 2, progress=None,
+                    failures: list | None = None, counts: TaskCounts | None = None) -> dict:
     """``{trial key: TrialSimulation}``: each trial (of ``keys``, default all) simulated with its subject's
     model and controller on its own recorded ship motion, judged (``stability_interval`` None: not) and
-    compared with its recording."""
+    compared with its recording. A trial whose worker died (:func:`run_tasks`) raises, or, when ``failures``
+    is a list, is left out and recorded there as a :class:`TrialFailure`."""
     keys = list(processed) if keys is None else list(keys)
     tasks = []
     for key in keys:
@@ -504,7 +557,14 @@ def simulate_trials(models: Mapping, processed: Mapping, *, keys: Sequence[str] 
         p = processed[key]
         tasks.append((key, subject, float(np.degrees(p.orientation)), p, model.responses[key], model.controller,
                       stability_interval))
-    return dict(zip(keys, run_tasks(_simulate_one, tasks, workers=workers, progress=progress, labels=keys)))
+    out = {}
+    for key, result in zip(keys, run_tasks(_simulate_one, tasks, workers=workers, progress=progress, labels=keys,
+                                           counts=counts)):
+        if isinstance(result, LostTask):
+            _failure_or_raise(TrialFailure(key, f"its worker died: {result.message}", lost=True), failures)
+        else:
+            out[key] = result
+    return out
 
 
 # ---------------------------------------------------------------------------
@@ -641,14 +701,14 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
                  stability_interval: float = STABILITY_INTERVAL, progress: bool = False) -> dict:
     """Run the stages up to ``stage`` on ``study`` and write their outputs into ``output`` (module docstring).
 
-    Everything is written into a temporary folder beside ``output`` and moved in when complete (a new
-    ``output`` is one rename). Trials whose files of this stage are in ``output`` already are skipped
-    (their subjects not processed again) unless ``force``. Returns ``{"trials": [keys run], "skipped":
-    [keys], "output": path}``.
+    Everything is written into a temporary folder beside ``output`` and moved in when complete
+    (:func:`publish`: a run killed at any point leaves ``output`` as it was or, once the move has begun,
+    as the next run completes it; a new ``output`` is one rename). Trials whose files of this stage are in
+    ``output`` already are skipped (their subjects not processed again) unless ``force``. Returns
+    ``{"trials": [keys run], "skipped": [keys], "output": path, "failed": [TrialFailure], "tasks":
+    TaskCounts}``: ``failed`` lists the trials left out (bad recordings, and those whose worker died,
+    ``lost``), also in ``failed.csv``; ``tasks`` counts the pool's tasks (ok, failed, lost, retried).
     """
-    import shutil
-    import tempfile
-
     from data_io.errors import ParameterError
 
     if stage not in STAGES:
@@ -656,57 +716,65 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
     output = Path(output)
     check_output_folder(output)
     study = open_study(study)
+    recover(output)  # an earlier run killed while moving its results in is completed first
     keys = [trial_key(t) for t in study.trials]
     processed_before = {row.get("trial") for row in _csv_rows(output / "processed.csv")}
     skipped = [] if force else [k for k in keys if _finished(output, k, stage, processed_before)]
     todo = [k for k in keys if k not in skipped]
     subjects = sorted({t.subject for t in study.trials if trial_key(t) in todo})
-    bar = _progress_bar(progress, total=len(todo) * (1 + (STAGES.index(stage) >= 2)) + len(subjects)
-                        * (STAGES.index(stage) >= 1))
-    tick = (lambda label: bar.update(1)) if bar is not None else None
-    output.parent.mkdir(parents=True, exist_ok=True)
-    temporary = Path(tempfile.mkdtemp(prefix=f".{output.name}.", suffix=".partial", dir=output.parent))
-    try:
-        failures = []
-        processed = process_study(study, subjects=subjects, workers=workers, progress=tick,
-                                  failures=failures) if todo else {}
-        todo = [k for k in todo if k in processed]
-        rerun = set(todo) | {f.key for f in failures}  # an earlier run's rows of these are replaced
-        _write_csv(temporary / "processed.csv", _merged_rows(output / "processed.csv", rerun, keys,
-                                                            [_processed_row(k, p) for k, p in processed.items()]))
+    failures, counts = [], TaskCounts()
+    # Work the parent does once before any pool starts (compiling the numba kernels, say) goes here.
+
+    def build(tree: Path) -> None:
+        nonlocal todo
+        bar = _progress_bar(progress, total=len(todo) * (1 + (STAGES.index(stage) >= 2)) + len(subjects)
+                            * (STAGES.index(stage) >= 1))
+        tick = (lambda label: bar.update(1)) if bar is not None else None
+        processed = process_study(study, subjects=subjects, workers=workers, progress=tick, failures=failures,
+                                  counts=counts) if todo else {}
+        models = {}
+        if STAGES.index(stage) >= 1 and processed:
+            models = identify_study(processed, error_reference=error_reference, bootstrap=bootstrap,
+                                    delays=delays, workers=workers, progress=tick, failures=failures,
+                                    counts=counts)
+            for subject, model in models.items():
+                _write_json(tree / "subjects" / f"{subject}.json", model.summary())
+                crash_point(f"wrote subjects/{subject}.json")
+        if STAGES.index(stage) >= 2 and models:
+            interval = stability_interval if STAGES.index(stage) >= 3 else None
+            sims = simulate_trials(models, {k: processed[k] for k in todo if k in processed and
+                                            k.rsplit("_trial", 1)[0] in models},
+                                   stability_interval=interval, workers=workers, progress=tick, failures=failures,
+                                   counts=counts)
+            from diagrams.studies.appendix_c import page_series
+            for key, sim in sims.items():
+                (tree / "trials").mkdir(parents=True, exist_ok=True)
+                np.savez_compressed(tree / "trials" / f"{key}.npz", **page_series(sim.comparison))
+                _write_json(tree / "trials" / f"{key}.json", {**sim.summary(), "stage": stage,
+                                                               **{f"subject_{k}": v for k, v in
+                                                                  models[sim.subject].summary().items()
+                                                                  if k != "subject"}})
+                crash_point(f"wrote trials/{key}")
+        failed_keys = {f.key for f in failures}
+        todo = [k for k in todo if k in processed and k not in failed_keys]
+        rerun = set(todo) | failed_keys  # an earlier run's rows of these are replaced
+        _write_csv(tree / "processed.csv", _merged_rows(output / "processed.csv", rerun, keys,
+                                                       [_processed_row(k, p) for k, p in processed.items()]))
         failed = _merged_rows(output / "failed.csv", rerun, keys,
                               [{"trial": f.key, "error": f.message} for f in failures])
         if failed:
-            _write_csv(temporary / "failed.csv", failed)
+            _write_csv(tree / "failed.csv", failed)
         elif (output / "failed.csv").exists():
-            (temporary / "failed.csv").write_text("trial,error\n", encoding="utf-8")  # none fail any more
-        if STAGES.index(stage) >= 1 and processed:
-            models = identify_study(processed, error_reference=error_reference, bootstrap=bootstrap, delays=delays,
-                                    workers=workers, progress=tick)
-            for subject, model in models.items():
-                _write_json(temporary / "subjects" / f"{subject}.json", model.summary())
-        if STAGES.index(stage) >= 2 and processed:
-            interval = stability_interval if STAGES.index(stage) >= 3 else None
-            sims = simulate_trials(models, {k: processed[k] for k in todo}, stability_interval=interval,
-                                   workers=workers, progress=tick)
-            from diagrams.studies.appendix_c import page_series
-            for key, sim in sims.items():
-                (temporary / "trials").mkdir(parents=True, exist_ok=True)
-                np.savez_compressed(temporary / "trials" / f"{key}.npz", **page_series(sim.comparison))
-                _write_json(temporary / "trials" / f"{key}.json", {**sim.summary(), "stage": stage,
-                                                                    **{f"subject_{k}": v for k, v in
-                                                                       models[sim.subject].summary().items()
-                                                                       if k != "subject"}})
-        if stage == "study":
-            write_report(temporary, also=output, keys=keys, figures=False)  # drawn once, over all trials, below
+            (tree / "failed.csv").write_text("trial,error\n", encoding="utf-8")  # none fail any more
+        crash_point("wrote processed.csv")
+        if STAGES.index(stage) >= 2:  # the aggregates, over this run's trials and the earlier ones in output
+            write_report(tree, also=output, keys=keys, pages=stage == "study")
+            crash_point("wrote the report")
         if bar is not None:
             bar.close()
-        _move_in(temporary, output)
-    finally:
-        shutil.rmtree(temporary, ignore_errors=True)
-    if STAGES.index(stage) >= 2:
-        write_report(output, keys=keys, pages=False, into=output)
-    return {"trials": todo, "skipped": skipped, "output": output, "failed": failures}
+
+    publish(output, build)
+    return {"trials": todo, "skipped": skipped, "output": output, "failed": failures, "tasks": counts}
 
 
 def _progress_bar(enabled: bool, total: int):
@@ -717,17 +785,150 @@ def _progress_bar(enabled: bool, total: int):
     return tqdm(total=total, unit="task", desc="shipbalance", file=sys.stderr)
 
 
-def _move_in(temporary: Path, output: Path) -> None:
-    """The finished temporary folder into ``output``: renamed when ``output`` is new, else file by file."""
+# A run's temporary folder, beside the output: ``.<output name>.<random>.partial/`` holding
+#   .shipbalance-run.lock   locked (flock) by the run while it lives: what makes the folder this pipeline's
+#   tree/                   the new outputs, laid out as in the output folder
+#   COMMIT                  the files of tree/ to move in (JSON), written once tree/ is complete
+# A folder whose lock is free belongs to a dead run: with COMMIT its move is completed (rolled forward),
+# without it the folder is deleted. Nothing else beside the output is touched.
+_LOCK = ".shipbalance-run.lock"
+_SIGNATURE = "shipbalance run_pipeline"
+_TREE = "tree"
+_COMMIT = "COMMIT"
+
+
+def _partial_folders(output: Path) -> list[Path]:
+    """The folders beside ``output`` named as a run's temporary folder (not links)."""
+    pattern = f".{glob.escape(output.name)}.*.partial"
+    return sorted(p for p in output.parent.glob(pattern) if p.is_dir() and not p.is_symlink())
+
+
+def _claim(output: Path) -> tuple[Path, int]:
+    """A new temporary folder beside ``output`` and its lock, held (the descriptor)."""
+    output.parent.mkdir(parents=True, exist_ok=True)
+    folder = Path(tempfile.mkdtemp(prefix=f".{output.name}.", suffix=".partial", dir=output.parent))
+    handle = os.open(folder / _LOCK, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o644)
+    fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    os.write(handle, f"{_SIGNATURE} pid {os.getpid()} output {output.resolve()}\n".encode())
+    crash_point("claimed a temporary folder")
+    return folder, handle
+
+
+def _discard(folder: Path, handle: int) -> None:
+    """Delete a temporary folder whose lock ``handle`` this process holds: its commit first (its move is
+    complete or never begun), its lock last, so that what a kill leaves is still recognised as ours."""
+    (folder / _COMMIT).unlink(missing_ok=True)
+    crash_point("discarded the commit")
+    shutil.rmtree(folder / _TREE, ignore_errors=True)
+    for path in folder.iterdir():
+        if path.name == _LOCK:
+            continue
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        else:
+            path.unlink()
+    crash_point("emptied the temporary folder")
+    (folder / _LOCK).unlink()
+    os.close(handle)
+    folder.rmdir()
+
+
+def recover(output) -> list[Path]:
+    """Finish or delete what runs into ``output`` that were killed left beside it; returns the folders handled.
+
+    A temporary folder (named as :func:`_claim` names them) whose lock is free and whose lock file is this
+    pipeline's (or empty: killed as it was made) belonged to a dead run: its move into ``output`` is
+    completed if it had committed, and the folder deleted; an empty one is removed. A folder whose lock is
+    held belongs to a live run: :class:`~data_io.errors.ParameterError`. Anything else is left alone.
+    """
+    from data_io.errors import ParameterError
+
+    output = Path(output)
+    handled = []
+    for folder in _partial_folders(output):
+        lock = folder / _LOCK
+        if not lock.is_file() or lock.is_symlink():
+            if not any(folder.iterdir()):  # killed between making it and its lock: nothing in it
+                folder.rmdir()
+                handled.append(folder)
+            continue
+        handle = os.open(lock, os.O_RDWR)
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(handle)
+            owner = lock.read_text(encoding="utf-8", errors="replace").strip()
+            raise ParameterError(f"another run is writing into {str(output)!r} ({owner}; its temporary folder "
+                                 f"{folder.name})", name="OUTPUT_DIR",
+                                 expected="one run at a time into an output folder") from None
+        text = lock.read_text(encoding="utf-8", errors="replace")
+        if text and not text.startswith(_SIGNATURE):
+            os.close(handle)  # not ours
+            continue
+        if (folder / _COMMIT).is_file():
+            _move_in(folder / _TREE, output, json.loads((folder / _COMMIT).read_text(encoding="utf-8")))
+        _discard(folder, handle)
+        handled.append(folder)
+    return handled
+
+
+def publish(output, build: Callable[[Path], None]) -> None:
+    """``build(tree)`` writes a run's outputs into a temporary folder ``tree``; they are then moved into
+    ``output`` (module docstring of the layout above :func:`_partial_folders`): committed, moved, the
+    temporary folder deleted. Killed before the commit, ``output`` is as it was; after, :func:`recover`
+    (which every run calls first) completes the move. An exception deletes the temporary folder."""
+    output = Path(output)
+    folder, handle = _claim(output)
+    tree = folder / _TREE
+    committed = False
+    try:
+        tree.mkdir()
+        build(tree)
+        files = _commit_order(tree)
+        (folder / f"{_COMMIT}.new").write_text(json.dumps(files), encoding="utf-8")
+        os.replace(folder / f"{_COMMIT}.new", folder / _COMMIT)  # the commit: from here on the move is completed
+        committed = True
+        crash_point("committed")
+        _move_in(tree, output, files)
+    except BaseException:
+        if committed:  # a failure while moving in (no space): left, its lock freed, for the next run to complete
+            os.close(handle)
+        else:  # nothing of this run goes in
+            _discard(folder, handle)
+        raise
+    _discard(folder, handle)
+
+
+def _commit_order(tree: Path) -> list[str]:
+    """The files below ``tree``, relative: each trial's first, the aggregates that summarise them last."""
+    files = sorted(str(p.relative_to(tree)) for p in tree.rglob("*") if p.is_file())
+    per_trial = ("trials/", "pages/")
+    return [f for f in files if f.startswith(per_trial)] + [f for f in files if not f.startswith(per_trial)]
+
+
+def _move_in(tree: Path, output: Path, files: Sequence[str]) -> None:
+    """The committed ``tree`` into ``output``: renamed when ``output`` is new, else ``files`` one by one (a file
+    moved already, by a run killed meanwhile, is not in ``tree`` any more)."""
     if not output.exists():
-        os.rename(temporary, output)
-        temporary.mkdir()  # for the caller's clean-up
+        if tree.is_dir():
+            os.rename(tree, output)
+            crash_point("renamed the tree into place")
         return
-    for path in sorted(temporary.rglob("*")):
+    for name in files:
+        path = tree / name
         if path.is_file():
-            target = output / path.relative_to(temporary)
+            target = output / name
             target.parent.mkdir(parents=True, exist_ok=True)
             os.replace(path, target)
+            crash_point(f"moved {name}")
+
+
+def rewrite_report(output) -> None:
+    """``shipbalance report``: the pages and aggregates of an output folder drawn again from its trial files,
+    written as a run's are (:func:`publish`)."""
+    output = Path(output)
+    recover(output)
+    publish(output, lambda tree: write_report(output, into=tree))
 
 
 def read_trials(output: Path, keys: Sequence[str] | None = None) -> list[dict]:
@@ -744,7 +945,8 @@ def write_report(source: Path, *, keys: Sequence[str] | None = None, also: Path 
     trial files.
 
     Trial files are read from ``source`` and, for trials it lacks, from ``also`` (a rerun's earlier
-    output); pages are drawn for the trials found in ``source`` (``pages`` False: none). Aggregates are
+    output); pages are drawn for the trials found in ``source`` (``pages`` False: none) into ``into``'s
+    ``pages/``. Aggregates are
     written into ``into`` (default ``source``), each file atomically: the CSVs, the summary and the
     figures of :mod:`diagrams.studies.summary_figures` (``figures/``, over all the trials found; ``figures``
     False: not drawn).
@@ -764,9 +966,9 @@ def write_report(source: Path, *, keys: Sequence[str] | None = None, also: Path 
                 row = read_trials(folder, [key])[0]
                 rows.append(row)
                 if pages and folder == source:
-                    (source / "pages").mkdir(exist_ok=True)
+                    (into / "pages").mkdir(parents=True, exist_ok=True)
                     with np.load(source / "trials" / f"{key}.npz") as arrays:
-                        write_page({k: arrays[k] for k in arrays.files}, row, source / "pages" / key)
+                        write_page({k: arrays[k] for k in arrays.files}, row, into / "pages" / key)
                 break
     if not rows:
         return
