@@ -3,12 +3,39 @@
 import os
 import signal
 
+import numpy as np
+
 
 def square_or_die(value, die_on=None):
     """``value ** 2``; for ``value == die_on`` the worker process kills itself (as the OOM killer would)."""
     if value == die_on:
         os.kill(os.getpid(), signal.SIGKILL)
     return value * value
+
+
+#: the sweep case seed whose engine kills its worker (dying_engine)
+DYING_SEED = 13
+
+
+def dying_engine(case):
+    """A stand-in for ``simulate_case`` without the physics; the case of seed :data:`DYING_SEED` kills its
+    worker process, as the OOM killer would."""
+    from diagrams.studies.sweep import RESULT_COLUMNS
+
+    if case.seed == DYING_SEED:
+        os.kill(os.getpid(), signal.SIGKILL)
+    row = {name: {"bool": False, "int": 0, "str": "", "float": case.seed + 0.5}[kind]
+           for name, (kind, _) in RESULT_COLUMNS.items()}
+    return row, {"time": np.arange(3.0) * case.seed}
+
+
+def dying_trial_writer(recipe, subject, attempt, trial, staging, compress):
+    """A stand-in for ``write_one_trial`` that writes nothing; trial 2 kills its worker process."""
+    if trial == 2:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return {"subject": f"subject{subject:02d}", "trial": trial, "orientation_deg": 0.0,
+            "folder": f"subject{subject:02d}/trial{trial:02d}", "seconds": 0.0, "outside_stance": 0,
+            "beyond_feet": 0}
 
 
 def small_study():

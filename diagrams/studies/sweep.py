@@ -62,8 +62,15 @@ the same case has the same id on every machine and in every run, so
 rerunning a sweep, or a larger sweep in the same folder, skips every case
 whose ``.json`` exists (``rerun=True`` runs them again).  A case that raises
 becomes a row with status ``"error"``, its message and traceback; the sweep
-goes on.  A case lost with its worker (a killed process) is recorded the
-same way but run again on the next run, since the case itself did not fail.
+goes on.  A case lost with its worker (a killed process, the OOM killer:
+``BrokenProcessPool``, Dask's ``KilledWorker``) becomes a row with status
+``"lost"`` and the worker's error, and is run again on the next run, since
+the case itself did not fail; the other cases go on
+(`diagrams.studies.tasks`: on a process pool the case is first run again
+alone, on Dask the scheduler reschedules it).  A case started again after
+a worker died under it is counted as retried (``"retries"`` in its JSON).
+The summary line counts the cases ok, failed, lost and retried; the command
+exits 1 when any failed or was lost.
 The files are written by the process that calls `run_sweep`: workers need
 the package, not the folder.  It receives and stores every case's time
 series (2.45 MB for a six-minute case at 50 Hz, some 30 ms to store on a
@@ -102,6 +109,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from diagrams.studies.tasks import TaskPool, dask_outcomes, serial_outcomes
 
 __all__ = [
     "BACKENDS",
@@ -406,7 +415,8 @@ RESULT_COLUMNS = {
 
 #: The runner's columns beside the case's and the outcome's: name -> (type, meaning).
 RUN_COLUMNS = {
-    "status": ("str", "ok, or error (the outcome columns are then empty)"),
+    "status": ("str", "ok, error (the case raised) or lost (its worker died; run again by the next run); the "
+                      "outcome columns are empty unless ok"),
     "error": ("str", "the exception, type: message; empty when ok"),
     "wall_time": ("float", "s spent on the case by its worker: the one column that differs between runs"),
 }
@@ -489,21 +499,25 @@ def run_case(case: SweepCase) -> dict:
     return {**case.columns(), **simulate_case(case)[0]}
 
 
-def _execute(case: SweepCase) -> dict:
-    """The task every backend runs: `simulate_case`, with a raised exception returned as an error record."""
+def _execute(case: SweepCase, engine=None) -> dict:
+    """The task every backend runs: `simulate_case` (or `engine`), with a raised exception returned as an
+    error record."""
     start = time.perf_counter()
     try:
-        row, series = simulate_case(case)  # the engine: the one call to change for another
+        row, series = (engine or simulate_case)(case)  # the engine: the one call to change for another
     except Exception as err:  # recorded, and the sweep goes on
         return {"status": "error", "kind": "case", "error": f"{type(err).__name__}: {err}",
                 "traceback": traceback.format_exc(), "wall_time": time.perf_counter() - start}
     return {"status": "ok", "row": row, "series": series, "wall_time": time.perf_counter() - start}
 
 
-def _lost(err: BaseException) -> dict:
-    """The record of a case whose worker failed (it is run again by the next run)."""
-    return {"status": "error", "kind": "worker", "error": f"{type(err).__name__}: {err}",
-            "traceback": "".join(traceback.format_exception(err)), "wall_time": math.nan}
+def _record(outcome) -> dict:
+    """The case's record from its task's `diagrams.studies.tasks.TaskOutcome`: `_execute`'s, or, for a task
+    whose worker died (or that did not run), a record of kind ``"worker"`` (run again by the next run)."""
+    if outcome.ok:
+        return {**outcome.value, "retries": outcome.retries}
+    return {"status": "lost" if outcome.status == "lost" else "error", "kind": "worker", "error": outcome.error,
+            "traceback": outcome.traceback, "wall_time": math.nan, "retries": outcome.retries}
 
 
 # ---------------------------------------------------------------------------
@@ -528,7 +542,7 @@ def _store(cases_folder: Path, case: SweepCase, record: dict) -> None:
     """The case's files: time series first, then the JSON that marks it finished."""
     series_path, record_path = cases_folder / f"{case.id}.npz", cases_folder / f"{case.id}.json"
     document = {"id": case.id, "case": case.to_dict(), "status": record["status"],
-                "wall_time": record["wall_time"]}
+                "wall_time": record["wall_time"], "retries": record.get("retries", 0)}
     if record["status"] == "ok":
         # uncompressed: zlib shrinks these float series by 7 % at 13 times the cost, on the one writing process
         _write_atomic(series_path, lambda file: np.savez(file, **record["series"]))
@@ -540,17 +554,23 @@ def _store(cases_folder: Path, case: SweepCase, record: dict) -> None:
     _write_atomic(record_path, lambda file: file.write(text.encode()))
 
 
-def _finished_record(cases_folder: Path, case: SweepCase) -> dict | None:
-    """The case's JSON record if the case is finished: it ran, or it failed by itself (not its worker)."""
+def _stored_record(cases_folder: Path, case: SweepCase) -> dict | None:
+    """The case's JSON record, finished or lost with its worker (None: not run, or cut short)."""
     try:
         document = json.loads((cases_folder / f"{case.id}.json").read_text())
     except (OSError, ValueError):
         return None
-    if document.get("id") != case.id or document.get("kind") == "worker":
+    if document.get("id") != case.id:
         return None
     if document.get("status") == "ok" and not (cases_folder / f"{case.id}.npz").exists():
         return None
     return document
+
+
+def _finished_record(cases_folder: Path, case: SweepCase) -> dict | None:
+    """The case's JSON record if the case is finished: it ran, or it failed by itself (not its worker)."""
+    document = _stored_record(cases_folder, case)
+    return None if document is None or document.get("kind") == "worker" else document
 
 
 def _schema():
@@ -567,7 +587,8 @@ def _schema():
 
 
 def gather_results(cases, folder) -> list[dict]:
-    """The table of the finished cases among `cases` (a `Sweep` or SweepCases), in their order.
+    """The table of the cases among `cases` (a `Sweep` or SweepCases) that ran, in their order: finished
+    (``ok``, ``error``) or lost with their worker (``lost``, the worker's error).
 
     Reads ``folder/cases/<id>.json`` and writes ``folder/results.parquet`` and
     ``folder/results.csv`` (atomically); returns the rows.
@@ -579,7 +600,7 @@ def gather_results(cases, folder) -> list[dict]:
     cases = cases.cases() if isinstance(cases, Sweep) else list(cases)
     rows = []
     for case in cases:
-        document = _finished_record(folder / "cases", case)
+        document = _stored_record(folder / "cases", case)
         if document is None:
             continue
         outcome = document.get("row") or dict.fromkeys(RESULT_COLUMNS)
@@ -604,8 +625,18 @@ class SweepRun:
     rows: tuple = field(repr=False)  # the table (`gather_results`), one dict per finished case, sweep order
     ran: int = 0  # cases run by this call
     skipped: int = 0  # cases finished by an earlier run, not run again
-    failed: int = 0  # rows with status "error"
+    failed: int = 0  # rows with status "error": the case raised
     wall_time: float = 0.0  # s, from the first case submitted to the last result stored
+    lost: int = 0  # rows with status "lost": the worker died running the case (run again by the next run)
+    retried: int = 0  # cases of this call started again after a worker died under them
+
+    @property
+    def ok(self) -> int:
+        return len(self.rows) - self.failed - self.lost
+
+    def summary(self) -> str:
+        """``"22 cases: 20 ok, 1 failed, 1 lost, 3 retried"``."""
+        return f"{len(self.rows)} cases: {self.ok} ok, {self.failed} failed, {self.lost} lost, {self.retried} retried"
 
     @property
     def tasks_per_second(self) -> float:
@@ -618,56 +649,48 @@ def _say(message: str) -> None:
     tqdm.write(message, file=sys.stderr)
 
 
-def _run_serial(cases, workers, scheduler, say):
-    for case in cases:
-        yield case, _execute(case)
+def _run_serial(cases, workers, scheduler, say, engine):
+    by_id = {case.id: case for case in cases}
+    for outcome in serial_outcomes(_execute, [(case.id, (case, engine)) for case in cases]):
+        yield by_id[outcome.key], _record(outcome)
 
 
-def _run_processes(cases, workers, scheduler, say):
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    # spawned, not forked: the parent holds Drake, numba and the progress bar's thread
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
-    try:
-        futures = {pool.submit(_execute, case): case for case in cases}
+def _run_processes(cases, workers, scheduler, say, engine):
+    by_id = {case.id: case for case in cases}
+    with TaskPool(_execute, workers) as pool:
+        for case in cases:
+            pool.submit(case.id, case, engine)
         say(f"sweep: a pool of {workers} worker processes")
-        for future in as_completed(futures):
-            case = futures.pop(future)
-            try:
-                record = future.result()
-            except Exception as err:  # the worker died (BrokenProcessPool)
-                record = _lost(err)
-            yield case, record
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+        for outcome in pool.outcomes():
+            if not outcome.ok:
+                say(f"sweep: case {outcome.key} {outcome.status}: {outcome.error}")
+            yield by_id[outcome.key], _record(outcome)
 
 
-def _run_dask(cases, workers, scheduler, say):
-    from dask.distributed import Client, LocalCluster, as_completed
+def _run_dask(cases, workers, scheduler, say, engine):
+    import dask
+    from dask.distributed import Client, LocalCluster
 
     cluster = None
     if scheduler is None:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True)
+        # one case at a time on a worker, none queued behind it: a case that kills its worker takes no
+        # other case down with it (Dask would count those as suspicious too, and give up on them)
+        with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True)
         client = Client(cluster)
         say(f"sweep: a local Dask cluster of {workers} single-threaded worker processes")
     else:
         client = Client(scheduler)
         count = len(client.scheduler_info().get("workers", {}))
         say(f"sweep: the Dask scheduler at {client.scheduler.address} (workers connected: {count})")
+    by_id = {case.id: case for case in cases}
     try:
         say(f"sweep: Dask dashboard at {client.dashboard_link}")
-        futures = {client.submit(_execute, case, key=f"sweep-case-{case.id}"): case for case in cases}
-        for future in as_completed(futures):
-            case = futures.pop(future)
-            try:
-                record = future.result()
-            except (KeyboardInterrupt, SystemExit):
-                raise
-            except BaseException as err:  # the worker was lost (KilledWorker) or the task cancelled
-                record = _lost(err)
-            future.release()
-            yield case, record
+        for outcome in dask_outcomes(client, _execute, [(case.id, (case, engine)) for case in cases],
+                                     prefix="sweep-case"):
+            if not outcome.ok:
+                say(f"sweep: case {outcome.key} {outcome.status}: {outcome.error}")
+            yield by_id[outcome.key], _record(outcome)
     finally:
         client.close()
         if cluster is not None:
@@ -675,7 +698,7 @@ def _run_dask(cases, workers, scheduler, say):
 
 
 def run_sweep(sweep, folder, *, backend: str = "dask", scheduler=None, workers: int = 2, progress: bool = True,
-              rerun: bool = False) -> SweepRun:
+              rerun: bool = False, engine=None) -> SweepRun:
     """Run every case of `sweep` not finished in `folder`, store each, and gather the table (module docstring).
 
     sweep: a `Sweep` or a sequence of `SweepCase`.  folder: where the files
@@ -685,7 +708,10 @@ def run_sweep(sweep, folder, *, backend: str = "dask", scheduler=None, workers: 
     starts a `LocalCluster` of `workers` single-threaded processes.
     workers: processes of the local cluster or the pool (ignored with a
     scheduler and serially).  progress: print a progress bar and what runs
-    where to stderr.  rerun: run finished cases again.
+    where to stderr.  rerun: run finished cases again.  engine: a stand-in for
+    `simulate_case` (same signature; a module-level function, so that workers
+    can import it), for tests and faster engines.  The returned `SweepRun`
+    counts the rows ok, failed and lost and the cases retried (module docstring).
     """
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
@@ -706,23 +732,26 @@ def run_sweep(sweep, folder, *, backend: str = "dask", scheduler=None, workers: 
     say(f"sweep: {len(cases)} cases, {len(cases) - len(todo)} finished earlier, {len(todo)} to run "
         f"({backend}) into {folder}")
     start = time.perf_counter()
+    retried = 0
     if todo:
         from tqdm import tqdm
 
         runner = {"serial": _run_serial, "processes": _run_processes, "dask": _run_dask}[backend]
         failures = 0
         with tqdm(total=len(todo), unit="case", desc="sweep", disable=not progress, file=sys.stderr) as bar:
-            for case, record in runner(todo, workers, scheduler, say):
+            for case, record in runner(todo, workers, scheduler, say, engine):
                 _store(cases_folder, case, record)
                 failures += record["status"] != "ok"
+                retried += record.get("retries", 0) > 0
                 bar.update(1)
                 bar.set_postfix(failed=failures, refresh=False)
     wall = time.perf_counter() - start
     rows = gather_results(cases, folder)
     run = SweepRun(folder=folder, rows=tuple(rows), ran=len(todo), skipped=len(cases) - len(todo),
-                   failed=sum(row["status"] != "ok" for row in rows), wall_time=wall)
+                   failed=sum(row["status"] == "error" for row in rows), wall_time=wall,
+                   lost=sum(row["status"] == "lost" for row in rows), retried=retried)
     if todo:
-        say(f"sweep: ran {run.ran} cases in {wall:.1f} s ({run.tasks_per_second:.3g} cases/s)")
+        say(f"sweep: ran {run.ran} cases in {wall:.1f} s ({run.tasks_per_second:.3g} cases/s): {run.summary()}")
     return run
 
 
@@ -747,8 +776,8 @@ def main(argv=None) -> int:
                     "cases is written to OUTPUT_DIR/results.parquet and results.csv.",
         epilog="The definition has a [base] table of SweepCase fields and an [axes] table, name -> list of "
                "values, expanded as a full factorial; see diagrams/studies/data/example_sweep.toml. Exit "
-               "status: 0 when every case ran, 1 when some case failed (its row holds the error), 2 for bad "
-               "input.")
+               "status: 0 when every case ran, 1 when some case failed or was lost with its worker (its row "
+               "holds the error; a rerun runs lost cases again), 2 for bad input.")
     parser.add_argument("definition", type=Path, help="the sweep definition, a TOML file")
     parser.add_argument("output_dir", type=Path,
                         help="folder for cases/<id>.npz, cases/<id>.json and the results table (created; "
@@ -784,10 +813,9 @@ def main(argv=None) -> int:
         parser.error(f"{err.name or err} is missing: python3 -m pip install 'dask[distributed]' pyarrow tqdm")
     except OSError as err:  # an unreachable scheduler, a folder that cannot be written
         parser.error(str(err))
-    print(f"{len(run.rows)} cases: {len(run.rows) - run.failed} ok, {run.failed} failed "
-          f"({run.ran} run now, {run.skipped} finished before); table in {args.output_dir / 'results.parquet'} "
-          f"and results.csv")
-    return 1 if run.failed else 0
+    print(f"{run.summary()} ({run.ran} run now, {run.skipped} finished before); table in "
+          f"{args.output_dir / 'results.parquet'} and results.csv")
+    return 1 if run.failed or run.lost else 0
 
 
 if __name__ == "__main__":

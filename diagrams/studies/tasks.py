@@ -271,18 +271,22 @@ def dask_outcomes(client, function: Callable, tasks, *, prefix: str = "task") ->
     for future in as_completed(futures):
         key = futures.pop(future)
         try:
-            retries = int(client.run_on_scheduler(_suspicious, keys=[future.key])[future.key])
-        except Exception:  # an old scheduler without the count: none known
-            retries = 0
-        if future.status == "finished":
-            outcome = TaskOutcome(key, "ok", value=future.result(), retries=retries)
-        else:
-            if future.status == "cancelled":
-                error = CancelledError(f"{future.key} was cancelled (its workers lost)")
-            else:
-                error = future.exception()
-            lost = future.status == "cancelled" or type(error).__name__ == "KilledWorker"
+            value = future.result()  # a result lost with its worker since is computed again: this waits for it
+        except CancelledError as error:  # cancelled with its workers: lost
+            outcome = _error_outcome(key, error, 0, status="lost")
+        except Exception as error:
+            lost = type(error).__name__ == "KilledWorker"
             # the last death is not a retry: the scheduler gave up on the task there
-            outcome = _error_outcome(key, error, max(0, retries - lost), status="lost" if lost else "error")
+            outcome = _error_outcome(key, error, max(0, _retries(client, future) - lost),
+                                     status="lost" if lost else "error")
+        else:
+            outcome = TaskOutcome(key, "ok", value=value, retries=_retries(client, future))
         future.release()
         yield outcome
+
+
+def _retries(client, future) -> int:
+    try:
+        return int(client.run_on_scheduler(_suspicious, keys=[future.key])[future.key])
+    except Exception:  # a scheduler that cannot say: none known
+        return 0

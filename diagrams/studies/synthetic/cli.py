@@ -5,7 +5,8 @@ default the thesis' study (8 subjects x 6 trials x 6 minutes,
 :class:`data_io.synthetic.recipe.StudyRecipe`); ``--sample`` the bundled
 sample's recipe (:data:`data_io.synthetic.sample.SAMPLE_RECIPE`); options
 given change the recipe. The folder is written completely or not at all;
-the same options give the same files.
+the same options give the same files. Exit status 1 when a trial was lost with
+its worker process (nothing is written then).
 """
 
 from __future__ import annotations
@@ -74,8 +75,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"shipbalance-synth: {error}", file=sys.stderr)
         return 1
     retried = [s["subject"] for s in summary["subjects"] if s["attempt"]]
+    if not summary["written"]:
+        for lost in summary["lost"]:
+            print(f"shipbalance-synth: {lost['subject']} trial {lost['trial']} lost with its worker: {lost['error']}",
+                  file=sys.stderr)
+        print(f"shipbalance-synth: {len(summary['lost'])} trials lost, nothing written to {args.output} "
+              f"(tasks: {summary['tasks'].line()})", file=sys.stderr)
+        return 1
     print(f"wrote {summary['trials']} trials of {recipe.subjects} subjects to {args.output} in "
-          f"{summary['seconds']:.1f} s" + (f"; gains raised after falls for {', '.join(retried)}" if retried else ""))
+          f"{summary['seconds']:.1f} s" + (f"; gains raised after falls for {', '.join(retried)}" if retried else "")
+          + f"; tasks: {summary['tasks'].line()}")
     return 0
 
 

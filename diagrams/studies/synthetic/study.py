@@ -13,6 +13,12 @@ its files, the folder's layout and its reading back are
 
 With ``compress`` ``"xz"`` or ``"gz"`` every recording is stored compressed
 (``ahrs.csv.xz``, :func:`data_io.synthetic.study.compress_file`).
+
+A trial whose worker process dies (killed, out of memory) is run again alone
+(:class:`diagrams.studies.tasks.TaskPool`); if it kills that worker too it is
+lost: the other trials still run, the summary lists the lost ones and counts
+the tasks (ok, failed, lost, retried), and no study is written (a study is
+complete or absent).
 """
 
 from __future__ import annotations
@@ -20,13 +26,12 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
-import multiprocessing
 import os
 import shutil
 import tempfile
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -35,6 +40,7 @@ from data_io.synthetic.study import COMPRESSIONS, compress_file, write_nav_logs,
 from data_io.synthetic.subjects import link_properties
 from diagrams.parameters import THESIS_GRAVITY
 from diagrams.studies.synthetic.sea_trial import TRUTH_RATE, SubjectFell, generate_trial
+from diagrams.studies.tasks import TaskCounts, TaskPool
 
 __all__ = ["write_one_trial", "write_study"]
 
@@ -174,7 +180,7 @@ def _readme(recipe: StudyRecipe, compress: str, summaries: list[dict], command: 
 
 def write_study(folder: str | os.PathLike, recipe: StudyRecipe = StudyRecipe(), *, jobs: int = 1,
                 compress: str = "none", progress: bool = True, overwrite: bool = False,
-                command: str | None = None) -> dict:
+                command: str | None = None, trial_writer: Callable = write_one_trial) -> dict:
     """Write the study of ``recipe`` into ``folder``, completely or not at all (module docstring).
 
     Args:
@@ -185,9 +191,13 @@ def write_study(folder: str | os.PathLike, recipe: StudyRecipe = StudyRecipe(), 
         progress: Show a progress bar of trials (tqdm).
         overwrite: Replace an existing folder (only once the new one is complete).
         command: The command line to print in the README.
+        trial_writer: A stand-in for :func:`write_one_trial` (same arguments; module-level, so that
+            workers import it), for tests.
 
     Returns:
-        A summary: seconds, per subject the trials written and the attempts it took.
+        A summary: seconds, per subject the trials written and the attempts it took; ``written`` (False
+        when a trial was lost: nothing is written), ``lost`` (subject, trial, attempt and error of each
+        trial whose worker died) and ``tasks`` (a :class:`~diagrams.studies.tasks.TaskCounts`).
     """
     if compress not in COMPRESSIONS:
         raise ValueError(f"compress must be one of {COMPRESSIONS}, got {compress!r}")
@@ -198,8 +208,13 @@ def write_study(folder: str | os.PathLike, recipe: StudyRecipe = StudyRecipe(), 
     temporary = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".partial", dir=folder.parent))
     start = time.perf_counter()
     try:
-        summaries = _run(recipe, temporary, compress, max(1, int(jobs)), progress)
-        summaries.sort(key=lambda s: s["subject"])
+        scheduler = _run(recipe, temporary, compress, max(1, int(jobs)), progress, trial_writer)
+        summaries = sorted(scheduler.summaries, key=lambda s: s["subject"])
+        if scheduler.lost:  # the study would be incomplete: none is written
+            shutil.rmtree(temporary, ignore_errors=True)
+            return {"seconds": time.perf_counter() - start, "subjects": summaries, "written": False,
+                    "trials": sum(len(s["trials"]) for s in summaries), "lost": scheduler.lost,
+                    "tasks": scheduler.counts}
         _write_index(temporary, recipe, compress, summaries, command)
         if folder.exists():
             old = folder.with_name(f".{folder.name}.old-{os.getpid()}")
@@ -211,8 +226,8 @@ def write_study(folder: str | os.PathLike, recipe: StudyRecipe = StudyRecipe(), 
     except BaseException:
         shutil.rmtree(temporary, ignore_errors=True)
         raise
-    return {"seconds": time.perf_counter() - start, "subjects": summaries,
-            "trials": sum(len(s["trials"]) for s in summaries)}
+    return {"seconds": time.perf_counter() - start, "subjects": summaries, "written": True,
+            "trials": sum(len(s["trials"]) for s in summaries), "lost": [], "tasks": scheduler.counts}
 
 
 class _Scheduler:
@@ -229,6 +244,8 @@ class _Scheduler:
         self.done: dict[int, list] = {s: [] for s in self.attempt}
         self.summaries: list[dict] = []
         self.failures: dict[int, str] = {}
+        self.lost: list[dict] = []  # trials whose worker died, alone too
+        self.counts = TaskCounts()  # tasks by how they ended (a fall, which redraws the subject, is none)
 
     def staging(self, subject: int) -> Path:
         return self.root / ".staging" / f"{subject_name(subject)}-attempt{self.attempt[subject]}"
@@ -239,6 +256,14 @@ class _Scheduler:
 
     def all_tasks(self):
         return [task for s in self.attempt for task in self.tasks(s)]
+
+    def lost_trial(self, task, outcome) -> None:
+        """Record a trial whose worker died (its subject's attempt cannot complete)."""
+        _, subject, attempt, trial, _, _ = task
+        self.counts.add(outcome)
+        if attempt == self.attempt[subject]:
+            self.lost.append({"subject": subject_name(subject), "trial": trial, "attempt": attempt,
+                              "error": outcome.error})
 
     def finished(self, task, result=None, error=None):
         """Record a task's end; returns the tasks to submit next (a retry), or []."""
@@ -265,7 +290,7 @@ class _Scheduler:
         return []
 
 
-def _run(recipe, root: Path, compress, jobs, progress) -> list[dict]:
+def _run(recipe, root: Path, compress, jobs, progress, trial_writer) -> _Scheduler:
     from tqdm import tqdm
 
     total = recipe.subjects * recipe.trials_per_subject
@@ -277,27 +302,37 @@ def _run(recipe, root: Path, compress, jobs, progress) -> list[dict]:
             while queue:
                 task = queue.pop(0)
                 try:
-                    queue += scheduler.finished(task, result=write_one_trial(*task))
+                    result = trial_writer(*task)
                 except SubjectFell as error:
                     abandoned = (task[1], task[2])
                     queue = [t for t in queue if (t[1], t[2]) != abandoned]
                     queue += scheduler.finished(task, error=error)
+                    continue
+                scheduler.counts.ok += 1
+                queue += scheduler.finished(task, result=result)
         else:
-            context = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-                pending = {pool.submit(write_one_trial, *task): task for task in scheduler.all_tasks()}
-                while pending:
-                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                    for future in done:
-                        task = pending.pop(future)
-                        error = future.exception()
-                        for retry in scheduler.finished(task, result=None if error else future.result(),
-                                                        error=error):
-                            pending[pool.submit(write_one_trial, *retry)] = retry
+            with TaskPool(trial_writer, jobs) as pool:
+                tasks = {}
+
+                def submit(task):
+                    tasks[len(tasks)] = task
+                    pool.submit(len(tasks) - 1, *task)
+
+                for task in scheduler.all_tasks():
+                    submit(task)
+                for outcome in pool.outcomes():
+                    task = tasks.pop(outcome.key)
+                    if outcome.status == "lost":
+                        scheduler.lost_trial(task, outcome)
+                        continue
+                    if not isinstance(outcome.exception, SubjectFell):
+                        scheduler.counts.add(outcome)
+                    for retry in scheduler.finished(task, result=outcome.value, error=outcome.exception):
+                        submit(retry)
     finally:
         bar.close()
     shutil.rmtree(root / ".staging", ignore_errors=True)
-    return scheduler.summaries
+    return scheduler
 
 
 def _write_index(root: Path, recipe: StudyRecipe, compress: str, summaries: list[dict], command) -> None:

@@ -1,0 +1,101 @@
+"""A task whose worker process dies (killed, out of memory) is a row with its error, counted, and the run says so.
+
+The task functions of ``tests/crash_helpers.py`` kill their own worker (SIGKILL of ``os.getpid()``) for one
+designated task, on the pipeline's process pool (``diagrams.studies.tasks.TaskPool``), the sweep's process
+pool and a local Dask cluster, and in the synthetic study's pool.
+"""
+
+import functools
+import json
+
+import dask
+
+import diagrams.studies.sweep as sweep_module
+from diagrams.studies import pipeline
+from diagrams.studies.sweep import Sweep, SweepCase, run_sweep
+from diagrams.studies.tasks import TaskCounts, TaskPool
+from tests.crash_helpers import DYING_SEED, dying_engine, square_or_die
+
+
+def test_the_pool_runs_every_task_and_loses_only_the_one_that_kills_its_worker():
+    counts = TaskCounts()
+    with TaskPool(square_or_die, 2) as pool:
+        for k in range(8):
+            pool.submit(k, k, 3)
+        outcomes = {o.key: counts.add(o) for o in pool.outcomes()}
+    assert sorted(outcomes) == list(range(8))
+    assert outcomes[3].status == "lost" and "BrokenProcessPool" in outcomes[3].error
+    assert outcomes[3].retries == 1  # run again alone, where it killed its worker too
+    assert all(outcomes[k].ok and outcomes[k].value == k * k for k in range(8) if k != 3)
+    assert (counts.ok, counts.failed, counts.lost) == (7, 0, 1) and counts.retried >= 1
+    assert counts.line().startswith("7 ok, 0 failed, 1 lost, ")
+
+
+def test_run_tasks_gives_every_other_result_in_order_and_a_lost_task_for_the_dead_one():
+    counts = TaskCounts()
+    results = pipeline.run_tasks(square_or_die, [(k, 2) for k in range(5)], workers=2, counts=counts,
+                                 labels=[f"t{k}" for k in range(5)])
+    assert results[:2] == [0, 1] and results[3:] == [9, 16]
+    assert isinstance(results[2], pipeline.LostTask) and results[2].label == "t2"
+    assert "BrokenProcessPool" in results[2].message
+    assert (counts.ok, counts.lost) == (4, 1)
+
+
+def _cases(seeds=(1, 2, DYING_SEED, 4, 5)):
+    return [SweepCase(duration=5.0, seed=seed) for seed in seeds]
+
+
+def _check_lost_row(run, folder, error):
+    statuses = {row["seed"]: row["status"] for row in run.rows}
+    assert statuses == {1: "ok", 2: "ok", DYING_SEED: "lost", 4: "ok", 5: "ok"}  # in the table, in order
+    assert [row["seed"] for row in run.rows] == [1, 2, DYING_SEED, 4, 5]
+    lost = next(row for row in run.rows if row["seed"] == DYING_SEED)
+    assert error in lost["error"] and lost["mii_count"] is None
+    assert (run.ok, run.failed, run.lost) == (4, 0, 1) and run.retried >= 1
+    record = json.loads((folder / "cases" / f"{lost['id']}.json").read_text())
+    assert record["status"] == "lost" and record["kind"] == "worker" and record["retries"] >= 1
+    import pyarrow.parquet as pq
+    assert pq.read_table(folder / "results.parquet").column("status").to_pylist() == [
+        "ok", "ok", "lost", "ok", "ok"]
+
+
+def test_a_sweep_case_that_kills_its_process_pool_worker_is_a_lost_row_and_the_command_exits_1(
+        tmp_path, monkeypatch, capsys):
+    run = run_sweep(_cases(), tmp_path / "pool", backend="processes", workers=2, progress=False,
+                    engine=dying_engine)
+    _check_lost_row(run, tmp_path / "pool", "BrokenProcessPool")
+    # the command: the summary line counts it, the exit status says so; a rerun runs the lost case again
+    monkeypatch.setattr(sweep_module, "run_sweep", functools.partial(run_sweep, engine=dying_engine))
+    definition = tmp_path / "sweep.toml"
+    definition.write_text(f"[base]\nduration = 5.0\n[axes]\nseed = [1, {DYING_SEED}, 4]\n")
+    argv = [str(definition), str(tmp_path / "command"), "--backend", "processes", "--no-progress"]
+    assert sweep_module.main(argv) == 1
+    out = capsys.readouterr().out
+    assert "3 cases: 2 ok, 0 failed, 1 lost, " in out and "(3 run now, 0 finished before)" in out
+    assert sweep_module.main(argv) == 1
+    assert "(1 run now, 2 finished before)" in capsys.readouterr().out
+
+
+def test_a_sweep_case_that_kills_its_dask_worker_is_a_lost_row_and_the_others_retried_or_ok(tmp_path):
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):  # the case kills two workers, not four
+        run = run_sweep(_cases(), tmp_path / "dask", backend="dask", workers=2, progress=False,
+                        engine=dying_engine)
+    _check_lost_row(run, tmp_path / "dask", "KilledWorker")
+    lost = next(row for row in run.rows if row["seed"] == DYING_SEED)
+    record = json.loads((tmp_path / "dask" / "cases" / f"{lost['id']}.json").read_text())
+    assert record["retries"] == 1  # rescheduled once by Dask after the first death
+
+
+def test_a_synthetic_trial_that_kills_its_worker_is_reported_and_no_study_is_written(tmp_path):
+    from data_io.synthetic.recipe import StudyRecipe
+    from diagrams.studies.synthetic.study import write_study
+    from tests.crash_helpers import dying_trial_writer
+
+    recipe = StudyRecipe(subjects=2, trials_per_subject=3, duration=30.0)
+    summary = write_study(tmp_path / "study", recipe, jobs=2, progress=False, trial_writer=dying_trial_writer)
+    assert not summary["written"] and not (tmp_path / "study").exists()
+    assert not list(tmp_path.glob(".*partial"))
+    assert sorted((t["subject"], t["trial"]) for t in summary["lost"]) == [("subject01", 2), ("subject02", 2)]
+    assert all("BrokenProcessPool" in t["error"] for t in summary["lost"])
+    tasks = summary["tasks"]
+    assert (tasks.ok, tasks.failed, tasks.lost) == (4, 0, 2) and tasks.retried >= 2
