@@ -5,16 +5,28 @@ designated task, on the pipeline's process pool (``diagrams.studies.tasks.TaskPo
 pool and a local Dask cluster, and in the synthetic study's pool.
 """
 
+import csv
 import functools
 import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import dask
+import pyarrow.parquet as pq
 
 import diagrams.studies.sweep as sweep_module
+from data_io.synthetic.recipe import StudyRecipe
+from data_io.synthetic.sample import sample_trial_folder
 from diagrams.studies import pipeline
-from diagrams.studies.sweep import Sweep, SweepCase, run_sweep
+from diagrams.studies.sweep import SweepCase, run_sweep
+from diagrams.studies.synthetic.study import write_study
 from diagrams.studies.tasks import TaskCounts, TaskPool
-from tests.crash_helpers import DYING_SEED, dying_engine, square_or_die
+from tests.crash_helpers import DYING_SEED, dying_engine, dying_trial_writer, square_or_die
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_the_pool_runs_every_task_and_loses_only_the_one_that_kills_its_worker():
@@ -54,7 +66,6 @@ def _check_lost_row(run, folder, error):
     assert (run.ok, run.failed, run.lost) == (4, 0, 1) and run.retried >= 1
     record = json.loads((folder / "cases" / f"{lost['id']}.json").read_text())
     assert record["status"] == "lost" and record["kind"] == "worker" and record["retries"] >= 1
-    import pyarrow.parquet as pq
     assert pq.read_table(folder / "results.parquet").column("status").to_pylist() == [
         "ok", "ok", "lost", "ok", "ok"]
 
@@ -87,10 +98,6 @@ def test_a_sweep_case_that_kills_its_dask_worker_is_a_lost_row_and_the_others_re
 
 
 def test_a_synthetic_trial_that_kills_its_worker_is_reported_and_no_study_is_written(tmp_path):
-    from data_io.synthetic.recipe import StudyRecipe
-    from diagrams.studies.synthetic.study import write_study
-    from tests.crash_helpers import dying_trial_writer
-
     recipe = StudyRecipe(subjects=2, trials_per_subject=3, duration=30.0)
     summary = write_study(tmp_path / "study", recipe, jobs=2, progress=False, trial_writer=dying_trial_writer)
     assert not summary["written"] and not (tmp_path / "study").exists()
@@ -99,3 +106,25 @@ def test_a_synthetic_trial_that_kills_its_worker_is_reported_and_no_study_is_wri
     assert all("BrokenProcessPool" in t["error"] for t in summary["lost"])
     tasks = summary["tasks"]
     assert (tasks.ok, tasks.failed, tasks.lost) == (4, 0, 2) and tasks.retried >= 2
+
+
+def test_a_study_run_with_a_failed_trial_exits_1_and_counts_it(tmp_path):
+    """One trial's load-cell file replaced by the AHRS's (as tests/test_pipeline.py does): ``shipbalance process``
+    leaves it out, names it in failed.csv, counts it on its last line and exits 1."""
+    folder = tmp_path / "study"
+    shutil.copytree(sample_trial_folder(), folder)
+    with open(folder / "trials.csv", newline="") as stream:
+        rows = [r for r in csv.DictReader(stream) if r["subject"] == "subject02"]
+    with open(folder / "trials.csv", "w", newline="") as stream:
+        writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    trial = folder / "subject02" / "trial03"
+    shutil.copy(trial / "ahrs.csv", trial / "load_cell.csv")
+    run = subprocess.run([sys.executable, "-m", "diagrams.cli", "process", str(folder), str(tmp_path / "out"),
+                          "--no-progress", "--workers", "1"], capture_output=True, text=True, cwd=ROOT,
+                         env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert run.returncode == 1, run.stderr[-2000:]
+    assert "2 trials run, 0 skipped" in run.stdout and "1 failed, 0 lost" in run.stdout
+    assert "tasks: 3 ok, 0 failed, 0 lost, 0 retried" in run.stdout
+    assert "subject02_trial3" in (tmp_path / "out" / "failed.csv").read_text()
