@@ -8,7 +8,8 @@ given change the recipe. The folder is written completely or not at all;
 the same options give the same files. Bad input (an option outside its range, an
 output folder that is a symbolic link or cannot be written) is one line
 ``shipbalance-synth: error: ...`` with exit status 2, before anything is simulated
-(``--debug``: the traceback), as ``shipbalance``'s.
+(``--debug``: the traceback), as ``shipbalance``'s. Exit status 1 when a trial was
+lost with its worker process (nothing is written then).
 """
 
 from __future__ import annotations
@@ -121,8 +122,16 @@ def _run(args, argv: list[str]) -> int:
     summary = write_study(output, recipe, jobs=args.jobs, compress=compress, progress=not args.no_progress,
                           overwrite=args.overwrite, command=command)
     retried = [s["subject"] for s in summary["subjects"] if s["attempt"]]
+    if not summary["written"]:
+        for lost in summary["lost"]:
+            print(f"shipbalance-synth: {lost['subject']} trial {lost['trial']} lost with its worker: {lost['error']}",
+                  file=sys.stderr)
+        print(f"shipbalance-synth: {len(summary['lost'])} trials lost, nothing written to {args.output} "
+              f"(tasks: {summary['tasks'].line()})", file=sys.stderr)
+        return 1
     print(f"wrote {summary['trials']} trials of {recipe.subjects} subjects to {args.output} in "
-          f"{summary['seconds']:.1f} s" + (f"; gains raised after falls for {', '.join(retried)}" if retried else ""))
+          f"{summary['seconds']:.1f} s" + (f"; gains raised after falls for {', '.join(retried)}" if retried else "")
+          + f"; tasks: {summary['tasks'].line()}")
     return 0
 
 
