@@ -870,8 +870,11 @@ def catalogue(folder: Path) -> list[Case]:
 # The test, and the counts
 # ---------------------------------------------------------------------------
 
-#: s, longest any case may take (a case that takes longer is a hang).
-CASE_TIME_LIMIT = 20.0
+#: s, a watchdog, not a measurement: a case still running after this long is a hang. The slowest case takes
+#: about a second on a quiet machine; the limit is that many times over so that a busy machine (two CPU
+#: hogs beside the suite) never turns a slow refusal into a "hang", while a real hang, which never ends,
+#: is still caught.
+CASE_TIME_LIMIT = 300.0
 
 
 def outcome(case: Case) -> tuple[str, str]:

@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 import dask
+import distributed  # noqa: F401 - its config defaults loaded before dask.config.set below adds to them
 import pyarrow.parquet as pq
 
 import diagrams.studies.sweep as sweep_module
@@ -88,7 +89,9 @@ def test_a_sweep_case_that_kills_its_process_pool_worker_is_a_lost_row_and_the_c
 
 
 def test_a_sweep_case_that_kills_its_dask_worker_is_a_lost_row_and_the_others_retried_or_ok(tmp_path):
-    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):  # the case kills two workers, not four
+    # the case kills two workers, not four; distributed is imported, so that leaving this context restores its
+    # one setting and not the whole "distributed" section (dask deletes a section the context created)
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
         run = run_sweep(_cases(), tmp_path / "dask", backend="dask", workers=2, progress=False,
                         engine=dying_engine)
     _check_lost_row(run, tmp_path / "dask", "KilledWorker")

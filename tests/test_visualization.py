@@ -286,8 +286,10 @@ def browser(live_meshcat):
     driver.quit()
 
 
-def _screenshots_at(driver, url, times, *, timeout=30.0):
-    """Load the page, wait for its animation, and take a screenshot (RGB array) at each animation time."""
+def _screenshots_at(driver, url, times, *, timeout=300.0):
+    """Load the page, wait for its animation, and take a screenshot (RGB array) at each animation time.
+
+    ``timeout`` is a watchdog (s) for a page that never animates, generous enough for a loaded machine."""
     from PIL import Image
 
     driver.get(url)

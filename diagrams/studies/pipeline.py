@@ -95,6 +95,7 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from diagrams.studies.kernels import compile_kernels
 from diagrams.studies.tasks import TaskCounts, TaskPool, crash_point
 
 __all__ = ["ERROR_REFERENCES", "OUTLIER_FLOOR_DEG", "OUTLIER_MADS", "STABILITY_INTERVAL", "SubjectModel",
@@ -207,6 +208,23 @@ def run_tasks(function: Callable, tasks: Sequence[tuple], *, workers: int = 2,
             if progress:
                 progress(labels[k])
     return out
+
+
+def compile_stage_kernels(stage: str, workers: int) -> None:
+    """The numba kernels the tasks of the stages up to ``stage`` call, compiled once before their pools start.
+
+    On a fresh clone every worker of a pool would compile the same kernels at the same time (half a minute
+    of CPU each); here they are compiled (or loaded from numba's cache, which the workers then load from) by
+    `diagrams.studies.kernels.compile_kernels`: the stability study's complex-step kernels on one worker
+    while the other compiles the readers' and the closed loop's, each kernel once; in this process when
+    ``workers`` is 1. A compilation lost with its worker is left to the tasks (they compile what they call).
+    """
+    parts = ["processing"] + ["simulation"] * (STAGES.index(stage) >= 1) + ["stability"] * (STAGES.index(stage) >= 3)
+    groups = [tuple(parts)]
+    if workers > 1 and "stability" in parts:
+        groups = [tuple(p for p in parts if p != "stability"), ("stability",)]
+    run_tasks(compile_kernels, [(group,) for group in groups], workers=workers,
+              labels=[f"compile {' '.join(group)}" for group in groups])
 
 
 # ---------------------------------------------------------------------------
@@ -775,7 +793,8 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
     todo = [k for k in keys if k not in skipped]
     subjects = sorted({t.subject for t in study.trials if trial_key(t) in todo})
     failures, counts = [], TaskCounts()
-    # Work the parent does once before any pool starts (compiling the numba kernels, say) goes here.
+    if todo:
+        compile_stage_kernels(stage, workers)
 
     def build(tree: Path) -> None:
         nonlocal todo

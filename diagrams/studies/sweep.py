@@ -111,6 +111,7 @@ from pathlib import Path
 import numpy as np
 
 from data_io.errors import DataFormatError, ParameterError
+from diagrams.studies.kernels import compile_kernels
 from diagrams.studies.tasks import TaskPool, dask_outcomes, serial_outcomes
 
 __all__ = [
@@ -750,6 +751,8 @@ def run_sweep(sweep, folder, *, backend: str = "dask", scheduler=None, workers: 
         from tqdm import tqdm
 
         runner = {"serial": _run_serial, "processes": _run_processes, "dask": _run_dask}[backend]
+        if engine in (None, simulate_case) and scheduler is None:
+            compile_kernels(("simulation",))  # once here, which the local workers load, not once per worker
         failures = 0
         with tqdm(total=len(todo), unit="case", desc="sweep", disable=not progress, file=sys.stderr) as bar:
             for case, record in runner(todo, workers, scheduler, say, engine):

@@ -181,7 +181,7 @@ def _readme(recipe: StudyRecipe, compress: str, summaries: list[dict], command: 
 
 def write_study(folder: str | os.PathLike, recipe: StudyRecipe = StudyRecipe(), *, jobs: int = 1,
                 compress: str = "none", progress: bool = True, overwrite: bool = False,
-                command: str | None = None, trial_writer: Callable = write_one_trial) -> dict:
+                command: str | None = None, trial_writer: Callable | None = None) -> dict:
     """Write the study of ``recipe`` into ``folder``, completely or not at all (module docstring).
 
     Args:
@@ -193,7 +193,7 @@ def write_study(folder: str | os.PathLike, recipe: StudyRecipe = StudyRecipe(), 
         overwrite: Replace an existing folder (only once the new one is complete).
         command: The command line to print in the README.
         trial_writer: A stand-in for :func:`write_one_trial` (same arguments; module-level, so that
-            workers import it), for tests.
+            workers import it), for tests; None: :func:`write_one_trial`, looked up when called.
 
     Returns:
         A summary: seconds, per subject the trials written and the attempts it took; ``written`` (False
@@ -212,7 +212,8 @@ def write_study(folder: str | os.PathLike, recipe: StudyRecipe = StudyRecipe(), 
     temporary = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".partial", dir=folder.parent))
     start = time.perf_counter()
     try:
-        scheduler = _run(recipe, temporary, compress, max(1, int(jobs)), progress, trial_writer)
+        scheduler = _run(recipe, temporary, compress, max(1, int(jobs)), progress,
+                         write_one_trial if trial_writer is None else trial_writer)
         summaries = sorted(scheduler.summaries, key=lambda s: s["subject"])
         if scheduler.lost:  # the study would be incomplete: none is written
             shutil.rmtree(temporary, ignore_errors=True)
