@@ -233,10 +233,11 @@ def _butter_sos(order: int, cutoff: float, sample_rate: float) -> np.ndarray:
     if not np.isfinite(cutoff) or cutoff <= 0.0:
         raise ParameterError(f"cutoff must be a positive frequency in Hz, got {cutoff!r}", name="cutoff")
     if cutoff >= nyquist:
-        raise ValueError(
+        raise ParameterError(
             f"cutoff {cutoff} Hz must be below the Nyquist frequency "
-            f"{nyquist} Hz (sample rate {sample_rate} Hz)"
-        )
+            f"{nyquist} Hz (sample rate {sample_rate} Hz)",
+            name="cutoff", expected=f"a frequency in (0, {nyquist:g}) Hz",
+        )  # fmt: skip
     return signal.butter(order, cutoff, btype="low", output="sos", fs=sample_rate)
 
 
@@ -311,8 +312,9 @@ def lowpass(
         The filtered samples, a new float array of the shape of ``x``.
 
     Raises:
-        ValueError: cutoff not strictly between 0 and Nyquist, or a
-            per-column cutoff list of the wrong length.
+        ParameterError: cutoff not strictly between 0 and Nyquist, a
+            per-column cutoff list of the wrong length, or an ``axis`` that
+            ``x`` does not have.
         DataFormatError: ``x`` holds NaN/inf (the frame of the first is
             named) or has too few samples for the filter's end padding
             (see :func:`minimum_lowpass_length`).
@@ -324,17 +326,20 @@ def lowpass(
         raise ParameterError(f"order must be a whole number from 1 to {MAX_BUTTERWORTH_ORDER}, got {order!r}",
                              name="order")
     if x.ndim == 0 or not -x.ndim <= axis < x.ndim:
-        raise ValueError(f"axis {axis!r} does not exist in a signal of shape {x.shape}")
+        raise ParameterError(f"axis {axis!r} does not exist in a signal of shape {x.shape}", name="axis",
+                             expected=f"an axis of x, from {-max(x.ndim, 1)} to {max(x.ndim, 1) - 1}")
     axis = axis % x.ndim
     cutoffs = np.atleast_1d(np.asarray(cutoff, dtype=float))
     if cutoffs.size > 1 or np.ndim(cutoff) > 0:
         if x.ndim != 2:
-            raise ValueError("a cutoff per column needs a 2-D signal")
+            raise ParameterError("a cutoff per column needs a 2-D signal", name="cutoff",
+                                 expected=f"one cutoff for a signal of shape {x.shape}")
         other = 1 - axis
         if cutoffs.size != x.shape[other]:
-            raise ValueError(
-                f"{cutoffs.size} cutoffs given for {x.shape[other]} columns"
-            )
+            raise ParameterError(
+                f"{cutoffs.size} cutoffs given for {x.shape[other]} columns",
+                name="cutoff", expected=f"one cutoff, or {x.shape[other]} (one per column)",
+            )  # fmt: skip
     _check_finite(x, axis, "signal")
     sos_list = [_butter_sos(order, float(c), sample_rate) for c in cutoffs]
     padlen = _sosfiltfilt_padlen(sos_list[0])
@@ -460,7 +465,7 @@ def central_difference(
     Raises:
         DataFormatError: fewer than 5 samples, NaN/inf in ``x``, or a time
             array that is not increasing, not uniform, or of the wrong length.
-        ValueError: a non-positive ``dt``.
+        ParameterError: a non-positive ``dt``.
     """
     x = np.asarray(x, dtype=float)
     axis = axis % x.ndim
@@ -574,25 +579,28 @@ def residual_analysis(
         A :class:`ResidualAnalysis`.
 
     Raises:
-        ValueError: a bad grid or fit range, fewer than 2 grid points in the
+        ParameterError: a bad grid or fit range, fewer than 2 grid points in the
             fit range, or a residual curve that never reaches the intercept.
         DataFormatError: NaN or too few samples in ``x``.
     """
     x = np.asarray(x, dtype=float)
     if x.ndim != 1:
-        raise ValueError(f"residual analysis needs a 1-D signal, got shape {x.shape}")
+        raise ParameterError(f"residual analysis needs a 1-D signal, got shape {x.shape}", name="x",
+                             expected="a 1-D signal")
     nyquist = 0.5 * sample_rate
     if cutoffs is None:
         cutoffs = np.linspace(nyquist / 200.0, 0.8 * nyquist, 200)
     cutoffs = np.asarray(cutoffs, dtype=float)
     if cutoffs.ndim != 1 or cutoffs.size < 3 or np.any(np.diff(cutoffs) <= 0):
-        raise ValueError("cutoffs must be an increasing 1-D grid of at least 3 values")
+        raise ParameterError("cutoffs must be an increasing 1-D grid of at least 3 values", name="cutoffs",
+                             expected="an increasing 1-D grid of at least 3 frequencies in Hz")
     if fit_range is None:
         fit_range = (0.5 * (cutoffs[0] + cutoffs[-1]), cutoffs[-1])
     low, high = float(fit_range[0]), float(fit_range[1])
     in_fit = (cutoffs >= low) & (cutoffs <= high)
     if np.count_nonzero(in_fit) < 2:
-        raise ValueError(f"fit_range {fit_range} holds fewer than 2 grid cutoffs")
+        raise ParameterError(f"fit_range {fit_range} holds fewer than 2 grid cutoffs", name="fit_range",
+                             expected="a (low, high) range holding at least 2 of the grid's cutoffs")
 
     residual = np.array(
         [np.sqrt(np.mean((x - lowpass(x, sample_rate, fc, order=order)) ** 2)) for fc in cutoffs]
@@ -602,10 +610,11 @@ def residual_analysis(
     # steps 2-3: first crossing of the residual curve with the intercept
     below = np.flatnonzero(residual <= intercept)
     if below.size == 0 or below[0] == 0:
-        raise ValueError(
+        raise ParameterError(
             "the residual curve does not cross the fitted intercept inside the "
-            "cutoff grid; widen the grid towards lower cutoffs or change fit_range"
-        )
+            "cutoff grid; widen the grid towards lower cutoffs or change fit_range",
+            name="cutoffs", expected="a grid reaching cutoffs low enough for the residual to cross the intercept",
+        )  # fmt: skip
     k = int(below[0])
     f0, f1 = cutoffs[k - 1], cutoffs[k]
     r0, r1 = residual[k - 1], residual[k]

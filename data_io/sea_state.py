@@ -146,13 +146,16 @@ class SeaState:
 
     def __post_init__(self) -> None:
         if not self.significant_wave_height >= 0:
-            raise ValueError(
-                f"significant_wave_height must be >= 0 m, got {self.significant_wave_height}"
-            )
+            raise ParameterError(
+                f"significant_wave_height must be >= 0 m, got {self.significant_wave_height}",
+                name="significant_wave_height", expected=f"a finite height in [0, {SIGNIFICANT_WAVE_HEIGHT_LIMIT:g}] m",
+            )  # fmt: skip
         if not self.peak_period > 0:
-            raise ValueError(f"peak_period must be > 0 s, got {self.peak_period}")
+            raise ParameterError(f"peak_period must be > 0 s, got {self.peak_period}", name="peak_period",
+                                 expected=f"a finite period in (0, {PEAK_PERIOD_LIMIT:g}] s")
         if not self.peak_enhancement >= 1:
-            raise ValueError(f"peak_enhancement (gamma) must be >= 1, got {self.peak_enhancement}")
+            raise ParameterError(f"peak_enhancement (gamma) must be >= 1, got {self.peak_enhancement}",
+                                 name="peak_enhancement", expected=f"a finite gamma in [1, {PEAK_ENHANCEMENT_LIMIT:g}]")
         check_parameter(self.significant_wave_height, "significant_wave_height", 0.0,
                         SIGNIFICANT_WAVE_HEIGHT_LIMIT, "m")
         check_parameter(self.peak_period, "peak_period", 0.0, PEAK_PERIOD_LIMIT, "s", low_open=True)
@@ -252,16 +255,22 @@ class ResponseAmplitudeOperator:
         phase = np.array(self.phase, dtype=float)
         m = frequency.shape[0] if frequency.ndim == 1 else -1
         if m < 2 or amplitude.shape != (m, 6) or phase.shape != (m, 6):
-            raise ValueError(
+            raise ParameterError(
                 f"RAO table needs frequency (M,) with M >= 2 and amplitude, phase (M, 6); got "
-                f"{frequency.shape}, {amplitude.shape}, {phase.shape}"
-            )
+                f"{frequency.shape}, {amplitude.shape}, {phase.shape}",
+                name="frequency" if m < 2 else "amplitude" if amplitude.shape != (m, 6) else "phase",
+                expected="frequency (M,) with M >= 2, amplitude and phase (M, 6)",
+            )  # fmt: skip
         if not all(np.isfinite(a).all() for a in (frequency, amplitude, phase)):
-            raise ValueError("RAO table holds NaN or infinity")
+            bad = next(name for name, a in (("frequency", frequency), ("amplitude", amplitude), ("phase", phase))
+                       if not np.isfinite(a).all())
+            raise ParameterError("RAO table holds NaN or infinity", name=bad, expected="finite values")
         if frequency[0] < 0 or np.any(np.diff(frequency) <= 0):
-            raise ValueError("RAO frequencies must be >= 0 and strictly increasing")
+            raise ParameterError("RAO frequencies must be >= 0 and strictly increasing", name="frequency",
+                                 expected="frequencies >= 0 rad/s, strictly increasing")
         if np.any(amplitude < 0):
-            raise ValueError("RAO amplitudes must be >= 0 (put signs in the phase)")
+            raise ParameterError("RAO amplitudes must be >= 0 (put signs in the phase)", name="amplitude",
+                                 expected="amplitudes >= 0")
         for name, array in (("frequency", frequency), ("amplitude", amplitude), ("phase", phase)):
             array.flags.writeable = False
             object.__setattr__(self, name, array)
@@ -313,23 +322,30 @@ class ResponseAmplitudeOperator:
         elif frequency_unit == "s":
             frequency = 2 * np.pi / frequency
         elif frequency_unit != "rad/s":
-            raise ValueError(f"frequency_unit must be 'rad/s', 'Hz' or 's', not {frequency_unit!r}")
+            raise ParameterError(f"frequency_unit must be 'rad/s', 'Hz' or 's', not {frequency_unit!r}",
+                                 name="frequency_unit", expected="'rad/s', 'Hz' or 's'")
         if frequency_kind == "encounter":
             if speed is None or heading is None:
-                raise ValueError("an encounter-frequency table needs speed and heading")
+                raise ParameterError("an encounter-frequency table needs speed and heading",
+                                     name="speed" if speed is None else "heading",
+                                     expected="speed (m/s) and heading (rad) with frequency_kind='encounter'")
             c = -speed * np.cos(heading) / gravity  # w_e = w + c w^2
             if c < -1e-12:
-                raise ValueError(
+                raise ParameterError(
                     "encounter frequency is not one-to-one in following seas "
-                    "(cos(heading) > 0); give the table at wave frequency"
-                )
+                    "(cos(heading) > 0); give the table at wave frequency",
+                    name="heading", expected="beam to head seas (cos(heading) <= 0) for an encounter-frequency table",
+                )  # fmt: skip
             if c > 1e-12:
                 frequency = (np.sqrt(1 + 4 * c * frequency) - 1) / (2 * c)
         elif frequency_kind != "wave":
-            raise ValueError(f"frequency_kind must be 'wave' or 'encounter', not {frequency_kind!r}")
+            raise ParameterError(f"frequency_kind must be 'wave' or 'encounter', not {frequency_kind!r}",
+                                 name="frequency_kind", expected="'wave' or 'encounter'")
         units = {"rad": 1.0, "deg": np.pi / 180}
         if angle_unit not in units or phase_unit not in units:
-            raise ValueError("angle_unit and phase_unit must be 'rad' or 'deg'")
+            raise ParameterError("angle_unit and phase_unit must be 'rad' or 'deg'",
+                                 name="angle_unit" if angle_unit not in units else "phase_unit",
+                                 expected="'rad' or 'deg'")
         amplitude[:, :3] *= units[angle_unit]
         phase = phase * units[phase_unit]
         order = np.argsort(frequency)
@@ -496,15 +512,23 @@ class HarmonicMotion:
         phase = np.array(self.phase, dtype=float, ndmin=2)
         frequency = np.array(self.frequency, dtype=float)
         if amplitude.shape[0] != 6 or phase.shape != amplitude.shape:
-            raise ValueError(f"amplitude and phase must be (6, K); got {amplitude.shape}, {phase.shape}")
+            raise ParameterError(f"amplitude and phase must be (6, K); got {amplitude.shape}, {phase.shape}",
+                                 name="amplitude" if amplitude.shape[0] != 6 else "phase",
+                                 expected="amplitude and phase of shape (6, K)")
         if frequency.shape not in (amplitude.shape, amplitude.shape[1:]):
-            raise ValueError(f"frequency must be (6, K) or (K,); got {frequency.shape}")
+            raise ParameterError(f"frequency must be (6, K) or (K,); got {frequency.shape}", name="frequency",
+                                 expected=f"shape {amplitude.shape} or {amplitude.shape[1:]}")
         deck_point = np.array(self.deck_point, dtype=float)
         arrays = (amplitude, phase, frequency, deck_point)
         if deck_point.shape != (3,) or not all(np.isfinite(a).all() for a in arrays):
-            raise ValueError("HarmonicMotion needs finite arrays and a (3,) deck point")
+            bad = "deck_point" if deck_point.shape != (3,) else next(
+                name for name, a in zip(("amplitude", "phase", "frequency", "deck_point"), arrays)
+                if not np.isfinite(a).all())
+            raise ParameterError("HarmonicMotion needs finite arrays and a (3,) deck point", name=bad,
+                                 expected="finite values" + (" of shape (3,)" if bad == "deck_point" else ""))
         if np.any(frequency < 0):
-            raise ValueError("frequencies must be >= 0 rad/s (put the sign in the phase)")
+            raise ParameterError("frequencies must be >= 0 rad/s (put the sign in the phase)", name="frequency",
+                                 expected="frequencies >= 0 rad/s")
         for name, array in zip(("amplitude", "phase", "frequency", "deck_point"), arrays):
             array.flags.writeable = False
             object.__setattr__(self, name, array)
@@ -517,7 +541,8 @@ class HarmonicMotion:
         """
         unknown = set(components) - set(DOF_NAMES)
         if unknown:
-            raise ValueError(f"unknown DOF {sorted(unknown)}; use {DOF_NAMES}")
+            raise ParameterError(f"unknown DOF {sorted(unknown)}; use {DOF_NAMES}", name=sorted(unknown)[0],
+                                 expected=f"keyword arguments from {DOF_NAMES}")
         width = max([len(np.atleast_1d(c[0])) for c in components.values()] + [1])
         arrays = np.zeros((3, 6, width))
         for j, name in enumerate(DOF_NAMES):
@@ -695,14 +720,16 @@ def ship_motion_harmonics(
     check_parameter(heading, "heading", -HEADING_LIMIT, HEADING_LIMIT, "rad")
     deck = np.asarray(deck_point, dtype=float)
     if deck.shape != (3,) or not np.all(np.abs(deck) <= DECK_POINT_LIMIT):
-        raise ValueError(f"deck_point must be three finite coordinates within {DECK_POINT_LIMIT:g} m, "
-                         f"got {deck_point!r}")
+        raise ParameterError(f"deck_point must be three finite coordinates within {DECK_POINT_LIMIT:g} m, "
+                             f"got {deck_point!r}", name="deck_point",
+                             expected=f"three finite coordinates within {DECK_POINT_LIMIT:g} m")
     if isinstance(rao, SmallShipParticulars):
         rao = generic_small_ship_rao(rao, speed=speed, heading=heading)
     for name, value in (("speed", speed), ("heading", heading)):
         stated = getattr(rao, name)
         if stated is not None and not np.isclose(stated, value, rtol=1e-9, atol=1e-12):
-            raise ValueError(f"the RAO table holds for {name} {stated}, not {value}")
+            raise ParameterError(f"the RAO table holds for {name} {stated}, not {value}", name=name,
+                                 expected=f"the RAO table's {name}, {stated}")
     waves = wave_components(
         sea_state, seed=seed, number_of_frequencies=number_of_frequencies,
         frequency_range=frequency_range,
@@ -722,10 +749,11 @@ def _check_coverage(sea_state, rao, waves) -> None:
     energy = waves.amplitude**2
     fraction = energy[outside].sum() / max(energy.sum(), np.finfo(float).tiny)
     if fraction > 0.01:
-        raise ValueError(
+        raise ParameterError(
             f"the RAO table ({rao.frequency[0]:.3g}-{rao.frequency[-1]:.3g} rad/s) leaves "
-            f"{100 * fraction:.1f} % of the wave energy uncovered; extend it"
-        )
+            f"{100 * fraction:.1f} % of the wave energy uncovered; extend it",
+            name="rao", expected="an RAO table covering at least 99 % of the sea state's wave energy",
+        )  # fmt: skip
 
 
 def generate_ship_motion(

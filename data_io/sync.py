@@ -271,9 +271,8 @@ def estimate_time_offset(
 
     Raises:
         DataFormatError: NaN, non-increasing time, mismatched shapes or
-            numbers of channels.
-        ValueError: no lag with enough overlap, a flat signal (naming its
-            channel), or a peak at the edge of the searched lags (not located).
+            numbers of channels; no lag with enough overlap, a flat signal
+            (naming its channel), or a peak at the edge of the searched lags.
     """
     reference_time, reference = _check_series(reference_time, reference, "reference")
     time, values = _check_series(time, values, "values")
@@ -315,7 +314,9 @@ def estimate_time_offset(
     if max_lag is not None:
         valid &= np.abs(offsets) <= max_lag
     if not valid.any():
-        raise ValueError("no lag leaves enough overlap between the two recordings")
+        raise DataFormatError("no lag leaves enough overlap between the two recordings", field="time",
+                              expected=f"recordings overlapping by at least min_overlap = {min_overlap:g} of the "
+                                       "shorter" + ("" if max_lag is None else f" within max_lag = {max_lag:g} s"))
     count, offsets = count[valid], offsets[valid]
     channels = []
     for c in range(a.shape[1]):
@@ -327,7 +328,9 @@ def estimate_time_offset(
         scale = max(float(np.max(np.abs(variance))), np.finfo(float).tiny)
         if np.all(variance <= 1e-12 * scale):
             which = f" (channel {c})" if a.shape[1] > 1 else ""
-            raise ValueError(f"a signal is constant over the overlap{which}; nothing to correlate")
+            raise DataFormatError(f"a signal is constant over the overlap{which}; nothing to correlate",
+                                  field="values" if a.shape[1] == 1 else f"channel {c}",
+                                  expected="signals that vary over the overlap")
         with np.errstate(invalid="ignore", divide="ignore"):
             r = (count * sum_ab - sum_a * sum_b) / np.sqrt(np.where(variance > 1e-12 * scale, variance, np.nan))
         channels.append(np.where(np.isfinite(r), r, -1.0))
@@ -336,10 +339,11 @@ def estimate_time_offset(
 
     best = int(np.argmax(r))
     if best == 0 or best == r.size - 1:
-        raise ValueError(
+        raise DataFormatError(
             f"the correlation peak lies at the edge of the searched offsets "
-            f"({offsets[best]:.6g} s); widen max_lag or lower min_overlap"
-        )
+            f"({offsets[best]:.6g} s); widen max_lag or lower min_overlap",
+            field="time", expected="a correlation peak inside the searched offsets",
+        )  # fmt: skip
     if interpolation == "parabolic":
         position, peak_r = _parabolic_peak(r, best)
         offset = offsets[0] + position * step
@@ -467,9 +471,10 @@ def detect_stomp(
 
     Raises:
         DataFormatError: bad time or values (non-uniform time; NaN or
-            infinity in ``values``, naming the first such frame).
-        ValueError: no clear stomp in the window (also a flat window, or a
-            signal-to-noise ratio that is not a number).
+            infinity in ``values``, naming the first such frame); no clear
+            stomp in the window (also a flat window, or a signal-to-noise
+            ratio that is not a number).
+        ParameterError: a ``search_window`` holding fewer than 5 samples.
     """
     time = np.asarray(time, dtype=float)
     values = np.asarray(values, dtype=float)
@@ -508,7 +513,8 @@ def detect_stomp(
         search_window = (time[0], time[0] + STOMP_SEARCH_DURATION)
     inside = np.flatnonzero((time >= search_window[0]) & (time <= search_window[1]))
     if inside.size < 5:
-        raise ValueError(f"search window {search_window} s holds fewer than 5 samples")
+        raise ParameterError(f"search window {search_window} s holds fewer than 5 samples", name="search_window",
+                             expected="a (start, stop) window in s holding at least 5 samples")
     window = y[inside]
     baseline = float(np.median(window))
     deviation = window - baseline
@@ -531,10 +537,11 @@ def detect_stomp(
     else:  # a flat window: a peak above it is clear, no peak is no stomp
         snr = np.inf if score[k] > 0 else np.nan
     if not snr >= min_snr:  # NaN (no peak, or an overflow) is a failure too
-        raise ValueError(
+        raise DataFormatError(
             f"no clear stomp in {search_window} s: the largest peak is {snr:.1f} robust "
-            f"standard deviations, below {min_snr}"
-        )
+            f"standard deviations, below {min_snr}",
+            field="values", expected=f"a peak of at least min_snr = {min_snr:g} robust standard deviations",
+        )  # fmt: skip
     index = int(inside[k])
     position = float(index)
     if 0 < k < window.size - 1 and np.isfinite(score[k - 1]) and np.isfinite(score[k + 1]):

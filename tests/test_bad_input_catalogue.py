@@ -791,7 +791,108 @@ def _argument_cases(files: dict[str, Path], folder: Path) -> list[Case]:
              ("run_sweep", "workers", lambda: run_sweep([], folder / "sweep_out", backend="serial", workers=0)),
              ("identify_gains", "folds", lambda: identify_gains([object()], folds=0))]
     return [Case(target, f"{name} out of range", lambda name=name, call=call: _naming(name, call))
-            for target, name, call in calls]
+            for target, name, call in calls] + _data_io_argument_cases()
+
+
+def _data_io_argument_cases() -> list[Case]:
+    """The rest of finding 8 in ``data_io``: arguments refused with a bare ValueError, now a ParameterError
+    naming them; and refusals caused by the data given (a correlation without a clear peak, no stomp), now
+    a DataFormatError naming the field."""
+    from data_io.filtering import lowpass, residual_analysis
+    from data_io.instruments.ship_imu import align_recordings, align_to_reference, concatenate_motions, slice_motion
+    from data_io.sea_state import (HarmonicMotion, ResponseAmplitudeOperator, SeaState, SmallShipParticulars,
+                                   ship_motion_harmonics)
+    from data_io.sync import detect_stomp, estimate_time_offset
+
+    x = np.sin(np.arange(200) * 0.05)
+    sea = SeaState(1.0, 8.0)
+    w = np.linspace(0.0, 5.0, 50)
+    rao = ResponseAmplitudeOperator(w, np.ones((50, 6)), np.zeros((50, 6)))
+    table = dict(frequency=w, amplitude=np.ones((50, 6)), phase=np.zeros((50, 6)))
+    harmonic = dict(amplitude=np.ones((6, 2)), frequency=np.array([0.5, 0.7]), phase=np.zeros((6, 2)))
+    motion = ship_motion(duration=12.0, rate=20.0)
+    t = np.arange(0.0, 60.0, 0.1)
+    signal = np.sin(0.7 * t) + 0.3 * np.sin(1.9 * t)
+    named = [
+        ("lowpass", "cutoff", lambda: lowpass(x, 100.0, 60.0)),  # above Nyquist
+        ("lowpass", "axis", lambda: lowpass(x, 100.0, 5.0, axis=3)),
+        ("lowpass", "cutoff", lambda: lowpass(x, 100.0, [5.0, 6.0])),  # per column, 1-D signal
+        ("lowpass", "cutoff", lambda: lowpass(np.column_stack([x, x]), 100.0, [5.0, 6.0, 7.0])),
+        ("residual_analysis", "x", lambda: residual_analysis(np.column_stack([x, x]), 100.0)),
+        ("residual_analysis", "cutoffs", lambda: residual_analysis(x, 100.0, [1.0, 2.0])),
+        ("residual_analysis", "fit_range", lambda: residual_analysis(x, 100.0, fit_range=(1e3, 2e3))),
+        ("SeaState", "significant_wave_height", lambda: SeaState(-1.0, 8.0)),
+        ("SeaState", "significant_wave_height", lambda: SeaState(np.nan, 8.0)),
+        ("SeaState", "peak_period", lambda: SeaState(1.0, 0.0)),
+        ("SeaState", "peak_enhancement", lambda: SeaState(1.0, 8.0, 0.5)),
+        ("ResponseAmplitudeOperator", "frequency", lambda: ResponseAmplitudeOperator([0.5], np.ones((1, 6)),
+                                                                                     np.zeros((1, 6)))),
+        ("ResponseAmplitudeOperator", "amplitude", lambda: ResponseAmplitudeOperator(
+            **{**table, "amplitude": np.full((50, 6), np.nan)})),
+        ("ResponseAmplitudeOperator", "frequency", lambda: ResponseAmplitudeOperator(
+            **{**table, "frequency": w[::-1]})),
+        ("ResponseAmplitudeOperator", "amplitude", lambda: ResponseAmplitudeOperator(
+            **{**table, "amplitude": -np.ones((50, 6))})),
+        ("ResponseAmplitudeOperator.from_table", "frequency_unit", lambda: ResponseAmplitudeOperator.from_table(
+            **table, frequency_unit="rpm")),
+        ("ResponseAmplitudeOperator.from_table", "frequency_kind", lambda: ResponseAmplitudeOperator.from_table(
+            **table, frequency_kind="absolute")),
+        ("ResponseAmplitudeOperator.from_table", "speed", lambda: ResponseAmplitudeOperator.from_table(
+            **table, frequency_kind="encounter")),
+        ("ResponseAmplitudeOperator.from_table", "heading", lambda: ResponseAmplitudeOperator.from_table(
+            **table, frequency_kind="encounter", speed=5.0, heading=0.0)),  # following seas
+        ("ResponseAmplitudeOperator.from_table", "angle_unit", lambda: ResponseAmplitudeOperator.from_table(
+            **table, angle_unit="grad")),
+        ("HarmonicMotion", "amplitude", lambda: HarmonicMotion(**{**harmonic, "amplitude": np.ones((5, 2))})),
+        ("HarmonicMotion", "frequency", lambda: HarmonicMotion(**{**harmonic, "frequency": np.ones(3)})),
+        ("HarmonicMotion", "phase", lambda: HarmonicMotion(**{**harmonic, "phase": np.full((6, 2), np.inf)})),
+        ("HarmonicMotion", "deck_point", lambda: HarmonicMotion(**harmonic, deck_point=np.zeros(2))),
+        ("HarmonicMotion", "frequency", lambda: HarmonicMotion(**{**harmonic, "frequency": -harmonic["frequency"]})),
+        ("HarmonicMotion.per_dof", "wobble", lambda: HarmonicMotion.per_dof(wobble=([0.1], [0.7], [0.0]))),
+        ("ship_motion_harmonics", "deck_point", lambda: ship_motion_harmonics(
+            sea, SmallShipParticulars(), speed=0.0, heading=np.pi, seed=0, deck_point=(1e6, 0.0, 0.0))),
+        ("ship_motion_harmonics", "speed", lambda: ship_motion_harmonics(
+            sea, ResponseAmplitudeOperator(**table, speed=3.0), speed=0.0, heading=np.pi, seed=0)),
+        ("ship_motion_harmonics", "rao", lambda: ship_motion_harmonics(  # 1-2 rad/s: most of the energy outside
+            sea, ResponseAmplitudeOperator([1.0, 2.0], np.ones((2, 6)), np.zeros((2, 6))), speed=0.0,
+            heading=np.pi, seed=0)),
+        ("slice_motion", "start, stop", lambda: slice_motion(motion, 100.0, 200.0)),
+        ("concatenate_motions", "motions", lambda: concatenate_motions([])),
+        ("concatenate_motions", "gap_tolerance", lambda: concatenate_motions([motion], gap_tolerance=1.0)),
+        ("detect_stomp", "search_window", lambda: detect_stomp(signal, t, search_window=(1.0, 1.2))),
+    ]
+    cases = [Case(target, f"{name}: {k}", lambda name=name, call=call: _naming(name, call))
+             for k, (target, name, call) in enumerate(named)]
+    # refusals caused by the data: a DataFormatError naming the field
+    pure = HarmonicMotion.per_dof(roll=([0.08], [0.7], [0.0]), pitch=([0.03], [0.7], [1.0]))  # one period
+    reference = pure.evaluate(np.arange(0.0, 200.0, 0.05))
+    recording = slice_motion(reference, 50.0, 90.0)
+    sea_harmonics = ship_motion_harmonics(sea, SmallShipParticulars(), speed=0.0, heading=np.pi / 2, seed=0)
+    nav = sea_harmonics.evaluate(np.arange(0.0, 300.0, 0.1))
+    noise = np.random.default_rng(0).normal(size=2000)
+    located = [
+        ("align_to_reference", "time", "every wave period matches", lambda: align_to_reference(recording, reference)),
+        ("align_recordings", "time", "recordings given out of order", lambda: align_recordings(
+            [slice_motion(nav, 180.0, 240.0), slice_motion(nav, 100.0, 160.0)], nav)),
+        ("estimate_time_offset", "values", "a constant reference", lambda: estimate_time_offset(
+            t, np.zeros_like(t), t, signal)),
+        ("estimate_time_offset", "time", "no overlap within max_lag", lambda: estimate_time_offset(
+            t, signal, t + 1e4, signal, max_lag=1.0)),
+        ("estimate_time_offset", "time", "the peak beyond max_lag", lambda: estimate_time_offset(
+            t, signal, t - 5.0, signal, max_lag=0.5)),
+        ("detect_stomp", "values", "noise without a stomp", lambda: detect_stomp(noise, np.arange(2000) * 0.01)),
+    ]
+    return cases + [Case(target, what, lambda field=field, call=call: _locating(field, call))
+                    for target, field, what, call in located]
+
+
+def _locating(field: str, run):
+    """``run``; a DataFormatError it raises must name ``field`` (else an AssertionError, a crash)."""
+    try:
+        run()
+    except DataFormatError as error:
+        assert error.field == field, f"{error} names field {error.field!r}, not {field!r}"
+        raise
 
 
 def _naming(name: str, run):

@@ -519,10 +519,11 @@ def slice_motion(motion: ShipMotion, start: float, stop: float) -> ShipMotion:
     """The samples of ``motion`` with ``start <= time <= stop`` (s), as a new ShipMotion."""
     keep = (motion.time >= start) & (motion.time <= stop)
     if np.count_nonzero(keep) < 2:
-        raise ValueError(
+        raise ParameterError(
             f"window [{start}, {stop}] s holds fewer than 2 samples of a motion spanning "
-            f"[{motion.time[0]}, {motion.time[-1]}] s"
-        )
+            f"[{motion.time[0]}, {motion.time[-1]}] s",
+            name="start, stop", expected="a window holding at least 2 of the motion's samples",
+        )  # fmt: skip
     return ShipMotion(
         motion.time[keep],
         motion.angles[keep],
@@ -574,16 +575,17 @@ def concatenate_motions(
         DataFormatError: naming the recording (``frame`` = its index in
             ``motions``) that overlaps, leaves a gap, has another rate or deck
             point, or steps in yaw at its start.
-        ValueError: no recordings, or ``gap_tolerance`` out of range.
+        ParameterError: no recordings, or ``gap_tolerance`` out of range.
     """
     if len(motions) == 0:
-        raise ValueError("no recordings to concatenate")
+        raise ParameterError("no recordings to concatenate", name="motions", expected="one or more recordings")
     if not 0.0 <= gap_tolerance <= UNIFORM_TIME_RTOL:
-        raise ValueError(
+        raise ParameterError(
             f"gap_tolerance must be in [0, UNIFORM_TIME_RTOL = {UNIFORM_TIME_RTOL:g}] sample "
             f"intervals, got {gap_tolerance!r}: a wider join makes a series that "
-            "data_io.filtering.sample_interval rejects as not uniform"
-        )
+            "data_io.filtering.sample_interval rejects as not uniform",
+            name="gap_tolerance", expected=f"a number of sample intervals in [0, {UNIFORM_TIME_RTOL:g}]",
+        )  # fmt: skip
     h = sample_interval(motions[0].time)
     for index in range(1, len(motions)):
         previous, current = motions[index - 1], motions[index]
@@ -743,8 +745,8 @@ def align_to_reference(
         channels: Names from :data:`ALIGNMENT_CHANNELS` (and ``"yaw"``).
 
     Raises:
-        ValueError: the joint correlation is ambiguous (its message gives both offsets and their r), or
-            the recording does not fit inside the reference (within ``max_lag``).
+        DataFormatError: the joint correlation is ambiguous (its message gives both offsets and their r), or
+            the recording does not fit inside the reference (within ``max_lag``). Both are ValueErrors.
     """
     channels = tuple(channels)
     unknown = [name for name in channels if name not in _CHANNEL_COLUMNS]
@@ -756,12 +758,13 @@ def align_to_reference(
                                  max_lag=max_lag)
     if joint.ambiguous:
         second = joint.r[np.argmin(np.abs(joint.lags - joint.second_peak_offset))]
-        raise ValueError(
+        raise DataFormatError(
             f"the joint cross-correlation of {', '.join(channels)} is ambiguous: offsets {joint.offset:.2f} s "
             f"(r = {joint.correlation:.3f}) and {joint.second_peak_offset:.2f} s (r = {second:.3f}) match "
             f"about as well, the second at {joint.second_peak_ratio:.3f} of the first (threshold "
-            f"{ambiguity_ratio}); a longer recording or other channels may tell them apart"
-        )
+            f"{ambiguity_ratio}); a longer recording or other channels may tell them apart",
+            field="time", expected="one correlation peak clearly above the others",
+        )  # fmt: skip
     return NavAlignment(offset=joint.offset, channels=channels, joint=joint)
 
 
@@ -779,8 +782,8 @@ def align_recordings(
     ("all of the recordings align chronologically").
 
     Raises:
-        ValueError: a recording lands before the end of the previous one
-            (named by its index), or a correlation is ambiguous.
+        DataFormatError: a recording lands before the end of the previous one
+            (``frame`` = its index), or a correlation is ambiguous.
     """
     alignments = [
         align_to_reference(recording, reference, ambiguity_ratio=ambiguity_ratio)
@@ -790,12 +793,13 @@ def align_recordings(
         previous_end = recordings[index - 1].time[-1] + alignments[index - 1].offset
         start = recordings[index].time[0] + alignments[index].offset
         if start <= previous_end:
-            raise ValueError(
+            raise DataFormatError(
                 f"recording {index} aligns at NAV time {start:.2f} s, before recording "
                 f"{index - 1} ends ({previous_end:.2f} s): not chronological, check its "
                 f"correlation (channels {alignments[index].channel}, r = "
-                f"{alignments[index].correlation:.3f})"
-            )
+                f"{alignments[index].correlation:.3f})",
+                frame=index, field="time", expected="recordings landing in the NAV series in the order they were made",
+            )  # fmt: skip
     return alignments
 
 
