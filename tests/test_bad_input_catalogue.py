@@ -883,7 +883,56 @@ def _data_io_argument_cases() -> list[Case]:
         ("detect_stomp", "values", "noise without a stomp", lambda: detect_stomp(noise, np.arange(2000) * 0.01)),
     ]
     return cases + [Case(target, what, lambda field=field, call=call: _locating(field, call))
-                    for target, field, what, call in located]
+                    for target, field, what, call in located] + _constructor_cases()
+
+
+def _constructor_cases() -> list[Case]:
+    """Dataclass constructors and functions of ``data_io.instruments.bvh`` and ``data_io.synthetic`` that
+    raised a bare ValueError (issue 31, finding 8): a ParameterError naming the field or argument."""
+    from data_io.analysis.insole_footprint import AnkleLocation
+    from data_io.instruments.bvh import MotionCapture, Skeleton, forward_kinematics, to_model_axes, validate_axis_map
+    from data_io.synthetic.deck_reaction import split_deck_reaction
+    from data_io.synthetic.insoles import synthetic_footprint, synthetic_insole_recording
+    from data_io.synthetic.recipe import StudyRecipe, plan_session
+    from data_io.synthetic.subjects import Balance, draw_subject
+
+    good = capture()
+    skeleton = dataclasses.asdict(good.skeleton)
+    skeleton.pop("_index", None)
+    balance = dict(roll_gain=900.0, pitch_gain=900.0, rate_factor=0.2, error_reference="acceleration_vector")
+    insole, footprint = synthetic_footprint()
+    force = np.tile([0.0, 0.0, 700.0], (4, 1))
+    calls = [
+        ("Skeleton", "offsets", lambda: Skeleton(**{**skeleton, "offsets": np.zeros((3, 3))})),
+        ("Skeleton", "parents", lambda: Skeleton(**{**skeleton, "parents": (-1, 0, 1)})),
+        ("Skeleton", "parents[2]", lambda: Skeleton(**{**skeleton, "parents": (-1, 0, 3, 2)})),
+        ("Skeleton", "names", lambda: Skeleton(**{**skeleton, "names": ("Hips", "Spine", "Spine", "Head_End")})),
+        ("MotionCapture", "motion", lambda: MotionCapture(good.skeleton, 1 / 30.0, good.motion[:, :5])),
+        ("MotionCapture", "frame_time", lambda: MotionCapture(good.skeleton, np.nan, good.motion)),
+        ("MotionCapture", "frame_time", lambda: MotionCapture(good.skeleton, -0.01, good.motion)),
+        ("validate_axis_map", "axis_map", lambda: validate_axis_map(np.eye(2))),
+        ("validate_axis_map", "axis_map", lambda: validate_axis_map(2 * np.eye(3))),
+        ("validate_axis_map", "axis_map", lambda: validate_axis_map(np.diag([1.0, 1.0, -1.0]))),
+        ("to_model_axes", "kinematics", lambda: to_model_axes(to_model_axes(forward_kinematics(good)))),
+        ("Balance", "kind", lambda: Balance(**balance, kind="wobbly")),
+        ("Balance", "error_reference", lambda: Balance(**{**balance, "error_reference": "horizon"})),
+        ("Balance", "neural_delay", lambda: Balance(**balance, neural_delay=0.1)),
+        ("draw_subject", "kind", lambda: draw_subject(np.random.default_rng(0), "s", kind="robot")),
+        ("draw_subject", "error_reference", lambda: draw_subject(np.random.default_rng(0), "s",
+                                                                 error_reference="horizon")),
+        ("StudyRecipe", "error_reference", lambda: plan_session(StudyRecipe(error_references=("horizon",)), 1)),
+        ("plan_session", "first_session", lambda: plan_session(StudyRecipe(
+            first_session="2012-11-21T23:30:00+00:00"), 1)),
+        ("synthetic_insole_recording", "centre_of_force", lambda: synthetic_insole_recording(
+            np.full(4, 300.0), np.zeros((3, 2)), footprint, AnkleLocation(20.0, 10.0), insole=insole)),
+        ("split_deck_reaction", "moment", lambda: split_deck_reaction(force, np.zeros((3, 3)), np.zeros(3),
+                                                                      [0, 0.1, 0], [0, -0.1, 0], deck_height=0.0)),
+        ("split_deck_reaction", "force[sample 2, 'z']", lambda: split_deck_reaction(
+            np.where(np.arange(4)[:, None] == 2, -force, force), np.zeros((4, 3)), np.zeros(3), [0, 0.1, 0],
+            [0, -0.1, 0], deck_height=0.0)),
+    ]
+    return [Case(target, f"{name} ({k})", lambda name=name, call=call: _naming(name, call))
+            for k, (target, name, call) in enumerate(calls)]
 
 
 def _locating(field: str, run):

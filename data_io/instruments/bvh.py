@@ -156,14 +156,20 @@ class Skeleton:
         n = len(names)
         offsets = _read_only(self.offsets)
         if offsets.shape != (n, 3):
-            raise ValueError(f"offsets must have shape ({n}, 3), got {offsets.shape}")
+            raise ParameterError(f"offsets must have shape ({n}, 3), got {offsets.shape}", name="offsets",
+                                 expected=f"one (x, y, z) per node, shape ({n}, 3)")
         if len(self.parents) != n or len(self.channels) != n or len(self.end_site) != n:
-            raise ValueError("names, parents, channels and end_site must have one entry per node")
+            wrong = next(name for name in ("parents", "channels", "end_site") if len(getattr(self, name)) != n)
+            raise ParameterError("names, parents, channels and end_site must have one entry per node", name=wrong,
+                                 expected=f"{n} entries, one per name")
         for i, parent in enumerate(self.parents):
             if not -1 <= parent < i:
-                raise ValueError(f"node {names[i]!r}: parent index {parent} must precede it")
+                raise ParameterError(f"node {names[i]!r}: parent index {parent} must precede it",
+                                     name=f"parents[{i}]", expected=f"-1 (the root) or an index below {i}")
         if len(set(names)) != n:
-            raise ValueError("node names must be unique")
+            repeated = sorted({name for name in names if names.count(name) > 1})
+            raise ParameterError("node names must be unique", name="names",
+                                 expected=f"unique names ({repeated} repeat)")
         object.__setattr__(self, "names", names)
         object.__setattr__(self, "parents", tuple(int(p) for p in self.parents))
         object.__setattr__(self, "offsets", offsets)
@@ -229,11 +235,13 @@ class MotionCapture:
     def __post_init__(self) -> None:
         motion = _read_only(self.motion)
         if motion.ndim != 2 or motion.shape[1] != self.skeleton.channel_count:
-            raise ValueError(
-                f"motion must have shape (frames, {self.skeleton.channel_count}), got {motion.shape}"
-            )
+            raise ParameterError(
+                f"motion must have shape (frames, {self.skeleton.channel_count}), got {motion.shape}",
+                name="motion", expected=f"one column per channel of the skeleton ({self.skeleton.channel_count})",
+            )  # fmt: skip
         if not (np.isfinite(self.frame_time) and self.frame_time > 0):
-            raise ValueError(f"frame_time must be a positive number of seconds, got {self.frame_time}")
+            raise ParameterError(f"frame_time must be a positive number of seconds, got {self.frame_time}",
+                                 name="frame_time", expected="a finite number of seconds > 0")
         object.__setattr__(self, "motion", motion)
         object.__setattr__(self, "frame_time", float(self.frame_time))
 
@@ -872,11 +880,14 @@ def validate_axis_map(axis_map: np.ndarray) -> np.ndarray:
     """
     T = np.asarray(axis_map, dtype=float)
     if T.shape != (3, 3):
-        raise ValueError(f"axis map must be 3x3, got shape {T.shape}")
+        raise ParameterError(f"axis map must be 3x3, got shape {T.shape}", name="axis_map",
+                             expected="a 3x3 proper rotation")
     if not np.allclose(T @ T.T, np.eye(3), atol=1e-9):
-        raise ValueError("axis map must be orthonormal (T @ T.T = I)")
+        raise ParameterError("axis map must be orthonormal (T @ T.T = I)", name="axis_map",
+                             expected="a 3x3 proper rotation")
     if np.linalg.det(T) < 0:
-        raise ValueError("axis map must be a proper rotation (det +1), not a reflection")
+        raise ParameterError("axis map must be a proper rotation (det +1), not a reflection", name="axis_map",
+                             expected="a 3x3 proper rotation")
     return T
 
 
@@ -899,7 +910,8 @@ def to_model_axes(
             ``"mapped"`` otherwise.
     """
     if kinematics.axes != "BVH":
-        raise ValueError(f"kinematics are already in {kinematics.axes!r} axes, expected 'BVH'")
+        raise ParameterError(f"kinematics are already in {kinematics.axes!r} axes, expected 'BVH'",
+                             name="kinematics", expected="kinematics in the BVH world axes")
     T = validate_axis_map(axis_map)
     if axes is None:
         axes = "model" if np.array_equal(T, IPI_BVH_TO_MODEL) else "mapped"

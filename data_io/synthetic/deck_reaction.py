@@ -43,6 +43,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from data_io.errors import ParameterError
+
 __all__ = ["FootLoads", "split_deck_reaction"]
 
 
@@ -111,7 +113,7 @@ def split_deck_reaction(
         deck_height: m, z of the deck in S.
 
     Raises:
-        ValueError: the normal force is not positive (the deck would not hold
+        ParameterError: the normal force is not positive (the deck would not hold
             the person up), naming the first such sample.
     """
     F = np.atleast_2d(np.asarray(force, dtype=float))
@@ -123,10 +125,13 @@ def split_deck_reaction(
     a_L[:, 2] = deck_height
     a_R[:, 2] = deck_height
     if M.shape != F.shape or F.shape[1:] != (3,):
-        raise ValueError(f"force {F.shape} and moment {M.shape} must both be (N, 3)")
+        raise ParameterError(f"force {F.shape} and moment {M.shape} must both be (N, 3)",
+                             name="force" if F.shape[1:] != (3,) else "moment", expected="(N, 3) arrays of one length")
     bad = np.flatnonzero(~(F[:, 2] > 0))
     if bad.size:
-        raise ValueError(f"sample {int(bad[0])}: normal force {F[bad[0], 2]!r} N is not positive")
+        raise ParameterError(f"sample {int(bad[0])}: normal force {float(F[bad[0], 2])!r} N is not positive",
+                             name=f"force[sample {int(bad[0])}, 'z']",
+                             expected="a positive normal force (N) in every sample")
     # step 1: the overall centre of pressure on the deck and the free moment
     h = deck_height - P0[:, 2]
     r = np.empty((n, 3))

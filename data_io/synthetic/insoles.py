@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from data_io.analysis.insole_footprint import AnkleLocation, sensel_centres
+from data_io.errors import ParameterError
 from data_io.instruments.tekscan import F_SCAN_COLS, F_SCAN_ROWS, F_SCAN_SPACING, InsoleRecording
 
 __all__ = [
@@ -107,7 +108,8 @@ def synthetic_insole_recording(
     target = np.asarray(centre_of_force, dtype=float)
     footprint = np.asarray(footprint, dtype=bool)
     if target.shape != force.shape + (2,):
-        raise ValueError(f"centre_of_force {target.shape} does not match normal_force {force.shape}")
+        raise ParameterError(f"centre_of_force {target.shape} does not match normal_force {force.shape}",
+                             name="centre_of_force", expected=f"shape {force.shape + (2,)}: (x, y) per sample")
     centres = sensel_centres(footprint.shape, ankle, spacing, spacing)
     x = centres[..., 0]
     span = x[footprint].max() - x[footprint].min()

@@ -366,7 +366,8 @@ def plan_session(recipe: StudyRecipe, subject: int, attempt: int = 0) -> Session
     first = plan.seconds_of_day + plan.span[0] - margin + min(laptop, desktop, nav)
     last = plan.seconds_of_day + plan.span[1] + margin + max(laptop, desktop, nav)
     if first < 0 or last >= 86400.0:
-        raise ValueError(f"{subject_name(subject)}'s session ({epoch:%Y-%m-%d %H:%M} UTC, {plan.span[1]:.0f} s) "
-                         "reaches over midnight on some computer's clock: start it earlier (first_session, "
-                         "session_interval)")
+        raise ParameterError(f"{subject_name(subject)}'s session ({epoch:%Y-%m-%d %H:%M} UTC, {plan.span[1]:.0f} s) "
+                             "reaches over midnight on some computer's clock: start it earlier (first_session, "
+                             "session_interval)", name="first_session",
+                             expected="session starts that keep every session within one day on every clock")
     return plan

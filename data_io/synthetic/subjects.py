@@ -64,6 +64,7 @@ import numpy as np
 
 from data_io.analysis.body_com import BODY_SEGMENTS, IPI_JOINT_MAP
 from data_io.anthropometry import WINTER
+from data_io.errors import ParameterError
 
 __all__ = [
     "BALANCE_KINDS",
@@ -163,11 +164,15 @@ class Balance:
 
     def __post_init__(self):
         if self.kind not in BALANCE_KINDS:
-            raise ValueError(f"balance kind must be one of {BALANCE_KINDS}, got {self.kind!r}")
+            raise ParameterError(f"balance kind must be one of {BALANCE_KINDS}, got {self.kind!r}", name="kind",
+                                 expected=" or ".join(map(repr, BALANCE_KINDS)))
         if self.error_reference not in ERROR_REFERENCES:
-            raise ValueError(f"error_reference must be one of {ERROR_REFERENCES}, got {self.error_reference!r}")
+            raise ParameterError(f"error_reference must be one of {ERROR_REFERENCES}, got {self.error_reference!r}",
+                                 name="error_reference", expected=" or ".join(map(repr, ERROR_REFERENCES)))
         if self.kind == "model" and (self.neural_delay or self.motor_noise or self.intrinsic_damping):
-            raise ValueError("a kind='model' balance has no delay, motor noise or intrinsic damping")
+            given = next(name for name in ("neural_delay", "motor_noise", "intrinsic_damping") if getattr(self, name))
+            raise ParameterError("a kind='model' balance has no delay, motor noise or intrinsic damping", name=given,
+                                 expected="0 for kind='model' (or kind='off_model')")
 
 
 @dataclass(frozen=True)
@@ -231,9 +236,11 @@ def draw_subject(rng: np.random.Generator, name: str, *, kind: str = "model", er
     Off-model persons (``kind="off_model"``) reference the acceleration vector.
     """
     if kind not in BALANCE_KINDS:
-        raise ValueError(f"kind must be one of {BALANCE_KINDS}, got {kind!r}")
+        raise ParameterError(f"kind must be one of {BALANCE_KINDS}, got {kind!r}", name="kind",
+                             expected=" or ".join(map(repr, BALANCE_KINDS)))
     if error_reference is not None and error_reference not in ERROR_REFERENCES:
-        raise ValueError(f"error_reference must be one of {ERROR_REFERENCES} or None, got {error_reference!r}")
+        raise ParameterError(f"error_reference must be one of {ERROR_REFERENCES} or None, got {error_reference!r}",
+                             name="error_reference", expected=" or ".join(map(repr, ERROR_REFERENCES)) + " or None")
     w = WINTER
     s = spread
     stature = float(np.clip(rng.normal(*s.stature), 1.50, 2.00))
