@@ -71,13 +71,15 @@ MAX_STEP_LIMIT = 10.0  # s, largest integrator step (ship motion has periods of 
 def make_plant(params: PendulumParameters, plant: str = "kane", translational_input: str = "acceleration"):
     """The pendulum plant: ``"kane"`` (`KanePlant`) or ``"multibody"`` (`MultibodyTwin`), same ports."""
     if translational_input not in TRANSLATIONAL_INPUTS:
-        raise ValueError(f"translational_input must be one of {TRANSLATIONAL_INPUTS}, got {translational_input!r}")
+        raise ParameterError(f"translational_input must be one of {TRANSLATIONAL_INPUTS}, got {translational_input!r}",
+                             name="translational_input", expected=" or ".join(map(repr, TRANSLATIONAL_INPUTS)))
     if plant == "kane":
         return KanePlant(params, translational_input)
     if plant == "multibody":
         from diagrams.systems.multibody_twin import MultibodyTwin
         return MultibodyTwin(params, translational_input=translational_input)
-    raise ValueError(f"plant must be one of {PLANT_KINDS}, got {plant!r}")
+    raise ParameterError(f"plant must be one of {PLANT_KINDS}, got {plant!r}", name="plant",
+                         expected=" or ".join(map(repr, PLANT_KINDS)))
 
 
 def make_ship_motion_source(ship_motion, params: PendulumParameters, translational_input: str = "acceleration"):
@@ -237,7 +239,8 @@ class TrialResult:
         elif frame == "inertial":
             a, b = self.com_angles_inertial, self.acceleration_angles_inertial
         else:
-            raise ValueError(f"frame must be 'person' or 'inertial', got {frame!r}")
+            raise ParameterError(f"frame must be 'person' or 'inertial', got {frame!r}", name="frame",
+                                 expected="'person' or 'inertial'")
         out = {}
         for i, name in enumerate(("roll", "pitch")):
             x, y = a[:, i], b[:, i]
@@ -386,7 +389,8 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
     model = KaneModel(params, translational_input)
     if meshcat is not None:
         if engine == "compiled":
-            raise ValueError("live Meshcat display needs engine='drake' (or 'auto')")
+            raise ParameterError("live Meshcat display needs engine='drake' (or 'auto')", name="engine",
+                                 expected="'drake' or 'auto' with a meshcat")
         engine = "drake"
     engine = _choose_engine(engine, trial.ship_motion, plant, controller, integrator, stop_condition, n,
                             wall_clock=max_wall_time is not None)
@@ -557,7 +561,8 @@ def check_trial_inputs(params, controller, *, duration, output_rate, integrator,
             raise ParameterError("is not numeric", name="initial_state", expected=f"{2 * n} numbers") from None
         if x0.shape != (2 * n,):
             raise ParameterError(f"initial_state must have {2 * n} entries (q, v of the {n} free DOF), got "
-                                 f"shape {x0.shape}")
+                                 f"shape {x0.shape}", name="initial_state",
+                                 expected=f"{2 * n} numbers: q, v of {params.free_dof_names}")
         limits = np.r_[np.full(n, INITIAL_ANGLE_LIMIT), np.full(n, INITIAL_SPEED_LIMIT)]
         bad = np.flatnonzero(~(np.abs(x0) <= limits))
         if bad.size:
@@ -623,7 +628,8 @@ def _choose_engine(engine, ship_motion, plant, controller, integrator, stop_cond
     """"compiled" or "drake" for this trial; a clear error when "compiled" cannot serve it."""
     from data_io.ship_motion import ShipMotion
     if engine not in ENGINES:
-        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+        raise ParameterError(f"engine must be one of {ENGINES}, got {engine!r}", name="engine",
+                             expected=" or ".join(map(repr, ENGINES)))
     if engine == "drake":
         return engine
     reasons = []
@@ -641,9 +647,11 @@ def _choose_engine(engine, ship_motion, plant, controller, integrator, stop_cond
         reasons.append("a max_wall_time (the compiled engine cannot be stopped midway; max_steps bounds its runs)")
     if engine == "compiled":
         if reasons:
-            raise ValueError("engine='compiled' cannot run this trial: " + "; ".join(reasons))
+            raise ParameterError("engine='compiled' cannot run this trial: " + "; ".join(reasons), name="engine",
+                                 expected="'drake' or 'auto' for this trial")
         if integrator.fixed_step:
-            raise ValueError("engine='compiled' is error-controlled; use engine='drake' for fixed steps")
+            raise ParameterError("engine='compiled' is error-controlled; use engine='drake' for fixed steps",
+                                 name="engine", expected="'drake' or 'auto' with a fixed-step integrator")
         return engine
     default_scheme = integrator.scheme == IntegratorSettings.scheme and not integrator.fixed_step
     return "compiled" if not reasons and default_scheme else "drake"

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from data_io.errors import ParameterError
+
 
 @dataclass(frozen=True)
 class TrialFit:
@@ -40,12 +42,18 @@ def fit_trial(acceleration_angle, moment) -> TrialFit:
     """Least-squares line moment = slope * angle + intercept, with Pearson's r."""
     x, y = np.asarray(acceleration_angle, float).ravel(), np.asarray(moment, float).ravel()
     if x.shape != y.shape or x.size < 3:
-        raise ValueError(f"need matching angle and moment samples (at least 3), got {x.size} and {y.size}")
+        raise ParameterError(f"need matching angle and moment samples (at least 3), got {x.size} and {y.size}",
+                             name="moment" if x.size >= 3 else "acceleration_angle",
+                             expected="angle and moment of one length, at least 3 samples")
     good = np.isfinite(x) & np.isfinite(y)
     if not np.all(good):
-        raise ValueError(f"angle or moment is not finite at sample {int(np.argmin(good))}")
+        bad = int(np.argmin(good))
+        raise ParameterError(f"angle or moment is not finite at sample {bad}",
+                             name=f"{'acceleration_angle' if not np.isfinite(x[bad]) else 'moment'}[sample {bad}]",
+                             expected="finite values in every sample")
     if np.std(x) == 0 or np.std(y) == 0:
-        raise ValueError("angle or moment is constant: no slope can be fitted")
+        raise ParameterError("angle or moment is constant: no slope can be fitted",
+                             name="acceleration_angle" if np.std(x) == 0 else "moment", expected="samples that vary")
     slope, intercept = np.polyfit(x, y, 1)
     return TrialFit(float(slope), float(intercept), float(np.corrcoef(x, y)[0, 1]), int(x.size))
 
@@ -56,11 +64,14 @@ def weighted_gain(slopes, correlations) -> float:
     take the mean outside the range of the slopes)."""
     s, r = np.asarray(slopes, float), np.asarray(correlations, float)
     if s.shape != r.shape or s.size == 0:
-        raise ValueError("slopes and correlations must be non-empty and of equal length")
+        raise ParameterError("slopes and correlations must be non-empty and of equal length",
+                             name="slopes" if s.size == 0 else "correlations",
+                             expected="one correlation per slope, at least one")
     if np.any(r <= 0):
         bad = int(np.argmax(r <= 0))
-        raise ValueError(f"trial {bad}: correlation {r[bad]:.3g} is not positive; leave the trial out "
-                         "(Table 5.3 weights slopes by positive correlations)")
+        raise ParameterError(f"trial {bad}: correlation {r[bad]:.3g} is not positive; leave the trial out "
+                             "(Table 5.3 weights slopes by positive correlations)", name=f"correlations[{bad}]",
+                             expected="positive correlations")
     return float((s * r).sum() / r.sum())
 
 

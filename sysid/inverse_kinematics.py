@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from data_io.errors import ParameterError
 from data_io.filtering import PENDULUM_LINK_CUTOFFS, central_difference, lowpass
 from diagrams.parameters import CONTROLLED, PendulumParameters
 
@@ -58,8 +59,10 @@ def solve_roll_pitch(a, b):
     ratio = a[..., 0] / rho
     if np.any(np.abs(ratio) > 1 + 1e-9):
         bad = int(np.argmax(np.abs(ratio).reshape(-1) > 1 + 1e-9))
-        raise ValueError(f"sample {bad}: no pitch angle maps the link's CoM direction onto the measured one "
-                         f"(|a_x| = {abs(a.reshape(-1, 3)[bad, 0]):.4g} m exceeds the reachable {rho.reshape(-1)[bad]:.4g} m)")
+        raise ParameterError(f"sample {bad}: no pitch angle maps the link's CoM direction onto the measured one "
+                             f"(|a_x| = {abs(a.reshape(-1, 3)[bad, 0]):.4g} m exceeds the reachable "
+                             f"{rho.reshape(-1)[bad]:.4g} m)", name=f"a[sample {bad}]",
+                             expected="a direction the link's CoM b reaches by a roll and a pitch")
     # eq. 5.11 with atan2: c b1 + s b3 = a1
     theta_y = np.arcsin(np.clip(ratio, -1, 1)) - np.arctan2(b[..., 0], b[..., 2])
     c = np.einsum("...ij,...j->...i", _ry(theta_y), b)
@@ -87,10 +90,12 @@ def link_angles_from_coms(link_coms, params: PendulumParameters) -> np.ndarray:
     """
     P = np.asarray(link_coms, float)
     if P.ndim != 3 or P.shape[1:] != (4, 3):
-        raise ValueError(f"link_coms must have shape (N, 4, 3), got {P.shape}")
+        raise ParameterError(f"link_coms must have shape (N, 4, 3), got {P.shape}", name="link_coms",
+                             expected="shape (N, 4, 3): four link CoMs per sample")
     if not np.all(np.isfinite(P)):
         bad = int(np.argwhere(~np.isfinite(P))[0, 0])
-        raise ValueError(f"link_coms is not finite at sample {bad}")
+        raise ParameterError(f"link_coms is not finite at sample {bad}", name=f"link_coms[sample {bad}]",
+                             expected="finite values in every sample")
     N = P.shape[0]
     angles = np.empty((N, 4, 2))
     R = np.broadcast_to(np.eye(3), (N, 3, 3)).copy()  # R_2,parent
@@ -125,8 +130,8 @@ def pendulum_kinematics(time, link_coms, params: PendulumParameters, *, cutoffs=
     measured roll is dropped, as the thesis' model does).
     """
     if tuple(params.free) != CONTROLLED:
-        raise ValueError("pendulum_kinematics builds the controlled 7-DOF model's state; pass params with "
-                         "free=CONTROLLED")
+        raise ParameterError("pendulum_kinematics builds the controlled 7-DOF model's state; pass params with "
+                             "free=CONTROLLED", name="params.free", expected="CONTROLLED (the 7-DOF pattern)")
     t = np.asarray(time, float)
     P = np.array(link_coms, float)
     fs = 1.0 / np.mean(np.diff(t))

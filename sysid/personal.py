@@ -43,6 +43,7 @@ from data_io.analysis.subject_mass import (
     spatial_mass_estimate,
     whole_body_inertia,
 )
+from data_io.errors import DataFormatError, ParameterError
 from data_io.kinematics import person_rotation
 from data_io.trial_processing import ProcessedTrial
 from diagrams.parameters import CONTROLLED, THESIS_GRAVITY, LinkParameters, PendulumParameters, human_like
@@ -75,7 +76,8 @@ def _chain(trial: ProcessedTrial, joint_map: JointNameMap) -> tuple[np.ndarray, 
     name = joint_map.resolve
     head_top = [k for k in j if k.startswith(name("Head")) and k.endswith("_End")]
     if not head_top:
-        raise ValueError(f"{trial.name}: the skeleton has no End Site above {name('Head')!r} (the top of the head)")
+        raise DataFormatError(f"{trial.name}: the skeleton has no End Site above {name('Head')!r} (the top of the "
+                              "head)", field="joints", expected=f"an End Site {name('Head')}_End in the BVH hierarchy")
     points = np.stack([trial.ankles.mean(axis=1), 0.5 * (j[name("LShin")] + j[name("RShin")]), j[name("Hip")],
                        j[name("Neck")], j[head_top[0]]], axis=1)
     A = ankle_midpoint(trial)
@@ -92,7 +94,8 @@ def personal_parameters(trials: Sequence[ProcessedTrial], mass: float, *, joint_
     not depend on it (it is measured in the person's own frame).
     """
     if not trials:
-        raise ValueError("personal_parameters needs at least one processed trial")
+        raise ParameterError("personal_parameters needs at least one processed trial", name="trials",
+                             expected="one or more ProcessedTrials")
     chains, coms = zip(*(_chain(t, joint_map) for t in trials))
     frames = [t.capture_inside() for t in trials]
     joints = np.concatenate([c[f] for c, f in zip(chains, frames)])

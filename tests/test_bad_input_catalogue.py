@@ -883,7 +883,7 @@ def _data_io_argument_cases() -> list[Case]:
         ("detect_stomp", "values", "noise without a stomp", lambda: detect_stomp(noise, np.arange(2000) * 0.01)),
     ]
     return cases + [Case(target, what, lambda field=field, call=call: _locating(field, call))
-                    for target, field, what, call in located] + _constructor_cases()
+                    for target, field, what, call in located] + _constructor_cases() + _model_argument_cases()
 
 
 def _constructor_cases() -> list[Case]:
@@ -933,6 +933,124 @@ def _constructor_cases() -> list[Case]:
     ]
     return [Case(target, f"{name} ({k})", lambda name=name, call=call: _naming(name, call))
             for k, (target, name, call) in enumerate(calls)]
+
+
+def _model_argument_cases() -> list[Case]:
+    """The rest of finding 8 in ``diagrams`` and ``sysid``: arguments of the studies, of the model's systems and
+    of identification that raised a bare ValueError, now a ParameterError naming them (or, for a recording's
+    skeleton without the top of the head, a DataFormatError naming the field)."""
+    import types
+
+    from data_io.analysis.body_com import IPI_JOINT_MAP
+    from diagrams.parameters import GRM3D, PLANAR, human_like, single_segment
+    from diagrams.sea_trial import IntegratorSettings, make_plant, simulate_trial
+    from diagrams.studies.mii_criteria import GrahamCriteria, force_estimators, match_events
+    from diagrams.studies.operability import (OperabilityCase, OperabilityPolar, case_motion, centre_of_force,
+                                              sole_centre_of_force)
+    from diagrams.studies.space_needed import BodyExtent, landmarks_from_centers_of_mass, space_needed
+    from diagrams.studies.validation import nrmse, run_all
+    from diagrams.systems.controllers import (JointSpringDamperController, LinearStateFeedbackController,
+                                              PSM3DController, SensoryController, SensoryControllerParameters)
+    from diagrams.systems.kane_plant import KaneModel, inverse_dynamics
+    from diagrams.systems.multibody_twin import MultibodyTwin
+    from diagrams.systems.ship_motion_source import ShipMotionSource
+    from sysid.gains import fit_trial, weighted_gain
+    from sysid.inverse_kinematics import link_angles_from_coms, pendulum_kinematics, solve_roll_pitch
+    from sysid.personal import _chain, personal_parameters
+
+    person = human_like()
+    motion = ship_motion(duration=3.0, rate=50.0)
+    n = person.num_free
+    force, moment = np.tile([0.0, 0.0, 700.0], (4, 1)), np.zeros((4, 3))
+    upright = np.where(np.arange(4)[:, None] == 1, -force, force)  # sample 1 pulls the feet off the deck
+    angle = np.linspace(0.0, 0.1, 10)
+    coms = np.tile([0.0, 0.0, 0.5], (5, 4, 1))
+
+    def trial(**kw):
+        return lambda: simulate_trial(motion, person, **{"duration": 0.2, "engine": "compiled", **kw})
+
+    calls = [
+        ("make_plant", "plant", lambda: make_plant(person, plant="opensim")),
+        ("make_plant", "translational_input", lambda: make_plant(person, translational_input="jerk")),
+        ("simulate_trial", "engine", trial(engine="rk4")),
+        ("simulate_trial", "engine", trial(engine="compiled", stop_condition=lambda context: False)),
+        ("simulate_trial", "engine", trial(integrator=IntegratorSettings(fixed_step=True))),
+        ("simulate_trial", "engine", trial(meshcat=object())),
+        ("simulate_trial", "initial_state", trial(initial_state=np.zeros(3))),
+        ("simulate_trial", "plant", trial(plant="opensim", engine="drake")),
+        ("TrialResult.correlation", "frame", lambda: trial(duration=0.1)().correlation(frame="ship")),
+        ("SensoryControllerParameters", "error_reference", lambda: SensoryControllerParameters(error_reference="up")),
+        ("SensoryControllerParameters", "error_rates", lambda: SensoryControllerParameters(error_rates="relative")),
+        ("SensoryControllerParameters", "distribution", lambda: SensoryControllerParameters(distribution=(1.0,))),
+        ("SensoryControllerParameters", "output_scaling", lambda: SensoryControllerParameters(output_scaling=(1.0,))),
+        ("SensoryController", "plant_params.free", lambda: SensoryController(single_segment())),
+        ("PSM3DController", "plant_params.free", lambda: PSM3DController(single_segment(free=GRM3D))),
+        ("JointSpringDamperController", "stiffness", lambda: JointSpringDamperController(person, np.ones(7),
+                                                                                         np.ones(12))),
+        ("LinearStateFeedbackController", "gain", lambda: LinearStateFeedbackController(person, np.zeros((12, 3)))),
+        ("KaneModel", "translational_input", lambda: KaneModel(person, "jerk")),
+        ("KaneModel.evaluate", "q, v, ship, tau", lambda: KaneModel(person).evaluate(np.zeros(n), np.zeros(n),
+                                                                                     np.zeros(12), np.zeros(3))),
+        ("inverse_dynamics", "q", lambda: inverse_dynamics(person, np.zeros((4, 12)), np.zeros((4, 2)),
+                                                           np.zeros((4, n)), np.zeros((4, n)))),
+        ("inverse_dynamics", "v[sample 2]", lambda: inverse_dynamics(
+            person, np.zeros((4, 12)), np.zeros((4, n)), np.where(np.arange(4)[:, None] == 2, np.nan, 0.0)
+            * np.ones((4, n)), np.zeros((4, n)))),
+        ("inverse_dynamics", "ship_motion", lambda: inverse_dynamics(person, np.full((4, 12), np.inf),
+                                                                     np.zeros((4, n)), np.zeros((4, n)),
+                                                                     np.zeros((4, n)))),
+        ("MultibodyTwin", "translational_input", lambda: MultibodyTwin(person, translational_input="jerk")),
+        ("ShipMotionSource", "translational_output", lambda: ShipMotionSource(motion, "jerk")),
+        ("ShipMotionSource", "motion", lambda: ShipMotionSource(dataclasses.replace(
+            motion, time=motion.time[:1], angles=motion.angles[:1], angular_velocity=motion.angular_velocity[:1],
+            angular_acceleration=motion.angular_acceleration[:1], acceleration=motion.acceleration[:1]))),
+        ("centre_of_force", "vertical_force[sample 1]", lambda: centre_of_force(moment, upright[:, 2])),
+        ("sole_centre_of_force", "reaction_force[sample 1, 'z']", lambda: sole_centre_of_force(
+            moment, upright, ankle_height=0.07)),
+        ("sole_centre_of_force", "reaction_force", lambda: sole_centre_of_force(moment, force[:, :2],
+                                                                                ankle_height=0.07)),
+        ("sole_centre_of_force", "ankle_height", lambda: sole_centre_of_force(moment, force, ankle_height=np.nan)),
+        ("case_motion", "duration", lambda: case_motion(OperabilityCase(), duration=-1.0, sample_rate=20.0)),
+        ("case_motion", "sample_rate", lambda: case_motion(OperabilityCase(), duration=10.0, sample_rate=0.0)),
+        ("OperabilityPolar.rates", "criterion", lambda: OperabilityPolar(
+            np.zeros(1), ((0.0, 0.0, 0.0),), np.empty((1, 1), object)).rates("rice")),
+        ("GrahamCriteria", "com_height", lambda: GrahamCriteria(com_height=0.01)),
+        ("GrahamCriteria", "friction", lambda: GrahamCriteria(friction=0.0)),
+        ("GrahamCriteria", "inertia_factor", lambda: GrahamCriteria(inertia_factor=-1.0)),
+        ("GrahamCriteria", "vertical_force", lambda: GrahamCriteria(vertical_force="normal")),
+        ("force_estimators", "time", lambda: force_estimators(np.zeros((4, 12)))),
+        ("force_estimators", "ship_motion", lambda: force_estimators(np.zeros((4, 9)), time=np.arange(4.0))),
+        ("force_estimators", "translational_input", lambda: force_estimators(motion, translational_input="jerk")),
+        ("match_events", "window", lambda: match_events([1.0], [1.5], window=(2.0, -0.5))),
+        ("BodyExtent.reach", "landmark", lambda: BodyExtent().reach("knee", np.array([1.0, 0.0]))),
+        ("landmarks_from_centers_of_mass", "centers", lambda: landmarks_from_centers_of_mass(
+            types.SimpleNamespace(axes="BVH"), np.zeros(3))),
+        ("space_needed", "landmarks", lambda: space_needed(np.arange(4.0), {"knee": np.zeros((4, 3))},
+                                                           direction=0.0)),
+        ("space_needed", "landmarks['head']", lambda: space_needed(np.arange(4.0), {"head": np.zeros((3, 3))},
+                                                                   direction=0.0)),
+        ("nrmse", "validated", lambda: nrmse(np.zeros((4, 2)), np.zeros((5, 2)))),
+        ("run_all", "tables", lambda: run_all(tables=("9.9",))),
+        ("fit_trial", "moment", lambda: fit_trial(angle, angle[:5])),
+        ("fit_trial", "moment[sample 4]", lambda: fit_trial(angle, np.where(np.arange(10) == 4, np.nan, angle))),
+        ("fit_trial", "moment", lambda: fit_trial(angle, np.ones(10))),
+        ("weighted_gain", "slopes", lambda: weighted_gain([], [])),
+        ("weighted_gain", "correlations[1]", lambda: weighted_gain([900.0, 950.0], [0.8, -0.2])),
+        ("solve_roll_pitch", "a[sample 0]", lambda: solve_roll_pitch(np.array([[1.0, 0.0, 0.0]]),
+                                                                     np.array([0.0, 0.8, 0.6]))),
+        ("link_angles_from_coms", "link_coms", lambda: link_angles_from_coms(np.zeros((5, 3, 3)), person)),
+        ("link_angles_from_coms", "link_coms[sample 3]", lambda: link_angles_from_coms(
+            np.where(np.arange(5)[:, None, None] == 3, np.nan, coms), person)),
+        ("pendulum_kinematics", "params.free", lambda: pendulum_kinematics(np.arange(5) * 0.01, coms,
+                                                                           human_like(free=PLANAR))),
+        ("personal_parameters", "trials", lambda: personal_parameters([], 78.0)),
+    ]
+    cases = [Case(target, f"{name} ({k})", lambda name=name, call=call: _naming(name, call))
+             for k, (target, name, call) in enumerate(calls)]
+    headless = types.SimpleNamespace(name="subject01_trial1", joints={"Hips": np.zeros((3, 3))})
+    cases.append(Case("personal_parameters", "a skeleton without the top of the head", lambda: _locating(
+        "joints", lambda: _chain(headless, IPI_JOINT_MAP))))
+    return cases
 
 
 def _locating(field: str, run):

@@ -155,6 +155,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from data_io.errors import ParameterError
 from diagrams.parameters import THESIS_GRAVITY, WINTER, human_like
 
 __all__ = [
@@ -221,15 +222,20 @@ class GrahamCriteria:
 
     def __post_init__(self):
         if not self.com_height > self.motion_point_height >= 0.0:
-            raise ValueError(f"com_height {self.com_height!r} m must exceed motion_point_height "
-                             f"{self.motion_point_height!r} m >= 0")
+            raise ParameterError(f"com_height {self.com_height!r} m must exceed motion_point_height "
+                                 f"{self.motion_point_height!r} m >= 0",
+                                 name="com_height" if self.motion_point_height >= 0 else "motion_point_height",
+                                 expected="com_height > motion_point_height >= 0 m")
         for name in ("lateral_tipping", "longitudinal_tipping", "friction", "gravity"):
             if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
+                raise ParameterError(f"{name} must be positive, got {getattr(self, name)!r}", name=name,
+                                     expected="a positive number")
         if not self.inertia_factor >= 0:
-            raise ValueError(f"inertia_factor must be >= 0, got {self.inertia_factor!r}")
+            raise ParameterError(f"inertia_factor must be >= 0, got {self.inertia_factor!r}", name="inertia_factor",
+                                 expected="a number >= 0")
         if self.vertical_force not in ("gravity", "deck_normal"):
-            raise ValueError(f"vertical_force must be 'gravity' or 'deck_normal', got {self.vertical_force!r}")
+            raise ParameterError(f"vertical_force must be 'gravity' or 'deck_normal', got {self.vertical_force!r}",
+                                 name="vertical_force", expected="'gravity' or 'deck_normal'")
 
     @classmethod
     def for_person(cls, params, *, ankle_height: float, **overrides) -> "GrahamCriteria":
@@ -306,10 +312,12 @@ def force_estimators(ship_motion, criteria: GrahamCriteria = GrahamCriteria(), *
     else:
         ship = np.atleast_2d(np.asarray(ship_motion, float))
     if time is None:
-        raise ValueError("time is required with a ship-motion array")
+        raise ParameterError("time is required with a ship-motion array", name="time",
+                             expected="(N,) s with an (N, 12) ship-motion array")
     time = np.asarray(time, float)
     if ship.shape != (time.size, 12):
-        raise ValueError(f"ship motion must be ({time.size}, 12) for {time.size} times, got {ship.shape}")
+        raise ParameterError(f"ship motion must be ({time.size}, 12) for {time.size} times, got {ship.shape}",
+                             name="ship_motion", expected=f"shape ({time.size}, 12)")
     angles, omega, alpha, translational = ship[:, 0:3], ship[:, 3:6], ship[:, 6:9], ship[:, 9:12]
     g = criteria.gravity
     if translational_input == "acceleration":
@@ -318,7 +326,9 @@ def force_estimators(ship_motion, criteria: GrahamCriteria = GrahamCriteria(), *
         from data_io.kinematics import bryant_rotation
         a_O = translational + np.einsum("nji,j->ni", bryant_rotation(angles), np.array([0.0, 0.0, -g]))
     else:
-        raise ValueError(f"translational_input must be 'acceleration' or 'specific_force', got {translational_input!r}")
+        raise ParameterError(f"translational_input must be 'acceleration' or 'specific_force', "
+                             f"got {translational_input!r}", name="translational_input",
+                             expected="'acceleration' or 'specific_force'")
     r = np.array([0.0, 0.0, criteria.com_height - criteria.motion_point_height])  # p_OG_S
     a_G = a_O + np.cross(alpha, r) + np.cross(omega, np.cross(omega, r))
     phi, theta = angles[:, 0], angles[:, 1]
@@ -603,7 +613,8 @@ def match_events(predicted, observed, *, window: tuple = (-0.5, 2.0)) -> EventMa
     observed = np.sort(np.asarray(observed, float).ravel())
     early, late = window
     if not early <= late:
-        raise ValueError(f"window must be (earliest, latest) with earliest <= latest, got {window!r}")
+        raise ParameterError(f"window must be (earliest, latest) with earliest <= latest, got {window!r}",
+                             name="window", expected="(earliest, latest) s with earliest <= latest")
     used = np.zeros(predicted.size, bool)
     hits, misses = [], []
     for t in observed:

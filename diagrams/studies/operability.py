@@ -61,6 +61,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from data_io.errors import ParameterError
 from diagrams.systems.controllers import SensoryControllerParameters
 from diagrams.parameters import WINTER, human_like
 from diagrams.studies.mii_criteria import (MII_CRITERION_PER_MINUTE, GrahamCriteria, detect_events, force_estimators,
@@ -167,8 +168,9 @@ def centre_of_force(ankle_moment_person, vertical_force) -> np.ndarray:
     Fz = np.asarray(vertical_force, float)
     if np.any(Fz <= 0):
         bad = int(np.argmax(Fz <= 0))
-        raise ValueError(f"sample {bad}: the deck-normal reaction is {Fz[bad]:.3g} N; the feet have left "
-                         "the deck and there is no centre of force")
+        raise ParameterError(f"sample {bad}: the deck-normal reaction is {Fz[bad]:.3g} N; the feet have left "
+                             "the deck and there is no centre of force", name=f"vertical_force[sample {bad}]",
+                             expected="a positive deck-normal reaction (N) in every sample")
     return np.stack((-M[:, 1] / Fz, M[:, 0] / Fz), axis=1)
 
 
@@ -183,14 +185,18 @@ def sole_centre_of_force(ankle_moment, reaction_force, *, ankle_height: float) -
     M = np.atleast_2d(np.asarray(ankle_moment, float))
     F = np.atleast_2d(np.asarray(reaction_force, float))
     if M.shape != F.shape or F.shape[1:] != (3,):
-        raise ValueError(f"ankle_moment {M.shape} and reaction_force {F.shape} must both be (N, 3)")
+        raise ParameterError(f"ankle_moment {M.shape} and reaction_force {F.shape} must both be (N, 3)",
+                             name="reaction_force" if F.shape[1:] != (3,) else "ankle_moment",
+                             expected="(N, 3) arrays of one length")
     if not ankle_height >= 0:
-        raise ValueError(f"ankle_height must be >= 0 m, got {ankle_height!r}")
+        raise ParameterError(f"ankle_height must be >= 0 m, got {ankle_height!r}", name="ankle_height",
+                             expected="a finite height >= 0 m")
     Fz = F[:, 2]
     if np.any(~(Fz > 0)):
         bad = int(np.argmax(~(Fz > 0)))
-        raise ValueError(f"sample {bad}: the deck-normal reaction is {Fz[bad]:.3g} N; the feet have left "
-                         "the deck and there is no centre of force")
+        raise ParameterError(f"sample {bad}: the deck-normal reaction is {Fz[bad]:.3g} N; the feet have left "
+                             "the deck and there is no centre of force", name=f"reaction_force[sample {bad}, 'z']",
+                             expected="a positive deck-normal reaction (N) in every sample")
     return np.stack((-(M[:, 1] + ankle_height * F[:, 0]) / Fz, (M[:, 0] - ankle_height * F[:, 1]) / Fz), axis=1)
 
 
@@ -230,7 +236,8 @@ def case_motion(case: OperabilityCase, *, duration: float, sample_rate: float, s
     from data_io.sea_state import SeaState, SmallShipParticulars, ship_motion_harmonics
 
     if not (duration > 0 and sample_rate > 0):
-        raise ValueError(f"duration ({duration!r} s) and sample_rate ({sample_rate!r} Hz) must be positive")
+        raise ParameterError(f"duration ({duration!r} s) and sample_rate ({sample_rate!r} Hz) must be positive",
+                             name="duration" if not duration > 0 else "sample_rate", expected="a positive number")
     sea = SeaState(case.significant_wave_height, case.peak_period, case.peak_enhancement)
     harmonic = ship_motion_harmonics(sea, rao if rao is not None else SmallShipParticulars(), speed=case.speed,
                                      heading=case.heading, seed=seed, deck_point=np.asarray(case.deck_point, float))
@@ -370,7 +377,8 @@ class OperabilityPolar:
         attribute = {"model": "mii_per_minute", "graham": "graham_mii_per_minute",
                      "graham_spectral": "graham_spectral_mii_per_minute"}
         if criterion not in attribute:
-            raise ValueError(f"criterion must be one of {tuple(attribute)}, got {criterion!r}")
+            raise ParameterError(f"criterion must be one of {tuple(attribute)}, got {criterion!r}", name="criterion",
+                                 expected=" or ".join(map(repr, attribute)))
         return np.array([[getattr(o, attribute[criterion]) for o in row] for row in self.outcomes], float)
 
     @property

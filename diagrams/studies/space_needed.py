@@ -56,6 +56,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from data_io.errors import ParameterError
 from diagrams.parameters import WINTER
 
 __all__ = [
@@ -103,7 +104,8 @@ class BodyExtent:
             return np.hypot(self.trunk_half_depth * u[..., 0], self.trunk_half_width * u[..., 1])
         if landmark == "com":
             return np.zeros(u.shape[:-1])
-        raise ValueError(f"unknown landmark {landmark!r}; expected one of {LANDMARKS}")
+        raise ParameterError(f"unknown landmark {landmark!r}; expected one of {LANDMARKS}", name="landmark",
+                             expected=f"one of {LANDMARKS}")
 
 
 @dataclass(frozen=True)
@@ -229,7 +231,9 @@ def landmarks_from_centers_of_mass(centers, origin) -> dict:
     or (frames, 3) m, the standing point (e.g. the midpoint of the ankles).
     """
     if centers.axes != "model":
-        raise ValueError(f"centres of mass must be in model axes (the ship frame), got {centers.axes!r}")
+        raise ParameterError(f"centres of mass must be in model axes (the ship frame), got {centers.axes!r}",
+                             name="centers", expected="centres of mass in model axes (data_io.instruments.bvh."
+                                                      "to_model_axes)")
     o = np.asarray(origin, float)
     return {"head": centers.link(4) - o, "trunk": centers.link(3) - o, "com": centers.whole_body - o}
 
@@ -245,11 +249,13 @@ def space_needed(time, landmarks: dict, *, direction: float, upright: dict | Non
     time = np.asarray(time, float)
     unknown = set(landmarks) - set(LANDMARKS)
     if unknown:
-        raise ValueError(f"unknown landmarks {sorted(unknown)}; expected names from {LANDMARKS}")
+        raise ParameterError(f"unknown landmarks {sorted(unknown)}; expected names from {LANDMARKS}",
+                             name="landmarks", expected=f"names from {LANDMARKS}")
     paths = {name: np.asarray(p, float) for name, p in landmarks.items()}
     for name, p in paths.items():
         if p.shape != (time.size, 3):
-            raise ValueError(f"landmark {name!r} has shape {p.shape}, expected ({time.size}, 3)")
+            raise ParameterError(f"landmark {name!r} has shape {p.shape}, expected ({time.size}, 3)",
+                                 name=f"landmarks[{name!r}]", expected=f"shape ({time.size}, 3): one point per time")
     upright = {name: (np.asarray(upright[name], float) if upright is not None else p.mean(axis=0))
                for name, p in paths.items()}
     envelope = {}

@@ -84,6 +84,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from data_io.errors import ParameterError
 from data_io.sea_state import (HarmonicMotion, SeaState, SmallShipParticulars, generate_ship_motion,
                                ship_motion_harmonics)
 from data_io.recordings import recording_path
@@ -126,7 +127,8 @@ def nrmse(reference, validated) -> np.ndarray:
     """Eq. 4.68, percent, per column: RMS difference over the validated set's range (max - min)."""
     reference, validated = np.asarray(reference, float), np.asarray(validated, float)
     if reference.shape != validated.shape:
-        raise ValueError(f"nrmse: shapes differ, {reference.shape} and {validated.shape}")
+        raise ParameterError(f"nrmse: shapes differ, {reference.shape} and {validated.shape}", name="validated",
+                             expected=f"the shape of reference, {reference.shape}")
     rms = np.sqrt(np.mean((reference - validated) ** 2, axis=0))
     span = np.max(validated, axis=0) - np.min(validated, axis=0)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -557,7 +559,8 @@ def run_all(*, full: bool = False, tables=TABLES, out=print) -> dict:
                 "4.7": print_table_4_7}
     unknown = set(tables) - set(printers)
     if unknown:
-        raise ValueError(f"unknown tables {sorted(unknown)}; choose from {TABLES}")
+        raise ParameterError(f"unknown tables {sorted(unknown)}; choose from {TABLES}", name="tables",
+                             expected=f"names from {TABLES}")
     return {name: printers[name](full=full, out=out) for name in tables}
 
 

@@ -60,6 +60,7 @@ import diagrams.systems.scalar_generic as scalar_generic
 from diagrams.systems.scalar_generic import SCALAR_TYPES
 from diagrams.systems.kane_plant import CONTROL_SIZE, SHIP_MOTION_SIZE, KaneModel
 from data_io.checks import check_parameter
+from data_io.errors import ParameterError
 from diagrams.parameters import CONTROLLED, DOF_NAMES, PendulumParameters
 
 #: Largest |k1|, |k2|, N m/rad: a hundred times the thesis' 950 and far above any person's
@@ -90,12 +91,16 @@ class SensoryControllerParameters:
 
     def __post_init__(self):
         if self.error_reference not in ("ship_vertical", "acceleration_vector"):
-            raise ValueError(f"error_reference must be 'ship_vertical' or 'acceleration_vector', "
-                             f"got {self.error_reference!r}")
+            raise ParameterError(f"error_reference must be 'ship_vertical' or 'acceleration_vector', "
+                                 f"got {self.error_reference!r}", name="error_reference",
+                                 expected="'ship_vertical' or 'acceleration_vector'")
         if self.error_rates not in ("relative_to_ship", "absolute"):
-            raise ValueError(f"error_rates must be 'relative_to_ship' or 'absolute', got {self.error_rates!r}")
+            raise ParameterError(f"error_rates must be 'relative_to_ship' or 'absolute', got {self.error_rates!r}",
+                                 name="error_rates", expected="'relative_to_ship' or 'absolute'")
         if len(self.distribution) != 4 or len(self.output_scaling) != 7:
-            raise ValueError("distribution needs 4 values (ankle, knee, hip, neck) and output_scaling 7")
+            raise ParameterError("distribution needs 4 values (ankle, knee, hip, neck) and output_scaling 7",
+                                 name="distribution" if len(self.distribution) != 4 else "output_scaling",
+                                 expected="4 values in distribution, 7 in output_scaling")
         for name in ("roll_gain", "pitch_gain"):
             object.__setattr__(self, name, check_parameter(getattr(self, name), name, -GAIN_LIMIT, GAIN_LIMIT,
                                                            "N m/rad"))
@@ -200,9 +205,10 @@ def SensoryController_(T):
                        translational_input: str = "acceleration", converter=None):
             LeafSystem_[T].__init__(self, converter)
             if tuple(plant_params.free) != CONTROLLED:
-                raise ValueError("SensoryController needs the controlled pattern of chapter 5 "
-                                 f"(free: {[n for n, f in zip(DOF_NAMES, CONTROLLED) if f]}); got free "
-                                 f"{list(plant_params.free_dof_names)}")
+                raise ParameterError("SensoryController needs the controlled pattern of chapter 5 "
+                                     f"(free: {[n for n, f in zip(DOF_NAMES, CONTROLLED) if f]}); got free "
+                                     f"{list(plant_params.free_dof_names)}", name="plant_params.free",
+                                     expected="CONTROLLED (diagrams.parameters)")
             self.plant_params, self.gains, self.translational_input = plant_params, gains, translational_input
             kin = _Kinematics(plant_params, translational_input)
             m = kin.model
@@ -276,7 +282,8 @@ def PSM3DController_(T):
                        converter=None):
             LeafSystem_[T].__init__(self, converter)
             if not (plant_params.free[0] and plant_params.free[1]):
-                raise ValueError("PSM3DController needs the ankle roll and pitch free")
+                raise ParameterError("PSM3DController needs the ankle roll and pitch free", name="plant_params.free",
+                                     expected="the ankle roll and pitch free")
             self.plant_params, self.stiffness, self.damping = plant_params, tuple(stiffness), tuple(damping)
             kin = _Kinematics(plant_params, "acceleration")
             m = kin.model
@@ -339,7 +346,9 @@ def JointSpringDamperController_(T):
             LeafSystem_[T].__init__(self, converter)
             stiffness, damping = np.asarray(stiffness, float), np.asarray(damping, float)
             if stiffness.shape != (12,) or damping.shape != (12,):
-                raise ValueError("stiffness and damping need 12 values each, one per DOF in DOF_NAMES order")
+                raise ParameterError("stiffness and damping need 12 values each, one per DOF in DOF_NAMES order",
+                                     name="stiffness" if stiffness.shape != (12,) else "damping",
+                                     expected="12 values, one per DOF in DOF_NAMES order")
             self.plant_params, self.stiffness, self.damping = plant_params, stiffness, damping
             kin = _Kinematics(plant_params, "acceleration")
             self._args = kin.base + (stiffness, damping)
@@ -388,7 +397,8 @@ def LinearStateFeedbackController_(T):
             n = plant_params.num_free
             gain = np.asarray(gain, float)
             if gain.shape != (CONTROL_SIZE, 2 * n):
-                raise ValueError(f"gain must be ({CONTROL_SIZE}, {2 * n}), got {gain.shape}")
+                raise ParameterError(f"gain must be ({CONTROL_SIZE}, {2 * n}), got {gain.shape}", name="gain",
+                                     expected=f"shape ({CONTROL_SIZE}, {2 * n}): a moment per row, a state per column")
             self.plant_params, self.gain = plant_params, gain
             self.nominal_state = np.zeros(2 * n) if nominal_state is None else np.asarray(nominal_state, float)
             self.nominal_moments = np.zeros(12) if nominal_moments is None else np.asarray(nominal_moments, float)

@@ -88,6 +88,7 @@ from pydrake.systems.framework import ContinuousStateIndex, LeafSystem_, ValuePr
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from data_io.ship_motion import SHIP_MOTION_VECTOR_NAMES
+from data_io.errors import ParameterError
 
 import diagrams.systems.kane_kernel as kk
 from diagrams.parameters import DOF_NAMES, PendulumParameters
@@ -111,8 +112,9 @@ class KaneModel:
 
     def __init__(self, params: PendulumParameters, translational_input: str = "acceleration"):
         if translational_input not in ("acceleration", "specific_force"):
-            raise ValueError(f"translational_input must be 'acceleration' or 'specific_force', "
-                             f"got {translational_input!r}")
+            raise ParameterError(f"translational_input must be 'acceleration' or 'specific_force', "
+                                 f"got {translational_input!r}", name="translational_input",
+                                 expected="'acceleration' or 'specific_force'")
         self.params = params
         self.translational_input = translational_input
         links = params.links
@@ -153,8 +155,9 @@ class KaneModel:
         z = np.concatenate((np.asarray(q, float).ravel(), np.asarray(v, float).ravel(),
                             np.asarray(ship, float).ravel(), np.asarray(tau, float).ravel()))
         if z.size != 2 * self.n + 24:
-            raise ValueError(f"expected {self.n} angles, {self.n} speeds, 12 ship-motion and 12 control values; "
-                             f"got {z.size} numbers in all")
+            raise ParameterError(f"expected {self.n} angles, {self.n} speeds, 12 ship-motion and 12 control values; "
+                                 f"got {z.size} numbers in all", name="q, v, ship, tau",
+                                 expected=f"{2 * self.n + 24} numbers in all")
         out = np.empty(self.num_outputs)
         if vdot is None:
             return kk.evaluate(z, *self.kernel_args(), 0, self._vdot0, out)
@@ -364,14 +367,17 @@ def inverse_dynamics(params: PendulumParameters, ship_motion, q, v, vdot, *,
     for name, arr, width in (("q", q, n), ("v", v, n), ("vdot", vdot, n)):
         a = np.asarray(arr, float).reshape(N, -1) if np.size(arr) else np.zeros((N, 0))
         if a.shape != (N, width):
-            raise ValueError(f"inverse_dynamics: {name} must have shape ({N}, {width}) for the free DOF "
-                             f"{model.position_names}, got {np.shape(arr)}")
+            raise ParameterError(f"inverse_dynamics: {name} must have shape ({N}, {width}) for the free DOF "
+                                 f"{model.position_names}, got {np.shape(arr)}", name=name,
+                                 expected=f"shape ({N}, {width}): one row per ship-motion sample")
         if not np.all(np.isfinite(a)):
             bad = int(np.argwhere(~np.isfinite(a))[0, 0])
-            raise ValueError(f"inverse_dynamics: {name} is not finite at sample {bad}")
+            raise ParameterError(f"inverse_dynamics: {name} is not finite at sample {bad}",
+                                 name=f"{name}[sample {bad}]", expected="finite values in every sample")
         arrays[name] = a
     if ship.shape[1] != 12 or not np.all(np.isfinite(ship)):
-        raise ValueError(f"inverse_dynamics: ship_motion must be finite with shape ({N}, 12), got {ship.shape}")
+        raise ParameterError(f"inverse_dynamics: ship_motion must be finite with shape ({N}, 12), got {ship.shape}",
+                             name="ship_motion", expected=f"finite values of shape ({N}, 12)")
     out = model.evaluate_batch(np.concatenate((arrays["q"], arrays["v"]), axis=1), ship, np.zeros((N, 12)),
                                vdot=arrays["vdot"])
     return {name: out[name] for name in ("joint_moments", "reaction_force", "ankle_moment",

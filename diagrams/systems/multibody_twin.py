@@ -139,6 +139,7 @@ from pydrake.systems.framework import ContinuousStateIndex, LeafSystem_, ValuePr
 from pydrake.systems.scalar_conversion import TemplateSystem
 from scipy.linalg.lapack import dposv
 
+from data_io.errors import ParameterError
 from data_io.kinematics import (bryant_entries, bryant_rate_matrix, bryant_rotation, cross,
                                 inverse_rate_matrix_entries, matrix_transpose_vector_entries, matrix_vector_entries,
                                 rate_matrix_derivative_entries, rate_matrix_entries)
@@ -285,8 +286,9 @@ def MultibodyTwin_(T):
             """``float_plant``: ``MakeMultibodyTwinPlant(params)``'s result to reuse (scalar conversion)."""
             LeafSystem_[T].__init__(self, converter)
             if translational_input not in TRANSLATIONAL_INPUTS:
-                raise ValueError(f"translational_input must be one of {TRANSLATIONAL_INPUTS}, "
-                                 f"got {translational_input!r}")
+                raise ParameterError(f"translational_input must be one of {TRANSLATIONAL_INPUTS}, "
+                                     f"got {translational_input!r}", name="translational_input",
+                                     expected=" or ".join(map(repr, TRANSLATIONAL_INPUTS)))
             self.params = params
             self.translational_input = translational_input
             self._float_plant = MakeMultibodyTwinPlant(params) if float_plant is None else float_plant

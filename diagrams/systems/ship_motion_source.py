@@ -77,6 +77,7 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 from scipy.interpolate import CubicSpline
 
+from data_io.errors import ParameterError
 from data_io.kinematics import (bryant_entries, cross_entries, matrix_transpose_vector_entries,
                                 matrix_vector_entries, rate_matrix_derivative_entries, rate_matrix_entries)
 from data_io.sea_state import HarmonicMotion
@@ -108,7 +109,8 @@ class _CubicSplineMotion:
 
     def __init__(self, motion: ShipMotion) -> None:
         if len(motion) < 2:
-            raise ValueError("ShipMotionSource needs at least two samples to interpolate")
+            raise ParameterError("ShipMotionSource needs at least two samples to interpolate", name="motion",
+                                 expected="a ShipMotion of at least two samples")
         spline = CubicSpline(motion.time, motion.as_vector_array(), axis=0, bc_type="not-a-knot")
         # (N-1, 12, 4): y = c0 dt^3 + c1 dt^2 + c2 dt + c3 on [t_i, t_i+1], dt = t - t_i
         self.coefficients = np.ascontiguousarray(np.transpose(spline.c, (1, 2, 0)))
@@ -252,8 +254,10 @@ def ShipMotionSource_(T):
             (f = a_0M_S - R_0S^T g_0, with ``g_0 = (0, 0, -gravity)``, m/s^2)."""
             LeafSystem_[T].__init__(self, converter)
             if translational_output not in TRANSLATIONAL_OUTPUTS:
-                raise ValueError(f"ShipMotionSource: translational_output must be one of {TRANSLATIONAL_OUTPUTS}, "
-                                 f"got {translational_output!r}")
+                raise ParameterError(f"ShipMotionSource: translational_output must be one of "
+                                     f"{TRANSLATIONAL_OUTPUTS}, got {translational_output!r}",
+                                     name="translational_output",
+                                     expected=" or ".join(map(repr, TRANSLATIONAL_OUTPUTS)))
             if isinstance(motion, ShipMotion):
                 self._evaluator = _CubicSplineMotion(motion)
                 calc = self._calc_spline_float if T == float else self._calc_spline_autodiff
