@@ -215,6 +215,15 @@ def _splice_nav(ship: ShipMotion, fault: np.ndarray, nav: ShipMotion | None, nav
                       deck_point=ship.deck_point)
 
 
+def _cause(error: ValueError) -> str:
+    """The words of an error raised on arrays, to be repeated in one that names their file and field: a
+    DataFormatError located by its field alone gives its message (the caller names the field in the file);
+    any other its whole text (a frame, a line)."""
+    if isinstance(error, DataFormatError) and error.file is None and error.line is None and error.frame is None:
+        return error.message
+    return str(error)
+
+
 def process_trial(trial, platform: Mapping, *, nav: ShipMotion | None = None,
                   joint_map: JointNameMap = IPI_JOINT_MAP, name: str | None = None,
                   nav_max_lag: float | None = None) -> ProcessedTrial:
@@ -261,7 +270,7 @@ def process_trial(trial, platform: Mapping, *, nav: ShipMotion | None = None,
         try:
             return detect_stomp(values, time, kind=kind, exclude=exclude)
         except ValueError as error:  # name the file: a study has dozens
-            raise DataFormatError(f"{label}: {error}", file=trial.path(stream), field="stomp",
+            raise DataFormatError(f"{label}: {_cause(error)}", file=trial.path(stream), field="stomp",
                                   expected="the foot stomp that opens every trial (thesis section 2.13.1)") from None
 
     # a step's landing is as sharp as the stomp's in the BVH: the stomp is not where a foot moves across the deck
@@ -281,7 +290,7 @@ def process_trial(trial, platform: Mapping, *, nav: ShipMotion | None = None,
         try:
             nav_offset = align_to_reference(good, nav, max_lag=nav_max_lag).offset
         except ValueError as error:  # ambiguous, or outside the NAV: name the file whose clock it is
-            raise DataFormatError(f"{label}: its clock cannot be placed on the NAV's: {error}",
+            raise DataFormatError(f"{label}: its clock cannot be placed on the NAV's: {_cause(error)}",
                                   file=trial.path("ahrs"), field="time",
                                   expected="one clear match of its roll, pitch and rates in the subject's NAV "
                                            "logs (thesis section 3.2.2)") from None
