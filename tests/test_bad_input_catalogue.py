@@ -791,7 +791,275 @@ def _argument_cases(files: dict[str, Path], folder: Path) -> list[Case]:
              ("run_sweep", "workers", lambda: run_sweep([], folder / "sweep_out", backend="serial", workers=0)),
              ("identify_gains", "folds", lambda: identify_gains([object()], folds=0))]
     return [Case(target, f"{name} out of range", lambda name=name, call=call: _naming(name, call))
-            for target, name, call in calls]
+            for target, name, call in calls] + _data_io_argument_cases()
+
+
+def _data_io_argument_cases() -> list[Case]:
+    """The rest of finding 8 in ``data_io``: arguments refused with a bare ValueError, now a ParameterError
+    naming them; and refusals caused by the data given (a correlation without a clear peak, no stomp), now
+    a DataFormatError naming the field."""
+    from data_io.filtering import lowpass, residual_analysis
+    from data_io.instruments.ship_imu import align_recordings, align_to_reference, concatenate_motions, slice_motion
+    from data_io.sea_state import (HarmonicMotion, ResponseAmplitudeOperator, SeaState, SmallShipParticulars,
+                                   ship_motion_harmonics)
+    from data_io.sync import detect_stomp, estimate_time_offset
+
+    x = np.sin(np.arange(200) * 0.05)
+    sea = SeaState(1.0, 8.0)
+    w = np.linspace(0.0, 5.0, 50)
+    rao = ResponseAmplitudeOperator(w, np.ones((50, 6)), np.zeros((50, 6)))
+    table = dict(frequency=w, amplitude=np.ones((50, 6)), phase=np.zeros((50, 6)))
+    harmonic = dict(amplitude=np.ones((6, 2)), frequency=np.array([0.5, 0.7]), phase=np.zeros((6, 2)))
+    motion = ship_motion(duration=12.0, rate=20.0)
+    t = np.arange(0.0, 60.0, 0.1)
+    signal = np.sin(0.7 * t) + 0.3 * np.sin(1.9 * t)
+    named = [
+        ("lowpass", "cutoff", lambda: lowpass(x, 100.0, 60.0)),  # above Nyquist
+        ("lowpass", "axis", lambda: lowpass(x, 100.0, 5.0, axis=3)),
+        ("lowpass", "cutoff", lambda: lowpass(x, 100.0, [5.0, 6.0])),  # per column, 1-D signal
+        ("lowpass", "cutoff", lambda: lowpass(np.column_stack([x, x]), 100.0, [5.0, 6.0, 7.0])),
+        ("residual_analysis", "x", lambda: residual_analysis(np.column_stack([x, x]), 100.0)),
+        ("residual_analysis", "cutoffs", lambda: residual_analysis(x, 100.0, [1.0, 2.0])),
+        ("residual_analysis", "fit_range", lambda: residual_analysis(x, 100.0, fit_range=(1e3, 2e3))),
+        ("SeaState", "significant_wave_height", lambda: SeaState(-1.0, 8.0)),
+        ("SeaState", "significant_wave_height", lambda: SeaState(np.nan, 8.0)),
+        ("SeaState", "peak_period", lambda: SeaState(1.0, 0.0)),
+        ("SeaState", "peak_enhancement", lambda: SeaState(1.0, 8.0, 0.5)),
+        ("ResponseAmplitudeOperator", "frequency", lambda: ResponseAmplitudeOperator([0.5], np.ones((1, 6)),
+                                                                                     np.zeros((1, 6)))),
+        ("ResponseAmplitudeOperator", "amplitude", lambda: ResponseAmplitudeOperator(
+            **{**table, "amplitude": np.full((50, 6), np.nan)})),
+        ("ResponseAmplitudeOperator", "frequency", lambda: ResponseAmplitudeOperator(
+            **{**table, "frequency": w[::-1]})),
+        ("ResponseAmplitudeOperator", "amplitude", lambda: ResponseAmplitudeOperator(
+            **{**table, "amplitude": -np.ones((50, 6))})),
+        ("ResponseAmplitudeOperator.from_table", "frequency_unit", lambda: ResponseAmplitudeOperator.from_table(
+            **table, frequency_unit="rpm")),
+        ("ResponseAmplitudeOperator.from_table", "frequency_kind", lambda: ResponseAmplitudeOperator.from_table(
+            **table, frequency_kind="absolute")),
+        ("ResponseAmplitudeOperator.from_table", "speed", lambda: ResponseAmplitudeOperator.from_table(
+            **table, frequency_kind="encounter")),
+        ("ResponseAmplitudeOperator.from_table", "heading", lambda: ResponseAmplitudeOperator.from_table(
+            **table, frequency_kind="encounter", speed=5.0, heading=0.0)),  # following seas
+        ("ResponseAmplitudeOperator.from_table", "angle_unit", lambda: ResponseAmplitudeOperator.from_table(
+            **table, angle_unit="grad")),
+        ("HarmonicMotion", "amplitude", lambda: HarmonicMotion(**{**harmonic, "amplitude": np.ones((5, 2))})),
+        ("HarmonicMotion", "frequency", lambda: HarmonicMotion(**{**harmonic, "frequency": np.ones(3)})),
+        ("HarmonicMotion", "phase", lambda: HarmonicMotion(**{**harmonic, "phase": np.full((6, 2), np.inf)})),
+        ("HarmonicMotion", "deck_point", lambda: HarmonicMotion(**harmonic, deck_point=np.zeros(2))),
+        ("HarmonicMotion", "frequency", lambda: HarmonicMotion(**{**harmonic, "frequency": -harmonic["frequency"]})),
+        ("HarmonicMotion.per_dof", "wobble", lambda: HarmonicMotion.per_dof(wobble=([0.1], [0.7], [0.0]))),
+        ("ship_motion_harmonics", "deck_point", lambda: ship_motion_harmonics(
+            sea, SmallShipParticulars(), speed=0.0, heading=np.pi, seed=0, deck_point=(1e6, 0.0, 0.0))),
+        ("ship_motion_harmonics", "speed", lambda: ship_motion_harmonics(
+            sea, ResponseAmplitudeOperator(**table, speed=3.0), speed=0.0, heading=np.pi, seed=0)),
+        ("ship_motion_harmonics", "rao", lambda: ship_motion_harmonics(  # 1-2 rad/s: most of the energy outside
+            sea, ResponseAmplitudeOperator([1.0, 2.0], np.ones((2, 6)), np.zeros((2, 6))), speed=0.0,
+            heading=np.pi, seed=0)),
+        ("slice_motion", "start, stop", lambda: slice_motion(motion, 100.0, 200.0)),
+        ("concatenate_motions", "motions", lambda: concatenate_motions([])),
+        ("concatenate_motions", "gap_tolerance", lambda: concatenate_motions([motion], gap_tolerance=1.0)),
+        ("detect_stomp", "search_window", lambda: detect_stomp(signal, t, search_window=(1.0, 1.2))),
+    ]
+    cases = [Case(target, f"{name}: {k}", lambda name=name, call=call: _naming(name, call))
+             for k, (target, name, call) in enumerate(named)]
+    # refusals caused by the data: a DataFormatError naming the field
+    pure = HarmonicMotion.per_dof(roll=([0.08], [0.7], [0.0]), pitch=([0.03], [0.7], [1.0]))  # one period
+    reference = pure.evaluate(np.arange(0.0, 200.0, 0.05))
+    recording = slice_motion(reference, 50.0, 90.0)
+    sea_harmonics = ship_motion_harmonics(sea, SmallShipParticulars(), speed=0.0, heading=np.pi / 2, seed=0)
+    nav = sea_harmonics.evaluate(np.arange(0.0, 300.0, 0.1))
+    noise = np.random.default_rng(0).normal(size=2000)
+    located = [
+        ("align_to_reference", "time", "every wave period matches", lambda: align_to_reference(recording, reference)),
+        ("align_recordings", "time", "recordings given out of order", lambda: align_recordings(
+            [slice_motion(nav, 180.0, 240.0), slice_motion(nav, 100.0, 160.0)], nav)),
+        ("estimate_time_offset", "values", "a constant reference", lambda: estimate_time_offset(
+            t, np.zeros_like(t), t, signal)),
+        ("estimate_time_offset", "time", "no overlap within max_lag", lambda: estimate_time_offset(
+            t, signal, t + 1e4, signal, max_lag=1.0)),
+        ("estimate_time_offset", "time", "the peak beyond max_lag", lambda: estimate_time_offset(
+            t, signal, t - 5.0, signal, max_lag=0.5)),
+        ("detect_stomp", "values", "noise without a stomp", lambda: detect_stomp(noise, np.arange(2000) * 0.01)),
+    ]
+    return cases + [Case(target, what, lambda field=field, call=call: _locating(field, call))
+                    for target, field, what, call in located] + _constructor_cases() + _model_argument_cases()
+
+
+def _constructor_cases() -> list[Case]:
+    """Dataclass constructors and functions of ``data_io.instruments.bvh`` and ``data_io.synthetic`` that
+    raised a bare ValueError (issue 31, finding 8): a ParameterError naming the field or argument."""
+    from data_io.analysis.insole_footprint import AnkleLocation
+    from data_io.instruments.bvh import MotionCapture, Skeleton, forward_kinematics, to_model_axes, validate_axis_map
+    from data_io.synthetic.deck_reaction import split_deck_reaction
+    from data_io.synthetic.insoles import synthetic_footprint, synthetic_insole_recording
+    from data_io.synthetic.recipe import StudyRecipe, plan_session
+    from data_io.synthetic.subjects import Balance, draw_subject
+
+    good = capture()
+    skeleton = dataclasses.asdict(good.skeleton)
+    skeleton.pop("_index", None)
+    balance = dict(roll_gain=900.0, pitch_gain=900.0, rate_factor=0.2, error_reference="acceleration_vector")
+    insole, footprint = synthetic_footprint()
+    force = np.tile([0.0, 0.0, 700.0], (4, 1))
+    calls = [
+        ("Skeleton", "offsets", lambda: Skeleton(**{**skeleton, "offsets": np.zeros((3, 3))})),
+        ("Skeleton", "parents", lambda: Skeleton(**{**skeleton, "parents": (-1, 0, 1)})),
+        ("Skeleton", "parents[2]", lambda: Skeleton(**{**skeleton, "parents": (-1, 0, 3, 2)})),
+        ("Skeleton", "names", lambda: Skeleton(**{**skeleton, "names": ("Hips", "Spine", "Spine", "Head_End")})),
+        ("MotionCapture", "motion", lambda: MotionCapture(good.skeleton, 1 / 30.0, good.motion[:, :5])),
+        ("MotionCapture", "frame_time", lambda: MotionCapture(good.skeleton, np.nan, good.motion)),
+        ("MotionCapture", "frame_time", lambda: MotionCapture(good.skeleton, -0.01, good.motion)),
+        ("validate_axis_map", "axis_map", lambda: validate_axis_map(np.eye(2))),
+        ("validate_axis_map", "axis_map", lambda: validate_axis_map(2 * np.eye(3))),
+        ("validate_axis_map", "axis_map", lambda: validate_axis_map(np.diag([1.0, 1.0, -1.0]))),
+        ("to_model_axes", "kinematics", lambda: to_model_axes(to_model_axes(forward_kinematics(good)))),
+        ("Balance", "kind", lambda: Balance(**balance, kind="wobbly")),
+        ("Balance", "error_reference", lambda: Balance(**{**balance, "error_reference": "horizon"})),
+        ("Balance", "neural_delay", lambda: Balance(**balance, neural_delay=0.1)),
+        ("draw_subject", "kind", lambda: draw_subject(np.random.default_rng(0), "s", kind="robot")),
+        ("draw_subject", "error_reference", lambda: draw_subject(np.random.default_rng(0), "s",
+                                                                 error_reference="horizon")),
+        ("StudyRecipe", "error_reference", lambda: plan_session(StudyRecipe(error_references=("horizon",)), 1)),
+        ("plan_session", "first_session", lambda: plan_session(StudyRecipe(
+            first_session="2012-11-21T23:30:00+00:00"), 1)),
+        ("synthetic_insole_recording", "centre_of_force", lambda: synthetic_insole_recording(
+            np.full(4, 300.0), np.zeros((3, 2)), footprint, AnkleLocation(20.0, 10.0), insole=insole)),
+        ("split_deck_reaction", "moment", lambda: split_deck_reaction(force, np.zeros((3, 3)), np.zeros(3),
+                                                                      [0, 0.1, 0], [0, -0.1, 0], deck_height=0.0)),
+        ("split_deck_reaction", "force[sample 2, 'z']", lambda: split_deck_reaction(
+            np.where(np.arange(4)[:, None] == 2, -force, force), np.zeros((4, 3)), np.zeros(3), [0, 0.1, 0],
+            [0, -0.1, 0], deck_height=0.0)),
+    ]
+    return [Case(target, f"{name} ({k})", lambda name=name, call=call: _naming(name, call))
+            for k, (target, name, call) in enumerate(calls)]
+
+
+def _model_argument_cases() -> list[Case]:
+    """The rest of finding 8 in ``diagrams`` and ``sysid``: arguments of the studies, of the model's systems and
+    of identification that raised a bare ValueError, now a ParameterError naming them (or, for a recording's
+    skeleton without the top of the head, a DataFormatError naming the field)."""
+    import types
+
+    from data_io.analysis.body_com import IPI_JOINT_MAP
+    from diagrams.parameters import GRM3D, PLANAR, human_like, single_segment
+    from diagrams.sea_trial import IntegratorSettings, make_plant, simulate_trial
+    from diagrams.studies.mii_criteria import GrahamCriteria, force_estimators, match_events
+    from diagrams.studies.operability import (OperabilityCase, OperabilityPolar, case_motion, centre_of_force,
+                                              sole_centre_of_force)
+    from diagrams.studies.space_needed import BodyExtent, landmarks_from_centers_of_mass, space_needed
+    from diagrams.studies.validation import nrmse, run_all
+    from diagrams.systems.controllers import (JointSpringDamperController, LinearStateFeedbackController,
+                                              PSM3DController, SensoryController, SensoryControllerParameters)
+    from diagrams.systems.kane_plant import KaneModel, inverse_dynamics
+    from diagrams.systems.multibody_twin import MultibodyTwin
+    from diagrams.systems.ship_motion_source import ShipMotionSource
+    from sysid.gains import fit_trial, weighted_gain
+    from sysid.inverse_kinematics import link_angles_from_coms, pendulum_kinematics, solve_roll_pitch
+    from sysid.personal import _chain, personal_parameters
+
+    person = human_like()
+    motion = ship_motion(duration=3.0, rate=50.0)
+    n = person.num_free
+    force, moment = np.tile([0.0, 0.0, 700.0], (4, 1)), np.zeros((4, 3))
+    upright = np.where(np.arange(4)[:, None] == 1, -force, force)  # sample 1 pulls the feet off the deck
+    angle = np.linspace(0.0, 0.1, 10)
+    coms = np.tile([0.0, 0.0, 0.5], (5, 4, 1))
+
+    def trial(**kw):
+        return lambda: simulate_trial(motion, person, **{"duration": 0.2, "engine": "compiled", **kw})
+
+    calls = [
+        ("make_plant", "plant", lambda: make_plant(person, plant="opensim")),
+        ("make_plant", "translational_input", lambda: make_plant(person, translational_input="jerk")),
+        ("simulate_trial", "engine", trial(engine="rk4")),
+        ("simulate_trial", "engine", trial(engine="compiled", stop_condition=lambda context: False)),
+        ("simulate_trial", "engine", trial(integrator=IntegratorSettings(fixed_step=True))),
+        ("simulate_trial", "engine", trial(meshcat=object())),
+        ("simulate_trial", "initial_state", trial(initial_state=np.zeros(3))),
+        ("simulate_trial", "plant", trial(plant="opensim", engine="drake")),
+        ("TrialResult.correlation", "frame", lambda: trial(duration=0.1)().correlation(frame="ship")),
+        ("SensoryControllerParameters", "error_reference", lambda: SensoryControllerParameters(error_reference="up")),
+        ("SensoryControllerParameters", "error_rates", lambda: SensoryControllerParameters(error_rates="relative")),
+        ("SensoryControllerParameters", "distribution", lambda: SensoryControllerParameters(distribution=(1.0,))),
+        ("SensoryControllerParameters", "output_scaling", lambda: SensoryControllerParameters(output_scaling=(1.0,))),
+        ("SensoryController", "plant_params.free", lambda: SensoryController(single_segment())),
+        ("PSM3DController", "plant_params.free", lambda: PSM3DController(single_segment(free=GRM3D))),
+        ("JointSpringDamperController", "stiffness", lambda: JointSpringDamperController(person, np.ones(7),
+                                                                                         np.ones(12))),
+        ("LinearStateFeedbackController", "gain", lambda: LinearStateFeedbackController(person, np.zeros((12, 3)))),
+        ("KaneModel", "translational_input", lambda: KaneModel(person, "jerk")),
+        ("KaneModel.evaluate", "q, v, ship, tau", lambda: KaneModel(person).evaluate(np.zeros(n), np.zeros(n),
+                                                                                     np.zeros(12), np.zeros(3))),
+        ("inverse_dynamics", "q", lambda: inverse_dynamics(person, np.zeros((4, 12)), np.zeros((4, 2)),
+                                                           np.zeros((4, n)), np.zeros((4, n)))),
+        ("inverse_dynamics", "v[sample 2]", lambda: inverse_dynamics(
+            person, np.zeros((4, 12)), np.zeros((4, n)), np.where(np.arange(4)[:, None] == 2, np.nan, 0.0)
+            * np.ones((4, n)), np.zeros((4, n)))),
+        ("inverse_dynamics", "ship_motion", lambda: inverse_dynamics(person, np.full((4, 12), np.inf),
+                                                                     np.zeros((4, n)), np.zeros((4, n)),
+                                                                     np.zeros((4, n)))),
+        ("MultibodyTwin", "translational_input", lambda: MultibodyTwin(person, translational_input="jerk")),
+        ("ShipMotionSource", "translational_output", lambda: ShipMotionSource(motion, "jerk")),
+        ("ShipMotionSource", "motion", lambda: ShipMotionSource(dataclasses.replace(
+            motion, time=motion.time[:1], angles=motion.angles[:1], angular_velocity=motion.angular_velocity[:1],
+            angular_acceleration=motion.angular_acceleration[:1], acceleration=motion.acceleration[:1]))),
+        ("centre_of_force", "vertical_force[sample 1]", lambda: centre_of_force(moment, upright[:, 2])),
+        ("sole_centre_of_force", "reaction_force[sample 1, 'z']", lambda: sole_centre_of_force(
+            moment, upright, ankle_height=0.07)),
+        ("sole_centre_of_force", "reaction_force", lambda: sole_centre_of_force(moment, force[:, :2],
+                                                                                ankle_height=0.07)),
+        ("sole_centre_of_force", "ankle_height", lambda: sole_centre_of_force(moment, force, ankle_height=np.nan)),
+        ("case_motion", "duration", lambda: case_motion(OperabilityCase(), duration=-1.0, sample_rate=20.0)),
+        ("case_motion", "sample_rate", lambda: case_motion(OperabilityCase(), duration=10.0, sample_rate=0.0)),
+        ("OperabilityPolar.rates", "criterion", lambda: OperabilityPolar(
+            np.zeros(1), ((0.0, 0.0, 0.0),), np.empty((1, 1), object)).rates("rice")),
+        ("GrahamCriteria", "com_height", lambda: GrahamCriteria(com_height=0.01)),
+        ("GrahamCriteria", "friction", lambda: GrahamCriteria(friction=0.0)),
+        ("GrahamCriteria", "inertia_factor", lambda: GrahamCriteria(inertia_factor=-1.0)),
+        ("GrahamCriteria", "vertical_force", lambda: GrahamCriteria(vertical_force="normal")),
+        ("force_estimators", "time", lambda: force_estimators(np.zeros((4, 12)))),
+        ("force_estimators", "ship_motion", lambda: force_estimators(np.zeros((4, 9)), time=np.arange(4.0))),
+        ("force_estimators", "translational_input", lambda: force_estimators(motion, translational_input="jerk")),
+        ("match_events", "window", lambda: match_events([1.0], [1.5], window=(2.0, -0.5))),
+        ("BodyExtent.reach", "landmark", lambda: BodyExtent().reach("knee", np.array([1.0, 0.0]))),
+        ("landmarks_from_centers_of_mass", "centers", lambda: landmarks_from_centers_of_mass(
+            types.SimpleNamespace(axes="BVH"), np.zeros(3))),
+        ("space_needed", "landmarks", lambda: space_needed(np.arange(4.0), {"knee": np.zeros((4, 3))},
+                                                           direction=0.0)),
+        ("space_needed", "landmarks['head']", lambda: space_needed(np.arange(4.0), {"head": np.zeros((3, 3))},
+                                                                   direction=0.0)),
+        ("nrmse", "validated", lambda: nrmse(np.zeros((4, 2)), np.zeros((5, 2)))),
+        ("run_all", "tables", lambda: run_all(tables=("9.9",))),
+        ("fit_trial", "moment", lambda: fit_trial(angle, angle[:5])),
+        ("fit_trial", "moment[sample 4]", lambda: fit_trial(angle, np.where(np.arange(10) == 4, np.nan, angle))),
+        ("fit_trial", "moment", lambda: fit_trial(angle, np.ones(10))),
+        ("weighted_gain", "slopes", lambda: weighted_gain([], [])),
+        ("weighted_gain", "correlations[1]", lambda: weighted_gain([900.0, 950.0], [0.8, -0.2])),
+        ("solve_roll_pitch", "a[sample 0]", lambda: solve_roll_pitch(np.array([[1.0, 0.0, 0.0]]),
+                                                                     np.array([0.0, 0.8, 0.6]))),
+        ("link_angles_from_coms", "link_coms", lambda: link_angles_from_coms(np.zeros((5, 3, 3)), person)),
+        ("link_angles_from_coms", "link_coms[sample 3]", lambda: link_angles_from_coms(
+            np.where(np.arange(5)[:, None, None] == 3, np.nan, coms), person)),
+        ("pendulum_kinematics", "params.free", lambda: pendulum_kinematics(np.arange(5) * 0.01, coms,
+                                                                           human_like(free=PLANAR))),
+        ("personal_parameters", "trials", lambda: personal_parameters([], 78.0)),
+    ]
+    cases = [Case(target, f"{name} ({k})", lambda name=name, call=call: _naming(name, call))
+             for k, (target, name, call) in enumerate(calls)]
+    headless = types.SimpleNamespace(name="subject01_trial1", joints={"Hips": np.zeros((3, 3))})
+    cases.append(Case("personal_parameters", "a skeleton without the top of the head", lambda: _locating(
+        "joints", lambda: _chain(headless, IPI_JOINT_MAP))))
+    return cases
+
+
+def _locating(field: str, run):
+    """``run``; a DataFormatError it raises must name ``field`` (else an AssertionError, a crash)."""
+    try:
+        run()
+    except DataFormatError as error:
+        assert error.field == field, f"{error} names field {error.field!r}, not {field!r}"
+        raise
 
 
 def _naming(name: str, run):
