@@ -108,7 +108,8 @@ class ParameterError(ValueError):
         self.message = message
         self.name = name
         self.expected = expected
-        text = message if name is None else f"{name}: {message}"
+        # a message that opens with the argument's name already says it ("side must be ..."): not twice
+        text = message if name is None or message.startswith(f"{name} ") else f"{name}: {message}"
         if expected is not None:
             text += f" (expected {expected})"
         super().__init__(text)

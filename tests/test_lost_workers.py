@@ -17,6 +17,7 @@ from pathlib import Path
 import dask
 import distributed  # noqa: F401 - its config defaults loaded before dask.config.set below adds to them
 import pyarrow.parquet as pq
+import pytest
 
 import diagrams.studies.sweep as sweep_module
 from data_io.synthetic.recipe import StudyRecipe
@@ -71,6 +72,7 @@ def _check_lost_row(run, folder, error):
         "ok", "ok", "lost", "ok", "ok"]
 
 
+@pytest.mark.slow
 def test_a_sweep_case_that_kills_its_process_pool_worker_is_a_lost_row_and_the_command_exits_1(
         tmp_path, monkeypatch, capsys):
     run = run_sweep(_cases(), tmp_path / "pool", backend="processes", workers=2, progress=False,
@@ -88,6 +90,7 @@ def test_a_sweep_case_that_kills_its_process_pool_worker_is_a_lost_row_and_the_c
     assert "(1 run now, 2 finished before)" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_a_sweep_case_that_kills_its_dask_worker_is_a_lost_row_and_the_others_retried_or_ok(tmp_path):
     # the case kills two workers, not four; distributed is imported, so that leaving this context restores its
     # one setting and not the whole "distributed" section (dask deletes a section the context created)
@@ -111,6 +114,7 @@ def test_a_synthetic_trial_that_kills_its_worker_is_reported_and_no_study_is_wri
     assert (tasks.ok, tasks.failed, tasks.lost) == (4, 0, 2) and tasks.retried >= 2
 
 
+@pytest.mark.slow
 def test_a_study_run_with_a_failed_trial_exits_1_and_counts_it(tmp_path):
     """One trial's load-cell file replaced by the AHRS's (as tests/test_pipeline.py does): ``shipbalance process``
     leaves it out, names it in failed.csv, counts it on its last line and exits 1."""

@@ -107,6 +107,7 @@ def test_bad_folder_is_one_line_error(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_every_subcommand_has_help():
     for command in ("process", "identify", "simulate", "stability", "study", "report"):
         run = _shipbalance(command, "--help")

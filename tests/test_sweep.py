@@ -123,7 +123,8 @@ def test_a_failing_case_is_recorded_and_the_others_finish(tmp_path):
     assert (run.ran, run.failed) == (4, 2)
     assert [row["status"] for row in run.rows] == ["ok", "ok", "error", "error"]
     failed = run.rows[2]
-    assert failed["error"].startswith("ValueError: the RAO table") and failed["mii_count"] is None
+    # the package's own error, naming the argument at fault
+    assert failed["error"].startswith("ParameterError: rao: the RAO table") and failed["mii_count"] is None
     records = _read_records(tmp_path)
     assert "generate_ship_motion" in records[failed["id"]]["traceback"]
     assert sorted(p.stem for p in (tmp_path / "cases").glob("*.npz")) == sorted(r["id"] for r in run.rows[:2])
