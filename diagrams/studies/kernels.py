@@ -22,11 +22,12 @@ from pathlib import Path
 
 import numpy as np
 
+from data_io.errors import ParameterError
 from data_io.instruments.tekscan import InsoleRecording, read_tekscan_ascii, write_tekscan_ascii
 from data_io.sea_state import HarmonicMotion
 from diagrams.parameters import human_like
 from diagrams.sea_trial import simulate_trial
-from diagrams.studies.stability import stability_along_trial
+from diagrams.studies.stability import ClosedLoopLinearizer
 from diagrams.systems.controllers import SensoryController, SensoryControllerParameters
 from diagrams.systems.kane_plant import KaneModel
 
@@ -45,22 +46,24 @@ def compile_kernels(parts=PARTS) -> tuple[str, ...]:
     Returns the parts compiled by this call (those compiled before in this process are skipped).
 
     Raises:
-        ValueError: a part that is not in `PARTS`.
+        ParameterError: a part that is not in `PARTS`.
     """
     unknown = [p for p in parts if p not in PARTS]
     if unknown:
-        raise ValueError(f"unknown kernel parts {unknown}; expected some of {PARTS}")
+        raise ParameterError(f"unknown kernel parts {unknown}", name="parts", expected=f"some of {PARTS}")
     done = []
-    result = None
     for part in PARTS:
         if part not in parts or part in _compiled:
             continue
         if part == "processing":
             _tiny_insole_file()
-        if part in ("simulation", "stability") and result is None:
-            result = _tiny_trial()
-        if part == "stability":
-            stability_along_trial(result, SensoryControllerParameters(), interval=0.1)
+        if part == "simulation":
+            _tiny_trial()
+        if part == "stability":  # the closed loop linearized once: the AutoDiffXd path, not the simulation's
+            params = human_like()
+            ship = np.zeros(12)
+            ship[9:] = (0.1, 0.0, 0.2)
+            ClosedLoopLinearizer(params, SensoryControllerParameters())(np.full(2 * params.num_free, 0.01), ship)
         _compiled.add(part)
         done.append(part)
     return tuple(done)
@@ -76,7 +79,7 @@ def _tiny_insole_file():
         read_tekscan_ascii(path)
 
 
-def _tiny_trial():
+def _tiny_trial() -> None:
     """A 0.2-s trial on the compiled engine, and the batch evaluations identification makes."""
     params = human_like()
     motion = HarmonicMotion.per_dof(roll=([0.05], [0.6], [0.0]), heave=([0.3], [0.6], [0.0]))
@@ -87,4 +90,3 @@ def _tiny_trial():
     model = KaneModel(params, "acceleration")
     model.evaluate_batch(states, result.ship_motion, np.zeros((len(states), 12)))
     model.evaluate_batch(states, result.ship_motion, np.zeros((len(states), 12)), vdot=result.accelerations)
-    return result
