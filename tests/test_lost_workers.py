@@ -16,6 +16,7 @@ from pathlib import Path
 
 import dask
 import distributed  # noqa: F401 - its config defaults loaded before dask.config.set below adds to them
+import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
@@ -135,3 +136,34 @@ def test_a_study_run_with_a_failed_trial_exits_1_and_counts_it(tmp_path):
     assert "2 trials run, 0 skipped" in run.stdout and "1 failed, 0 lost" in run.stdout
     assert "tasks: 3 ok, 0 failed, 0 lost, 0 retried" in run.stdout
     assert "subject02_trial3" in (tmp_path / "out" / "failed.csv").read_text()
+
+
+@pytest.mark.slow
+def test_a_subject_whose_identification_raises_is_a_failure_row_and_the_others_go_on(tmp_path, monkeypatch):
+    """An error inside a task (not a bad recording, not a dead worker) is counted as failed and recorded
+    for each of that subject's trials in failed.csv; the other subject is identified and simulated."""
+    import dataclasses
+
+    from data_io.synthetic.sample import sample_study
+    from diagrams.studies import pipeline
+
+    study = sample_study()
+    study = dataclasses.replace(study, trials=tuple(t for t in study.trials if t.trial == 1))  # one per subject
+    identify = pipeline._identify_one
+
+    def failing(processed, subject, *args):
+        if subject == "subject02":
+            raise np.linalg.LinAlgError("singular instruments")
+        return identify(processed, subject, *args)
+
+    monkeypatch.setattr(pipeline, "_identify_one", failing)
+    outcome = pipeline.run_pipeline(study, tmp_path / "out", stage="simulate", workers=1, bootstrap=0,
+                                    delays=[0.0])
+    assert outcome["trials"] == ["subject01_trial1"]
+    assert [(f.key, f.lost) for f in outcome["failed"]] == [("subject02_trial1", False)]
+    assert "LinAlgError: singular instruments" in outcome["failed"][0].message
+    assert (outcome["tasks"].failed, outcome["tasks"].lost) == (1, 0) and not outcome["tasks"].all_ok
+    rows = (tmp_path / "out" / "failed.csv").read_text(encoding="utf-8")
+    assert "subject02_trial1" in rows and "singular instruments" in rows
+    assert (tmp_path / "out" / "trials" / "subject01_trial1.json").is_file()
+    assert not (tmp_path / "out" / "trials" / "subject02_trial1.json").exists()

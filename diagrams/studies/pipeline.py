@@ -96,7 +96,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from diagrams.studies.kernels import compile_kernels
-from diagrams.studies.tasks import TaskCounts, TaskPool, crash_point
+from diagrams.studies.tasks import TaskCounts, TaskPool, crash_point, serial_outcomes
 
 __all__ = ["ERROR_REFERENCES", "OUTLIER_FLOOR_DEG", "OUTLIER_MADS", "STABILITY_INTERVAL", "SubjectModel",
            "TrialComparison", "TrialSimulation", "check_output_apart", "compare_trial", "direction_statistics",
@@ -174,23 +174,40 @@ class LostTask:
     message: str
 
 
+@dataclass(frozen=True)
+class FailedTask:
+    """A task that raised, when :func:`run_tasks` records errors instead of raising them: its label and the
+    error's one line (``"Type: message"``)."""
+
+    label: str
+    message: str
+
+
 def run_tasks(function: Callable, tasks: Sequence[tuple], *, workers: int = 2,
               progress: Callable[[str], None] | None = None, labels: Sequence[str] | None = None,
-              counts: TaskCounts | None = None) -> list:
+              counts: TaskCounts | None = None, errors: str = "raise") -> list:
     """``[function(*task) for task in tasks]``, on a pool of ``workers`` spawned processes (1: in this one).
 
     Results come back in the order of ``tasks`` whatever the order they finish in; ``progress(label)``
     is called as each finishes. A task whose worker dies is run again alone (``diagrams.studies.tasks.TaskPool``;
     the others go on on a fresh pool): if it kills that worker too, its result is a :class:`LostTask`. A
-    task that raises raises here, as it would serially. ``counts`` (a ``TaskCounts``) adds every task's end.
+    task that raises raises here, as it would serially (``errors="raise"``), or its result is a
+    :class:`FailedTask` and the other tasks go on (``errors="record"``). ``counts`` (a ``TaskCounts``) adds
+    every task's end.
     """
+    if errors not in ("raise", "record"):
+        raise ValueError(f"errors must be 'raise' or 'record', got {errors!r}")
     labels = list(labels) if labels is not None else [str(k) for k in range(len(tasks))]
     counts = counts if counts is not None else TaskCounts()
     out = [None] * len(tasks)
     if workers <= 1 or len(tasks) <= 1:
         for k, (task, label) in enumerate(zip(tasks, labels)):
-            out[k] = function(*task)
-            counts.ok += 1
+            if errors == "raise":
+                out[k] = function(*task)
+                counts.ok += 1
+            else:
+                outcome = counts.add(next(serial_outcomes(function, [(k, task)])))
+                out[k] = outcome.value if outcome.ok else FailedTask(label, outcome.error)
             crash_point(f"task {label}")
             if progress:
                 progress(label)
@@ -201,9 +218,10 @@ def run_tasks(function: Callable, tasks: Sequence[tuple], *, workers: int = 2,
         for outcome in pool.outcomes():
             counts.add(outcome)
             k = outcome.key
-            if outcome.status == "error":
+            if outcome.status == "error" and errors == "raise":
                 raise outcome.exception
-            out[k] = outcome.value if outcome.ok else LostTask(labels[k], outcome.error)
+            out[k] = (outcome.value if outcome.ok else LostTask(labels[k], outcome.error) if outcome.status == "lost"
+                      else FailedTask(labels[k], outcome.error))
             crash_point(f"task {labels[k]}")
             if progress:
                 progress(labels[k])
@@ -273,11 +291,14 @@ def process_study(folder_or_index, *, subjects: Sequence[str] | None = None, wor
     trials = [t for t in study.trials if subjects is None or t.subject in subjects]
     tasks = [(str(study.folder), t.subject, t.trial) for t in trials]
     keys = [trial_key(t) for t in trials]
-    results = run_tasks(_process_one, tasks, workers=workers, progress=progress, labels=keys, counts=counts)
+    results = run_tasks(_process_one, tasks, workers=workers, progress=progress, labels=keys, counts=counts,
+                        errors="raise" if failures is None else "record")
     out = {}
     for key, result in zip(keys, results):
         if isinstance(result, LostTask):
             result = TrialFailure(key, f"its worker died: {result.message}", lost=True)
+        elif isinstance(result, FailedTask):
+            result = TrialFailure(key, f"processing failed: {result.message}")
         if isinstance(result, TrialFailure):
             _failure_or_raise(result, failures)
         else:
@@ -363,20 +384,24 @@ def identify_study(processed: Mapping, *, error_reference: str = "identified", b
                    counts: TaskCounts | None = None) -> dict:
     """``{subject: SubjectModel}``, one pool task per subject.
 
-    A subject whose worker died identifying them (:func:`run_tasks`) raises, or, when ``failures`` is a
-    list, is left out and each of their trials recorded there as a :class:`TrialFailure`.
+    A subject whose identification raised or whose worker died identifying them (:func:`run_tasks`) raises,
+    or, when ``failures`` is a list, is left out and each of their trials recorded there as a
+    :class:`TrialFailure` (the other subjects go on).
     """
     subjects = sorted({key.rsplit("_trial", 1)[0] for key in processed})
     tasks = [({k: p for k, p in processed.items() if k.rsplit("_trial", 1)[0] == s}, s, error_reference, bootstrap,
               delays) for s in subjects]
-    models = run_tasks(_identify_one, tasks, workers=workers, progress=progress, labels=subjects, counts=counts)
+    models = run_tasks(_identify_one, tasks, workers=workers, progress=progress, labels=subjects, counts=counts,
+                       errors="raise" if failures is None else "record")
     out = {}
     for subject, model in zip(subjects, models):
-        if isinstance(model, LostTask):
+        if isinstance(model, (LostTask, FailedTask)):
+            lost = isinstance(model, LostTask)
             for key in processed:
                 if key.rsplit("_trial", 1)[0] == subject:
-                    _failure_or_raise(TrialFailure(key, f"its subject's identification lost its worker: "
-                                                        f"{model.message}", lost=True), failures)
+                    _failure_or_raise(TrialFailure(key, f"its subject's identification "
+                                                        f"{'lost its worker' if lost else 'failed'}: {model.message}",
+                                                   lost=lost), failures)
         else:
             out[subject] = model
     return out
@@ -566,8 +591,8 @@ def simulate_trials(models: Mapping, processed: Mapping, *, keys: Sequence[str] 
                     failures: list | None = None, counts: TaskCounts | None = None) -> dict:
     """``{trial key: TrialSimulation}``: each trial (of ``keys``, default all) simulated with its subject's
     model and controller on its own recorded ship motion, judged (``stability_interval`` None: not) and
-    compared with its recording. A trial whose worker died (:func:`run_tasks`) raises, or, when ``failures``
-    is a list, is left out and recorded there as a :class:`TrialFailure`."""
+    compared with its recording. A trial whose task raised or whose worker died (:func:`run_tasks`) raises, or,
+    when ``failures`` is a list, is left out and recorded there as a :class:`TrialFailure`."""
     keys = list(processed) if keys is None else list(keys)
     tasks = []
     for key in keys:
@@ -578,9 +603,11 @@ def simulate_trials(models: Mapping, processed: Mapping, *, keys: Sequence[str] 
                       stability_interval))
     out = {}
     for key, result in zip(keys, run_tasks(_simulate_one, tasks, workers=workers, progress=progress, labels=keys,
-                                           counts=counts)):
+                                           counts=counts, errors="raise" if failures is None else "record")):
         if isinstance(result, LostTask):
             _failure_or_raise(TrialFailure(key, f"its worker died: {result.message}", lost=True), failures)
+        elif isinstance(result, FailedTask):
+            _failure_or_raise(TrialFailure(key, f"simulation failed: {result.message}"), failures)
         else:
             out[key] = result
     return out
