@@ -8,7 +8,9 @@ twin, the ship-motion source and the ship-motion data (`data_io.ship_motion`)
 all import them from here.  The validation references
 (`diagrams.studies.reference_models`, `tests/kinematics_reference.py`) write
 them again on purpose, from the elementary rotations, so that the checks share
-no code with what they check.
+no code with what they check.  The person's frame (``R_SP``), the acceleration
+of a point of the ship, the deck reaction's centre of force and gravity are in
+`data_io.frames`, built on these.
 
 Conventions
 -----------
@@ -71,7 +73,6 @@ __all__ = [
     "inverse_rate_matrix_entries",
     "matrix_transpose_vector_entries",
     "matrix_vector_entries",
-    "person_rotation",
     "rate_matrix_derivative_entries",
     "rate_matrix_entries",
 ]
@@ -167,12 +168,6 @@ def _matrices(entries, leading_shape, dtype) -> np.ndarray:
     for k, entry in enumerate(entries):
         out[..., k] = entry
     return out.reshape(leading_shape + (3, 3))
-
-
-def person_rotation(direction: float) -> np.ndarray:
-    """``R_SP`` (3, 3): the person frame P in the ship frame S, turned by ``direction`` (rad) about +Z."""
-    c, s = np.cos(direction), np.sin(direction)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def bryant_rotation(angles) -> np.ndarray:

@@ -71,8 +71,8 @@ from data_io.checks import (
     check_parameter,
 )
 from data_io.errors import ParameterError
+from data_io.frames import GRAVITY
 from data_io.ship_motion import (
-    GRAVITY,
     ShipMotion,
     bryant_rate_matrix,
     bryant_rate_matrix_derivative,

@@ -74,6 +74,7 @@ from data_io.filtering import (
     lowpass,
     sample_interval,
 )
+from data_io.frames import GRAVITY, point_acceleration
 from data_io.kinematics import bryant_rate_matrix, bryant_rate_matrix_derivative, bryant_rotation
 
 __all__ = [
@@ -83,11 +84,14 @@ __all__ = [
     "ANGULAR_VELOCITY_CONSISTENCY_ATOL",
     "ANGULAR_VELOCITY_SIGN_CHECK_MIN_RMS",
     "CONSISTENCY_RTOL",
-    "GRAVITY",
     "GRAVITY_FILE_RTOL",
     "GRAVITY_UNIT_CHECK_DURATION",
     "GRAVITY_UNIT_CHECK_RTOL",
+    "SHIP_ANGLES",
+    "SHIP_ANGULAR_ACCELERATION",
+    "SHIP_ANGULAR_VELOCITY",
     "SHIP_MOTION_VECTOR_NAMES",
+    "SHIP_TRANSLATIONAL",
     "SIGN_CHECK_CORRELATION",
     "ShipMotion",
     "bryant_rate_matrix",
@@ -97,8 +101,7 @@ __all__ = [
     "rotation_ship_to_inertial",
 ]
 
-GRAVITY = 9.807  # m/s^2, thesis list of symbols and eq. (4.45)
-GRAVITY_FILE_RTOL = 1e-9  # relative; a file's gravity_m_s2 must be GRAVITY to this
+GRAVITY_FILE_RTOL = 1e-9  # relative; a file's gravity_m_s2 must be GRAVITY (data_io.frames) to this
 
 SHIP_MOTION_VECTOR_NAMES = (
     "roll", "pitch", "yaw", "omega_x", "omega_y", "omega_z",
@@ -108,6 +111,15 @@ SHIP_MOTION_VECTOR_NAMES = (
 angles (rad), angular velocity w_0S_S (rad/s), angular acceleration (rad/s^2),
 deck-point acceleration a_0P_S without gravity (m/s^2). Same names as
 ``diagrams.systems.kane_plant.SHIP_MOTION_NAMES``."""
+
+#: Where each quantity sits in the ship-motion vector (:data:`SHIP_MOTION_VECTOR_NAMES`,
+#: :meth:`ShipMotion.as_vector_array`, the plants' input port): ``ship[..., SHIP_ANGLES]``.
+SHIP_ANGLES = slice(0, 3)  # rad, Bryant angles theta of R_0S
+SHIP_ANGULAR_VELOCITY = slice(3, 6)  # rad/s, w_0S_S
+SHIP_ANGULAR_ACCELERATION = slice(6, 9)  # rad/s^2, d/dt w_0S_S
+#: m/s^2: the deck point's acceleration a_0P_S (gravity excluded), or the specific force a_0P_S - g_S
+#: where a ship-motion input is declared ``"specific_force"`` (`diagrams.systems.ship_motion_source`).
+SHIP_TRANSLATIONAL = slice(9, 12)
 
 ANGLE_DEGREES_LIMITS = (np.pi / 2, np.pi / 2, 4 * np.pi)
 """Largest |roll|, |pitch|, |yaw| in rad accepted; larger values can only be degrees.
@@ -436,13 +448,8 @@ class ShipMotion:
         point = np.asarray(point, dtype=float)
         if point.shape != (3,) or not np.isfinite(point).all():
             raise ParameterError(f"point must be three finite coordinates, m; got {point!r}", name="point")
-        r = point - self.deck_point
-        w = self.angular_velocity
-        acceleration = (
-            self.acceleration
-            + np.cross(self.angular_acceleration, r)
-            + np.cross(w, np.cross(w, r))
-        )
+        acceleration = point_acceleration(self.acceleration, self.angular_acceleration,
+                                          self.angular_velocity, point - self.deck_point)
         return ShipMotion(
             self.time, self.angles, self.angular_velocity, self.angular_acceleration,
             acceleration, deck_point=point,
@@ -498,7 +505,7 @@ class ShipMotion:
         ]
         if include_gravity and abs(gravity - GRAVITY) > GRAVITY_FILE_RTOL * GRAVITY:
             raise ParameterError(f"{gravity!r} m/s^2; load_csv reads back only the package's", name="gravity",
-                                 expected=f"{GRAVITY!r} (data_io.ship_motion.GRAVITY)")
+                                 expected=f"{GRAVITY!r} (data_io.frames.GRAVITY)")
         if include_gravity:
             lines.append(
                 "# specific_force: accelerometer reading at the deck point, "
@@ -614,7 +621,7 @@ class ShipMotion:
                     "ShipMotion.specific_force and save_csv would not reproduce the "
                     "file's specific force",
                     file=path, line=metadata["gravity_m_s2"][0], field="gravity_m_s2",
-                    expected=f"{GRAVITY!r} (data_io.ship_motion.GRAVITY)",
+                    expected=f"{GRAVITY!r} (data_io.frames.GRAVITY)",
                 )  # fmt: skip
         data, row_lines = _parse_rows(lines, header_index + 1, names, path)
         try:

@@ -103,6 +103,7 @@ import numpy as np
 from data_io._files import atomic_write, check_destination
 from data_io.checks import check_finite_argument
 from data_io.kinematics import bryant_rate_matrix, bryant_rate_matrix_derivative, bryant_rotation
+from data_io.ship_motion import SHIP_ANGLES, SHIP_ANGULAR_ACCELERATION, SHIP_ANGULAR_VELOCITY, SHIP_TRANSLATIONAL
 from diagrams.parameters import DOF_NAMES, JOINT_NAMES, PendulumParameters
 
 __all__ = [
@@ -300,8 +301,8 @@ def _joint_rates(params: PendulumParameters, positions, velocities, acceleration
 
 def _deck_acceleration_W(ship_motion, gravity: float, translational_input: str):
     """(N, 3) O's inertial acceleration in W from the ship-motion vectors (N, 12)."""
-    R_WS = bryant_rotation(ship_motion[:, 0:3])
-    a_W = np.einsum("nij,nj->ni", R_WS, ship_motion[:, 9:12])
+    R_WS = bryant_rotation(ship_motion[:, SHIP_ANGLES])
+    a_W = np.einsum("nij,nj->ni", R_WS, ship_motion[:, SHIP_TRANSLATIONAL])
     if translational_input == "specific_force":  # f = a_O - g: a_O = f + g
         a_W = a_W + np.array([0.0, 0.0, -gravity])
     elif translational_input != "acceleration":
@@ -353,11 +354,11 @@ def opensim_coordinates(params: PendulumParameters, time, positions, velocities,
         raise ValueError(f"time must have shape ({N},), got {time.shape}")
     theta, rates, second = _joint_rates(params, positions, velocities, accelerations)
     # the ship: theta_dot = T w_WS_S, theta_ddot = T (alpha_WS_S - E_dot theta_dot)
-    ship_angles = ship[:, 0:3]
+    ship_angles = ship[:, SHIP_ANGLES]
     T_ship = np.linalg.inv(bryant_rate_matrix(ship_angles))
-    ship_rates = np.einsum("nij,nj->ni", T_ship, ship[:, 3:6])
+    ship_rates = np.einsum("nij,nj->ni", T_ship, ship[:, SHIP_ANGULAR_VELOCITY])
     Edot = bryant_rate_matrix_derivative(ship_angles, ship_rates)
-    ship_second = np.einsum("nij,nj->ni", T_ship, ship[:, 6:9] - np.einsum("nij,nj->ni", Edot, ship_rates))
+    ship_second = np.einsum("nij,nj->ni", T_ship, ship[:, SHIP_ANGULAR_ACCELERATION] - np.einsum("nij,nj->ni", Edot, ship_rates))
     a_W = _deck_acceleration_W(ship, params.gravity, translational_input)
     if deck_position is None:
         p_W, v_W = deck_position_from_acceleration(time, a_W)

@@ -54,9 +54,8 @@ import numpy as np
 from data_io.anthropometry import WINTER, AnthropometricTable  # the package's one Winter table
 from data_io.checks import GRAVITY_LIMIT, MASS_RANGE, STATURE_RANGE, check_parameter
 from data_io.errors import ParameterError
+from data_io.frames import GRAVITY  # the thesis' g (eq. 4.45), the package's one value
 
-#: Standard gravity used by the thesis (eq. 4.45), m/s^2.
-THESIS_GRAVITY = 9.807
 #: Largest |coordinate| of a link's vectors (com, joint_to_joint), m: a link longer than a
 #: person is a unit mistake (mm for m).
 LINK_LENGTH_LIMIT = 10.0
@@ -130,7 +129,7 @@ class PendulumParameters:
     """The whole model: four links, gravity, standing direction, free DOF."""
 
     links: tuple[LinkParameters, LinkParameters, LinkParameters, LinkParameters]
-    gravity: float = THESIS_GRAVITY  # m/s^2, magnitude, acting along inertial -Z (eq. 4.45)
+    gravity: float = GRAVITY  # m/s^2, magnitude, acting along inertial -Z (eq. 4.45)
     direction: float = 0.0  # rad, `dir`: frame 2 from the ship frame about +Z (pi/2 faces port)
     free: tuple[bool, ...] = CONTROLLED  # which of DOF_NAMES are free (section 4.4.8)
 
@@ -198,7 +197,7 @@ def equal_link_inertia(single_inertia: float, link_mass: float, link_length: flo
 
 
 def four_equal_links(*, free=ALL_FREE, direction: float = 0.0,
-                     gravity: float = THESIS_GRAVITY) -> PendulumParameters:
+                     gravity: float = GRAVITY) -> PendulumParameters:
     """The 4BAR model of Table 4.1: four equal links equivalent to the single segment."""
     m = SINGLE_SEGMENT_MASS / 4.0
     length = SINGLE_SEGMENT_LENGTH / 4.0
@@ -210,7 +209,7 @@ def four_equal_links(*, free=ALL_FREE, direction: float = 0.0,
 
 
 def single_segment(*, free=PSM3D, direction: float = 0.0,
-                   gravity: float = THESIS_GRAVITY) -> PendulumParameters:
+                   gravity: float = GRAVITY) -> PendulumParameters:
     """PSM3D / GRM3D: the single segment of Table 4.1 as link 1.
 
     Links 2-4 are locked in every pattern this factory accepts and carry a
@@ -234,7 +233,7 @@ def _point_inertia(mass, position, gyration_xyz):
 
 
 def human_like(height: float = 1.75, mass: float = 78.0, *, free=CONTROLLED, direction: float = 0.0,
-               gravity: float = THESIS_GRAVITY, table: AnthropometricTable = WINTER) -> PendulumParameters:
+               gravity: float = GRAVITY, table: AnthropometricTable = WINTER) -> PendulumParameters:
     """A human-like four-link model from stature (m) and body mass (kg).
 
     Segments are grouped into links as in Table 5.1.  Limbs are slender

@@ -40,8 +40,9 @@ from pydrake.systems.primitives import LogVectorOutput
 import diagrams.systems.controller_kernels as ck
 from data_io.checks import SAMPLE_RATE_LIMIT, TIME_LIMIT, check_count, check_parameter
 from data_io.errors import ParameterError
+from data_io.frames import ship_to_person
 from diagrams.systems.controllers import SensoryController, SensoryControllerParameters
-from diagrams.systems.kane_plant import KaneModel, KanePlant
+from diagrams.systems.kane_plant import CONTROL_SIZE, KaneModel, KanePlant
 from diagrams.parameters import PendulumParameters
 
 PLANT_KINDS = ("kane", "multibody")
@@ -224,9 +225,7 @@ class TrialResult:
     @property
     def ankle_moment_person_frame(self) -> np.ndarray:
         """(N, 3) ankle moment in the person's frame 2 (roll about its X, pitch about its Y)."""
-        c, s = np.cos(self.params.direction), np.sin(self.params.direction)
-        R21 = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
-        return self.ankle_moment @ R21.T
+        return ship_to_person(self.ankle_moment, self.params.direction)  # rows: R_21 M = R_PS M
 
     def correlation(self, frame: str = "person") -> dict[str, float]:
         """Pearson r between CoM and acceleration-vector angles, roll and pitch.
@@ -289,7 +288,7 @@ def _evaluate_samples(params, plant_kind, controller, translational_input, state
     if controller is not None:
         if not hasattr(controller, "evaluate_batch"):
             raise TypeError("controller needs an evaluate_batch(states, ships) method for post-processing")
-        tau = controller.evaluate_batch(states, ships)[:, :12]
+        tau = controller.evaluate_batch(states, ships)[:, :CONTROL_SIZE]
     else:
         tau = np.zeros((N, 12))
     plant_out = evaluate_plant_outputs(params, states, ships, tau, plant=plant_kind,
@@ -299,8 +298,7 @@ def _evaluate_samples(params, plant_kind, controller, translational_input, state
                            model.com, model.qvec, params.gravity, model.R12, params.direction,
                            model.translational, angles)
     return dict(control_moments=tau, accelerations=plant_out.pop("vdot"), **plant_out,
-                com_angles=angles[:, 0:2], acceleration_angles=angles[:, 2:4],
-                com_angles_inertial=angles[:, 4:6], acceleration_angles_inertial=angles[:, 6:8])
+                **{name: angles[:, sl] for name, sl in ck.person_angle_slices().items()})
 
 
 def _evaluate_samples_compiled(params, model, controller, states, ships):
@@ -318,8 +316,7 @@ def _evaluate_samples_compiled(params, model, controller, states, ships):
     s = model.slices
     return dict(control_moments=tau, accelerations=out[:, s["vdot"]], reaction_force=out[:, s["reaction_force"]],
                 ankle_moment=out[:, s["ankle_moment"]], com_position=out[:, s["com_position"]],
-                com_angles=angles[:, 0:2], acceleration_angles=angles[:, 2:4],
-                com_angles_inertial=angles[:, 4:6], acceleration_angles_inertial=angles[:, 6:8])
+                **{name: angles[:, sl] for name, sl in ck.person_angle_slices().items()})
 
 
 def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryControllerParameters(), *,

@@ -66,7 +66,10 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from data_io._files import atomic_write, check_destination
 from data_io.checks import check_finite_argument
+from data_io.frames import centre_of_force as _centre_of_force_on_plane
+from data_io.frames import person_rotation, ship_to_person
 from data_io.kinematics import bryant_rotation
+from data_io.ship_motion import SHIP_ANGLES, SHIP_TRANSLATIONAL
 from diagrams.parameters import PendulumParameters
 from diagrams.systems.scalar_generic import SCALAR_TYPES
 
@@ -183,28 +186,28 @@ def specific_force_person_frame(params: PendulumParameters, ship_motion,
     """(N, 3) the deck's specific force f = a_O - g in the person frame P (eqs. 5.15-5.16's vector), m/s^2."""
     ship = np.atleast_2d(np.asarray(ship_motion, float))
     if translational_input == "acceleration":
-        R_WS = bryant_rotation(ship[:, 0:3])
+        R_WS = bryant_rotation(ship[:, SHIP_ANGLES])
         g_S = np.einsum("nji,j->ni", R_WS, np.array([0.0, 0.0, -params.gravity]))  # R_WS^T g_W
-        f_S = ship[:, 9:12] - g_S
+        f_S = ship[:, SHIP_TRANSLATIONAL] - g_S
     elif translational_input == "specific_force":
-        f_S = ship[:, 9:12]
+        f_S = ship[:, SHIP_TRANSLATIONAL]
     else:
         raise ValueError(f"translational_input must be 'acceleration' or 'specific_force', got {translational_input!r}")
-    R_SP = bryant_rotation(np.array([0.0, 0.0, params.direction]))
-    return f_S @ R_SP  # rows: R_SP^T f_S
+    return ship_to_person(f_S, params.direction)  # rows: R_SP^T f_S
 
 
 def centre_of_force(reaction_force, ankle_moment) -> np.ndarray:
     """(N, 3) the centre of force on the deck plane through O, ship frame S, m.
 
     Where the reaction's line of action meets z = 0 of S: ``x = -M_y / F_z``,
-    ``y = M_x / F_z`` (``M_O = p x F`` about O plus a free moment about Z).  NaN
-    where the deck does not push up (``F_z <= 0``).
+    ``y = M_x / F_z`` (``M_O = p x F`` about O plus a free moment about Z;
+    `data_io.frames.centre_of_force` on the plane through O).  NaN where the
+    deck does not push up (``F_z <= 0``).
     """
-    F = np.atleast_2d(np.asarray(reaction_force, float))
+    F = np.array(np.atleast_2d(np.asarray(reaction_force, float)))
     M = np.atleast_2d(np.asarray(ankle_moment, float))
-    Fz = np.where(F[:, 2] > 0.0, F[:, 2], np.nan)
-    return np.column_stack([-M[:, 1] / Fz, M[:, 0] / Fz, np.zeros(len(F))])
+    F[:, 2] = np.where(F[:, 2] > 0.0, F[:, 2], np.nan)
+    return np.column_stack([_centre_of_force_on_plane(F, M), np.zeros(len(F))])
 
 
 # --------------------------------------------------------------------------
@@ -235,7 +238,7 @@ def _default_base_of_support(params: PendulumParameters, style: SceneStyle):
     x0, x1 = -style.heel_behind_ankle, style.foot_length - style.heel_behind_ankle
     y = (style.stance_width + style.foot_width) / 2
     outline_P = np.array([[x0, -y], [x1, -y], [x1, y], [x0, y]])
-    R_SP = bryant_rotation(np.array([0.0, 0.0, params.direction]))[:2, :2]
+    R_SP = person_rotation(params.direction)[:2, :2]
     return feet, outline_P @ R_SP.T
 
 
@@ -520,7 +523,7 @@ def PersonVisualizer_(T):
                 cof = centre_of_force(self._values(self._force, context), self._values(self._moment, context))[0]
             f_P = specific_force_person_frame(params, ship, self._args["translational_input"])[0]
             time = float(context.get_time()) if T == float else float(context.get_time().value())
-            for path, X in self._scene.poses(ship_angles=ship[0:3], deck_position=np.zeros(3),
+            for path, X in self._scene.poses(ship_angles=ship[SHIP_ANGLES], deck_position=np.zeros(3),
                                              angles=joint_angles(params, x[:self._n])[0],
                                              specific_force_P=f_P, centre_of_force_S=cof):
                 self._meshcat.SetTransform(path, X, time)

@@ -151,9 +151,12 @@ import numpy as np
 from data_io.analysis.base_of_support import human_ship_moment
 from data_io.checks import check_count
 from data_io.errors import ParameterError
-from data_io.kinematics import person_rotation
+from data_io.frames import centre_of_force, person_rotation, person_to_ship, ship_to_person
+from data_io.ship_motion import (SHIP_ANGLES, SHIP_ANGULAR_ACCELERATION, SHIP_ANGULAR_VELOCITY, SHIP_TRANSLATIONAL,
+                                ShipMotion)
 from data_io.trial_processing import EDGE, ProcessedTrial
 from diagrams.parameters import PendulumParameters
+from diagrams.systems.controller_kernels import sensory_output_slices
 from diagrams.systems.controllers import SensoryController, SensoryControllerParameters
 from diagrams.systems.kane_plant import inverse_dynamics
 from sysid.gains import GainEstimate, identify_gain
@@ -217,12 +220,12 @@ def trial_response(trial: ProcessedTrial, params: PendulumParameters, *, edge: f
     kin = pendulum_kinematics(t, (trial.link_coms[span] - A) @ R_SP, params)
     ship = trial.ship_at(A, t)
     joint = inverse_dynamics(params, ship, kin.positions, kin.velocities, kin.accelerations)
-    angles = SensoryController(params).evaluate_batch(np.concatenate((kin.positions, kin.velocities), axis=1),
-                                                      ship)[:, 12:16]
+    law = SensoryController(params).evaluate_batch(np.concatenate((kin.positions, kin.velocities), axis=1), ship)
+    columns = sensory_output_slices()
     # the centre of force on the deck from the reaction about A (A is h above the deck)
     F, M = joint["reaction_force"], joint["ankle_moment"]
     h = A[2] - trial.deck_height
-    cof = np.column_stack((A[0] + (-M[:, 1] - h * F[:, 0]) / F[:, 2], A[1] + (M[:, 0] - h * F[:, 1]) / F[:, 2]))
+    cof = A[:2] + centre_of_force(F, M, plane_height=-h)
     moment = human_ship_moment(cof, trial.body_com.position[span], F[:, 2], direction=trial.orientation,
                                deck_height=trial.deck_height)
     force, measured_cof = measured_reaction(trial, params.total_mass, t, span)
@@ -231,7 +234,8 @@ def trial_response(trial: ProcessedTrial, params: PendulumParameters, *, edge: f
     return TrialResponse(
         name=trial.name, time=t, valid=valid, params=params, deck_point=A, ship=ship, positions=kin.positions,
         velocities=kin.velocities, accelerations=kin.accelerations, joint_moments=joint["joint_moments"],
-        reaction_force=F, ankle_moment=M, com_angles=angles[:, :2], acceleration_angles=angles[:, 2:4],
+        reaction_force=F, ankle_moment=M, com_angles=law[:, columns["com_angles"]],
+        acceleration_angles=law[:, columns["acceleration_angles"]],
         human_ship_moment=np.column_stack((moment.roll, moment.pitch)), measured_normal_force=force,
         measured_cof=measured_cof, measured_moment=measured)
 
@@ -314,16 +318,16 @@ def response_from_simulation(result, name: str = "simulated") -> TrialResponse:
     params = result.params
     joint = inverse_dynamics(params, result.ship_motion, result.positions, result.velocities, result.accelerations)
     F, M = joint["reaction_force"], joint["ankle_moment"]
-    cof = np.column_stack((-M[:, 1] / F[:, 2], M[:, 0] / F[:, 2]))
-    R_SP = person_rotation(params.direction)
-    moment = human_ship_moment(cof, result.com_position @ R_SP.T, F[:, 2], direction=params.direction)
+    cof = centre_of_force(F, M)
+    moment = human_ship_moment(cof, person_to_ship(result.com_position, params.direction), F[:, 2],
+                               direction=params.direction)
     return TrialResponse(
         name=name, time=result.time, valid=np.ones(len(result.time), bool), params=params,
         deck_point=np.zeros(3), ship=result.ship_motion, positions=result.positions, velocities=result.velocities,
         accelerations=result.accelerations, joint_moments=joint["joint_moments"], reaction_force=F,
         ankle_moment=M, com_angles=result.com_angles, acceleration_angles=result.acceleration_angles,
         human_ship_moment=np.column_stack((moment.roll, moment.pitch)), measured_normal_force=F[:, 2].copy(),
-        measured_cof=cof, measured_moment=(M @ R_SP)[:, :2])
+        measured_cof=cof, measured_moment=ship_to_person(M, params.direction)[:, :2])
 
 
 def thesis_gains(responses: Sequence[TrialResponse]) -> tuple[GainEstimate, GainEstimate]:
@@ -403,7 +407,8 @@ INSTRUMENT_LAGS = (1.0, 1.5, 2.0, 3.0, 4.0)
 def _instruments(response: TrialResponse, lags=INSTRUMENT_LAGS) -> tuple[np.ndarray, np.ndarray]:
     """(F, m) exogenous signals (the ship's motion at A only) at ``lags`` s and where every lag is defined."""
     s = response.ship
-    base = np.column_stack((response.acceleration_angles, s[:, 0:2], s[:, 3:5], s[:, 9:12]))
+    base = np.column_stack((response.acceleration_angles, s[:, SHIP_ANGLES][:, :2], s[:, SHIP_ANGULAR_VELOCITY][:, :2],
+                            s[:, SHIP_TRANSLATIONAL]))  # roll, pitch, their rates, the deck's acceleration
     columns, ok = [], np.ones(len(response.time), bool)
     for lag in lags:
         shifted, defined = _delayed(base, response.time, lag)
@@ -594,7 +599,6 @@ def predict_response(response: TrialResponse, controller: SensoryControllerParam
     frames before it (``result.fall`` says so), and a fall counts as
     :data:`FALL_RMS` when predictions are compared.
     """
-    from data_io.ship_motion import ShipMotion
     from diagrams.sea_trial import simulate_trial
 
     params = response.params if params is None else params.with_direction(response.params.direction)
@@ -602,7 +606,8 @@ def predict_response(response: TrialResponse, controller: SensoryControllerParam
     first, last = frames[0], frames[-1]
     s = response.ship[first:last + 1]
     t = response.time[first:last + 1]
-    ship = ShipMotion(t - t[0], s[:, 0:3], s[:, 3:6], s[:, 6:9], s[:, 9:12], deck_point=response.deck_point)
+    ship = ShipMotion(t - t[0], s[:, SHIP_ANGLES], s[:, SHIP_ANGULAR_VELOCITY], s[:, SHIP_ANGULAR_ACCELERATION],
+                      s[:, SHIP_TRANSLATIONAL], deck_point=response.deck_point)
     result = simulate_trial(ship, params, controller, initial_state=response.state[first],
                             output_rate=1.0 / float(np.median(np.diff(t))))
     inside = frames[response.time[frames] - t[0] <= result.time[-1]]

@@ -44,19 +44,13 @@ from data_io.analysis.subject_mass import (
     whole_body_inertia,
 )
 from data_io.errors import DataFormatError, ParameterError
-from data_io.kinematics import person_rotation
+from data_io.frames import GRAVITY, person_rotation
 from data_io.trial_processing import ProcessedTrial
-from diagrams.parameters import CONTROLLED, THESIS_GRAVITY, LinkParameters, PendulumParameters, human_like
+from diagrams.parameters import CONTROLLED, LinkParameters, PendulumParameters, human_like
 
 __all__ = ["ankle_midpoint", "link_mass_fractions", "personal_parameters", "subject_mass"]
 
 _LINK_NAMES = ("shank", "thigh", "trunk", "head")
-
-
-def person_rotation(orientation: float) -> np.ndarray:
-    """``R_SP`` (3, 3): the person frame P in ship axes, turned by ``orientation`` (rad) about +Z."""
-    c, s = np.cos(orientation), np.sin(orientation)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def link_mass_fractions() -> np.ndarray:
@@ -86,7 +80,7 @@ def _chain(trial: ProcessedTrial, joint_map: JointNameMap) -> tuple[np.ndarray, 
 
 
 def personal_parameters(trials: Sequence[ProcessedTrial], mass: float, *, joint_map: JointNameMap = IPI_JOINT_MAP,
-                        gravity: float = THESIS_GRAVITY, direction: float = 0.0,
+                        gravity: float = GRAVITY, direction: float = 0.0,
                         free=CONTROLLED) -> PendulumParameters:
     """The subject's ``PendulumParameters`` from their processed trials and mass (module docstring).
 

@@ -309,7 +309,8 @@ def _entry_point_cases(folder: Path) -> list[Case]:
     from data_io.analysis.base_of_support import foot_to_ship, human_ship_moment
     from data_io.analysis.subject_mass import InertiaRatios, planar_mass_estimate
     from data_io.instruments.ship_imu import AhrsRecording, nav_substitute
-    from data_io.ship_motion import GRAVITY, ShipMotion, fill_derivatives
+    from data_io.frames import GRAVITY
+    from data_io.ship_motion import ShipMotion, fill_derivatives
     from data_io.sync import detect_stomp, estimate_time_offset
     from diagrams.parameters import human_like
     from diagrams.sea_trial import IntegratorSettings, simulate_trial

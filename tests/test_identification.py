@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
 
-from data_io.kinematics import person_rotation
+from data_io.frames import GRAVITY, person_rotation
 from data_io.ship_motion import load_sample_ship_motion
 from data_io.synthetic.sample import sample_study
 from data_io.trial_processing import nav_motion, process_trial
-from diagrams.parameters import THESIS_GRAVITY, human_like
+from diagrams.parameters import human_like
 from diagrams.sea_trial import simulate_trial
 from diagrams.systems.controllers import JointSpringDamperController, SensoryControllerParameters
 from sysid.identification import (
@@ -60,7 +60,7 @@ def test_the_thesis_method_measures_statics_a_rigid_body_gives_m_f_h(person):
         stiffness[slot], damping[slot] = 1e5, 2e3
     rigid = _simulated(person, JointSpringDamperController(person, stiffness, damping))
     roll, pitch = thesis_gains([rigid])
-    f = np.linalg.norm(rigid.ship[:, 9:12] - [0.0, 0.0, -THESIS_GRAVITY], axis=1).mean()
+    f = np.linalg.norm(rigid.ship[:, 9:12] - [0.0, 0.0, -GRAVITY], axis=1).mean()
     mfh = _mgh(person) * f / person.gravity
     assert roll.gain == pytest.approx(mfh, rel=0.10) and pitch.gain == pytest.approx(mfh, rel=0.10)
     assert min(roll.trials[0].correlation, pitch.trials[0].correlation) > 0.95  # and it looks convincing

@@ -12,10 +12,11 @@ from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Linearize
 
+from data_io.frames import GRAVITY
 from diagrams import parameters as P
 from diagrams.systems.multibody_twin import MultibodyTwin, MultibodyTwin_, bryant_rate_matrix, bryant_rotation
 
-G = P.THESIS_GRAVITY
+G = GRAVITY
 MIXED = (True, False, True, False, True, True, True, True, True, False, False, False)
 
 

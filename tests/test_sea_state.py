@@ -20,7 +20,8 @@ from data_io.sea_state import (
     generic_small_ship_rao,
     ship_motion_harmonics,
 )
-from data_io.ship_motion import GRAVITY, ShipMotion, bryant_rate_matrix
+from data_io.frames import GRAVITY
+from data_io.ship_motion import ShipMotion, bryant_rate_matrix
 
 SEA = SeaState(significant_wave_height=3.0, peak_period=9.5, peak_enhancement=3.3)
 SHIP = SmallShipParticulars()

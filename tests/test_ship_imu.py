@@ -6,12 +6,12 @@ from scipy.spatial.transform import Rotation
 
 from data_io.errors import DataFormatError, ParameterError
 from data_io.filtering import UNIFORM_TIME_RTOL, sample_interval
+from data_io.frames import GRAVITY
 from data_io.instruments.ship_imu import (
     ALIGNMENT_CHANNELS,
     G_TO_METRES_PER_SECOND_SQUARED,
     JOIN_YAW_STEP_TOLERANCE,
     STANDARD_GRAVITY,
-    THESIS_GRAVITY,
     T_AHRS,
     AhrsRecording,
     ahrs_rotation_matrix,
@@ -72,7 +72,7 @@ def _known_motion(time, heading):
     )
     R = rotation_ship_to_inertial(angles)
     a_S = np.einsum("nji,nj->ni", R, a_0)
-    f_S = a_S + THESIS_GRAVITY * R[:, 2, :]
+    f_S = a_S + GRAVITY * R[:, 2, :]
     R_NA = Rotation.from_euler("z", heading).as_matrix() @ (T_AHRS @ R @ T_AHRS)
     psi_theta_phi = Rotation.from_matrix(R_NA).as_euler("ZYX")
     sensor = AhrsRecording.from_sensor_units(
@@ -103,8 +103,8 @@ def test_level_still_record_has_no_acceleration_after_gravity_subtraction(headin
     assert np.abs(subtract_gravity(reading_g, euler)).max() < 1e-15  # in G
     # in m/s^2 with the thesis' g: only the difference 9.807 - 9.80665 is left, on Z
     reading = reading_g * G_TO_METRES_PER_SECOND_SQUARED
-    left = subtract_gravity(reading, euler, gravity=THESIS_GRAVITY)
-    assert np.allclose(left, [0.0, 0.0, THESIS_GRAVITY - STANDARD_GRAVITY], atol=1e-12)
+    left = subtract_gravity(reading, euler, gravity=GRAVITY)
+    assert np.allclose(left, [0.0, 0.0, GRAVITY - STANDARD_GRAVITY], atol=1e-12)
     assert abs(left[0, 2]) == pytest.approx(3.5e-4, rel=1e-6)
 
 
@@ -118,7 +118,7 @@ def test_tilted_still_record_has_no_acceleration_after_gravity_subtraction():
 
 def test_conversion_constants():
     assert G_TO_METRES_PER_SECOND_SQUARED == 9.80665  # standard gravity, the unit G
-    assert THESIS_GRAVITY == 9.807  # thesis list of symbols
+    assert GRAVITY == 9.807  # thesis list of symbols
     record = AhrsRecording.from_sensor_units(
         np.arange(5) * 0.01, np.zeros((5, 3)), np.full((5, 3), 180.0), np.ones((5, 3))
     )

@@ -7,10 +7,10 @@ import pytest
 
 from data_io.errors import DataFormatError
 from data_io.filtering import SHIP_IMU_CUTOFFS, central_difference, lowpass
+from data_io.frames import GRAVITY
 from data_io.sea_state import HarmonicMotion, SeaState, SmallShipParticulars, generate_ship_motion
 from data_io.ship_motion import (
     ANGULAR_VELOCITY_SIGN_CHECK_MIN_RMS,
-    GRAVITY,
     ShipMotion,
     bryant_rate_matrix,
     fill_derivatives,

@@ -10,9 +10,10 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Integrator, Linearize, LinearSystem, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from data_io.frames import GRAVITY
 from data_io.sea_state import HarmonicMotion, SeaState, SmallShipParticulars, generate_ship_motion
 from data_io.ship_motion import ShipMotion, load_sample_ship_motion
-from diagrams.parameters import THESIS_GRAVITY, PendulumParameters
+from diagrams.parameters import PendulumParameters
 from diagrams.systems.ship_motion_source import (
     OutsideTimeSpanError,
     ShipMotionSource,
@@ -248,15 +249,15 @@ def test_specific_force_output_is_acceleration_minus_gravity(recorded, kind):
     motion = recorded if kind == "spline" else HARMONIC
     default = ShipMotionSource(motion)
     source = ShipMotionSource(motion, translational_output="specific_force")
-    assert source.gravity == THESIS_GRAVITY == PendulumParameters.__dataclass_fields__["gravity"].default
+    assert source.gravity == GRAVITY == PendulumParameters.__dataclass_fields__["gravity"].default
     times = np.array([0.0, 3.21, 17.5, 42.0, 60.0])
     sampled = source.sample(times)
     for t, row in zip(times, sampled):
         a = evaluate(default, t)
         f = evaluate(source, t)
         np.testing.assert_array_equal(f[:9], a[:9])
-        np.testing.assert_allclose(f[9:], a[9:] - _gravity_in_ship_frame(a[:3], THESIS_GRAVITY),
-                                   rtol=0, atol=1e-14 * THESIS_GRAVITY)
+        np.testing.assert_allclose(f[9:], a[9:] - _gravity_in_ship_frame(a[:3], GRAVITY),
+                                   rtol=0, atol=1e-14 * GRAVITY)
         np.testing.assert_allclose(row, f, rtol=0, atol=1e-13)
     autodiff = source.ToAutoDiffXd()
     context = autodiff.CreateDefaultContext()

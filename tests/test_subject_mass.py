@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from data_io.errors import DataFormatError
+from data_io.frames import GRAVITY
 from data_io.ship_motion import (
-    GRAVITY,
     ShipMotion,
     bryant_rate_matrix,
     bryant_rate_matrix_derivative,

@@ -25,7 +25,8 @@ from data_io.instruments.seapath import read_seapath, write_seapath_log
 from data_io.instruments.ship_imu import AhrsRecording, T_AHRS, zyx_euler_to_bryant
 from data_io.instruments.tekscan import F_SCAN_SPACING
 from data_io.kinematics import bryant_rotation
-from data_io.ship_motion import GRAVITY, ShipMotion
+from data_io.frames import GRAVITY
+from data_io.ship_motion import ShipMotion
 from data_io.synthetic.body_motion import body_motion
 from data_io.synthetic.deck_reaction import split_deck_reaction
 from data_io.synthetic.instruments import (

@@ -25,7 +25,7 @@ from data_io.filtering import COM_CUTOFFS, lowpass
 from data_io.instruments.ahrs_csv import read_ahrs_csv
 from data_io.instruments.seapath import read_seapath, seapath_motion
 from data_io.instruments.ship_imu import concatenate_motions, mean_heading, nav_substitute, process_ahrs
-from data_io.synthetic.body_motion import person_rotation
+from data_io.frames import person_rotation
 from data_io.synthetic.sample import SAMPLE_RECIPE, bundled_folder, sample_study
 from data_io.trial_processing import EDGE, NAV_CUTOFFS, ProcessedTrial, nav_motion, process_trial
 from sysid.personal import link_mass_fractions, subject_mass

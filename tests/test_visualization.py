@@ -23,6 +23,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
+from data_io.frames import GRAVITY
 from data_io.instruments.bvh import METRE, read_bvh
 from data_io.kinematics import bryant_rotation
 from data_io.recordings import recording_path
@@ -35,7 +36,7 @@ from diagrams.systems.multibody_twin import MakeMultibodyTwinPlant
 from diagrams.visualization import (ROOT, AddPersonVisualizer, centre_of_force, export_trial_html,
                                     joint_angles, person_kinematics, publish_trial, specific_force_person_frame)
 
-G = P.THESIS_GRAVITY
+G = GRAVITY
 
 
 @pytest.fixture(scope="module")

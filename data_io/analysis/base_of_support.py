@@ -42,6 +42,7 @@ from data_io.analysis.insole_footprint import InsoleOutline
 from data_io.analysis.insole_force_centre import ForceCentre
 from data_io.checks import DECK_POINT_LIMIT, FORCE_LIMIT, check_count, check_parameter
 from data_io.errors import DataFormatError, ParameterError
+from data_io.frames import person_rotation, rotation_about_z
 from data_io.ship_motion import rotation_ship_to_inertial
 
 __all__ = [
@@ -101,12 +102,10 @@ def foot_to_ship(points: np.ndarray, ankle: np.ndarray, heading: np.ndarray) -> 
         raise DataFormatError(f"points {points.shape}, ankle {ankle.shape} and heading {heading.shape} do not match",
                               field="points", expected="(P, 2) or (N, P, 2) points, (N, 3) ankles, (N,) headings")
     ankle = ankle[:, :2]
-    c, s = np.cos(heading), np.sin(heading)
+    R_SF = rotation_about_z(heading)[:, :2, :2]  # the foot frame F in S, (N, 2, 2)
     if points.ndim == 2:
         points = np.broadcast_to(points, (ankle.shape[0],) + points.shape)
-    x = c[:, None] * points[..., 0] - s[:, None] * points[..., 1]
-    y = s[:, None] * points[..., 0] + c[:, None] * points[..., 1]
-    return np.stack([x, y], axis=-1) + ankle[:, None, :]
+    return np.einsum("nij,npj->npi", R_SF, points) + ankle[:, None, :]
 
 
 def polygon_centroid(polygon: np.ndarray) -> np.ndarray:
@@ -399,8 +398,8 @@ def human_ship_moment(
     arm = np.where(valid[:, None], q - com, 0.0)
     moment = np.cross(arm, np.where(valid, force, 0.0)[:, None] * np.array([0.0, 0.0, 1.0]))
     direction = np.broadcast_to(np.asarray(direction, dtype=float), (n,))
-    front = np.column_stack([np.cos(direction), np.sin(direction), np.zeros(n)])
-    left = np.column_stack([-np.sin(direction), np.cos(direction), np.zeros(n)])
+    R_SP = person_rotation(direction)  # (N, 3, 3), columns: the person's front, left, up in S
+    front, left = R_SP[:, :, 0], R_SP[:, :, 1]
     return HumanShipMoment(ship=moment, roll=np.einsum("ij,ij->i", moment, front),
                            pitch=np.einsum("ij,ij->i", moment, left), valid=valid)
 

@@ -87,7 +87,8 @@ import numpy as np
 
 from data_io.checks import FORCE_LIMIT, MASS_RANGE, check_finite_in_range, check_parameter
 from data_io.errors import DataFormatError, ParameterError
-from data_io.ship_motion import GRAVITY, ShipMotion
+from data_io.frames import GRAVITY, point_acceleration
+from data_io.ship_motion import ShipMotion
 
 __all__ = [
     "DENOMINATOR_FRACTION",
@@ -246,11 +247,9 @@ def com_specific_force(
     com = _ship_series(ship, "com", com)
     v = np.zeros_like(com) if com_velocity is None else _ship_series(ship, "com_velocity", com_velocity)
     a = np.zeros_like(com) if com_acceleration is None else _ship_series(ship, "com_acceleration", com_acceleration)
-    r = com - ship.deck_point
-    w, w_dot = ship.angular_velocity, ship.angular_acceleration
     gravity_term = ship.specific_force - ship.acceleration  # -g_S = GRAVITY * up_S
-    return (ship.acceleration + np.cross(w_dot, r) + np.cross(w, np.cross(w, r))
-            + a + 2.0 * np.cross(w, v) + gravity_term)
+    return point_acceleration(ship.acceleration, ship.angular_acceleration, ship.angular_velocity,
+                              com - ship.deck_point, relative_velocity=v, relative_acceleration=a) + gravity_term
 
 
 @dataclass(frozen=True)

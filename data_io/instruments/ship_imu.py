@@ -28,7 +28,7 @@ Bryant XYZ angles), in the thesis' order:
    phase, Table 3.1 cutoffs). The conversion of G to m/s^2, with
    :data:`G_TO_METRES_PER_SECOND_SQUARED` (standard gravity, 9.80665 m/s^2,
    the definition of the unit G), is made at the boundary,
-   :meth:`AhrsRecording.from_sensor_units` (it commutes with the filter). Gravity itself is :data:`THESIS_GRAVITY`,
+   :meth:`AhrsRecording.from_sensor_units` (it commutes with the filter). Gravity itself is `data_io.frames.GRAVITY`,
    the thesis' g = 9.807 m/s^2 (list of symbols), also ShipMotion's.
 3. Filter angles and angular velocities; differentiate the angular velocity by
    O(h^4) central differences (eq. 3.2, corrected: see
@@ -84,7 +84,8 @@ from data_io.filtering import (
     lowpass,
     sample_interval,
 )
-from data_io.ship_motion import GRAVITY, ShipMotion, bryant_rate_matrix
+from data_io.frames import GRAVITY
+from data_io.ship_motion import ShipMotion, bryant_rate_matrix
 from data_io.sync import AMBIGUITY_RATIO, TimeOffset, estimate_time_offset
 
 __all__ = [
@@ -97,7 +98,6 @@ __all__ = [
     "ALIGNMENT_CHANNELS",
     "NavAlignment",
     "STANDARD_GRAVITY",
-    "THESIS_GRAVITY",
     "T_AHRS",
     "align_recordings",
     "align_to_reference",
@@ -116,7 +116,6 @@ __all__ = [
 STANDARD_GRAVITY = 9.80665  # m/s^2, standard acceleration of gravity g_n (3rd CGPM, 1901)
 G_TO_METRES_PER_SECOND_SQUARED = STANDARD_GRAVITY
 """m/s^2 per G: the AHRS reports accelerations in units of standard gravity."""
-THESIS_GRAVITY = GRAVITY  # m/s^2, 9.807, thesis list of symbols and eq. (4.45)
 
 DEGREES = np.pi / 180.0  # rad per degree
 
@@ -407,7 +406,7 @@ def process_ahrs(
     recording: AhrsRecording,
     *,
     cutoffs: ShipImuCutoffs = SHIP_IMU_CUTOFFS,
-    gravity: float = THESIS_GRAVITY,
+    gravity: float = GRAVITY,
     gravity_mode: str = "subtract",
     heading_reference: float | str = "mean",
 ) -> ShipMotion:

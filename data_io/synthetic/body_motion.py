@@ -24,9 +24,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from data_io.kinematics import bryant_rotation, person_rotation
+from data_io.frames import person_rotation
+from data_io.kinematics import bryant_rotation
 
-__all__ = ["BodyMotion", "body_motion", "person_rotation"]
+__all__ = ["BodyMotion", "body_motion"]
 
 
 @dataclass(frozen=True)

@@ -12,9 +12,12 @@ part of it. The split used here, written once for every generator:
    ``n``: ``M = (q - P0) x F + m_n n`` has one solution with ``q`` on the
    deck when ``F . n > 0``::
 
+       q_x - P0_x = -(M_y - (z_d - P0_z) F_x) / F_z
        q_y - P0_y = (M_x + (z_d - P0_z) F_y) / F_z
-       q_x - P0_x = ((z_d - P0_z) F_x - M_y) / F_z
        m_n = M_z - [(q - P0) x F]_z
+
+   (the centre of force of `data_io.frames.centre_of_force`, on the plane
+   ``z_d - P0_z`` above ``P0``).
 
 2. ``q`` is written as ``lambda a_L + (1 - lambda) a_R + delta e``, with
    ``a_L``, ``a_R`` the feet's anchor points on the deck (the ankles'
@@ -44,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from data_io.errors import ParameterError
+from data_io.frames import centre_of_force
 
 __all__ = ["FootLoads", "split_deck_reaction"]
 
@@ -135,8 +139,7 @@ def split_deck_reaction(
     # step 1: the overall centre of pressure on the deck and the free moment
     h = deck_height - P0[:, 2]
     r = np.empty((n, 3))
-    r[:, 1] = (M[:, 0] + h * F[:, 1]) / F[:, 2]
-    r[:, 0] = (h * F[:, 0] - M[:, 1]) / F[:, 2]
+    r[:, :2] = centre_of_force(F, M, plane_height=h)
     r[:, 2] = h
     free = M[:, 2] - (r[:, 0] * F[:, 1] - r[:, 1] * F[:, 0])
     q = P0 + r

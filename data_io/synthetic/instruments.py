@@ -62,6 +62,7 @@ from scipy.interpolate import CubicSpline
 
 from data_io.analysis.insole_footprint import AnkleLocation, sensel_centres
 from data_io.filtering import central_difference
+from data_io.frames import point_acceleration, rotation_about_z
 from data_io.instruments.head_imu import HeadImuRecording
 from data_io.instruments.load_cell import LoadCellRecording
 from data_io.instruments.ship_imu import T_AHRS, AhrsRecording, G_TO_METRES_PER_SECOND_SQUARED
@@ -228,9 +229,7 @@ def zyx_euler(R: np.ndarray) -> np.ndarray:
 
 def _sensor_attitude(angles: np.ndarray, heading: float) -> np.ndarray:
     """(N, 3) ZYX angles of the AHRS/NAV axes in NED for ship Bryant ``angles`` about mean ``heading``."""
-    c, s = np.cos(heading), np.sin(heading)
-    Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    R_NA = Rz @ T_AHRS @ bryant_rotation(angles) @ T_AHRS
+    R_NA = rotation_about_z(heading) @ T_AHRS @ bryant_rotation(angles) @ T_AHRS
     euler = zyx_euler(R_NA)
     euler[:, 2] = np.mod(euler[:, 2], 2 * np.pi)
     return euler
@@ -414,7 +413,7 @@ def head_imu_reading(
     w, alpha = ship_at_origin.angular_velocity, ship_at_origin.angular_acceleration
     r = p - np.asarray(origin, dtype=float)
     # specific force at the point, S: a_O + alpha x r + w x (w x r) + 2 w x v_rel + a_rel - g
-    f_S = (ship_at_origin.specific_force + np.cross(alpha, r) + np.cross(w, np.cross(w, r)) + 2.0 * np.cross(w, v) + a)
+    f_S = point_acceleration(ship_at_origin.specific_force, alpha, w, r, relative_velocity=v, relative_acceleration=a)
     f_H = np.einsum("nji,nj->ni", R, f_S)
     w_H = np.einsum("nji,nj->ni", R, w) + w_rel
     n = len(t)

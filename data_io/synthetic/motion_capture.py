@@ -48,9 +48,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from data_io.frames import person_rotation
 from data_io.instruments.bvh import IPI_BVH_TO_MODEL, MotionCapture, Skeleton
 from data_io.instruments.ship_imu import bryant_from_rotation
-from data_io.synthetic.body_motion import BodyMotion, person_rotation
+from data_io.synthetic.body_motion import BodyMotion
 from data_io.synthetic.noise import band_limited_noise
 from data_io.synthetic.subjects import Body, body_points
 

@@ -47,8 +47,8 @@ import numpy as np
 
 from data_io.checks import check_parameter
 from data_io.errors import ParameterError
+from data_io.frames import GRAVITY, person_rotation
 from data_io.sea_state import HarmonicMotion, SeaState, SmallShipParticulars, ship_motion_harmonics
-from data_io.synthetic.body_motion import person_rotation
 from data_io.synthetic.instruments import (
     InstrumentModels,
     Stomp,
@@ -344,7 +344,7 @@ def plan_session(recipe: StudyRecipe, subject: int, attempt: int = 0) -> Session
         starts = {s: start + float(r.uniform(0.0, recipe.recording_start_spread)) for s in _STARTED_BY_HAND}
         stomp = Stomp(time=max(starts.values()) + float(r.uniform(*m.stomp.delay)),
                       lift_height=float(r.uniform(*m.stomp.lift_height)),
-                      impact_peak=float(r.uniform(*m.stomp.impact_peak)) * person.body.mass * 9.807,
+                      impact_peak=float(r.uniform(*m.stomp.impact_peak)) * person.body.mass * GRAVITY,
                       head_peak=float(r.uniform(*m.stomp.head_peak)), model=m.stomp)
         fault = None
         if (subject, k) in recipe.ahrs_faults:

@@ -19,6 +19,7 @@ import numpy as np
 from data_io.analysis.subject_mass import com_specific_force
 from data_io.errors import DataFormatError
 from data_io.filtering import central_difference, sample_interval
+from data_io.frames import person_rotation
 from data_io.ship_motion import ShipMotion
 from data_io.synthetic.deck_reaction import split_deck_reaction
 
@@ -130,8 +131,7 @@ def synthetic_standing_subject(
     n = t.size
     inertia = np.asarray(inertia, dtype=float)
     I_person = np.diag(inertia) if inertia.ndim == 1 else inertia
-    cz, sz = np.cos(direction), np.sin(direction)
-    R = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])  # person -> ship
+    R = person_rotation(direction)  # R_SP: person -> ship
     I_ship = R @ I_person @ R.T
     front, left = R[:, 0], R[:, 1]
     mid = np.array([position[0], position[1], 0.0])

@@ -65,6 +65,7 @@ import numpy as np
 from data_io.analysis.body_com import BODY_SEGMENTS, IPI_JOINT_MAP
 from data_io.anthropometry import WINTER
 from data_io.errors import ParameterError
+from data_io.frames import GRAVITY
 
 __all__ = [
     "BALANCE_KINDS",
@@ -89,7 +90,6 @@ ERROR_REFERENCES = ("ship_vertical", "acceleration_vector")
 
 FOOT_GYRATION = 0.475  # of the segment length, foot about its CoM: Winter, Biomechanics and Motor Control, Table 4.1
 LIMB_LONGITUDINAL_GYRATION = 0.12  # of the segment length, about a limb's own axis: assumed (Winter lists none)
-_GRAVITY = 9.807  # m/s^2, the thesis' g (diagrams.parameters.THESIS_GRAVITY, data_io.ship_motion.GRAVITY)
 
 
 @dataclass(frozen=True)
@@ -282,7 +282,7 @@ def draw_subject(rng: np.random.Generator, name: str, *, kind: str = "model", er
     head_joint = body.head_joint_height
     body = _replace(body, head_height=max(length(1.0 - w.shoulder_height), 1.3 * head_joint))
     props = link_properties(body)
-    mgh = props.total_mass * _GRAVITY * props.upright_com_height
+    mgh = props.total_mass * GRAVITY * props.upright_com_height
     low, high = s.gain_factor if kind == "model" else s.off_model_gain_factor
     if kind == "off_model":
         error_reference = "acceleration_vector"

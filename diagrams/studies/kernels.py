@@ -25,6 +25,7 @@ import numpy as np
 from data_io.errors import ParameterError
 from data_io.instruments.tekscan import InsoleRecording, read_tekscan_ascii, write_tekscan_ascii
 from data_io.sea_state import HarmonicMotion
+from data_io.ship_motion import SHIP_TRANSLATIONAL
 from diagrams.parameters import human_like
 from diagrams.sea_trial import simulate_trial
 from diagrams.studies.stability import ClosedLoopLinearizer
@@ -62,7 +63,7 @@ def compile_kernels(parts=PARTS) -> tuple[str, ...]:
         if part == "stability":  # the closed loop linearized once: the AutoDiffXd path, not the simulation's
             params = human_like()
             ship = np.zeros(12)
-            ship[9:] = (0.1, 0.0, 0.2)
+            ship[SHIP_TRANSLATIONAL] = (0.1, 0.0, 0.2)
             ClosedLoopLinearizer(params, SensoryControllerParameters())(np.full(2 * params.num_free, 0.01), ship)
         _compiled.add(part)
         done.append(part)

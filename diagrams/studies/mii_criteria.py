@@ -156,7 +156,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from data_io.errors import ParameterError
-from diagrams.parameters import THESIS_GRAVITY, WINTER, human_like
+from data_io.frames import GRAVITY, person_rotation, point_acceleration, ship_to_person
+from data_io.kinematics import bryant_rotation
+from data_io.ship_motion import SHIP_ANGLES, SHIP_ANGULAR_ACCELERATION, SHIP_ANGULAR_VELOCITY, SHIP_TRANSLATIONAL
+from diagrams.parameters import WINTER, human_like
 
 __all__ = [
     "DIRECTIONS",
@@ -218,7 +221,7 @@ class GrahamCriteria:
     friction: float = 0.7  # mu, dry non-skid deck
     inertia_factor: float = 1.0 / 3.0  # k^2 / h^2: Graham's uniform column (the h/3 terms)
     vertical_force: str = "gravity"  # VFE: "gravity" (g, as published) or "deck_normal" (f_z)
-    gravity: float = THESIS_GRAVITY  # m/s^2
+    gravity: float = GRAVITY  # m/s^2
 
     def __post_init__(self):
         if not self.com_height > self.motion_point_height >= 0.0:
@@ -289,12 +292,6 @@ class ForceEstimators:
         return self.shear / self.vertical[:, None]
 
 
-def _person_rotation(direction: float) -> np.ndarray:
-    """R_PS restricted to the deck plane (2 x 2): v_P = R v_S."""
-    c, s = np.cos(direction), np.sin(direction)
-    return np.array([[c, s], [-s, c]])
-
-
 def force_estimators(ship_motion, criteria: GrahamCriteria = GrahamCriteria(), *, direction: float = 0.0,
                      time=None, translational_input: str = "acceleration") -> ForceEstimators:
     """Graham's estimators along a ship motion (module docstring), resolved in the person's frame P.
@@ -318,27 +315,27 @@ def force_estimators(ship_motion, criteria: GrahamCriteria = GrahamCriteria(), *
     if ship.shape != (time.size, 12):
         raise ParameterError(f"ship motion must be ({time.size}, 12) for {time.size} times, got {ship.shape}",
                              name="ship_motion", expected=f"shape ({time.size}, 12)")
-    angles, omega, alpha, translational = ship[:, 0:3], ship[:, 3:6], ship[:, 6:9], ship[:, 9:12]
+    angles, omega, alpha = ship[:, SHIP_ANGLES], ship[:, SHIP_ANGULAR_VELOCITY], ship[:, SHIP_ANGULAR_ACCELERATION]
+    translational = ship[:, SHIP_TRANSLATIONAL]
     g = criteria.gravity
     if translational_input == "acceleration":
         a_O = translational
     elif translational_input == "specific_force":
-        from data_io.kinematics import bryant_rotation
         a_O = translational + np.einsum("nji,j->ni", bryant_rotation(angles), np.array([0.0, 0.0, -g]))
     else:
         raise ParameterError(f"translational_input must be 'acceleration' or 'specific_force', "
                              f"got {translational_input!r}", name="translational_input",
                              expected="'acceleration' or 'specific_force'")
     r = np.array([0.0, 0.0, criteria.com_height - criteria.motion_point_height])  # p_OG_S
-    a_G = a_O + np.cross(alpha, r) + np.cross(omega, np.cross(omega, r))
+    a_G = point_acceleration(a_O, alpha, omega, r)
     phi, theta = angles[:, 0], angles[:, 1]
     # specific force at G with the small-angle gravity (g theta, -g phi, -g)
     f = a_G - np.column_stack((g * theta, -g * phi, np.full_like(phi, -g)))
     kappa = criteria.inertia_factor * criteria.com_height  # k^2 / h
     tipping_S = np.column_stack((f[:, 0] + kappa * alpha[:, 1], f[:, 1] - kappa * alpha[:, 0]))
-    R = _person_rotation(direction)
-    tipping = tipping_S @ R.T
-    shear = f[:, :2] @ R.T
+    R_SP = person_rotation(direction)[:2, :2]  # rows: v_P = R_PS v_S
+    tipping = tipping_S @ R_SP
+    shear = f[:, :2] @ R_SP
     vertical = np.full_like(phi, g) if criteria.vertical_force == "gravity" else f[:, 2]
     return ForceEstimators(time=time, longitudinal=tipping[:, 0], lateral=tipping[:, 1], shear=shear,
                            vertical=vertical, criteria=criteria)
@@ -364,8 +361,8 @@ def estimator_harmonics(harmonic, criteria: GrahamCriteria = GrahamCriteria(), *
     f = a_G[:, :2] - g * np.column_stack((rotation[:, 1], -rotation[:, 0]))
     kappa = criteria.inertia_factor * criteria.com_height
     tipping_S = np.column_stack((f[:, 0] + kappa * alpha[:, 1], f[:, 1] - kappa * alpha[:, 0]))
-    R = _person_rotation(direction)
-    return w, tipping_S @ R.T, f @ R.T
+    R_SP = person_rotation(direction)[:2, :2]  # rows: v_P = R_PS v_S
+    return w, tipping_S @ R_SP, f @ R_SP
 
 
 def rice_rate(m0, m2, level) -> np.ndarray:
@@ -663,7 +660,6 @@ def capture_support(processed, *, ankle_height: float | None = None):
     """
     from data_io.analysis.body_com import IPI_JOINT_MAP
     from data_io.analysis.mii import stance_places
-    from data_io.kinematics import person_rotation
     from diagrams.studies.operability import BaseOfSupportRectangle
 
     frames = processed.capture_inside()
@@ -764,14 +760,14 @@ def recorded_cof_offset(response, result, ankle_height: float) -> np.ndarray:
     the synthetic subjects by ``ankle_set_back``, 5 cm): the model's centre of
     force sways about a place that is not the person's.
     """
-    from data_io.kinematics import person_rotation
     from diagrams.studies.operability import sole_centre_of_force
 
     frames = np.flatnonzero(response.valid)
     t0 = response.time[frames[0]]
     frames = frames[response.time[frames] - t0 <= result.time[-1] + 1e-9]
-    R = person_rotation(response.params.direction)
-    recorded = sole_centre_of_force(response.ankle_moment[frames] @ R, response.reaction_force[frames] @ R,
+    direction = response.params.direction
+    recorded = sole_centre_of_force(ship_to_person(response.ankle_moment[frames], direction),
+                                    ship_to_person(response.reaction_force[frames], direction),
                                     ankle_height=ankle_height)
     model = _model_cof(result, ankle_height)
     t = response.time[frames] - t0

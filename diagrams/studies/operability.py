@@ -62,6 +62,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from data_io.errors import ParameterError
+from data_io.frames import centre_of_force as centre_of_force_on_plane
+from data_io.frames import person_rotation, ship_to_person
 from diagrams.systems.controllers import SensoryControllerParameters
 from diagrams.parameters import WINTER, human_like
 from diagrams.studies.mii_criteria import (MII_CRITERION_PER_MINUTE, GrahamCriteria, detect_events, force_estimators,
@@ -115,8 +117,8 @@ class BaseOfSupportPolygon:
         """
         origin = 0.5 * (bos.left_ankle + bos.right_ankle).mean(axis=0)
         direction = float(np.angle(np.exp(1j * bos.direction).mean()))
-        c, s = np.cos(direction), np.sin(direction)
-        outline = (bos.outline.mean(axis=0) - origin) @ np.array([[c, -s], [s, c]])  # rows: R_PS (p - origin)
+        R_SP = person_rotation(direction)[:2, :2]
+        outline = (bos.outline.mean(axis=0) - origin) @ R_SP  # rows: R_PS (p - origin)
         return cls(outline=outline, ankle_height=ankle_height)
 
     def contains(self, x, y) -> np.ndarray:
@@ -162,7 +164,8 @@ class OperabilityOutcome:
 def centre_of_force(ankle_moment_person, vertical_force) -> np.ndarray:
     """(N, 2) CoF (x, y) in the plane through the ankle joint, frame 2: x = -M_y / F_z, y = M_x / F_z.
 
-    The deck pushes at the sole, below that plane: `sole_centre_of_force` is the CoF there.
+    The deck pushes at the sole, below that plane: `sole_centre_of_force` is the CoF there.  Both are
+    `data_io.frames.centre_of_force`, with the package's refusal of a deck that does not push up.
     """
     M = np.asarray(ankle_moment_person, float)
     Fz = np.asarray(vertical_force, float)
@@ -171,7 +174,9 @@ def centre_of_force(ankle_moment_person, vertical_force) -> np.ndarray:
         raise ParameterError(f"sample {bad}: the deck-normal reaction is {Fz[bad]:.3g} N; the feet have left "
                              "the deck and there is no centre of force", name=f"vertical_force[sample {bad}]",
                              expected="a positive deck-normal reaction (N) in every sample")
-    return np.stack((-M[:, 1] / Fz, M[:, 0] / Fz), axis=1)
+    force = np.zeros(Fz.shape + (3,))
+    force[..., 2] = Fz
+    return centre_of_force_on_plane(force, M)
 
 
 def sole_centre_of_force(ankle_moment, reaction_force, *, ankle_height: float) -> np.ndarray:
@@ -197,13 +202,12 @@ def sole_centre_of_force(ankle_moment, reaction_force, *, ankle_height: float) -
         raise ParameterError(f"sample {bad}: the deck-normal reaction is {Fz[bad]:.3g} N; the feet have left "
                              "the deck and there is no centre of force", name=f"reaction_force[sample {bad}, 'z']",
                              expected="a positive deck-normal reaction (N) in every sample")
-    return np.stack((-(M[:, 1] + ankle_height * F[:, 0]) / Fz, (M[:, 0] - ankle_height * F[:, 1]) / Fz), axis=1)
+    return centre_of_force_on_plane(F, M, plane_height=-ankle_height)
 
 
 def reaction_force_person_frame(result) -> np.ndarray:
     """(N, 3) a `TrialResult`'s reaction force (ship on person) in the person's frame 2."""
-    c, s = np.cos(result.params.direction), np.sin(result.params.direction)
-    return result.reaction_force @ np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]).T
+    return ship_to_person(result.reaction_force, result.params.direction)
 
 
 def count_interruptions(time, inside, *, min_separation: float = 1.0) -> int:

@@ -32,7 +32,7 @@ Points and frames of the comparison (the thesis compared moments about different
 every moment is about one point):
 
 - all moments are the deck's reaction on the person about A, the ankles' midpoint (the model's ankle),
-  roll about the person's front axis, pitch about their left (person frame P, ``data_io.kinematics.person_rotation``);
+  roll about the person's front axis, pitch about their left (person frame P, ``data_io.frames.person_rotation``);
 - **4BAR**: the model's ankle moment (``TrialResult.ankle_moment``, about its ankle = A);
 - **ID**: inverse dynamics of the recorded motion (``TrialResponse.ankle_moment``, about A);
 - **EXP**: measured, ``(q - A) x F_n``, the deck's normal force (the load cell under the left foot and the
@@ -95,7 +95,10 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from data_io.frames import centre_of_force, person_rotation, ship_to_person
+from data_io.ship_motion import SHIP_ANGLES
 from diagrams.studies.kernels import compile_kernels
+from diagrams.systems.controller_kernels import sensory_output_slices
 from diagrams.studies.tasks import TaskCounts, TaskPool, crash_point
 
 __all__ = ["ERROR_REFERENCES", "OUTLIER_FLOOR_DEG", "OUTLIER_MADS", "STABILITY_INTERVAL", "SubjectModel",
@@ -478,7 +481,6 @@ def _joint_moments_person(response, frames) -> dict:
 def compare_trial(processed, response, result) -> TrialComparison:
     """Model (``result``, from :func:`sysid.identification.predict_response`) against the recording."""
     from diagrams.systems.controllers import SensoryController
-    from data_io.kinematics import person_rotation
 
     frames = np.flatnonzero(response.valid)
     t0 = response.time[frames[0]]
@@ -497,9 +499,13 @@ def compare_trial(processed, response, result) -> TrialComparison:
     span = (processed.capture_time >= processed.ship.time[0]) & (processed.capture_time <= processed.ship.time[-1])
     com = processed.body_com.position[span][frames]  # m, ship axes from the AHRS
     moments = {"4BAR": sim(result.ankle_moment_person_frame[:, :2]),
-               "ID": (response.ankle_moment[frames] @ R_SP)[:, :2], "EXP": response.measured_moment[frames]}
-    angles = {"4BAR": sim(result.com_angles_inertial), "ACCEL": recorded[:, 18:20], "BVH": recorded[:, 16:18]}
-    person = {"4BAR": sim(result.com_angles), "ACCEL": recorded[:, 14:16], "BVH": recorded[:, 12:14]}
+               "ID": ship_to_person(response.ankle_moment[frames], response.params.direction)[:, :2],
+               "EXP": response.measured_moment[frames]}
+    columns = sensory_output_slices()
+    angles = {"4BAR": sim(result.com_angles_inertial), "ACCEL": recorded[:, columns["acceleration_angles_inertial"]],
+              "BVH": recorded[:, columns["com_angles_inertial"]]}
+    person = {"4BAR": sim(result.com_angles), "ACCEL": recorded[:, columns["acceleration_angles"]],
+              "BVH": recorded[:, columns["com_angles"]]}
     correlations = {}
     for group, series, pairs in (("moment", moments, (("4BAR", "ID"), ("4BAR", "EXP"), ("ID", "EXP"))),
                                  ("angle", angles, (("4BAR", "ACCEL"), ("4BAR", "BVH"), ("BVH", "ACCEL"))),
@@ -520,7 +526,7 @@ def compare_trial(processed, response, result) -> TrialComparison:
     forces = {"ID": response.reaction_force[frames, 2], "EXP": response.measured_normal_force[frames]}
     correlations["force_ID_EXP"] = _pearson(forces["ID"], forces["EXP"])
     # Figure 5.19's directions
-    ship = response.ship[frames, 0:2]
+    ship = response.ship[frames][:, SHIP_ANGLES][:, :2]  # roll, pitch
     ship_person = np.column_stack((ship @ front[:2], ship @ left[:2]))
     ship_rms = ship_person.std(axis=0)
     sway_rms = person["BVH"].std(axis=0)
@@ -537,7 +543,7 @@ def compare_trial(processed, response, result) -> TrialComparison:
     M, F = response.ankle_moment[frames], response.reaction_force[frames]
     A = response.deck_point
     h = A[2] - processed.deck_height
-    cof = np.column_stack((A[0] + (-M[:, 1] - h * F[:, 0]) / F[:, 2], A[1] + (M[:, 0] - h * F[:, 1]) / F[:, 2]))
+    cof = A[:2] + centre_of_force(F, M, plane_height=-h)
     feet = {"left_ankle": joints[name("LFoot")], "right_ankle": joints[name("RFoot")],
             "left_toe": joints[name("LToe")], "right_toe": joints[name("RToe")], "com": com[:, :2], "cof": cof}
     return TrialComparison(time=t, moments=moments, angles=angles, angles_person=person, correlations=correlations,

@@ -57,6 +57,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from data_io.errors import ParameterError
+from data_io.frames import person_rotation
 from diagrams.parameters import WINTER
 
 __all__ = [
@@ -201,17 +202,12 @@ class SpaceNeeded:
         return "\n".join(lines)
 
 
-def _rotation_SP(direction: float) -> np.ndarray:
-    c, s = np.cos(direction), np.sin(direction)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 def landmarks_from_trial(result) -> tuple[dict, dict]:
     """``(landmarks, upright)`` of a `TrialResult`: name -> (N, 3) and (3,) ``p_OX_S`` (module docstring)."""
     from diagrams.visualization import joint_angles, person_kinematics
 
     params = result.params
-    R_SP = _rotation_SP(params.direction)
+    R_SP = person_rotation(params.direction)
     moving = person_kinematics(params, joint_angles(params, result.positions))
     still = person_kinematics(params, np.zeros((1, 12)))
 
@@ -265,7 +261,7 @@ def space_needed(time, landmarks: dict, *, direction: float, upright: dict | Non
         envelope[name] = LandmarkEnvelope(minimum=excursion.min(axis=0), maximum=excursion.max(axis=0),
                                           hull=_convex_hull(excursion[:, :2]), largest=float(horizontal.max()),
                                           rms=float(np.sqrt(np.mean(horizontal**2))))
-    R_SP = _rotation_SP(direction)[:2, :2]
+    R_SP = person_rotation(direction)[:2, :2]
 
     def reach(sides, in_person: bool, positions):
         out = {}
@@ -384,7 +380,7 @@ def plot_space_needed(space: SpaceNeeded, ax=None):
             ax.add_patch(Ellipse(up[name][:2], 2 * space.extent.trunk_half_depth, 2 * space.extent.trunk_half_width,
                                  angle=angle, fill=False, ls="--", ec="0.4"))
     c = space.clearance
-    R = _rotation_SP(space.direction)[:2, :2]
+    R = person_rotation(space.direction)[:2, :2]
     box = np.array([[c["front"], c["left"]], [-c["back"], c["left"]], [-c["back"], -c["right"]],
                     [c["front"], -c["right"]]]) @ R.T
     ax.add_patch(Polygon(box, closed=True, fill=False, ec="black", lw=1.5, label="clearance needed"))

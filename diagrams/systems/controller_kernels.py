@@ -25,8 +25,41 @@ from data_io.kinematics import matrix_transpose_vector_entries, matrix_vector_en
 from diagrams.systems.kane_kernel import (TRANSLATIONAL_SPECIFIC_FORCE, entries, entries_at, kinematics_workspace,
                                           matmul3, product_entries, state_kinematics, store_entries_at)
 
-# outputs of `sensory_control`
-SENSORY_OUTPUTS = 12 + 2 + 2 + 2 + 2  # moments | com angles | accel angles | com angles inertial | accel inertial
+#: The outputs of `sensory_control`, in order, with their sizes: the one list of them.  `person_angles`
+#: writes the last four alone (`PERSON_ANGLES_LAYOUT`, from its output's start); the law writes them after
+#: the moments.  Read the outputs by name: `sensory_output_slices`, `person_angle_slices`.
+SENSORY_OUTPUT_LAYOUT = (
+    ("control_moments", 12),  # N m, three per joint, child-link frames
+    ("com_angles", 2),  # rad, CoM roll and pitch in frame 2 (eq. 5.23's e1, e2)
+    ("acceleration_angles", 2),  # rad, the acceleration vector's roll and pitch in frame 2 (eqs. 5.15-5.16)
+    ("com_angles_inertial", 2),  # rad, the CoM's from the inertial vertical, in the level frame (Appendix C)
+    ("acceleration_angles_inertial", 2),  # rad, the acceleration vector's, likewise
+)
+#: The outputs of `person_angles` (8), in order: the sensory law's angles.
+PERSON_ANGLES_LAYOUT = SENSORY_OUTPUT_LAYOUT[1:]
+
+
+def _layout_slices(layout) -> dict[str, slice]:
+    slices, at = {}, 0
+    for name, size in layout:
+        slices[name] = slice(at, at + size)
+        at += size
+    return slices
+
+
+def sensory_output_slices() -> dict[str, slice]:
+    """Where each quantity sits in `sensory_control`'s output (`SENSORY_OUTPUT_LAYOUT`)."""
+    return _layout_slices(SENSORY_OUTPUT_LAYOUT)
+
+
+def person_angle_slices() -> dict[str, slice]:
+    """Where each angle pair sits in `person_angles`' output (`PERSON_ANGLES_LAYOUT`)."""
+    return _layout_slices(PERSON_ANGLES_LAYOUT)
+
+
+SENSORY_OUTPUTS = sum(size for _, size in SENSORY_OUTPUT_LAYOUT)  # 20
+# Module-level ints: numba compiles them in as constants.  Where the law writes `person_angles`' outputs.
+_ANGLES_AT = sensory_output_slices()["com_angles"].start  # 12
 #: The seven controlled DOF of chapter 5 as indices into the 12 joint-moment slots.
 CONTROLLED_SLOTS = (0, 1, 4, 6, 7, 9, 10)
 
@@ -163,13 +196,14 @@ def sensory_control(z, n, free, mode, mass, com, qvec, gravity, R12, direction, 
 def sensory_control_into(z, n, mass, com, qvec, gravity, R12, direction, translational, gains, a, rate_factor,
                          accel_reference, absolute_rates, inertial, kinematics, work, out):
     """`sensory_control` from the state's rotations (`kane_kernel.state_kinematics`) into work arrays
-    (`workspace`); ``inertial = False`` leaves out[16:20], the angles from the inertial vertical, unwritten
+    (`workspace`); ``inertial = False`` leaves the angles from the inertial vertical unwritten
     (the law does not read them).  Inlined where it is called: the closed loop's calls through
     `closed_loop_kernel._controller` cost a tenth of a derivative otherwise."""
     person_angles_into(z, n, mass, com, qvec, gravity, R12, direction, translational, inertial, kinematics, work,
-                       out, 12)
+                       out, _ANGLES_AT)
     w2 = work[1]
-    com_roll, com_pitch, acc_roll, acc_pitch = out[12], out[13], out[14], out[15]
+    com_roll, com_pitch = out[_ANGLES_AT], out[_ANGLES_AT + 1]  # com_angles
+    acc_roll, acc_pitch = out[_ANGLES_AT + 2], out[_ANGLES_AT + 3]  # acceleration_angles
     # state angles of eq. 5.23 (all joint angles of the controlled pattern are in q)
     e = (com_roll - (acc_roll if accel_reference else 0.0), com_pitch - (acc_pitch if accel_reference else 0.0),
          z[2], z[3], z[4], z[5], z[6])

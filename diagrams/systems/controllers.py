@@ -220,9 +220,7 @@ def SensoryController_(T):
             self._buffer = np.empty(ck.SENSORY_OUTPUTS)
             self._z = np.empty(2 * kin.n + SHIP_MOTION_SIZE)
             self._split = 2 * kin.n
-            for name, sl in (("control_moments", slice(0, 12)), ("com_angles", slice(12, 14)),
-                             ("acceleration_angles", slice(14, 16)), ("com_angles_inertial", slice(16, 18)),
-                             ("acceleration_angles_inertial", slice(18, 20))):
+            for name, sl in ck.sensory_output_slices().items():
                 calc = self._calc_moments_float if (self._is_float and sl.start == 0) else self._calc(sl)
                 self.DeclareVectorOutputPort(name, sl.stop - sl.start, calc)
 
@@ -251,7 +249,7 @@ def SensoryController_(T):
             z[:self._split] = self._state.Eval(context)
             z[self._split:] = self._ship.Eval(context)
             ck.sensory_control(z, *self._args, self._buffer)
-            output.SetFromVector(self._buffer[:12])
+            output.SetFromVector(self._buffer[:CONTROL_SIZE])
 
     return Impl
 

@@ -373,6 +373,8 @@ def evaluate_into(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, tran
         omega[j, 0], omega[j, 1], omega[j, 2] = om0, om1, om2
         alpha_b[j, 0], alpha_b[j, 1], alpha_b[j, 2] = al0, al1, al2
         # points: CoM (r^k) and next joint (q^k), eqs. 4.13-4.26 in recursive form
+        # (a = a_J + alpha x r + w x (w x r), `data_io.frames.point_acceleration`, written out here because
+        # the velocity reuses w x r; the plant is checked against the MultibodyPlant twin)
         r0, r1, r2 = matrix_vector_entries(R, com[j, 0], com[j, 1], com[j, 2])
         x0, x1, x2 = cross_entries(om0, om1, om2, r0, r1, r2)
         y0, y1, y2 = cross_entries(al0, al1, al2, r0, r1, r2)

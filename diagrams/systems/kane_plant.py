@@ -89,6 +89,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from data_io.ship_motion import SHIP_MOTION_VECTOR_NAMES
 from data_io.errors import ParameterError
+from data_io.frames import person_rotation
 
 import diagrams.systems.kane_kernel as kk
 from diagrams.parameters import DOF_NAMES, PendulumParameters
@@ -122,8 +123,7 @@ class KaneModel:
         self.com = np.array([l.com for l in links], float)
         self.qvec = np.array([l.joint_to_joint for l in links], float)
         self.inertia = np.array([l.inertia for l in links], float)
-        c, s = np.cos(params.direction), np.sin(params.direction)
-        self.R12 = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        self.R12 = person_rotation(params.direction)  # R_SP, thesis R^{12}
         self.free = np.array(params.free, np.int64)
         counts = self.free.reshape(4, 3).sum(axis=1)
         self.mode = np.array([kk.MODE_FREE if c == 3 else kk.MODE_LOCKED if c == 0 else kk.MODE_PARTIAL

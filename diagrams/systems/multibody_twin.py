@@ -140,9 +140,11 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from scipy.linalg.lapack import dposv
 
 from data_io.errors import ParameterError
+from data_io.frames import person_rotation
 from data_io.kinematics import (bryant_entries, bryant_rate_matrix, bryant_rotation, cross,
                                 inverse_rate_matrix_entries, matrix_transpose_vector_entries, matrix_vector_entries,
                                 rate_matrix_derivative_entries, rate_matrix_entries)
+from data_io.ship_motion import SHIP_ANGLES, SHIP_ANGULAR_ACCELERATION, SHIP_ANGULAR_VELOCITY, SHIP_TRANSLATIONAL
 from diagrams.parameters import DOF_NAMES, JOINT_NAMES, PendulumParameters
 
 __all__ = ["MultibodyTwin", "MultibodyTwin_", "MakeMultibodyTwinPlant", "MultibodyTwinPlantIndices",
@@ -303,7 +305,7 @@ def MultibodyTwin_(T):
                 self._zeros = lambda n: np.full(n, AutoDiffXd(0.0), dtype=object)
                 self._solve = lambda A, b: drake_inv(A) @ b
             self._specific_force = translational_input == "specific_force"
-            self._R_SP = bryant_rotation([0.0, 0.0, params.direction])
+            self._R_SP = person_rotation(params.direction)
 
             # which DOF are free, and where they sit in the plant's v
             self._free = np.array(params.free)
@@ -441,12 +443,12 @@ def MultibodyTwin_(T):
             q, v = self._state(context)
             ship = self._ship_motion_port.Eval(context) if with_ship else self._zeros(12)
             theta, rates, c, s, c_ship, s_ship = self._joint_kinematics(
-                q, v, np.concatenate([ship[0:3], 0.5 * ship[0:3]]))
+                q, v, np.concatenate([ship[SHIP_ANGLES], 0.5 * ship[SHIP_ANGLES]]))
             R_WS = _rotation_from_trig(c_ship[0:3], s_ship[0:3])
             x_plant = self._zeros(self._num_plant_states)
             x_plant[self._plant_state_scatter] = np.concatenate([
                 _quaternion_from_half_trig(c_ship[3:6], s_ship[3:6]), theta.reshape(12),
-                R_WS @ ship[3:6], rates.reshape(12)])
+                R_WS @ ship[SHIP_ANGULAR_VELOCITY], rates.reshape(12)])
             self._plant.SetPositionsAndVelocities(self._plant_context, x_plant)
             return ship, R_WS, theta, rates, c, s
 
@@ -459,10 +461,10 @@ def MultibodyTwin_(T):
                 tau = np.zeros((4, 3))
 
             # prescribed ship accelerations vdot1 = (alpha_WS_W, a_WO_W)
-            a_WO_S = ship[9:12]
+            a_WO_S = ship[SHIP_TRANSLATIONAL]
             if self._specific_force:
                 a_WO_S = a_WO_S - self.params.gravity * R_WS[2, :]  # a_WO = f + R_SW g_W
-            vdot1 = np.concatenate([R_WS @ ship[6:9], R_WS @ a_WO_S])
+            vdot1 = np.concatenate([R_WS @ ship[SHIP_ANGULAR_ACCELERATION], R_WS @ a_WO_S])
 
             # mass matrix, and velocity terms minus gravity, of the ship-plus-pendulum plant
             M = plant.CalcMassMatrix(pc)
@@ -568,7 +570,7 @@ def MultibodyTwin_(T):
             alpha_WK_S = alpha_WK_W @ R_WS  # row-wise R_SW alpha
             if not relative_to_ship:
                 return alpha_WK_S
-            w_WS_S, alpha_WS_S = ship[3:6], ship[6:9]
+            w_WS_S, alpha_WS_S = ship[SHIP_ANGULAR_VELOCITY], ship[SHIP_ANGULAR_ACCELERATION]
             w_WK_S = np.array([plant.EvalBodySpatialVelocityInWorld(pc, plant.get_body(b)).rotational()
                                for b in self._indices.link_bodies]) @ R_WS
             w_SK_S = w_WK_S - w_WS_S

@@ -31,7 +31,7 @@ Output port
 No input ports, no state: the output depends on time only.
 
 :class:`ShipMotionSource` ``(motion, translational_output="acceleration",
-gravity=diagrams.parameters.THESIS_GRAVITY)``; ``translational_output`` is
+gravity=data_io.frames.GRAVITY)``; ``translational_output`` is
 ``"acceleration"`` or ``"specific_force"`` (`TRANSLATIONAL_OUTPUTS`; anything
 else is a ValueError), ``gravity`` (m/s^2) is used only for the specific force.
 ``sample(times)`` gives the float output at many times at once, (N, 12),
@@ -78,11 +78,11 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from scipy.interpolate import CubicSpline
 
 from data_io.errors import ParameterError
-from data_io.kinematics import (bryant_entries, cross_entries, matrix_transpose_vector_entries,
-                                matrix_vector_entries, rate_matrix_derivative_entries, rate_matrix_entries)
+from data_io.frames import GRAVITY, point_acceleration_entries
+from data_io.kinematics import (bryant_entries, matrix_transpose_vector_entries, matrix_vector_entries,
+                                rate_matrix_derivative_entries, rate_matrix_entries)
 from data_io.sea_state import HarmonicMotion
 from data_io.ship_motion import SHIP_MOTION_VECTOR_NAMES, ShipMotion
-from diagrams.parameters import THESIS_GRAVITY
 
 __all__ = [
     "OutsideTimeSpanError",
@@ -219,9 +219,7 @@ def _channels(x, cos, sin, deck_point, gravity):
     a1, a2, a3 = matrix_transpose_vector_entries(R_0S, *x[15:18])  # a_0M_S = R_0S^T a_0M_0
     if deck_point is not None:
         # a_0O = a_0M + alpha x r + w x (w x r)
-        t1, t2, t3 = cross_entries(*alpha, *deck_point)
-        n1, n2, n3 = cross_entries(*w, *cross_entries(*w, *deck_point))
-        a1, a2, a3 = a1 + t1 + n1, a2 + t2 + n2, a3 + t3 + n3
+        a1, a2, a3 = point_acceleration_entries(a1, a2, a3, *alpha, *w, *deck_point)
     if gravity is not None:
         a1, a2, a3 = _specific_force(a1, a2, a3, R_0S, gravity)
     return (r1, r2, r3) + w + alpha + (a1, a2, a3)
@@ -249,7 +247,7 @@ def ShipMotionSource_(T):
         """Outputs ship motion at the context's time; see the module docstring."""
 
         def _construct(self, motion: ShipMotion | HarmonicMotion, translational_output: str = "acceleration",
-                       gravity: float = THESIS_GRAVITY, converter=None):
+                       gravity: float = GRAVITY, converter=None):
             """``translational_output``: ``"acceleration"`` (a_0M_S) or ``"specific_force"``
             (f = a_0M_S - R_0S^T g_0, with ``g_0 = (0, 0, -gravity)``, m/s^2)."""
             LeafSystem_[T].__init__(self, converter)

@@ -45,8 +45,9 @@ import dataclasses
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from data_io.frames import person_rotation
 from data_io.kinematics import bryant_rotation
-from data_io.synthetic.body_motion import body_motion, person_rotation
+from data_io.synthetic.body_motion import body_motion
 from data_io.synthetic.deck_reaction import split_deck_reaction
 from data_io.synthetic.instruments import (
     AhrsFault,

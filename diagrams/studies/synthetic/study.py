@@ -36,10 +36,10 @@ from typing import Callable
 import numpy as np
 
 from data_io.errors import ParameterError
+from data_io.frames import GRAVITY
 from data_io.synthetic.recipe import StudyRecipe, plan_session, subject_name, trial_name
 from data_io.synthetic.study import COMPRESSIONS, compress_file, write_nav_logs, write_trial
 from data_io.synthetic.subjects import link_properties
-from diagrams.parameters import THESIS_GRAVITY
 from diagrams.studies.synthetic.sea_trial import TRUTH_RATE, SubjectFell, generate_trial
 from diagrams.studies.tasks import TaskCounts, TaskPool
 
@@ -90,7 +90,7 @@ def _finish_subject(recipe: StudyRecipe, subject: int, attempt: int, staging: Pa
         "body": dataclasses.asdict(plan.subject.body), "balance": dataclasses.asdict(plan.subject.balance),
         "stature": plan.subject.body.stature, "mass": props.total_mass,
         "upright_com_height": props.upright_com_height,
-        "mgh": props.total_mass * THESIS_GRAVITY * props.upright_com_height,
+        "mgh": props.total_mass * GRAVITY * props.upright_com_height,
         "link_masses": props.masses.tolist(), "link_coms": props.coms.tolist(),
         "link_inertias_full": props.inertias.tolist(),
         "session": {"epoch": plan.epoch.isoformat(), "sea": dataclasses.asdict(plan.sea),

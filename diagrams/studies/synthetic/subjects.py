@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from data_io.synthetic.subjects import LINK_NAMES, Body, link_properties
-from diagrams.parameters import CONTROLLED, THESIS_GRAVITY, LinkParameters, PendulumParameters
+from data_io.frames import GRAVITY
+from diagrams.parameters import CONTROLLED, LinkParameters, PendulumParameters
 
 __all__ = ["pendulum_parameters"]
 
@@ -26,4 +27,4 @@ def pendulum_parameters(body: Body, direction: float) -> PendulumParameters:
     links = tuple(LinkParameters(name, float(props.masses[k]), tuple(props.coms[k]), tuple(props.joint_to_joint[k]),
                                  tuple(np.diag(props.inertias[k])))
                   for k, name in enumerate(LINK_NAMES))
-    return PendulumParameters(links=links, gravity=THESIS_GRAVITY, direction=float(direction), free=CONTROLLED)
+    return PendulumParameters(links=links, gravity=GRAVITY, direction=float(direction), free=CONTROLLED)
