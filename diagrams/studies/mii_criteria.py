@@ -83,7 +83,7 @@ Defaults and their sources (`GrahamCriteria`)
   Graham's sliding criterion; wet or oily decks are lower.
 - ``h``: the package's 1.75 m, 78 kg subject (`diagrams.parameters.human_like`):
   CoM 0.943 m above the ankle, ankle 0.039 H = 0.068 m above the sole
-  (Winter; `diagrams.studies.operability.BaseOfSupportRectangle`).
+  (Winter; `BaseOfSupportRectangle`).
 - Criterion level (`MII_CRITERION_PER_MINUTE`): 1 MII per minute, NATO
   STANAG 4154's general operability criterion for naval ships.
 
@@ -130,7 +130,7 @@ simulated it (`diagrams.studies.pipeline.simulate_trials`: the subject's
 identified model on the trial's recorded ship motion):
 
 - predicted: the exits of the model's centre of force at the sole
-  (`diagrams.studies.operability.sole_centre_of_force`, the sole
+  (`sole_centre_of_force`, the sole
   ``ankle_height`` below the model's ankle A, the ankles' midpoint), moved
   by the person's measured mean stance (`recorded_cof_offset`: the model
   balances its CoM over A, a person some centimetres ahead of the ankles;
@@ -157,11 +157,14 @@ import numpy as np
 
 from data_io.errors import ParameterError
 from data_io.frames import GRAVITY, person_rotation, point_acceleration, ship_to_person
+from data_io.frames import centre_of_force as centre_of_force_on_plane
 from data_io.kinematics import bryant_rotation
 from data_io.ship_motion import SHIP_ANGLES, SHIP_ANGULAR_ACCELERATION, SHIP_ANGULAR_VELOCITY, SHIP_TRANSLATIONAL
 from diagrams.parameters import WINTER, human_like
 
 __all__ = [
+    "BaseOfSupportPolygon",
+    "BaseOfSupportRectangle",
     "DIRECTIONS",
     "MII_CRITERION_PER_MINUTE",
     "MII_REFRACTORY",
@@ -173,6 +176,7 @@ __all__ = [
     "SpectralMiiRate",
     "TrialMiiComparison",
     "capture_support",
+    "centre_of_force",
     "detect_events",
     "estimator_harmonics",
     "force_estimators",
@@ -183,8 +187,10 @@ __all__ = [
     "level_crossings",
     "match_events",
     "polygon_margin",
+    "reaction_force_person_frame",
     "rectangle_margin",
     "rice_rate",
+    "sole_centre_of_force",
     "spectral_mii_rate",
     "stepping_comparison",
     "trial_mii_comparison",
@@ -485,6 +491,115 @@ def polygon_margin(points, polygon):
     return sign * distance[rows, k], _direction_of(sign[:, None] * gap[rows, k])
 
 
+# -- the model's base of support about the ankle and its centre of force at the sole ------------------
+
+@dataclass(frozen=True)
+class BaseOfSupportRectangle:
+    """The base of support about the ankle point, in the person's frame 2, m."""
+
+    toe: float = 0.152 * 1.75 * 0.75  # forward reach of the toes (Winter foot length, 3/4 ahead of the ankle)
+    heel: float = 0.152 * 1.75 * 0.25  # rearward reach of the heels
+    half_width: float = 0.15  # lateral half-width of a comfortable stance (outer foot edges)
+    ankle_height: float = WINTER.ankle_height * 1.75  # ankle joint above the sole (Winter, 0.039 H)
+
+    @classmethod
+    def for_stature(cls, height: float) -> "BaseOfSupportRectangle":
+        """Toe, heel and ankle height scaled from the 1.75 m defaults to ``height`` (m); half-width kept."""
+        default, scale = cls(), float(height) / 1.75
+        return cls(toe=default.toe * scale, heel=default.heel * scale, half_width=default.half_width,
+                   ankle_height=default.ankle_height * scale)
+
+    def contains(self, x, y) -> np.ndarray:
+        x, y = np.asarray(x), np.asarray(y)
+        return (x <= self.toe) & (x >= -self.heel) & (np.abs(y) <= self.half_width)
+
+    def margin(self, points):
+        """(margin (N,) m, direction (N,)): `rectangle_margin` of CoF points (N, 2)."""
+        return rectangle_margin(points, forward=self.toe, backward=self.heel, half_width=self.half_width)
+
+
+@dataclass(frozen=True)
+class BaseOfSupportPolygon:
+    """A fixed base of support polygon about the ankle point O, in the person's frame P, m.
+
+    outline: (K, 2) closed polygon (first point not repeated).
+    ankle_height: m, the ankle above the sole.
+    """
+
+    outline: np.ndarray
+    ankle_height: float = BaseOfSupportRectangle.ankle_height  # m (Winter, 0.039 H)
+
+    @classmethod
+    def from_measured(cls, bos, *, ankle_height: float = BaseOfSupportRectangle.ankle_height) -> "BaseOfSupportPolygon":
+        """The mean outline of a measured `data_io.analysis.base_of_support.BaseOfSupport` (thesis 3.5).
+
+        Moved to the midpoint of the two ankles (the model's O) and turned
+        into the person's frame by the mean facing direction, both averaged
+        over the record.
+        """
+        origin = 0.5 * (bos.left_ankle + bos.right_ankle).mean(axis=0)
+        direction = float(np.angle(np.exp(1j * bos.direction).mean()))
+        R_SP = person_rotation(direction)[:2, :2]
+        outline = (bos.outline.mean(axis=0) - origin) @ R_SP  # rows: R_PS (p - origin)
+        return cls(outline=outline, ankle_height=ankle_height)
+
+    def contains(self, x, y) -> np.ndarray:
+        return self.margin(np.column_stack((np.ravel(x), np.ravel(y))))[0] <= 0
+
+    def margin(self, points):
+        """(margin (N,) m, direction (N,)): `polygon_margin`."""
+        return polygon_margin(points, self.outline)
+
+
+def centre_of_force(ankle_moment_person, vertical_force) -> np.ndarray:
+    """(N, 2) CoF (x, y) in the plane through the ankle joint, frame 2: x = -M_y / F_z, y = M_x / F_z.
+
+    The deck pushes at the sole, below that plane: `sole_centre_of_force` is the CoF there.  Both are
+    `data_io.frames.centre_of_force`, with the package's refusal of a deck that does not push up.
+    """
+    M = np.asarray(ankle_moment_person, float)
+    Fz = np.asarray(vertical_force, float)
+    if np.any(Fz <= 0):
+        bad = int(np.argmax(Fz <= 0))
+        raise ParameterError(f"sample {bad}: the deck-normal reaction is {Fz[bad]:.3g} N; the feet have left "
+                             "the deck and there is no centre of force", name=f"vertical_force[sample {bad}]",
+                             expected="a positive deck-normal reaction (N) in every sample")
+    force = np.zeros(Fz.shape + (3,))
+    force[..., 2] = Fz
+    return centre_of_force_on_plane(force, M)
+
+
+def sole_centre_of_force(ankle_moment, reaction_force, *, ankle_height: float) -> np.ndarray:
+    """(N, 2) CoF at the sole, ``ankle_height`` (m) below the ankle O, from O (module docstring).
+
+    ``x = -(M_y + h_a F_x) / F_z``, ``y = (M_x - h_a F_y) / F_z``, with the
+    ankle moment M (N, 3) and the reaction F (N, 3) of the ship on the
+    person in one frame whose Z is the deck normal (S or P; the result is in
+    that frame's X, Y).
+    """
+    M = np.atleast_2d(np.asarray(ankle_moment, float))
+    F = np.atleast_2d(np.asarray(reaction_force, float))
+    if M.shape != F.shape or F.shape[1:] != (3,):
+        raise ParameterError(f"ankle_moment {M.shape} and reaction_force {F.shape} must both be (N, 3)",
+                             name="reaction_force" if F.shape[1:] != (3,) else "ankle_moment",
+                             expected="(N, 3) arrays of one length")
+    if not ankle_height >= 0:
+        raise ParameterError(f"ankle_height must be >= 0 m, got {ankle_height!r}", name="ankle_height",
+                             expected="a finite height >= 0 m")
+    Fz = F[:, 2]
+    if np.any(~(Fz > 0)):
+        bad = int(np.argmax(~(Fz > 0)))
+        raise ParameterError(f"sample {bad}: the deck-normal reaction is {Fz[bad]:.3g} N; the feet have left "
+                             "the deck and there is no centre of force", name=f"reaction_force[sample {bad}, 'z']",
+                             expected="a positive deck-normal reaction (N) in every sample")
+    return centre_of_force_on_plane(F, M, plane_height=-ankle_height)
+
+
+def reaction_force_person_frame(result) -> np.ndarray:
+    """(N, 3) a `TrialResult`'s reaction force (ship on person) in the person's frame 2."""
+    return ship_to_person(result.reaction_force, result.params.direction)
+
+
 @dataclass(frozen=True)
 class MiiEvent:
     """One motion-induced interruption.
@@ -660,7 +775,6 @@ def capture_support(processed, *, ankle_height: float | None = None):
     """
     from data_io.analysis.body_com import IPI_JOINT_MAP
     from data_io.analysis.mii import stance_places
-    from diagrams.studies.operability import BaseOfSupportRectangle
 
     frames = processed.capture_inside()
     places = stance_places(processed.ankles[:, 0], processed.ankles[:, 1])
@@ -683,7 +797,6 @@ def capture_support(processed, *, ankle_height: float | None = None):
 
 
 def _model_cof(result, ankle_height: float) -> np.ndarray:
-    from diagrams.studies.operability import reaction_force_person_frame, sole_centre_of_force
 
     return sole_centre_of_force(result.ankle_moment_person_frame, reaction_force_person_frame(result),
                                 ankle_height=ankle_height)
@@ -760,7 +873,6 @@ def recorded_cof_offset(response, result, ankle_height: float) -> np.ndarray:
     the synthetic subjects by ``ankle_set_back``, 5 cm): the model's centre of
     force sways about a place that is not the person's.
     """
-    from diagrams.studies.operability import sole_centre_of_force
 
     frames = np.flatnonzero(response.valid)
     t0 = response.time[frames[0]]

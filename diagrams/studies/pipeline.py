@@ -65,8 +65,9 @@ Figure 5.19's directions (section 5.8), each the angle ``atan2(pitch, roll)`` (d
 
 The thesis "scaled by their ranges" the RMS values; a common scale does not change a direction, so
 only directions are kept. Outliers (section 5.8 removed two "an order of magnitude greater" than the
-rest) are here the angle differences further than :data:`OUTLIER_MADS` scaled median absolute
-deviations (floor :data:`OUTLIER_FLOOR_DEG`) from the median of all trials.
+rest) are here the angle differences further than ``OUTLIER_MADS`` scaled median absolute
+deviations (floor ``OUTLIER_FLOOR_DEG``) from the median of all trials
+(:mod:`diagrams.studies.directions`).
 
 Parallel work: trials (processing, simulation, stability, comparison) and subjects (identification)
 run as tasks of a process pool (``concurrent.futures``, spawned workers); every task is a pure
@@ -97,6 +98,7 @@ import numpy as np
 
 from data_io.frames import centre_of_force, person_rotation, ship_to_person
 from data_io.ship_motion import SHIP_ANGLES
+from diagrams.studies.directions import OUTLIER_FLOOR_DEG, OUTLIER_MADS, direction_statistics
 from diagrams.studies.kernels import compile_kernels
 from diagrams.studies.tasks import TaskCounts, TaskPool, crash_point, serial_outcomes
 from diagrams.systems.controller_kernels import sensory_output_slices
@@ -115,12 +117,6 @@ STABILITY_INTERVAL = 0.5
 #: neck angles are not the model's equilibrium, the stiff inter-segment loops settle in about 0.2 s (an ankle
 #: moment of -130 N m at the first sample of the sample's subject01 trial 1)
 SETTLING = 0.5
-#: an angle difference further than this many scaled MADs from the median is an outlier (section 5.8)
-OUTLIER_MADS = 3.0
-#: deg, the least MAD used by the outlier rule (a handful of nearly equal trials would otherwise flag all)
-OUTLIER_FLOOR_DEG = 1.0
-#: the consistency constant of the MAD for normal data
-_MAD_SCALE = 1.4826
 
 
 # ---------------------------------------------------------------------------
@@ -616,37 +612,6 @@ def simulate_trials(models: Mapping, processed: Mapping, *, keys: Sequence[str] 
             _failure_or_raise(TrialFailure(key, f"simulation failed: {result.message}"), failures)
         else:
             out[key] = result
-    return out
-
-
-# ---------------------------------------------------------------------------
-# section 5.8's statistics
-# ---------------------------------------------------------------------------
-
-def _outliers(values: np.ndarray) -> np.ndarray:
-    """bool: further than OUTLIER_MADS scaled MADs (at least OUTLIER_FLOOR_DEG) from the median."""
-    finite = np.isfinite(values)
-    if not finite.any():
-        return ~finite
-    median = np.median(values[finite])
-    mad = max(_MAD_SCALE * np.median(np.abs(values[finite] - median)), OUTLIER_FLOOR_DEG)
-    return ~finite | (np.abs(values - median) > OUTLIER_MADS * mad)
-
-
-def direction_statistics(rows: Sequence[Mapping]) -> list[dict]:
-    """Section 5.8: mean and SD (deg) over trials of the angle between ship-motion and simulation-correlation
-    directions, and between ship-motion and subject-sway directions, outliers removed (module docstring)."""
-    out = []
-    for quantity in ("ship_vs_correlation", "ship_vs_sway"):
-        values = np.array([float(r[f"direction_{quantity}_deg"]) for r in rows], float)
-        drop = _outliers(values)
-        kept = values[~drop]
-        out.append({"quantity": quantity, "trials": len(values), "outliers": int(drop.sum()),
-                    "mean_deg": float(kept.mean()) if kept.size else np.nan,
-                    "sd_deg": float(kept.std(ddof=1)) if kept.size > 1 else np.nan,
-                    "median_deg": float(np.median(kept)) if kept.size else np.nan,
-                    "rule": f"|x - median| > {OUTLIER_MADS:g} x max({_MAD_SCALE} MAD, {OUTLIER_FLOOR_DEG:g} deg)",
-                    "outlier_trials": " ".join(str(r["trial"]) for r, d in zip(rows, drop) if d)})
     return out
 
 

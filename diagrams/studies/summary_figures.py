@@ -18,7 +18,7 @@ with each direction's median marked; roll and pitch in the person's axes, one pa
   the knee turns about pitch only);
 - Figure 5.19 over the study: each trial's ship-motion, 4BAR-correlation and subject-sway directions
   (deg, 0 all roll, 90 all pitch) and the two angle differences with section 5.8's mean and SD over
-  the trials the outlier rule keeps (:func:`~diagrams.studies.pipeline.direction_statistics`),
+  the trials the outlier rule keeps (:func:`~diagrams.studies.directions.direction_statistics`),
   outliers marked.
 
 Time-series figures of one representative trial per standing direction (one row each), chosen by
@@ -49,6 +49,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from diagrams.studies.appendix_c import read_page_series
+from diagrams.studies.directions import direction_statistics
 
 __all__ = ["FIGURE_NAMES", "SPREAD_DEG", "representative_trials", "study_figures", "summary_figures",
            "trial_figures", "write_summary_figures"]
@@ -189,7 +190,6 @@ def _correlation_figure(rows, name, title, panels):
 
 def _direction_figure(rows):
     """Figure 5.19 over the study: each trial's three directions and the two angle differences."""
-    from diagrams.studies.pipeline import direction_statistics
 
     order = sorted(range(len(rows)), key=lambda k: (_direction_of(rows[k]), k))
     ordered = [rows[k] for k in order]
