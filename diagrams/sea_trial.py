@@ -30,9 +30,12 @@ Frames and symbols: `diagrams.parameters`.
 from __future__ import annotations
 
 import dataclasses
+import time
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
+from numba.typed import List
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import LogVectorOutput
@@ -41,9 +44,14 @@ import diagrams.systems.controller_kernels as ck
 from data_io.checks import SAMPLE_RATE_LIMIT, TIME_LIMIT, check_count, check_parameter
 from data_io.errors import ParameterError
 from data_io.frames import ship_to_person
+from data_io.ship_motion import ShipMotion
+from diagrams.parameters import PendulumParameters
+from diagrams.systems import closed_loop_kernel as clk
 from diagrams.systems.controllers import SensoryController, SensoryControllerParameters
 from diagrams.systems.kane_plant import CONTROL_SIZE, KaneModel, KanePlant
-from diagrams.parameters import PendulumParameters
+from diagrams.systems.multibody_twin import MultibodyTwin
+from diagrams.systems.ship_motion_source import ShipMotionSource
+from diagrams.visualization import AddPersonVisualizer
 
 PLANT_KINDS = ("kane", "multibody")
 TRANSLATIONAL_INPUTS = ("acceleration", "specific_force")
@@ -77,7 +85,6 @@ def make_plant(params: PendulumParameters, plant: str = "kane", translational_in
     if plant == "kane":
         return KanePlant(params, translational_input)
     if plant == "multibody":
-        from diagrams.systems.multibody_twin import MultibodyTwin
         return MultibodyTwin(params, translational_input=translational_input)
     raise ParameterError(f"plant must be one of {PLANT_KINDS}, got {plant!r}", name="plant",
                          expected=" or ".join(map(repr, PLANT_KINDS)))
@@ -94,14 +101,12 @@ def make_ship_motion_source(ship_motion, params: PendulumParameters, translation
     """
     if hasattr(ship_motion, "get_output_port"):
         return ship_motion
-    from diagrams.systems.ship_motion_source import ShipMotionSource
     return ShipMotionSource(ship_motion, translational_output=translational_input, gravity=params.gravity)
 
 
 def _local_time(ship_motion):
     """A ShipMotion moved to start at t = 0 (so that logging at the output rate starts
     with the record), and the offset to add back; other sources unchanged."""
-    from data_io.ship_motion import ShipMotion
     if isinstance(ship_motion, ShipMotion) and ship_motion.time[0] != 0.0:
         start = float(ship_motion.time[0])
         return dataclasses.replace(ship_motion, time=ship_motion.time - start), start
@@ -303,7 +308,6 @@ def _evaluate_samples(params, plant_kind, controller, translational_input, state
 
 def _evaluate_samples_compiled(params, model, controller, states, ships):
     """`_evaluate_samples` for the Kane plant and a compiled-kernel controller, in parallel threads."""
-    from diagrams.systems import closed_loop_kernel as clk
 
     N = len(ships)
     kind, cf, ci = (clk.NO_CONTROLLER, np.zeros(1), np.zeros(1, np.int64)) if controller is None \
@@ -375,7 +379,6 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
     `data_io.checks.MAX_SAMPLES` samples or steps, raises a
     `data_io.errors.ParameterError` naming it.
     """
-    import time as _time
 
     trial = _prepare(ship_motion, params, controller, duration, output_rate, translational_input,
                      integrator=integrator, fall_angle=fall_angle, initial_state=initial_state,
@@ -402,7 +405,6 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
     trial_system = builder.AddNamedSystem("trial", diagram)
     logger = LogVectorOutput(trial_system.GetOutputPort("state"), builder, 1.0 / output_rate) if n else None
     if meshcat is not None:
-        from diagrams.visualization import AddPersonVisualizer
         AddPersonVisualizer(builder, trial_system, meshcat, params, translational_input=translational_input)
     root = builder.Build()
     simulator = Simulator(root)
@@ -430,7 +432,7 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
     args = (n, model.free, model.mode, model.mass, model.com, model.qvec)
     stopped_by = []
     budget, clock_limit = trial.max_steps, max_wall_time
-    start = _time.perf_counter()
+    start = time.perf_counter()
 
     if n:
         state_vector = plant_context.get_continuous_state_vector()
@@ -443,7 +445,7 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
                 return EventStatus.ReachedTermination(
                     root, f"the run needed more than {budget} step attempts (max_steps; a closed loop this stiff "
                           f"needs lower gains)")
-            if clock_limit is not None and _time.perf_counter() - start > clock_limit:
+            if clock_limit is not None and time.perf_counter() - start > clock_limit:
                 stopped_by.append("max_wall_time")
                 return EventStatus.ReachedTermination(root, f"max_wall_time: cut short after {clock_limit:g} s "
                                                             f"of wall time, at t = {root_context.get_time():g} s")
@@ -460,7 +462,7 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
 
         simulator.set_monitor(monitor)
     simulator.Initialize()
-    start = _time.perf_counter()
+    start = time.perf_counter()
     message = ""
     failed = False
     interruption = ""
@@ -478,7 +480,7 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
     except RuntimeError as err:  # the integrator could not go on: a fall too
         failed = True
         message = str(err)
-    wall = _time.perf_counter() - start
+    wall = time.perf_counter() - start
     num_steps = integ.get_num_steps_taken()
     if n:
         log = logger.FindLog(context)
@@ -623,7 +625,6 @@ ENGINES = ("auto", "compiled", "drake")
 def _choose_engine(engine, ship_motion, plant, controller, integrator, stop_condition, n, *,
                    wall_clock: bool = False) -> str:
     """"compiled" or "drake" for this trial; a clear error when "compiled" cannot serve it."""
-    from data_io.ship_motion import ShipMotion
     if engine not in ENGINES:
         raise ParameterError(f"engine must be one of {ENGINES}, got {engine!r}", name="engine",
                              expected=" or ".join(map(repr, ENGINES)))
@@ -693,7 +694,6 @@ def simulate_batch(trials, *, threads: int | None = None) -> list[TrialResult]:
     `closed_loop_kernel.integrate_batch` over ``threads`` threads (default:
     numba's, one per core).  Falls end their trial only.
     """
-    import numba
 
     trials = list(trials)
     prepared = []
@@ -717,9 +717,7 @@ def simulate_batch(trials, *, threads: int | None = None) -> list[TrialResult]:
 
 def _simulate_compiled(trials, prepared) -> list[TrialResult]:
     """The compiled engine for prepared trials, grouped by locking pattern and controller kind."""
-    import time as _time
 
-    from diagrams.systems import closed_loop_kernel as clk
 
     models = [KaneModel(spec.params, "acceleration") for spec in trials]  # the spline holds a_O
     controls = [(clk.NO_CONTROLLER, np.zeros(1), np.zeros(1, np.int64)) if trial.controller is None
@@ -730,7 +728,7 @@ def _simulate_compiled(trials, prepared) -> list[TrialResult]:
     raw = [None] * len(trials)
     for (_, kind), members in groups.items():
         raw_group = _integrate_group(clk, [trials[k] for k in members], [prepared[k] for k in members],
-                                     [models[k] for k in members], [controls[k] for k in members], kind, _time)
+                                     [models[k] for k in members], [controls[k] for k in members], kind, time)
         for k, r in zip(members, raw_group):
             raw[k] = r
     results = []
@@ -743,8 +741,6 @@ def _simulate_compiled(trials, prepared) -> list[TrialResult]:
 
 def _integrate_group(clk, specs, prepared, models, controls, kind, timer):
     """`integrate_batch` over trials of one locking pattern and controller kind."""
-    import numba
-    from numba.typed import List
 
     T = len(specs)
     n = models[0].n

@@ -68,6 +68,7 @@ from data_io._files import atomic_write, check_destination
 from data_io.checks import check_finite_argument
 from data_io.frames import centre_of_force as _centre_of_force_on_plane
 from data_io.frames import person_rotation, ship_to_person
+from data_io.instruments.bvh import MotionCapture, forward_kinematics, to_model_axes
 from data_io.kinematics import bryant_rotation
 from data_io.ship_motion import SHIP_ANGLES, SHIP_TRANSLATIONAL
 from diagrams.parameters import PendulumParameters
@@ -250,7 +251,6 @@ class _BvhTrack:
     """A recorded skeleton placed beside O: node positions per frame in S, and its bones."""
 
     def __init__(self, bvh, style: SceneStyle):
-        from data_io.instruments.bvh import MotionCapture, forward_kinematics, to_model_axes
 
         kinematics = forward_kinematics(bvh) if isinstance(bvh, MotionCapture) else bvh
         if kinematics.axes == "BVH":

@@ -147,15 +147,21 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+from scipy.optimize import least_squares
 
-from data_io.analysis.base_of_support import human_ship_moment
+from data_io.analysis.base_of_support import foot_heading, foot_to_ship, human_ship_moment
+from data_io.analysis.body_com import IPI_JOINT_MAP
+from data_io.analysis.insole_calibration import calibrate_insole
+from data_io.analysis.subject_mass import com_specific_force, right_foot_force
 from data_io.checks import check_count
 from data_io.errors import ParameterError
+from data_io.filtering import COM_CUTOFFS, LOAD_CELL_CUTOFFS, lowpass
 from data_io.frames import centre_of_force, person_rotation, person_to_ship, ship_to_person
 from data_io.ship_motion import (SHIP_ANGLES, SHIP_ANGULAR_ACCELERATION, SHIP_ANGULAR_VELOCITY, SHIP_TRANSLATIONAL,
-                                ShipMotion)
+                                 ShipMotion)
 from data_io.trial_processing import EDGE, ProcessedTrial
 from diagrams.parameters import PendulumParameters
+from diagrams.sea_trial import simulate_trial
 from diagrams.systems.controller_kernels import sensory_output_slices
 from diagrams.systems.controllers import SensoryController, SensoryControllerParameters
 from diagrams.systems.kane_plant import inverse_dynamics
@@ -258,11 +264,6 @@ def measured_reaction(trial: ProcessedTrial, mass: float, time: np.ndarray,
     weighted by their forces. So the moment
     ``(q - A) x F_n`` these give owes nothing to the inverse dynamics' moments.
     """
-    from data_io.analysis.base_of_support import foot_heading, foot_to_ship
-    from data_io.analysis.body_com import IPI_JOINT_MAP
-    from data_io.analysis.insole_calibration import calibrate_insole
-    from data_io.analysis.subject_mass import com_specific_force, right_foot_force
-    from data_io.filtering import COM_CUTOFFS, LOAD_CELL_CUTOFFS, lowpass
 
     t = np.asarray(time, float)
     span = np.ones(len(trial.capture_time), bool) if span is None else span
@@ -599,7 +600,6 @@ def predict_response(response: TrialResponse, controller: SensoryControllerParam
     frames before it (``result.fall`` says so), and a fall counts as
     :data:`FALL_RMS` when predictions are compared.
     """
-    from diagrams.sea_trial import simulate_trial
 
     params = response.params if params is None else params.with_direction(response.params.direction)
     frames = np.flatnonzero(response.valid)
@@ -650,7 +650,6 @@ def refine_by_simulation(responses: Sequence[TrialResponse], start: GainIdentifi
     above m g h: module docstring) this is the estimate that predicts: it
     fits what the gains do to the sway, which is what a prediction needs.
     """
-    from scipy.optimize import least_squares
 
     mgh = min(r.params.total_mass * r.params.gravity * r.params.upright_com_height() for r in responses)
     low, high = REFINE_GAIN_RANGE[0] * mgh, REFINE_GAIN_RANGE[1]

@@ -155,9 +155,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from data_io.analysis.body_com import IPI_JOINT_MAP
+from data_io.analysis.mii import stance_places, stepping_events
 from data_io.errors import ParameterError
-from data_io.frames import GRAVITY, person_rotation, point_acceleration, ship_to_person
+from data_io.frames import GRAVITY
 from data_io.frames import centre_of_force as centre_of_force_on_plane
+from data_io.frames import person_rotation, point_acceleration, ship_to_person
 from data_io.kinematics import bryant_rotation
 from data_io.ship_motion import SHIP_ANGLES, SHIP_ANGULAR_ACCELERATION, SHIP_ANGULAR_VELOCITY, SHIP_TRANSLATIONAL
 from diagrams.parameters import WINTER, human_like
@@ -752,7 +755,6 @@ def stepping_comparison(predicted, time, left_ankle, right_ankle, *, window: tup
     foot's stance place; a step back towards it is a repositioning), each at
     its peak speed.  Returns ``(EventMatch, the stepping events counted as MIIs)``.
     """
-    from data_io.analysis.mii import stepping_events
 
     times = [e.start if isinstance(e, MiiEvent) else float(e) for e in predicted]
     steps = stepping_events(time, left_ankle, right_ankle, **detect_options)
@@ -773,8 +775,6 @@ def capture_support(processed, *, ankle_height: float | None = None):
     width (Winter's 0.055 H / 0.152 H of its length).  ``ankle_height``: A
     above the deck (default: the ankles' median height above ``deck_height``).
     """
-    from data_io.analysis.body_com import IPI_JOINT_MAP
-    from data_io.analysis.mii import stance_places
 
     frames = processed.capture_inside()
     places = stance_places(processed.ankles[:, 0], processed.ankles[:, 1])

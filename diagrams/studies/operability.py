@@ -57,12 +57,16 @@ draws it, falls marked; `OperabilityPolar.table` gives the numbers.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
+import matplotlib.pyplot as plt
 import numpy as np
 
 from data_io.errors import ParameterError
+from data_io.sea_state import SeaState, SmallShipParticulars, ship_motion_harmonics
 from diagrams.parameters import human_like
+from diagrams.sea_trial import TrialSpec, simulate_batch, simulate_trial
 # the model's base of support and centre of force at the sole live with the MII criteria they serve;
 # they are named here too, where the operability study has always offered them
 from diagrams.studies.mii_criteria import (  # noqa: F401 - BaseOfSupportPolygon, centre_of_force re-exported
@@ -131,7 +135,6 @@ def case_motion(case: OperabilityCase, *, duration: float, sample_rate: float, s
     The same realisation as ``data_io.sea_state.generate_ship_motion`` with
     the same arguments (the generic small ship when ``rao`` is None).
     """
-    from data_io.sea_state import SeaState, SmallShipParticulars, ship_motion_harmonics
 
     if not (duration > 0 and sample_rate > 0):
         raise ParameterError(f"duration ({duration!r} s) and sample_rate ({sample_rate!r} Hz) must be positive",
@@ -191,7 +194,6 @@ def assess_case(case: OperabilityCase, *, duration: float = 300.0, seed: int = 0
                 mii_limit_per_minute: float = MII_CRITERION_PER_MINUTE, sample_rate: float = 50.0,
                 criteria=None) -> OperabilityOutcome:
     """Simulate one case and judge it (see the module docstring and `judge_trial`)."""
-    from diagrams.sea_trial import simulate_trial
 
     motion, harmonic = case_motion(case, duration=duration, sample_rate=sample_rate, seed=seed, rao=rao)
     person = (params if params is not None else human_like()).with_direction(case.direction)
@@ -208,7 +210,6 @@ def assess_cases(cases, *, duration: float = 300.0, seed: int = 0, params=None, 
     Each outcome equals `assess_case`'s for the same case and options (the
     batch integrates each trial as the compiled engine does, bitwise).
     """
-    from diagrams.sea_trial import TrialSpec, simulate_batch
 
     cases = list(cases)
     person = params if params is not None else human_like()
@@ -224,7 +225,6 @@ def assess_cases(cases, *, duration: float = 300.0, seed: int = 0, params=None, 
 def operability_map(deck_points, wave_heights, *, base_case: OperabilityCase = OperabilityCase(), **options):
     """Assess every deck point for every significant wave height; returns a (points, heights) array of
     outcomes.  Other case fields come from `base_case`; options go to `assess_case`."""
-    import dataclasses
     out = np.empty((len(deck_points), len(wave_heights)), dtype=object)
     for i, point in enumerate(deck_points):
         for j, hs in enumerate(wave_heights):
@@ -235,7 +235,6 @@ def operability_map(deck_points, wave_heights, *, base_case: OperabilityCase = O
 
 def plot_operability(outcomes, deck_labels, wave_heights, ax=None):
     """MIIs per minute as a map over deck points and wave heights; falls marked with x."""
-    import matplotlib.pyplot as plt
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 4))
     rates = np.array([[o.mii_per_minute for o in row] for row in outcomes])
@@ -309,7 +308,6 @@ def operability_polar(headings, deck_points, *, base_case: OperabilityCase = Ope
     Other case fields come from `base_case`; options go to `assess_cases`
     (``mii_limit_per_minute`` also sets the polar's criterion level).
     """
-    import dataclasses
 
     headings = np.asarray(headings, float).ravel()
     points = tuple(tuple(float(v) for v in point) for point in deck_points)
@@ -330,7 +328,6 @@ def plot_operability_polar(polar: OperabilityPolar, labels=None, *, axes=None):
     level is the dashed circle; the model's falls are marked x; Graham's
     spectral (Rice) rate is dotted beside his time-domain count.
     """
-    import matplotlib.pyplot as plt
 
     if axes is None:
         fig, axes = plt.subplots(1, 2, figsize=(11, 5.2), subplot_kw={"projection": "polar"})

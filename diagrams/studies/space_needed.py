@@ -54,11 +54,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.patches import Circle, Ellipse, Polygon
 
 from data_io.errors import ParameterError
 from data_io.frames import person_rotation
-from diagrams.parameters import WINTER
+from diagrams.parameters import WINTER, human_like
+from diagrams.sea_trial import TrialSpec, simulate_batch
+from diagrams.studies.operability import DEFAULT_CONTROLLER, OperabilityCase, case_motion
+from diagrams.visualization import joint_angles, person_kinematics
 
 __all__ = [
     "LANDMARKS",
@@ -204,7 +209,6 @@ class SpaceNeeded:
 
 def landmarks_from_trial(result) -> tuple[dict, dict]:
     """``(landmarks, upright)`` of a `TrialResult`: name -> (N, 3) and (3,) ``p_OX_S`` (module docstring)."""
-    from diagrams.visualization import joint_angles, person_kinematics
 
     params = result.params
     R_SP = person_rotation(params.direction)
@@ -335,9 +339,6 @@ def space_needed_study(headings, sea_states, *, deck_point=(0.0, 0.0, 0.0), dire
     `diagrams.studies.operability.DEFAULT_CONTROLLER`; the ship motion is
     `diagrams.studies.operability.case_motion`'s.
     """
-    from diagrams.parameters import human_like
-    from diagrams.sea_trial import TrialSpec, simulate_batch
-    from diagrams.studies.operability import DEFAULT_CONTROLLER, OperabilityCase, case_motion
 
     headings = np.asarray(headings, float).ravel()
     sea_states = tuple((float(hs), float(tp)) for hs, tp in sea_states)
@@ -360,8 +361,6 @@ def space_needed_study(headings, sea_states, *, deck_point=(0.0, 0.0, 0.0), dire
 
 def plot_space_needed(space: SpaceNeeded, ax=None):
     """One trial from above, ship frame about O: landmark paths and hulls, the upright body, the clearance box."""
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle, Ellipse, Polygon
 
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 6))
@@ -397,7 +396,6 @@ def plot_space_needed(space: SpaceNeeded, ax=None):
 
 def plot_clearance(study: SpaceNeededStudy, axes=None):
     """Clearance towards the person's front, back, left and right against heading, one line per sea state."""
-    import matplotlib.pyplot as plt
 
     if axes is None:
         _, axes = plt.subplots(1, 4, figsize=(13, 3.2), sharey=True)

@@ -38,17 +38,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import matplotlib.pyplot as plt
 import numpy as np
-from pydrake.systems.framework import InputPortSelection, OutputPortSelection
-from pydrake.systems.primitives import ConstantVectorSource, FirstOrderTaylorApproximation
-from scipy.optimize import linear_sum_assignment
-
 from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.systems.controllers import LinearQuadraticRegulator
+from pydrake.systems.framework import InputPortSelection, OutputPortSelection
+from pydrake.systems.primitives import (ConstantVectorSource, ControllabilityMatrix, FirstOrderTaylorApproximation,
+                                        LinearSystem)
+from scipy.optimize import linear_sum_assignment
 
 from data_io.checks import TIME_LIMIT, check_count, check_parameter
 from data_io.errors import ParameterError
 from diagrams.parameters import PendulumParameters
 from diagrams.sea_trial import MakeSeaTrialDiagram
+from diagrams.systems.controllers import LinearStateFeedbackController
 
 
 def MakeClosedLoopDiagram(params: PendulumParameters, controller, *, plant: str = "kane",
@@ -307,7 +310,6 @@ class StabilityAnalysis:
 
     def plot(self, ax_eigen=None, ax_angle=None, branches=None):
         """Figure 5.13: CoM angle (top) and eigenvalue real parts (bottom) over time."""
-        import matplotlib.pyplot as plt
         if ax_eigen is None:
             fig, (ax_angle, ax_eigen) = plt.subplots(2, 1, sharex=True, figsize=(9, 6))
         if ax_angle is not None:
@@ -440,9 +442,6 @@ def design_lqr(params: PendulumParameters, *, angle_scale: float = 0.05, rate_sc
     Q = diag(1/angle_scale^2 (rad), 1/rate_scale^2 (rad/s)), R = 1/moment_scale^2 (N m)
     per free axis.  Checks controllability with Drake's ControllabilityMatrix.
     """
-    from pydrake.systems.controllers import LinearQuadraticRegulator
-    from pydrake.systems.primitives import ControllabilityMatrix, LinearSystem
-    from diagrams.systems.controllers import LinearStateFeedbackController
 
     A, B = open_loop_linearization(params, plant=plant)
     n = params.num_free
