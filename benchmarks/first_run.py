@@ -3,7 +3,7 @@ cache cold, then the fast subset of the test suite.
 
 The clone has no ``__pycache__`` anywhere, so every compiled kernel is compiled during the main job
 (numba writes its cache beside each module of the clone). The main job is the README's first
-command after the install (``shipbalance study sample output/``), run as ``python3 -m diagrams.cli``
+command after the install (``shipbalance study sample output/``), run as ``python3 -m sysid.cli``
 from the clone's folder so that the clone's code is the code imported (the installed
 ``shipbalance`` script would import the installed checkout). The fast subset is
 ``python3 -m pytest -m "not slow"`` in the clone, after the main job (its kernels are then cached,
@@ -54,7 +54,7 @@ def main() -> None:
         cached = list(clone.rglob("*.nbi")) + list(clone.rglob("*.nbc"))
         if cached:
             sys.exit(f"first_run: the clone holds numba cache files ({cached[0]}); the run would not be cold")
-        main_job = _run([sys.executable, "-m", "diagrams.cli", "study", "sample", "output/"], clone,
+        main_job = _run([sys.executable, "-m", "sysid.cli", "study", "sample", "output/"], clone,
                         root / "main_job.log")
         print(f"main job (cold numba cache): {main_job:.1f} s; {len(list(clone.rglob('*.nbi')))} kernels cached")
         suite = _run([sys.executable, "-m", "pytest", "-m", "not slow", "-q", "-p", "no:cacheprovider"], clone,

@@ -56,7 +56,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--refine", action="store_true", help="also refine each fit by output error (slower)")
     parser.add_argument("--study", default=None,
-                        help="a study folder written by shipbalance-synth (default: the bundled sample)")
+                        help="a study folder written by shipbalance synth (default: the bundled sample)")
     parser.add_argument("--no-identifiability", action="store_true", help="skip the identifiability lines")
     args = parser.parse_args()
     study = sample_study() if args.study is None else read_study(args.study)

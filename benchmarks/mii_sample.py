@@ -16,7 +16,7 @@ The truth's steps (read only here, to judge) are printed beside them.
 
 Prints one line per trial and last ``trials=N hits=H misses=M false_alarms=F``.
 Run: ``python benchmarks/mii_sample.py [--workers N] [--study FOLDER]`` (a thesis-sized study from
-``shipbalance-synth`` has 16 trials at 90 degrees of 6 minutes each).
+``shipbalance synth`` has 16 trials at 90 degrees of 6 minutes each).
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
     parser.add_argument("--study", default="sample",
-                        help="a study folder written by shipbalance-synth (default: the bundled sample)")
+                        help="a study folder written by shipbalance synth (default: the bundled sample)")
     args = parser.parse_args(argv)
     start = time.perf_counter()
     study = open_study(args.study)

@@ -12,7 +12,7 @@ Layout:
   tables and their independent reference models (section 4.5), operability.
 - `diagrams.visualization` (Meshcat) and `diagrams.opensim_export` (.osim,
   .mot): seeing and exporting a trial.
-- `diagrams.main`: the ``shipbalance-run`` command.
+- `diagrams.main`: the sea-state demonstration (``shipbalance demo``).
 
 The names a script needs are importable from here, e.g.
 ``from diagrams import simulate_trial, human_like, SensoryControllerParameters``.

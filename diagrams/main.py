@@ -1,4 +1,4 @@
-"""The package's main job: a person on the bundled, sea-trial-like ship motion.
+"""The package's sea-state demonstration: a person on the bundled, sea-trial-like ship motion.
 
 Simulates a human-like person (Winter segments, thesis-like gains) standing at
 0, 45 and 90 degrees to the ship's centreline on a 6-minute ship motion, with
@@ -12,19 +12,16 @@ both error references of the sensory controller, and writes to OUTPUT_DIR:
   the person's ship-fixed frame (eqs. 5.15-5.16) and from the inertial vertical
   (Appendix C), falls, largest CoM angles and RMS ankle moments.
 
-Usage: ``shipbalance-run OUTPUT_DIR [--ship-motion FILE.csv] [--duration S]``.
+`run_demo` is the job; ``shipbalance demo OUTPUT_DIR [--ship-motion FILE.csv]
+[--duration S]`` (alias ``shipbalance-run``, `sysid.cli`) calls it.
 Everything is written to a temporary folder first and moved into OUTPUT_DIR
-only when complete.
-
-Bad input (an option out of its range, a ship-motion file that cannot be read,
-an output folder that cannot be written) is reported before anything is
-simulated, as one line ``shipbalance-run: error: ...``, with exit status 2;
-``--debug`` shows the traceback instead. Ranges: ``data_io.checks``.
+only when complete. Bad input (a ship-motion file that cannot be read, an
+output folder that cannot be written) is refused before anything is
+simulated (`check_output_folder`). Ranges: ``data_io.checks``.
 """
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import tempfile
@@ -34,9 +31,6 @@ import numpy as np
 
 DIRECTIONS_DEG = (0.0, 45.0, 90.0)
 REFERENCES = ("ship_vertical", "acceleration_vector")
-PROG = "shipbalance-run"
-#: Exit status of bad input (argparse's), of an unexpected failure, and of an interrupt.
-EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_INTERRUPTED = 2, 1, 130
 
 
 def run_study(ship_motion, *, duration=None, height=1.75, mass=78.0, gain=950.0, directions=DIRECTIONS_DEG,
@@ -120,55 +114,6 @@ def summary_text(results, source: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse, its errors as the one line every bad input gets."""
-
-    def error(self, message):
-        _fail(f"{message} (see {PROG} --help)")
-
-
-def _fail(message: str, status: int = EXIT_BAD_INPUT, prog: str = PROG):
-    sys.stderr.write(f"{prog}: error: {' '.join(str(message).split())}\n")
-    raise SystemExit(status)
-
-
-def run_reporting_errors(run, args, prog: str = PROG) -> int:
-    """``run(args)``, bad input and failures reported as one line ``PROG: error: ...`` (``--debug``: raised).
-
-    The console scripts' one error policy: the package's input errors and OS errors exit with
-    `EXIT_BAD_INPUT`, an interrupt with `EXIT_INTERRUPTED`, anything else (a failure of the
-    package itself) with `EXIT_FAILURE`.
-    """
-    if args.debug:
-        return run(args)
-    from data_io.errors import DataFormatError, ParameterError
-    try:
-        return run(args)
-    except (DataFormatError, ParameterError) as error:
-        _fail(error, prog=prog)
-    except OSError as error:
-        where = f" {str(error.filename)!r}" if error.filename else ""
-        _fail(f"{error.strerror or error}{':' if where else ''}{where}", prog=prog)
-    except KeyboardInterrupt:
-        _fail("interrupted", EXIT_INTERRUPTED, prog)
-    except Exception as error:  # a failure of the package itself, not of the input
-        _fail(f"unexpected {type(error).__name__}: {error} (run with --debug for the traceback)", EXIT_FAILURE, prog)
-
-
-def _ranged(low, high, unit, *, low_open=False):
-    """An argparse ``type=``: a finite number in [low, high] (``(low, high]`` with low_open)."""
-    from data_io.checks import check_parameter
-    from data_io.errors import ParameterError
-
-    def convert(text):
-        try:
-            return check_parameter(text, "value", low, high, unit, low_open=low_open)
-        except ParameterError as error:
-            raise argparse.ArgumentTypeError(f"{text!r}: expected {error.expected}") from None
-
-    return convert
-
-
 _OUTPUT_NAMES = tuple(f"{kind}_{reference}.png" for kind in ("com_vs_acceleration", "ankle_moments")
                       for reference in REFERENCES) + ("summary.txt", "meshcat_trial.html")
 
@@ -207,71 +152,55 @@ def check_output_folder(folder: Path) -> None:
                                      name="OUTPUT_DIR", expected="a folder without folders of these names")
 
 
-def _parse(argv):
-    from data_io.checks import MASS_RANGE, STATURE_RANGE, TIME_LIMIT
-    from diagrams.systems.controllers import GAIN_LIMIT
+def run_demo(output_dir, *, ship_motion=None, duration=None, height: float = 1.75, mass: float = 78.0,
+             gain: float = 950.0, meshcat: bool = False) -> None:
+    """The demonstration (module docstring): every direction and reference simulated, written to `output_dir`.
 
-    parser = _Parser(prog=PROG, description=__doc__.split("\n\n")[0])
-    parser.add_argument("output_dir", type=Path, help="folder for the plots and summary (created)")
-    parser.add_argument("--ship-motion", type=Path, default=None,
-                        help="ship-motion CSV (data_io.ship_motion format); default: the bundled sample")
-    parser.add_argument("--duration", type=_ranged(0.0, TIME_LIMIT, "s", low_open=True), default=None,
-                        help="seconds to simulate, > 0 (default: all of the motion)")
-    parser.add_argument("--height", type=_ranged(*STATURE_RANGE, "m"), default=1.75,
-                        help=f"stature, m ({STATURE_RANGE[0]:g} to {STATURE_RANGE[1]:g})")
-    parser.add_argument("--mass", type=_ranged(*MASS_RANGE, "kg"), default=78.0,
-                        help=f"body mass, kg ({MASS_RANGE[0]:g} to {MASS_RANGE[1]:g})")
-    parser.add_argument("--gain", type=_ranged(-GAIN_LIMIT, GAIN_LIMIT, "N m/rad"), default=950.0,
-                        help="roll and pitch gains k1 = k2, N m/rad")
-    parser.add_argument("--meshcat", action="store_true",
-                        help="show a trial in Meshcat (URL printed) and write it to OUTPUT_DIR/meshcat_trial.html")
-    parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
-    return parser.parse_args(argv)
+    output_dir: the folder for the plots and ``summary.txt`` (created; the files are moved in only when
+    all are written).  ship_motion: a ship-motion CSV (`data_io.ship_motion` format), None for the
+    bundled sample.  duration: s simulated, None for all of the motion.  height (m), mass (kg), gain
+    (N m/rad, roll and pitch): the person of `run_study`.  meshcat: also show one trial in Meshcat and
+    write it to ``output_dir/meshcat_trial.html``.  Prints the summary.
 
-
-def main(argv=None) -> int:
-    return run_reporting_errors(_run, _parse(argv))
-
-
-def _run(args) -> int:
+    Raises:
+        ParameterError: an output folder that cannot be written (``OUTPUT_DIR``), a ship motion of one
+            sample (``ship_motion``) or a duration longer than the motion (``duration``), before anything
+            is simulated.
+    """
     from data_io.ship_motion import ShipMotion, load_sample_ship_motion
     from data_io.errors import ParameterError
 
-    check_output_folder(args.output_dir)
-    if args.ship_motion is None:
+    output_dir = Path(output_dir)
+    check_output_folder(output_dir)
+    if ship_motion is None:
         motion, source = load_sample_ship_motion(), ("bundled sample data_io/data/sample_ship_motion.csv, "
                                                       "generated from a sea state, sea-trial-like")
     else:
-        motion, source = ShipMotion.load_csv(args.ship_motion), str(args.ship_motion)
+        motion, source = ShipMotion.load_csv(ship_motion), str(ship_motion)
     span = float(motion.time[-1] - motion.time[0])
     if span <= 0:
-        raise ParameterError("the ship motion has a single sample", name="--ship-motion",
+        raise ParameterError("the ship motion has a single sample", name="ship_motion",
                              expected="a ship motion that lasts > 0 s")
-    if args.duration is not None and args.duration > span + 1e-9:
-        raise ParameterError(f"{args.duration:g} s is longer than the ship motion ({span:g} s)", name="--duration",
+    if duration is not None and duration > span + 1e-9:
+        raise ParameterError(f"{duration:g} s is longer than the ship motion ({span:g} s)", name="duration",
                              expected=f"at most {span:g} s")
-    results = run_study(motion, duration=args.duration, height=args.height, mass=args.mass, gain=args.gain)
-    check_output_folder(args.output_dir)  # unchanged while the trials ran
-    args.output_dir.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=args.output_dir.parent) as tmp:
+    results = run_study(motion, duration=duration, height=height, mass=mass, gain=gain)
+    check_output_folder(output_dir)  # unchanged while the trials ran
+    output_dir.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=output_dir.parent) as tmp:
         folder = Path(tmp)
         _plots(results, folder)
         text = summary_text(results, source)
         (folder / "summary.txt").write_text(text)
-        args.output_dir.mkdir(parents=True, exist_ok=True)
+        output_dir.mkdir(parents=True, exist_ok=True)
         for item in folder.iterdir():
-            os.replace(item, args.output_dir / item.name)
+            os.replace(item, output_dir / item.name)
     sys.stdout.write(text)
-    sys.stdout.write(f"wrote {args.output_dir}/summary.txt and plots\n")
-    if args.meshcat:
+    sys.stdout.write(f"wrote {output_dir}/summary.txt and plots\n")
+    if meshcat:
         from diagrams.visualization import export_trial_html, start_meshcat
-        page = export_trial_html(results[REFERENCES[-1], DIRECTIONS_DEG[0]], args.output_dir / "meshcat_trial.html",
+        page = export_trial_html(results[REFERENCES[-1], DIRECTIONS_DEG[0]], output_dir / "meshcat_trial.html",
                                  meshcat=start_meshcat())
         sys.stdout.write(f"wrote {page} (opens in a browser without Python)\n")
         if sys.stdin.isatty():
             input("Meshcat is serving the trial's animation; press Enter to quit ")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -409,7 +409,7 @@ def _bos(**options):
 
 
 def _cli_cases(files: dict[str, Path], folder: Path) -> list[Case]:
-    from diagrams.main import main
+    from sysid.cli import shipbalance_run
     a_file = folder / "a_file"
     a_file.write_text("x")
     broken = {name: folder / f"cli_{name}.csv" for name in ("empty", "truncated", "nan", "utf16")}
@@ -429,7 +429,7 @@ def _cli_cases(files: dict[str, Path], folder: Path) -> list[Case]:
     argvs += [[str(a_file), "--duration", "1"], [str(a_file / "sub"), "--duration", "1"]]
     argvs += [[out, "--ship-motion", str(p), "--duration", "1"] for p in broken.values()]
     argvs += [[out, "--ship-motion", str(folder / "missing.csv")], [out, "--ship-motion", str(folder)]]
-    return [Case("shipbalance-run", " ".join(argv[1:]) or argv[0], lambda argv=argv: _cli(main, argv)) for argv in argvs]
+    return [Case("shipbalance-run", " ".join(argv[1:]) or argv[0], lambda argv=argv: _cli(shipbalance_run, argv)) for argv in argvs]
 
 
 def _cli(main, argv, prog="shipbalance-run", naming=""):
@@ -474,7 +474,7 @@ def _unchanged(files: list[Path], run):
 def _output_cases(folder: Path) -> list[Case]:
     """``shipbalance SUBCOMMAND STUDY OUTPUT_DIR`` with OUTPUT_DIR the study folder, inside it, containing it
     or a symbolic link to it (issue 31: ``simulate S S`` overwrote the study's trials.csv)."""
-    from diagrams.cli import main
+    from sysid.cli import main
     from diagrams.studies.pipeline import run_pipeline
 
     study = small_study(folder / "outputs" / "study")
@@ -511,7 +511,7 @@ def _study_file_cases(folder: Path) -> list[Case]:
     import json
 
     from data_io.synthetic.study import read_study
-    from diagrams.cli import main
+    from sysid.cli import main
     from diagrams.studies.pipeline import run_pipeline, write_report
 
     cases = []
@@ -589,7 +589,7 @@ def _grid_cases(folder: Path) -> list[Case]:
     operating points of the stability study; refused by count before anything is allocated, naming the option."""
     import types
 
-    from diagrams.cli import main
+    from sysid.cli import main
     from diagrams.studies.stability import compare_with_thesis_method, stability_along_trial
     from sysid.identification import identify_gains
 
@@ -619,8 +619,8 @@ def _synthetic_cases(folder: Path) -> list[Case]:
     """``shipbalance-synth`` with options outside their ranges and output folders it cannot or must not write,
     and a sweep definition that is not TOML text (issue 31): one line ``...: error: ...``, exit 2."""
     from diagrams.studies.sweep import Sweep, SweepDefinitionError
-    from diagrams.studies.sweep import main as sweep_main
-    from diagrams.studies.synthetic.cli import main as synth_main
+    from sysid.cli import shipbalance_sweep as sweep_main
+    from sysid.cli import shipbalance_synth as synth_main
 
     base = folder / "synthetic"
     base.mkdir(parents=True, exist_ok=True)

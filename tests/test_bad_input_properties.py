@@ -309,17 +309,20 @@ def test_estimate_time_offset_refuses_or_answers(step, max_lag, min_overlap):
 @given(option=st.sampled_from(["--duration", "--height", "--mass", "--gain"]),
        value=st.one_of(st.sampled_from(["nan", "inf", "-inf", "-1", "0", "1e400", "x", "", "1_0"]),
                        st.floats(allow_nan=False).filter(lambda v: abs(v) > 1e5 or v < 0).map(repr)))
-def test_command_line_bad_options_are_one_line_and_exit_2(tmp_path_factory, option, value):
+@pytest.mark.parametrize("prog", ["shipbalance-run", "shipbalance"])
+def test_command_line_bad_options_are_one_line_and_exit_2(tmp_path_factory, prog, option, value):
+    """The demonstration's options, through the alias shipbalance-run and through shipbalance demo."""
     from data_io.checks import parse_decimal
-    from diagrams.main import main
+    from sysid.cli import main, shipbalance_run
+    run = shipbalance_run if prog == "shipbalance-run" else (lambda argv: main(["demo", *argv]))
     number = parse_decimal(value)
     if option == "--gain" and number is not None and abs(number) <= 1e5:
         return  # in range: it would run the whole job
     err = io.StringIO()
     with redirect_stderr(err), redirect_stdout(io.StringIO()), pytest.raises(SystemExit) as exit_:
-        main([str(tmp_path_factory.mktemp("cli") / "out"), option, value])
+        run([str(tmp_path_factory.mktemp("cli") / "out"), option, value])
     lines = err.getvalue().splitlines()
-    assert exit_.value.code == 2 and len(lines) == 1 and lines[0].startswith("shipbalance-run: error: ")
+    assert exit_.value.code == 2 and len(lines) == 1 and lines[0].startswith(f"{prog}: error: ")
 
 
 @pytest.mark.parametrize("engine", ["compiled", "drake"])

@@ -128,7 +128,7 @@ def test_a_study_run_with_a_failed_trial_exits_1_and_counts_it(tmp_path):
         writer.writerows(rows)
     trial = folder / "subject02" / "trial03"
     shutil.copy(trial / "ahrs.csv", trial / "load_cell.csv")
-    run = subprocess.run([sys.executable, "-m", "diagrams.cli", "process", str(folder), str(tmp_path / "out"),
+    run = subprocess.run([sys.executable, "-m", "sysid.cli", "process", str(folder), str(tmp_path / "out"),
                           "--no-progress", "--workers", "1"], capture_output=True, text=True, cwd=ROOT,
                          env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert run.returncode == 1, run.stderr[-2000:]

@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _shipbalance(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "diagrams.cli", *map(str, args)], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "sysid.cli", *map(str, args)], capture_output=True, text=True,
                           cwd=cwd, env={**__import__("os").environ, "PYTHONPATH": str(ROOT)})
 
 
@@ -109,7 +109,8 @@ def test_bad_folder_is_one_line_error(tmp_path):
 
 @pytest.mark.slow
 def test_every_subcommand_has_help():
-    for command in ("process", "identify", "simulate", "stability", "study", "report"):
+    for command in ("process", "identify", "simulate", "stability", "study", "report", "demo", "sweep", "synth",
+                    "validate"):
         run = _shipbalance(command, "--help")
         assert run.returncode == 0 and "--debug" in run.stdout, command
 

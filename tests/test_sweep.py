@@ -9,8 +9,9 @@ import pyarrow.parquet as pq
 import pytest
 
 import diagrams.studies.sweep as sweep_module
-from diagrams.studies.sweep import (RESULT_COLUMNS, Sweep, SweepCase, SweepDefinitionError, _write_atomic, main,
-                                    run_case, run_sweep)
+from diagrams.studies.sweep import (RESULT_COLUMNS, Sweep, SweepCase, SweepDefinitionError, _write_atomic, run_case,
+                                    run_sweep)
+from sysid.cli import main as shipbalance, shipbalance_sweep
 
 EXAMPLE = Path(sweep_module.__file__).parent / "data" / "example_sweep.toml"
 
@@ -155,7 +156,9 @@ def test_a_rerun_skips_finished_cases_and_runs_lost_or_unfinished_ones(tmp_path,
     assert run_sweep(sweep, tmp_path, backend="serial", progress=False, rerun=True).ran == 4
 
 
-def test_the_command_runs_a_definition_and_reports_bad_input_on_one_line(tmp_path, capsys, monkeypatch):
+@pytest.mark.parametrize("main, prog", [(lambda argv: shipbalance(["sweep", *argv]), "shipbalance"),
+                                        (shipbalance_sweep, "shipbalance-sweep")], ids=["sweep", "alias"])
+def test_the_command_runs_a_definition_and_reports_bad_input_on_one_line(tmp_path, capsys, monkeypatch, main, prog):
     calls = []
     monkeypatch.setattr(sweep_module, "simulate_case", _fake_engine(calls))
     definition = tmp_path / "sweep.toml"
@@ -169,7 +172,7 @@ def test_the_command_runs_a_definition_and_reports_bad_input_on_one_line(tmp_pat
         with pytest.raises(SystemExit) as stop:
             main(argv)
         err = capsys.readouterr().err
-        assert stop.value.code == 2 and err.startswith("shipbalance-sweep: error: ") and err.count("\n") == 1
+        assert stop.value.code == 2 and err.startswith(f"{prog}: error: ") and err.count("\n") == 1
     with pytest.raises(SystemExit):
         main(["--help"])
     help_text = capsys.readouterr().out

@@ -311,13 +311,13 @@ def test_a_session_plan_depends_only_on_the_recipe_and_its_indices():
 def test_reading_a_study_imports_neither_drake_nor_diagrams_and_the_generator_imports_drake_only_to_simulate():
     code = ("import sys, data_io.synthetic.study, data_io.synthetic.recipe, data_io.synthetic.sample; "
             "print('pydrake' in sys.modules, 'diagrams' in sys.modules); "
-            "import diagrams.studies.synthetic.cli; print('pydrake' in sys.modules)")
+            "import diagrams.studies.synthetic.study; print('pydrake' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False", "False"]
 
 
 def test_the_command_has_help_for_every_option():
-    out = subprocess.run([sys.executable, "-m", "diagrams.studies.synthetic.cli", "--help"], cwd=ROOT,
+    out = subprocess.run([sys.executable, "-m", "sysid.cli", "synth", "--help"], cwd=ROOT,
                          capture_output=True, text=True, check=True).stdout
     for option in ("--sample", "--subjects", "--trials", "--duration", "--seed", "--balance", "--jobs", "--compress",
                    "--no-progress", "--overwrite"):

@@ -1,7 +1,7 @@
 """Validation of the four-link model against independent references (thesis section 4.5).
 
-Short records (60-120 s) keep this file under a minute; `python -m
-diagrams.studies.validation --full` and `benchmarks/validation_tables.py` run the
+Short records (60-120 s) keep this file under a minute; `shipbalance
+validate --full` and `benchmarks/validation_tables.py` run the
 thesis' lengths.  The bars: the nonlinear references are the same physics,
 so every NRMSE is below 0.01 % (the thesis got 0.1-4 % from independent
 codes); the linear CARTIP differs by O(amplitude^2).

@@ -1,8 +1,8 @@
 """Recordings with known truth, for tests, benchmarks, notebooks and the study of identification off-model.
 
 Everything here reads or writes without the model (``data_io`` never imports ``diagrams``); the
-generator that simulates the virtual subjects and writes whole studies, and the ``shipbalance-synth``
-command, are ``diagrams.studies.synthetic``.
+generator that simulates the virtual subjects and writes whole studies is ``diagrams.studies.synthetic``
+(the ``shipbalance synth`` command runs it).
 
 - Sea trials (thesis chapter 3): :mod:`~data_io.synthetic.recipe` (what a study is made from: the
   recipe, each subject's session and trials, the clocks), :mod:`~data_io.synthetic.study` (a study's

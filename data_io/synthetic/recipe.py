@@ -6,8 +6,8 @@ chapters 2-3) are not public; the package makes sea trials of virtual
 subjects whose truth is known. This module holds what such a study is made
 from, without the model: the :class:`StudyRecipe` and, drawn from it, each
 subject's session. The model's simulation of a trial and the writing of a
-whole study are ``diagrams.studies.synthetic`` (``sea_trial``, ``study``,
-the ``shipbalance-synth`` command); a study's files and their reading are
+whole study are ``diagrams.studies.synthetic`` (``sea_trial``, ``study``;
+the ``shipbalance synth`` command runs them); a study's files and their reading are
 :mod:`data_io.synthetic.study`.
 
 One subject's session (:class:`SessionPlan`, :func:`plan_session`): a

@@ -11,7 +11,7 @@ in that trial. The computers' clocks are within a minute of the NAV's: a
 in pitch or roll alone (second peaks above 0.95 of the first); the joint
 correlation of the angles and rates
 (:func:`data_io.instruments.ship_imu.align_to_reference`) leaves at most
-0.91 over the whole NAV. :data:`SAMPLE_RECIPE` is its recipe: ``shipbalance-synth
+0.91 over the whole NAV. :data:`SAMPLE_RECIPE` is its recipe: ``shipbalance synth
 --sample OUTPUT`` (or ``benchmarks/sample_trial.py``; the generator is ``diagrams.studies.synthetic``,
 this module only finds and reads the bundle) makes it again.
 
@@ -73,7 +73,7 @@ def sample_trial_folder() -> Path:
     folder = bundled_folder()
     if not (folder / "trials.csv").is_file():
         raise FileNotFoundError(f"{folder}: no bundled sample trial "
-                                f"(make it with: shipbalance-synth --sample {folder})")
+                                f"(make it with: shipbalance synth --sample {folder})")
     if not any(folder.rglob("*.xz")) and not any(folder.rglob("*.gz")):
         return folder
     return expand_study(folder, Path(tempfile.gettempdir()) / f"shipbalance-sample-trial-{_digest(folder)}")

@@ -1,7 +1,7 @@
 """A synthetic study on disk: its layout, one trial's files, the NAV logs, and reading it back.
 
 A study (written by ``diagrams.studies.synthetic.study.write_study``, the
-``shipbalance-synth`` command, which simulates the model) is laid out as::
+``shipbalance synth`` command, which simulates the model) is laid out as::
 
     README.md                  what the study is, its recipe, every file's format
     platform.json              the experimenters' survey: positions relative to the AHRS (processing may read it)

@@ -1,6 +1,6 @@
 """The study, end to end: a folder of sea-trial recordings in, per-trial results and section 5.8's statistics out.
 
-Stages (each a function, each used by a subcommand of ``shipbalance``, :mod:`diagrams.cli`):
+Stages (each a function, each used by a subcommand of ``shipbalance``, :mod:`sysid.cli`):
 
 1. :func:`process_study`: every trial's recordings on the AHRS's clock, in ship axes
    (:func:`data_io.trial_processing.process_trial`, the subject's NAV for the clock and a faulty

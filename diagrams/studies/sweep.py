@@ -84,15 +84,14 @@ as dask-jobqueue's ``SLURMCluster``).  All three give the same rows, bit for
 bit, for the same cases: only ``wall_time`` differs.  While a sweep runs, a
 progress bar (tqdm) and the Dask dashboard's address are printed to stderr.
 
-Command line (``shipbalance-sweep``, `main`)::
+Command line (``shipbalance sweep``, alias ``shipbalance-sweep``; the parsing is `sysid.cli`'s)::
 
-    shipbalance-sweep definition.toml output/ [--backend dask|processes|serial]
+    shipbalance sweep definition.toml output/ [--backend dask|processes|serial]
                       [--scheduler tcp://host:8786] [--workers N] [--rerun] [--no-progress]
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import hashlib
 import itertools
@@ -769,70 +768,3 @@ def run_sweep(sweep, folder, *, backend: str = "dask", scheduler=None, workers: 
     if todo:
         say(f"sweep: ran {run.ran} cases in {wall:.1f} s ({run.tasks_per_second:.3g} cases/s): {run.summary()}")
     return run
-
-
-# ---------------------------------------------------------------------------
-# The command
-# ---------------------------------------------------------------------------
-
-
-class _Parser(argparse.ArgumentParser):
-    """Errors on one line: ``shipbalance-sweep: error: ...``, exit status 2."""
-
-    def error(self, message):
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-def main(argv=None) -> int:
-    """The ``shipbalance-sweep`` command."""
-    parser = _Parser(
-        prog="shipbalance-sweep",
-        description="Run a sweep of sea trials (diagrams.studies.sweep) defined in a TOML file: every case not "
-                    "finished yet in OUTPUT_DIR is run and stored in OUTPUT_DIR/cases/, and the table of all "
-                    "cases is written to OUTPUT_DIR/results.parquet and results.csv.",
-        epilog="The definition has a [base] table of SweepCase fields and an [axes] table, name -> list of "
-               "values, expanded as a full factorial; see diagrams/studies/data/example_sweep.toml. Exit "
-               "status: 0 when every case ran, 1 when some case failed or was lost with its worker (its row "
-               "holds the error; a rerun runs lost cases again), 2 for bad input.")
-    parser.add_argument("definition", type=Path, help="the sweep definition, a TOML file")
-    parser.add_argument("output_dir", type=Path,
-                        help="folder for cases/<id>.npz, cases/<id>.json and the results table (created; "
-                             "cases finished there before are skipped)")
-    parser.add_argument("--backend", choices=BACKENDS, default="dask",
-                        help="where the cases run: dask (default; a local cluster unless --scheduler), "
-                             "processes (a process pool on this machine) or serial (this process)")
-    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                        help="address of a running Dask scheduler (tcp://host:8786) whose workers run the "
-                             "cases; default: start a local cluster of --workers processes")
-    parser.add_argument("--workers", type=int, default=2,
-                        help="worker processes of the local cluster or the process pool (default 2; ignored "
-                             "with --scheduler and --backend serial)")
-    parser.add_argument("--rerun", action="store_true", help="run the cases finished before again")
-    parser.add_argument("--no-progress", action="store_true",
-                        help="print no progress bar, dashboard address or summary to stderr")
-    args = parser.parse_args(argv)
-
-    if args.workers < 1:
-        parser.error(f"--workers must be at least 1, got {args.workers}")
-    if args.scheduler is not None and args.backend != "dask":
-        parser.error(f"--scheduler needs --backend dask, not {args.backend}")
-    if args.output_dir.exists() and not args.output_dir.is_dir():
-        parser.error(f"{args.output_dir} exists and is not a folder")
-    try:
-        sweep = Sweep.from_toml(args.definition)
-    except SweepDefinitionError as err:
-        parser.error(str(err))
-    try:
-        run = run_sweep(sweep, args.output_dir, backend=args.backend, scheduler=args.scheduler,
-                        workers=args.workers, progress=not args.no_progress, rerun=args.rerun)
-    except ImportError as err:
-        parser.error(f"{err.name or err} is missing: python3 -m pip install 'dask[distributed]' pyarrow tqdm")
-    except OSError as err:  # an unreachable scheduler, a folder that cannot be written
-        parser.error(str(err))
-    print(f"{run.summary()} ({run.ran} run now, {run.skipped} finished before); table in "
-          f"{args.output_dir / 'results.parquet'} and results.csv")
-    return 1 if run.failed or run.lost else 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

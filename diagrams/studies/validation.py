@@ -6,9 +6,10 @@ reference from `diagrams.studies.reference_models` (GRM3D, PSM3D, CARTIP, writte
 from their own equations) or the MultibodyPlant twin (SIM3D,
 `diagrams.systems.multibody_twin`), drives both with the same ship motion and
 control law, and reports the NRMSE of eq. 4.68 for every state and reaction
-quantity.  ``python -m diagrams.studies.validation`` prints Tables 4.2-4.7 (short
+quantity.  ``shipbalance validate`` prints Tables 4.2-4.7 (`run_all`; short
 records; ``--full`` for the thesis' lengths, ``--table 4.6`` for one table;
-or run ``benchmarks/validation_tables.py``).  Each table has its function
+``python -m diagrams.studies.validation`` prints them all, short; or run
+``benchmarks/validation_tables.py``).  Each table has its function
 (`grm3d_comparison`, `psm3d_comparison`, `cartip_comparison` and
 `cartip_amplitude_sweep`, `planar_gravity_comparison`) returning the
 series and the NRMSE.
@@ -77,8 +78,8 @@ What the thesis prints and the physics says
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
+import sys
 import time as _time
 from dataclasses import dataclass
 
@@ -564,14 +565,9 @@ def run_all(*, full: bool = False, tables=TABLES, out=print) -> dict:
     return {name: printers[name](full=full, out=out) for name in tables}
 
 
-def main(argv=None):
-    parser = argparse.ArgumentParser(description="Print the validation tables of thesis section 4.5.")
-    parser.add_argument("--full", action="store_true", help="thesis-length records (40-minute Test 4)")
-    parser.add_argument("--table", action="append", choices=TABLES,
-                        help="a table to print (4.3 prints 4.3 and 4.4); repeatable; default all")
-    args = parser.parse_args(argv)
-    run_all(full=args.full, tables=tuple(args.table) if args.table else TABLES)
-
-
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # every table at the short lengths; the options are shipbalance validate's
+    if sys.argv[1:]:
+        sys.stderr.write("python3 -m diagrams.studies.validation: error: takes no options; shipbalance validate "
+                         "has them (--full, --table; shipbalance validate --help)\n")
+        raise SystemExit(2)
+    run_all()

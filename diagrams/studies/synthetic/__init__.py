@@ -3,8 +3,8 @@
 - :mod:`~diagrams.studies.synthetic.sea_trial`: one trial simulated (the subject's four-link model on
   the session's sea, ``diagrams.sea_trial.simulate_trial``) and every recording made from it, with its truth.
 - :mod:`~diagrams.studies.synthetic.study`: a whole study written to a folder (worker processes, a
-  progress bar, completely or not at all); :mod:`~diagrams.studies.synthetic.cli` is the
-  ``shipbalance-synth`` command.
+  progress bar, completely or not at all), which the ``shipbalance synth`` command
+  (``sysid.cli``; alias ``shipbalance-synth``) calls.
 - :mod:`~diagrams.studies.synthetic.subjects`: a virtual subject's ``PendulumParameters``;
   :mod:`~diagrams.studies.synthetic.balance`: how it balances (the package's sensory controller, or
   off-model: delayed, noisy, intrinsically damped).

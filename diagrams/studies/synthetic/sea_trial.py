@@ -7,7 +7,7 @@ synthetic study's plan (:mod:`data_io.synthetic.recipe`: the recipe, the
 subjects, the sea, the clocks, the schedule) and makes every recording of
 them, with a truth file per trial that processing never reads;
 :mod:`diagrams.studies.synthetic.study` writes whole studies and
-:mod:`diagrams.studies.synthetic.cli` is the command. The instruments'
+``shipbalance synth`` (``sysid.cli``) is the command. The instruments'
 models and the files are ``data_io`` (:mod:`data_io.synthetic.instruments`,
 :mod:`data_io.synthetic.motion_capture`, :mod:`data_io.synthetic.study`).
 

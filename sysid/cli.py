@@ -1,0 +1,464 @@
+"""The ``shipbalance`` command: every job of the package, one subcommand each.
+
+::
+
+    shipbalance process|identify|simulate|stability|study STUDY OUTPUT_DIR [options]   the study pipeline
+    shipbalance report OUTPUT_DIR                           the pipeline's pages and tables drawn again
+    shipbalance demo OUTPUT_DIR [options]                   the sea-state demonstration
+    shipbalance sweep DEFINITION OUTPUT_DIR [options]       a sweep of trials from a TOML definition
+    shipbalance synth OUTPUT [options]                      a synthetic sea-trial study written to a folder
+    shipbalance validate [--full] [--table T]               the validation tables of section 4.5
+    shipbalance --version
+
+Only the parsing and the error policy are here: each subcommand's handler
+turns its options into the arguments of the job's own function and calls it
+(`diagrams.studies.pipeline.run_pipeline`, `diagrams.main.run_demo`,
+`diagrams.studies.sweep.run_sweep`, `diagrams.studies.synthetic.study.write_study`,
+`diagrams.studies.validation.run_all`). The module sits at the top of the
+package's layers (``data_io`` <- ``diagrams`` <- ``sysid``) because the
+pipeline identifies subjects with ``sysid``; nothing in ``diagrams`` imports it.
+
+The old commands are aliases (`ALIASES`), each a function that calls `main`
+with its subcommand first: ``shipbalance-run`` is ``shipbalance demo``,
+``shipbalance-sweep`` is ``shipbalance sweep``, ``shipbalance-synth`` is
+``shipbalance synth``. Their help and error lines name the program typed.
+
+One error policy (`report_errors`): bad input (an option outside its range,
+`ArgumentTypeError` from the range-checking types `number` and `whole`; the
+package's `DataFormatError` and `ParameterError`; an `OSError`) is one line
+``PROG: error: ...`` on stderr with exit status 2, before anything is
+computed where it can be found then; ``--debug`` shows the traceback instead.
+A run whose trials or cases failed or were lost exits 1; an interrupt 130; a
+failure of the package itself 1, its type named on the one line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import dataclasses
+import importlib.metadata
+import os
+import shlex
+import sys
+from pathlib import Path
+
+import numpy as np
+
+# The job modules are imported here, at the top: with them `shipbalance --help` takes about 1.4 s on two
+# cores (Drake and numba are loaded by the pipeline's imports either way).
+from data_io.checks import MASS_RANGE, STATURE_RANGE, TIME_LIMIT, check_count, check_parameter, parse_decimal
+from data_io.errors import DataFormatError, ParameterError
+from data_io.synthetic.recipe import (BALANCE_VARIANTS, MAX_DURATION, MAX_SEED, MAX_SUBJECTS,
+                                      MAX_TRIALS_PER_SUBJECT, StudyRecipe)
+from data_io.synthetic.sample import SAMPLE_COMPRESSION, SAMPLE_RECIPE
+from data_io.synthetic.study import COMPRESSIONS
+from diagrams.main import check_output_folder, run_demo
+from diagrams.studies import pipeline
+from diagrams.studies.pipeline import ERROR_REFERENCES, STABILITY_INTERVAL
+from diagrams.studies.sweep import BACKENDS, Sweep, run_sweep
+from diagrams.studies.synthetic.study import write_study
+from diagrams.studies.validation import TABLES, run_all
+from diagrams.systems.controllers import GAIN_LIMIT
+from sysid.identification import MAX_DELAYS
+
+__all__ = ["ALIASES", "Parser", "main", "number", "report_errors", "shipbalance_run", "shipbalance_sweep",
+           "shipbalance_synth", "whole"]
+
+PROG = "shipbalance"
+#: The old commands, each the subcommand it runs.
+ALIASES = {"shipbalance-run": "demo", "shipbalance-sweep": "sweep", "shipbalance-synth": "synth"}
+#: Exit status of a run with failures (and of a failure of the package itself), of bad input (argparse's), of an
+#: interrupt.
+EXIT_FAILURE, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 1, 2, 130
+
+
+# ---------------------------------------------------------------------------
+# The error policy and the argument types
+# ---------------------------------------------------------------------------
+
+
+class CommandError(Exception):
+    """Bad input a handler finds that is no argument of a job function (a missing optional package): exit 2."""
+
+
+def fail(message, status: int = EXIT_BAD_INPUT, prog: str = PROG):
+    """Write ``PROG: error: MESSAGE`` as one line on stderr and exit with `status`."""
+    sys.stderr.write(f"{prog}: error: {' '.join(str(message).split())}\n")
+    raise SystemExit(status)
+
+
+def report_errors(handler, args, prog: str = PROG) -> int:
+    """``handler(args)``, its bad input and failures reported as one line ``PROG: error: ...``.
+
+    The package's input errors (`DataFormatError`, `ParameterError`, `CommandError`) and OS errors exit
+    with `EXIT_BAD_INPUT`, an interrupt with `EXIT_INTERRUPTED`, anything else (a failure of the package
+    itself) with `EXIT_FAILURE`. With ``args.debug`` nothing is caught: the traceback shows.
+    """
+    if args.debug:
+        return handler(args)
+    try:
+        return handler(args)
+    except (DataFormatError, ParameterError, CommandError) as error:
+        fail(error, prog=prog)
+    except OSError as error:
+        where = f" {str(error.filename)!r}" if error.filename else ""
+        fail(f"{error.strerror or error}{':' if where else ''}{where}", prog=prog)
+    except KeyboardInterrupt:
+        fail("interrupted", EXIT_INTERRUPTED, prog)
+    except Exception as error:  # a failure of the package itself, not of the input
+        fail(f"unexpected {type(error).__name__}: {error} (run with --debug for the traceback)", EXIT_FAILURE, prog)
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, its errors as the one line every bad input gets: ``PROG: error: ... (see PROG SUB --help)``.
+
+    PROG is the program typed: the first word of this parser's prog (``shipbalance`` for ``shipbalance
+    process``, ``shipbalance-run`` for the alias).
+    """
+
+    def error(self, message):
+        fail(f"{message} (see {self.prog} --help)", prog=self.prog.split()[0])
+
+
+def number(low: float, high: float, unit: str = "", *, low_open: bool = False, high_open: bool = False):
+    """An argparse ``type=``: a plain decimal number (`data_io.checks.parse_decimal`: ``1_0`` is not one),
+    finite, in [low, high] (an end excluded with low_open or high_open), as `data_io.checks.check_parameter`
+    states it."""
+    def convert(text):
+        try:  # parse_decimal's None (not a plain decimal) is not a number to check_parameter either
+            return check_parameter(parse_decimal(text), "value", low, high, unit, low_open=low_open,
+                                   high_open=high_open)
+        except ParameterError as error:
+            raise argparse.ArgumentTypeError(f"{text!r}: expected {error.expected}") from None
+    return convert
+
+
+def whole(low: int, high: int | None = None):
+    """An argparse ``type=``: a whole number in [low, high] (no upper bound when high is None), written in
+    plain decimal digits with an optional sign."""
+    expected = f"a whole number from {low} to {high}" if high is not None else f"a whole number >= {low}"
+
+    def convert(text):
+        digits = text.strip().lstrip("+-")
+        if not (digits.isascii() and digits.isdecimal()):
+            raise argparse.ArgumentTypeError(f"{text!r}: expected {expected}")
+        value = int(text)
+        if value < low or (high is not None and value > high):
+            raise argparse.ArgumentTypeError(f"{text!r}: expected {expected}")
+        return value
+    return convert
+
+
+@contextlib.contextmanager
+def _named_as_options(options: dict[str, str]):
+    """A job function's `ParameterError` about one of `options`' arguments, renamed after its option."""
+    try:
+        yield
+    except ParameterError as error:
+        if error.name not in options:
+            raise
+        raise ParameterError(error.message, name=options[error.name], expected=error.expected) from None
+
+
+# ---------------------------------------------------------------------------
+# The parser
+# ---------------------------------------------------------------------------
+
+_STUDY_TEXT = ("STUDY is a study folder laid out as the bundled sample (trials.csv, platform.json, one folder per "
+               "trial, <subject>/nav), or 'sample' for the bundled sample sea trial. Outputs are written into a "
+               "temporary folder beside OUTPUT_DIR and moved in when complete; a rerun skips the trials whose "
+               "files are there unless --force; a run killed at any point and run again ends as an uninterrupted "
+               "one. The last line counts the trials run, skipped, failed (bad recordings) and lost (their worker "
+               "process died, twice), and the pool's tasks (ok, failed, lost, retried after a worker died under "
+               "them); exit status 1 when any trial failed or was lost (failed.csv names each, and a rerun runs "
+               "them again), 2 for bad input.")
+_STAGES = {"process": "put every trial's recordings on one clock, in ship axes (processed.csv)",
+           "identify": "process, then identify each subject's model and gains (subjects/<subject>.json)",
+           "simulate": "identify, then simulate every trial on its recorded ship motion and compare (trials/, "
+                       "trials.csv, statistics.csv, summary.txt)",
+           "stability": "simulate, with the closed loop linearized along every trial",
+           "study": "everything, with the Appendix C page of every trial (pages/<trial>.png, .pdf)"}
+#: run_pipeline's arguments by the options that set them (for its errors)
+_PIPELINE_OPTIONS = {"stability_interval": "--stability-interval", "delays": "--delay-step",
+                     "bootstrap": "--bootstrap", "workers": "--workers", "error_reference": "--error-reference"}
+
+
+def _version() -> str:
+    try:
+        return importlib.metadata.version("shipbalance")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown (not installed)"
+
+
+def build_parser(prog: str = PROG) -> Parser:
+    """The parser of every subcommand. `prog` is the program typed: for an alias, its subcommand's parser
+    takes the alias' name (``shipbalance-run --help`` reads ``usage: shipbalance-run ...``)."""
+    parser = Parser(prog=prog, description="Simulate a person standing on a moving ship deck and process "
+                                           "sea-trial recordings: every job is a subcommand.",
+                    epilog="shipbalance SUBCOMMAND --help explains each subcommand's options. Aliases: "
+                           + ", ".join(f"{alias} = shipbalance {name}" for alias, name in ALIASES.items()) + ".")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    sub = parser.add_subparsers(dest="command", metavar="SUBCOMMAND", parser_class=Parser, required=True)
+
+    def add(name, handler, help_text, description):
+        alias = next((a for a, n in ALIASES.items() if n == name), None)
+        p = sub.add_parser(name, help=help_text, description=description,
+                           prog=prog if alias == prog else f"{prog} {name}")
+        p.set_defaults(handler=handler)
+        return p
+
+    for name, text in _STAGES.items():
+        p = add(name, _pipeline, text, f"{text[0].upper()}{text[1:]}. {_STUDY_TEXT}")
+        p.add_argument("study", metavar="STUDY", help="a study folder (the bundled sample's layout), or 'sample'")
+        p.add_argument("output_dir", metavar="OUTPUT_DIR", type=Path, help="folder for the results (created)")
+        p.add_argument("--workers", type=whole(1, 64), default=2,
+                       help="processes of the pool that runs trials and subjects (default 2; 1: serial)")
+        p.add_argument("--force", action="store_true", help="run finished trials again (default: skip them)")
+        if name != "process":
+            p.add_argument("--error-reference", choices=ERROR_REFERENCES, default="identified",
+                           help="the controller's error reference: 'identified' (default) keeps the one "
+                                "identification chooses by simulation, acceleration_vector where it cannot "
+                                "choose; the others force that law")
+            p.add_argument("--bootstrap", type=whole(0, 10000), default=200,
+                           help="bootstrap resamples of the gains' 95%% intervals (default 200; 0: none)")
+            p.add_argument("--delay-step", type=number(0.0, 3600.0, "s", low_open=True, high_open=True),
+                           default=0.01, metavar="S",
+                           help="s between the ankle delays scanned from 0 to 0.25 s (default 0.01)")
+        if name in ("stability", "study"):
+            p.add_argument("--stability-interval", type=number(0.0, 3600.0, "s", low_open=True, high_open=True),
+                           default=STABILITY_INTERVAL, metavar="S",
+                           help=f"s between linearizations along a trial (default {STABILITY_INTERVAL:g}, "
+                                "the thesis' section 5.7)")
+        p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+
+    p = add("report", _report, "draw the pages and CSVs again from an output folder",
+            "Draw the Appendix C pages, trials.csv, statistics.csv and summary.txt again from OUTPUT_DIR/trials "
+            "(written by simulate, stability or study).")
+    p.add_argument("output_dir", metavar="OUTPUT_DIR", type=Path, help="an output folder of the pipeline")
+
+    p = add("demo", _demo, "the sea-state demonstration (alias shipbalance-run)",
+            "The sea-state demonstration: a human-like person standing at 0, 45 and 90 degrees on the bundled, "
+            "sea-trial-like 6-minute ship motion, with both error references of the sensory controller; writes "
+            "the CoM-angle and ankle-moment plots (Figures 5.10 and 5.11) and summary.txt (the Pearson "
+            "correlations, falls, largest CoM angles, RMS ankle moments) to OUTPUT_DIR, all or nothing. Bad input "
+            "is one line with exit status 2, before anything is simulated.")
+    p.add_argument("output_dir", metavar="OUTPUT_DIR", type=Path, help="folder for the plots and summary (created)")
+    p.add_argument("--ship-motion", type=Path, default=None,
+                   help="ship-motion CSV (data_io.ship_motion format); default: the bundled sample")
+    p.add_argument("--duration", type=number(0.0, TIME_LIMIT, "s", low_open=True), default=None,
+                   help="seconds to simulate, > 0 (default: all of the motion)")
+    p.add_argument("--height", type=number(*STATURE_RANGE, "m"), default=1.75,
+                   help=f"stature, m ({STATURE_RANGE[0]:g} to {STATURE_RANGE[1]:g}; default 1.75)")
+    p.add_argument("--mass", type=number(*MASS_RANGE, "kg"), default=78.0,
+                   help=f"body mass, kg ({MASS_RANGE[0]:g} to {MASS_RANGE[1]:g}; default 78)")
+    p.add_argument("--gain", type=number(-GAIN_LIMIT, GAIN_LIMIT, "N m/rad"), default=950.0,
+                   help="roll and pitch gains k1 = k2, N m/rad (default 950)")
+    p.add_argument("--meshcat", action="store_true",
+                   help="show a trial in Meshcat (URL printed) and write it to OUTPUT_DIR/meshcat_trial.html")
+
+    p = add("sweep", _sweep, "a sweep of sea trials from a TOML definition (alias shipbalance-sweep)",
+            "Run a sweep of sea trials (diagrams.studies.sweep) defined in a TOML file: every case not finished "
+            "yet in OUTPUT_DIR is run and stored in OUTPUT_DIR/cases/, and the table of all cases is written to "
+            "OUTPUT_DIR/results.parquet and results.csv. The definition has a [base] table of SweepCase fields "
+            "and an [axes] table, name -> list of values, expanded as a full factorial; see "
+            "diagrams/studies/data/example_sweep.toml. Exit status: 0 when every case ran, 1 when some case "
+            "failed or was lost with its worker (its row holds the error; a rerun runs lost cases again), 2 for "
+            "bad input.")
+    p.add_argument("definition", type=Path, help="the sweep definition, a TOML file")
+    p.add_argument("output_dir", type=Path,
+                   help="folder for cases/<id>.npz, cases/<id>.json and the results table (created; cases "
+                        "finished there before are skipped)")
+    p.add_argument("--backend", choices=BACKENDS, default="dask",
+                   help="where the cases run: dask (default; a local cluster unless --scheduler), processes (a "
+                        "process pool on this machine) or serial (this process)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="address of a running Dask scheduler (tcp://host:8786) whose workers run the cases; "
+                        "default: start a local cluster of --workers processes")
+    p.add_argument("--workers", type=whole(1), default=2,
+                   help="worker processes of the local cluster or the process pool (default 2; ignored with "
+                        "--scheduler and --backend serial)")
+    p.add_argument("--rerun", action="store_true", help="run the cases finished before again")
+    p.add_argument("--no-progress", action="store_true",
+                   help="print no progress bar, dashboard address or summary to stderr")
+
+    p = add("synth", _synth, "write a synthetic sea-trial study to a folder (alias shipbalance-synth)",
+            "Write a synthetic sea-trial study (virtual subjects on a generated ship motion, every recording of "
+            "the thesis' chapter 3 in the instruments' formats, and the truth apart) to a folder, completely or "
+            "not at all. By default the thesis' study (8 subjects x 6 trials x 6 minutes); --sample the bundled "
+            "sample's recipe; options given change the recipe. Reproducible from the seed. Exit status 1 when a "
+            "trial was lost with its worker process (nothing is written then), 2 for bad input.")
+    p.add_argument("output", metavar="OUTPUT", help="the study's folder (must not exist unless --overwrite)")
+    p.add_argument("--sample", action="store_true",
+                   help="start from the bundled sample's recipe (2 subjects x 3 trials x 60 s, one on-model and "
+                        "one off-model subject, recordings xz-compressed) instead of the thesis' study")
+    p.add_argument("--subjects", type=whole(1, MAX_SUBJECTS), help="number of subjects (default 8; --sample: 2)")
+    p.add_argument("--trials", type=whole(1, MAX_TRIALS_PER_SUBJECT),
+                   help="trials per subject, orientations 0, 45, 90 deg cycled (default 6)")
+    p.add_argument("--duration", type=number(0.0, MAX_DURATION, "s", low_open=True),
+                   help=f"seconds of every recording (default 360, at most {MAX_DURATION:g})")
+    p.add_argument("--seed", type=whole(0, MAX_SEED),
+                   help="the seed every random draw derives from (default 2012; --sample: 348)")
+    p.add_argument("--balance", choices=BALANCE_VARIANTS,
+                   help="how the subjects balance: 'model' (the package's sensory controller), 'off_model' "
+                        "(neural delay, motor noise, intrinsic damping) or 'mixed' (alternating); default model")
+    p.add_argument("--jobs", type=whole(1, 64), default=min(2, os.cpu_count() or 1),
+                   help="worker processes, one subject each at a time (default: up to 2)")
+    p.add_argument("--compress", choices=COMPRESSIONS,
+                   help="store the recordings compressed (default none; --sample: xz)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--overwrite", action="store_true", help="replace OUTPUT once the new study is complete")
+
+    p = add("validate", _validate, "print the validation tables of thesis section 4.5",
+            "Print the validation tables of thesis section 4.5 (Tables 4.2-4.7): the four-link model against "
+            "GRM3D, PSM3D, CARTIP and the MultibodyPlant twin, the NRMSE of eq. 4.68 per quantity; short records "
+            "unless --full.")
+    p.add_argument("--full", action="store_true", help="thesis-length records (40-minute Test 4)")
+    p.add_argument("--table", action="append", choices=TABLES,
+                   help="a table to print (4.3 prints 4.3 and 4.4); repeatable; default all")
+
+    for p in sub.choices.values():
+        p.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    return parser
+
+
+def main(argv=None, *, prog: str = PROG) -> int:
+    """``shipbalance SUBCOMMAND ...`` (`prog`: the program typed, an alias' name when called by one)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser(prog).parse_args(argv)
+    args.program = prog
+    args.arguments = argv[1:]  # as typed after the subcommand (the top level takes no option that runs)
+    return report_errors(args.handler, args, prog)
+
+
+def _alias(name: str, argv) -> int:
+    return main([ALIASES[name], *(sys.argv[1:] if argv is None else argv)], prog=name)
+
+
+def shipbalance_run(argv=None) -> int:
+    """``shipbalance-run``: ``shipbalance demo``."""
+    return _alias("shipbalance-run", argv)
+
+
+def shipbalance_sweep(argv=None) -> int:
+    """``shipbalance-sweep``: ``shipbalance sweep``."""
+    return _alias("shipbalance-sweep", argv)
+
+
+def shipbalance_synth(argv=None) -> int:
+    """``shipbalance-synth``: ``shipbalance synth``."""
+    return _alias("shipbalance-synth", argv)
+
+
+# ---------------------------------------------------------------------------
+# The handlers: options in, the job's function called, its outcome printed
+# ---------------------------------------------------------------------------
+
+
+def _pipeline(args) -> int:
+    study = pipeline.open_study(args.study)  # a bad folder is refused before anything runs
+    delays = None
+    if getattr(args, "delay_step", None):
+        # the identification's own bound, before the grid is made
+        check_count(0.25 / args.delay_step + 1, "--delay-step", MAX_DELAYS, what="ankle delays from 0 to 0.25 s",
+                    limit_name="sysid.identification.MAX_DELAYS")
+        delays = np.round(np.arange(0.0, 0.25 + 1e-9, args.delay_step), 10)
+    with _named_as_options(_PIPELINE_OPTIONS):
+        outcome = pipeline.run_pipeline(
+            study, args.output_dir, stage=args.command, workers=args.workers, force=args.force,
+            error_reference=getattr(args, "error_reference", "identified"), bootstrap=getattr(args, "bootstrap", 0),
+            delays=delays, stability_interval=getattr(args, "stability_interval", STABILITY_INTERVAL),
+            progress=not args.no_progress)
+    summary = args.output_dir / "summary.txt"
+    if summary.is_file() and args.command in ("simulate", "stability", "study"):
+        sys.stdout.write(summary.read_text())
+    for failure in outcome["failed"]:
+        sys.stderr.write(f"{args.program}: trial {failure.key} left out{' (worker lost)' if failure.lost else ''}: "
+                         f"{failure.message}\n")
+    lost = sum(f.lost for f in outcome["failed"])
+    failed = (f", {len(outcome['failed']) - lost} failed, {lost} lost (failed.csv; a rerun runs them again)"
+              if outcome["failed"] else "")
+    sys.stdout.write(f"{len(outcome['trials'])} trials run, {len(outcome['skipped'])} skipped (finished; --force "
+                     f"runs them again){failed}; tasks: {outcome['tasks'].line()}; results in {args.output_dir}\n")
+    return EXIT_FAILURE if outcome["failed"] or not outcome["tasks"].all_ok else 0
+
+
+def _report(args) -> int:
+    if not (args.output_dir / "trials").is_dir():
+        raise ParameterError(f"{str(args.output_dir)!r} has no trials folder", name="OUTPUT_DIR",
+                             expected="a folder written by shipbalance simulate, stability or study")
+    pipeline.rewrite_report(args.output_dir)
+    sys.stdout.write((args.output_dir / "summary.txt").read_text())
+    return 0
+
+
+def _demo(args) -> int:
+    with _named_as_options({"ship_motion": "--ship-motion", "duration": "--duration"}):
+        run_demo(args.output_dir, ship_motion=args.ship_motion, duration=args.duration, height=args.height,
+                 mass=args.mass, gain=args.gain, meshcat=args.meshcat)
+    return 0
+
+
+def _sweep(args) -> int:
+    if args.scheduler is not None and args.backend != "dask":
+        raise ParameterError(f"--scheduler needs --backend dask, not {args.backend}", name="--scheduler")
+    if args.output_dir.exists() and not args.output_dir.is_dir():
+        raise ParameterError(f"{str(args.output_dir)!r} exists and is not a folder", name="OUTPUT_DIR",
+                             expected="a folder, or a name for a new one")
+    sweep = Sweep.from_toml(args.definition)
+    try:
+        run = run_sweep(sweep, args.output_dir, backend=args.backend, scheduler=args.scheduler,
+                        workers=args.workers, progress=not args.no_progress, rerun=args.rerun)
+    except ImportError as error:  # the sweep extra is not installed: this environment, not the package
+        raise CommandError(f"{error.name or error} is missing: python3 -m pip install 'dask[distributed]' "
+                           "pyarrow tqdm") from error
+    print(f"{run.summary()} ({run.ran} run now, {run.skipped} finished before); table in "
+          f"{args.output_dir / 'results.parquet'} and results.csv")
+    return EXIT_FAILURE if run.failed or run.lost else 0
+
+
+def _synth(args) -> int:
+    if args.sample:
+        recipe, compress = SAMPLE_RECIPE, SAMPLE_COMPRESSION
+    else:
+        recipe, compress = StudyRecipe(), "none"
+    changes = {name: value for name, value in (("subjects", args.subjects), ("trials_per_subject", args.trials),
+                                               ("duration", args.duration), ("seed", args.seed),
+                                               ("balance", args.balance)) if value is not None}
+    recipe = dataclasses.replace(recipe, **changes)
+    compress = args.compress or compress
+    output = Path(args.output)
+    if output.is_symlink():
+        raise ParameterError(f"{args.output!r} is a symbolic link; the study is not written through links",
+                             name="OUTPUT", expected="a new folder's name (or an existing folder with --overwrite)")
+    with _named_as_options({"OUTPUT_DIR": "OUTPUT"}):
+        check_output_folder(output)  # writable, before anything is simulated
+    if output.exists() and not args.overwrite:
+        raise ParameterError(f"{args.output!r} exists", name="OUTPUT",
+                             expected="a new folder's name, or --overwrite to replace it once the new study is "
+                                      "complete")
+    typed = args.program if args.program in ALIASES else f"{args.program} synth"
+    command = f"{typed} " + " ".join(shlex.quote(a) for a in args.arguments)
+    summary = write_study(output, recipe, jobs=args.jobs, compress=compress, progress=not args.no_progress,
+                          overwrite=args.overwrite, command=command)
+    retried = [s["subject"] for s in summary["subjects"] if s["attempt"]]
+    if not summary["written"]:
+        for lost in summary["lost"]:
+            print(f"{args.program}: {lost['subject']} trial {lost['trial']} lost with its worker: {lost['error']}",
+                  file=sys.stderr)
+        print(f"{args.program}: {len(summary['lost'])} trials lost, nothing written to {args.output} "
+              f"(tasks: {summary['tasks'].line()})", file=sys.stderr)
+        return EXIT_FAILURE
+    print(f"wrote {summary['trials']} trials of {recipe.subjects} subjects to {args.output} in "
+          f"{summary['seconds']:.1f} s" + (f"; gains raised after falls for {', '.join(retried)}" if retried else "")
+          + f"; tasks: {summary['tasks'].line()}")
+    return 0
+
+
+def _validate(args) -> int:
+    run_all(full=args.full, tables=tuple(args.table) if args.table else TABLES)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
