@@ -46,7 +46,9 @@ from pathlib import Path
 import numpy as np
 
 # The job modules are imported here, at the top: with them `shipbalance --help` takes about 1.4 s on two
-# cores (Drake and numba are loaded by the pipeline's imports either way).
+# cores (Drake and numba are loaded by the pipeline's imports either way). The pipeline's and the sweep's
+# functions are looked up in their modules when called (pipeline.run_pipeline, sweep.run_sweep), so that a
+# test's stand-in set on the module is the one the command runs.
 from data_io.checks import MASS_RANGE, STATURE_RANGE, TIME_LIMIT, check_count, check_parameter, parse_decimal
 from data_io.errors import DataFormatError, ParameterError
 from data_io.synthetic.recipe import (BALANCE_VARIANTS, MAX_DURATION, MAX_SEED, MAX_SUBJECTS,
@@ -54,9 +56,9 @@ from data_io.synthetic.recipe import (BALANCE_VARIANTS, MAX_DURATION, MAX_SEED, 
 from data_io.synthetic.sample import SAMPLE_COMPRESSION, SAMPLE_RECIPE
 from data_io.synthetic.study import COMPRESSIONS
 from diagrams.main import check_output_folder, run_demo
-from diagrams.studies import pipeline
+from diagrams.studies import pipeline, sweep
 from diagrams.studies.pipeline import ERROR_REFERENCES, STABILITY_INTERVAL
-from diagrams.studies.sweep import BACKENDS, Sweep, run_sweep
+from diagrams.studies.sweep import BACKENDS, Sweep
 from diagrams.studies.synthetic.study import write_study
 from diagrams.studies.validation import TABLES, run_all
 from diagrams.systems.controllers import GAIN_LIMIT
@@ -405,9 +407,9 @@ def _sweep(args) -> int:
     if args.output_dir.exists() and not args.output_dir.is_dir():
         raise ParameterError(f"{str(args.output_dir)!r} exists and is not a folder", name="OUTPUT_DIR",
                              expected="a folder, or a name for a new one")
-    sweep = Sweep.from_toml(args.definition)
+    definition = Sweep.from_toml(args.definition)
     try:
-        run = run_sweep(sweep, args.output_dir, backend=args.backend, scheduler=args.scheduler,
+        run = sweep.run_sweep(definition, args.output_dir, backend=args.backend, scheduler=args.scheduler,
                         workers=args.workers, progress=not args.no_progress, rerun=args.rerun)
     except ImportError as error:  # the sweep extra is not installed: this environment, not the package
         raise CommandError(f"{error.name or error} is missing: python3 -m pip install 'dask[distributed]' "

@@ -26,6 +26,7 @@ from diagrams.studies import pipeline
 from diagrams.studies.sweep import SweepCase, run_sweep
 from diagrams.studies.synthetic.study import write_study
 from diagrams.studies.tasks import TaskCounts, TaskPool
+from sysid.cli import shipbalance_sweep
 from tests.crash_helpers import DYING_SEED, dying_engine, dying_trial_writer, square_or_die
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -83,10 +84,10 @@ def test_a_sweep_case_that_kills_its_process_pool_worker_is_a_lost_row_and_the_c
     definition = tmp_path / "sweep.toml"
     definition.write_text(f"[base]\nduration = 5.0\n[axes]\nseed = [1, {DYING_SEED}, 4]\n")
     argv = [str(definition), str(tmp_path / "command"), "--backend", "processes", "--no-progress"]
-    assert sweep_module.main(argv) == 1
+    assert shipbalance_sweep(argv) == 1
     out = capsys.readouterr().out
     assert "3 cases: 2 ok, 0 failed, 1 lost, " in out and "(3 run now, 0 finished before)" in out
-    assert sweep_module.main(argv) == 1
+    assert shipbalance_sweep(argv) == 1
     assert "(1 run now, 2 finished before)" in capsys.readouterr().out
 
 
