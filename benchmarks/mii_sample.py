@@ -1,6 +1,6 @@
 """Predicted MIIs against observed steps on the bundled sample sea trial's 90-degree trials (thesis section 3.6).
 
-The pipeline's path (diagrams.studies.pipeline): every trial of the sample
+The pipeline's path (sysid.pipeline): every trial of the sample
 processed, each subject identified from all their trials (mass, four-link
 model, gains), each 90-degree trial simulated with its subject's model on
 its own recorded ship motion; then
@@ -27,7 +27,7 @@ import time
 import numpy as np
 
 from diagrams.studies.mii_criteria import MII_WINDOW, trial_mii_comparison
-from diagrams.studies.pipeline import identify_study, open_study, process_study, simulate_trials, trial_key
+from sysid.pipeline import identify_study, open_study, process_study, simulate_trials, trial_key
 
 ORIENTATION_DEG = 90.0
 

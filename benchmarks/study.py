@@ -1,5 +1,5 @@
 """The study pipeline over a study folder (default: the bundled sample): processing, identification,
-simulation, stability and the Appendix C pages, on a pool of 2 workers (diagrams.studies.pipeline).
+simulation, stability and the Appendix C pages, on a pool of 2 workers (sysid.pipeline).
 
 Prints the section 5.8 summary and, last::
 
@@ -16,7 +16,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from diagrams.studies import pipeline
+from sysid import pipeline
 
 
 def main() -> None:

@@ -23,7 +23,8 @@ from typing import Callable, Sequence
 
 from data_io.errors import DataFormatError, ParameterError
 
-__all__ = ["COMPRESSION_MAGIC", "FILE_SIZE_LIMIT", "atomic_write", "check_destination", "read_file_bytes"]
+__all__ = ["COMPRESSION_MAGIC", "FILE_SIZE_LIMIT", "atomic_write", "check_destination", "check_output_folder",
+           "read_file_bytes"]
 
 COMPRESSION_MAGIC = {"xz": b"\xfd7zXZ\x00", "gzip": b"\x1f\x8b"}
 """The first bytes of an xz (``.xz``) and a gzip (``.gz``) file, by which :func:`read_file_bytes`
@@ -103,6 +104,41 @@ def check_destination(path: str | os.PathLike) -> Path:
     if path.is_dir():
         raise ParameterError(f"{str(path)!r} is a folder", name="path", expected="a file name")
     return path
+
+
+def check_output_folder(folder: str | os.PathLike, *, files: Sequence[str] = (), name: str = "OUTPUT_DIR") -> Path:
+    """``folder`` as a Path, refused before any work when a job could not write its outputs there.
+
+    The folder, or its nearest existing parent, must be a writable folder (not a file, not reached
+    through a broken link), and none of ``files`` (the names the job writes in it) may be a folder
+    there. The one check of every command's output folder: the demo, the study pipeline, the
+    synthetic study.
+
+    Raises:
+        ParameterError: naming ``name`` (the option that gave the folder) and what is wrong.
+    """
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise ParameterError(f"{str(folder)!r} exists and is not a folder", name=name,
+                             expected="a folder, or a name for a new one")
+    existing = folder
+    while not existing.exists():
+        if existing.is_symlink():
+            raise ParameterError(f"{str(existing)!r} is a broken symbolic link", name=name,
+                                 expected="a folder, or a name for a new one")
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ParameterError(f"{str(existing)!r} is not a folder, so {str(folder)!r} cannot be made",
+                             name=name, expected="a path through folders")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise ParameterError(f"{str(existing)!r} is not writable", name=name,
+                             expected="a folder this user may write in")
+    if existing == folder:
+        for file in files:
+            if (folder / file).is_dir():
+                raise ParameterError(f"{str(folder / file)!r} is a folder, where the job writes a file",
+                                     name=name, expected="a folder without folders of these names")
+    return folder
 
 
 def atomic_write(

@@ -27,7 +27,17 @@ import sys
 import tempfile
 from pathlib import Path
 
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
+
+from data_io._files import check_output_folder as check_writable_folder
+from data_io.errors import ParameterError
+from data_io.ship_motion import ShipMotion, load_sample_ship_motion
+from diagrams.parameters import human_like
+from diagrams.sea_trial import simulate_trial
+from diagrams.systems.controllers import SensoryControllerParameters
+from diagrams.visualization import export_trial_html, start_meshcat
 
 DIRECTIONS_DEG = (0.0, 45.0, 90.0)
 REFERENCES = ("ship_vertical", "acceleration_vector")
@@ -36,9 +46,6 @@ REFERENCES = ("ship_vertical", "acceleration_vector")
 def run_study(ship_motion, *, duration=None, height=1.75, mass=78.0, gain=950.0, directions=DIRECTIONS_DEG,
               references=REFERENCES):
     """Simulate every direction and reference; returns {(reference, direction_deg): TrialResult}."""
-    from diagrams.systems.controllers import SensoryControllerParameters
-    from diagrams.parameters import human_like
-    from diagrams.sea_trial import simulate_trial
 
     results = {}
     for reference in references:
@@ -50,9 +57,7 @@ def run_study(ship_motion, *, duration=None, height=1.75, mass=78.0, gain=950.0,
 
 
 def _plots(results, folder: Path):
-    import matplotlib
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     references = sorted({r for r, _ in results}, key=REFERENCES.index)
     directions = sorted({d for _, d in results})
@@ -119,37 +124,13 @@ _OUTPUT_NAMES = tuple(f"{kind}_{reference}.png" for kind in ("com_vs_acceleratio
 
 
 def check_output_folder(folder: Path) -> None:
-    """Refuse, before anything is simulated, an output folder that cannot be written.
-
-    The folder, or its nearest existing parent, must be a writable folder, and
-    none of the files the job writes may be a folder there.
+    """Refuse, before anything is simulated, an output folder the demonstration cannot write
+    (`data_io._files.check_output_folder` with the demonstration's own file names).
 
     Raises:
         ParameterError: naming the folder and what is wrong.
     """
-    from data_io.errors import ParameterError
-
-    folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
-        raise ParameterError(f"{str(folder)!r} exists and is not a folder", name="OUTPUT_DIR",
-                             expected="a folder, or a name for a new one")
-    existing = folder
-    while not existing.exists():
-        if existing.is_symlink():
-            raise ParameterError(f"{str(existing)!r} is a broken symbolic link", name="OUTPUT_DIR",
-                                 expected="a folder, or a name for a new one")
-        existing = existing.parent
-    if not existing.is_dir():
-        raise ParameterError(f"{str(existing)!r} is not a folder, so {str(folder)!r} cannot be made",
-                             name="OUTPUT_DIR", expected="a path through folders")
-    if not os.access(existing, os.W_OK | os.X_OK):
-        raise ParameterError(f"{str(existing)!r} is not writable", name="OUTPUT_DIR",
-                             expected="a folder this user may write in")
-    if existing == folder:
-        for name in _OUTPUT_NAMES:
-            if (folder / name).is_dir():
-                raise ParameterError(f"{str(folder / name)!r} is a folder, where the job writes a file",
-                                     name="OUTPUT_DIR", expected="a folder without folders of these names")
+    check_writable_folder(folder, files=_OUTPUT_NAMES)
 
 
 def run_demo(output_dir, *, ship_motion=None, duration=None, height: float = 1.75, mass: float = 78.0,
@@ -167,8 +148,6 @@ def run_demo(output_dir, *, ship_motion=None, duration=None, height: float = 1.7
             sample (``ship_motion``) or a duration longer than the motion (``duration``), before anything
             is simulated.
     """
-    from data_io.ship_motion import ShipMotion, load_sample_ship_motion
-    from data_io.errors import ParameterError
 
     output_dir = Path(output_dir)
     check_output_folder(output_dir)
@@ -198,7 +177,6 @@ def run_demo(output_dir, *, ship_motion=None, duration=None, height: float = 1.7
     sys.stdout.write(text)
     sys.stdout.write(f"wrote {output_dir}/summary.txt and plots\n")
     if meshcat:
-        from diagrams.visualization import export_trial_html, start_meshcat
         page = export_trial_html(results[REFERENCES[-1], DIRECTIONS_DEG[0]], output_dir / "meshcat_trial.html",
                                  meshcat=start_meshcat())
         sys.stdout.write(f"wrote {page} (opens in a browser without Python)\n")

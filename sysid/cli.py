@@ -12,7 +12,7 @@
 
 Only the parsing and the error policy are here: each subcommand's handler
 turns its options into the arguments of the job's own function and calls it
-(`diagrams.studies.pipeline.run_pipeline`, `diagrams.main.run_demo`,
+(`sysid.pipeline.run_pipeline`, `diagrams.main.run_demo`,
 `diagrams.studies.sweep.run_sweep`, `diagrams.studies.synthetic.study.write_study`,
 `diagrams.studies.validation.run_all`). The module sits at the top of the
 package's layers (``data_io`` <- ``diagrams`` <- ``sysid``) because the
@@ -49,15 +49,17 @@ import numpy as np
 # cores (Drake and numba are loaded by the pipeline's imports either way). The pipeline's and the sweep's
 # functions are looked up in their modules when called (pipeline.run_pipeline, sweep.run_sweep), so that a
 # test's stand-in set on the module is the one the command runs.
+from data_io._files import check_output_folder
 from data_io.checks import MASS_RANGE, STATURE_RANGE, TIME_LIMIT, check_count, check_parameter, parse_decimal
 from data_io.errors import DataFormatError, ParameterError
 from data_io.synthetic.recipe import (BALANCE_VARIANTS, MAX_DURATION, MAX_SEED, MAX_SUBJECTS,
                                       MAX_TRIALS_PER_SUBJECT, StudyRecipe)
 from data_io.synthetic.sample import SAMPLE_COMPRESSION, SAMPLE_RECIPE
 from data_io.synthetic.study import COMPRESSIONS
-from diagrams.main import check_output_folder, run_demo
-from diagrams.studies import pipeline, sweep
-from diagrams.studies.pipeline import ERROR_REFERENCES, STABILITY_INTERVAL
+from diagrams.main import run_demo
+from diagrams.studies import sweep
+from sysid import pipeline
+from sysid.pipeline import ERROR_REFERENCES, STABILITY_INTERVAL
 from diagrams.studies.sweep import BACKENDS, Sweep
 from diagrams.studies.synthetic.study import write_study
 from diagrams.studies.validation import TABLES, run_all
@@ -433,8 +435,7 @@ def _synth(args) -> int:
     if output.is_symlink():
         raise ParameterError(f"{args.output!r} is a symbolic link; the study is not written through links",
                              name="OUTPUT", expected="a new folder's name (or an existing folder with --overwrite)")
-    with _named_as_options({"OUTPUT_DIR": "OUTPUT"}):
-        check_output_folder(output)  # writable, before anything is simulated
+    check_output_folder(output, name="OUTPUT")  # writable, before anything is simulated
     if output.exists() and not args.overwrite:
         raise ParameterError(f"{args.output!r} exists", name="OUTPUT",
                              expected="a new folder's name, or --overwrite to replace it once the new study is "

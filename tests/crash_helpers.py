@@ -51,7 +51,7 @@ def small_study():
 def run_small_study(output, stage="study", workers=1):
     """``run_pipeline`` on :func:`small_study`, kept short (no bootstrap, two ankle delays, a linearization
     every 10 s)."""
-    from diagrams.studies import pipeline
+    from sysid import pipeline
 
     return pipeline.run_pipeline(small_study(), output, stage=stage, workers=workers, bootstrap=0,
                                  delays=[0.0, 0.1], stability_interval=10.0)

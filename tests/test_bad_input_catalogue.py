@@ -476,7 +476,7 @@ def _output_cases(folder: Path) -> list[Case]:
     """``shipbalance SUBCOMMAND STUDY OUTPUT_DIR`` with OUTPUT_DIR the study folder, inside it, containing it
     or a symbolic link to it (issue 31: ``simulate S S`` overwrote the study's trials.csv)."""
     from sysid.cli import main
-    from diagrams.studies.pipeline import run_pipeline
+    from sysid.pipeline import run_pipeline
 
     study = small_study(folder / "outputs" / "study")
     link = folder / "outputs" / "link_to_study"
@@ -501,7 +501,7 @@ def _output_cases(folder: Path) -> list[Case]:
 
 def trial_summary(key="subject01_trial1") -> dict:
     """A trial summary with every field the report draws (``trials/<key>.json``)."""
-    from diagrams.studies.pipeline import _report_numbers
+    from sysid.pipeline import _report_numbers
     return {"trial": key, "fell": False, **{name: 0.5 for name in _report_numbers()}, "stage": "simulate"}
 
 
@@ -513,7 +513,7 @@ def _study_file_cases(folder: Path) -> list[Case]:
 
     from data_io.synthetic.study import read_study
     from sysid.cli import main
-    from diagrams.studies.pipeline import run_pipeline, write_report
+    from sysid.pipeline import run_pipeline, write_report
 
     cases = []
     base = folder / "study_files"

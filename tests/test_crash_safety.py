@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from data_io.errors import ParameterError
-from diagrams.studies import pipeline
+from sysid import pipeline
 from diagrams.studies.tasks import CRASH_AFTER, CRASH_TRACE
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -23,7 +23,7 @@ import pytest
 import diagrams.studies.sweep as sweep_module
 from data_io.synthetic.recipe import StudyRecipe
 from data_io.synthetic.sample import sample_trial_folder
-from diagrams.studies import pipeline
+from sysid import pipeline
 from diagrams.studies.sweep import SweepCase, run_sweep
 from diagrams.studies.synthetic.study import write_study
 from diagrams.studies.tasks import TaskCounts, TaskPool
@@ -146,7 +146,7 @@ def test_a_subject_whose_identification_raises_is_a_failure_row_and_the_others_g
     import dataclasses
 
     from data_io.synthetic.sample import sample_study
-    from diagrams.studies import pipeline
+    from sysid import pipeline
 
     study = sample_study()
     study = dataclasses.replace(study, trials=tuple(t for t in study.trials if t.trial == 1))  # one per subject

@@ -1,6 +1,6 @@
 """Predicted MIIs against the motion capture's steps on the bundled sample's 90-degree trials (thesis 3.6).
 
-The pipeline's path (diagrams.studies.pipeline): subject01 (ship-vertical,
+The pipeline's path (sysid.pipeline): subject01 (ship-vertical,
 whose centre of force leaves the feet at 90 deg, and who steps there) processed
 and identified from their recordings, the 90-degree trial simulated with the
 identified model on its recorded ship motion, and its predicted exits matched
@@ -13,7 +13,7 @@ from __future__ import annotations
 import pytest
 
 from diagrams.studies.mii_criteria import trial_mii_comparison
-from diagrams.studies.pipeline import identify_subject, open_study, process_study
+from sysid.pipeline import identify_subject, open_study, process_study
 from sysid.identification import predict_response
 
 KEY = "subject01_trial3"  # 90 deg

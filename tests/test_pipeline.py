@@ -1,4 +1,4 @@
-"""The study pipeline end to end on the bundled sample (diagrams.studies.pipeline, the shipbalance command).
+"""The study pipeline end to end on the bundled sample (sysid.pipeline, the shipbalance command).
 
 Short mode: all 6 trials of 60 s as bundled, the ankle delays scanned every 50 ms, 20 bootstrap
 resamples, a linearization every 2 s.
@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from diagrams.studies import pipeline
+from sysid import pipeline
 
 SHORT = ["--bootstrap", "20", "--delay-step", "0.05", "--stability-interval", "2", "--no-progress"]
 ROOT = Path(__file__).resolve().parents[1]

@@ -14,8 +14,9 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from diagrams.parameters import DOF_NAMES, JOINT_NAMES
-from diagrams.studies import pipeline, summary_figures
+from diagrams.studies import summary_figures
 from diagrams.studies.appendix_c import page_series
+from sysid import pipeline
 
 SUBJECT = "subject01"
 

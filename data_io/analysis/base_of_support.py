@@ -36,6 +36,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import matplotlib.pyplot as plt
 import numpy as np
 
 from data_io.analysis.insole_footprint import InsoleOutline
@@ -411,7 +412,6 @@ def human_ship_moment(
 
 def _axes(ax):
     if ax is None:
-        import matplotlib.pyplot as plt
 
         _, ax = plt.subplots(figsize=(5, 5))
     return ax

@@ -35,6 +35,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Sequence
 
+import matplotlib.pyplot as plt
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
@@ -267,7 +268,6 @@ def plot_mask_hull(mask: np.ndarray, filled: np.ndarray, *, axes=None):
     Returns the two matplotlib axes (made in a new figure unless ``axes``,
     a pair of axes, is given). Images are drawn toe up, as the thesis plots.
     """
-    import matplotlib.pyplot as plt
 
     if axes is None:
         _, axes = plt.subplots(1, 2, figsize=(5, 6), sharey=True)

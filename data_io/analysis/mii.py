@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+import matplotlib.pyplot as plt
 import numpy as np
 
 from data_io.analysis.base_of_support import BaseOfSupport
@@ -289,7 +290,6 @@ def stepping_mask(time: np.ndarray, events, *, margin: float = STEP_MARGIN) -> n
 def plot_mii(values: MiiValues, *, ax=None, label: str | None = None, marker: str = "o"):
     """Figure 3.38: CoM distance from the BoS centre (x) against its rate (y) at each MII. Returns the axes."""
     if ax is None:
-        import matplotlib.pyplot as plt
 
         _, ax = plt.subplots(figsize=(5, 4))
     ax.plot(values.distance, values.rate, marker, linestyle="none", label=label)

@@ -51,12 +51,12 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import datetime, timedelta, timezone
 from pathlib import Path
 
 import numpy as np
 
-from data_io._files import read_file_bytes
+from data_io._files import atomic_write, read_file_bytes
 from data_io.checks import HEAVE_LIMIT, PITCH_LIMIT, ROLL_LIMIT, parse_decimal
 from data_io.errors import DataFormatError, ParameterError
 from data_io.filtering import central_difference, lowpass
@@ -502,11 +502,8 @@ def write_seapath_log(
         roll, pitch, heading: (N,) rad, the sensor's conventions (module docstring).
         heave: (N,) m, positive down, or None.
     """
-    from datetime import timedelta
 
-    from data_io._files import atomic_write
 
-    from data_io.errors import ParameterError
 
     if not isinstance(epoch, datetime) or epoch.tzinfo is None:
         raise ParameterError("epoch must be timezone-aware (UTC)", name="epoch")

@@ -58,6 +58,7 @@ parameters (``diagrams.parameters.PendulumParameters``) are built from
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -309,7 +310,6 @@ def draw_subject(rng: np.random.Generator, name: str, *, kind: str = "model", er
 
 
 def _replace(body: Body, **changes) -> Body:
-    import dataclasses
 
     return dataclasses.replace(body, **changes)
 

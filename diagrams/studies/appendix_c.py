@@ -6,7 +6,7 @@ direction plot of Figure 5.19 (ship RMS motion, 4BAR correlation and subject swa
 the angles between them); then, spanning the page, the reaction moments (4BAR, ID, EXP) roll and
 pitch with their Pearson coefficients in a table, and the CoM angles from the inertial vertical
 (4BAR, ACCEL, BVH) with theirs. The points and frames of every quantity are those of
-:mod:`diagrams.studies.pipeline` (moments about the ankles' midpoint A, person axes).
+:mod:`sysid.pipeline` (moments about the ankles' midpoint A, person axes).
 
 The feet are drawn from motion capture (ankle to toe of each foot, their mean outline); the insoles'
 own outline (``data_io.analysis.base_of_support``) is not drawn: the pipeline does not process the
@@ -19,12 +19,13 @@ insoles' pressure maps. The CoF is where the inverse-dynamics reaction puts it o
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 from typing import Mapping
 
-import zipfile
-
+import matplotlib
 import numpy as np
+from matplotlib.figure import Figure
 
 from data_io import _files
 from data_io.errors import DataFormatError
@@ -111,9 +112,7 @@ def read_page_series(path: str | Path) -> dict:
 
 def page_figure(series: Mapping, scalars: Mapping):
     """The Appendix C page (a matplotlib Figure; close it after saving)."""
-    import matplotlib
     matplotlib.use("Agg")
-    from matplotlib.figure import Figure
 
     fig = Figure(figsize=(8.27, 11.69))  # A4 portrait
     grid = fig.add_gridspec(6, 4, height_ratios=[3.2, 0.2, 1.6, 1.6, 1.6, 1.6], hspace=0.55, wspace=0.45)

@@ -126,7 +126,7 @@ confirmed by hand which steps were MIIs and which "MII recoveries"; here
 foot's stance place is an MII candidate, a step back a repositioning).
 
 `trial_mii_comparison` does it for one trial of a study, as the pipeline
-simulated it (`diagrams.studies.pipeline.simulate_trials`: the subject's
+simulated it (`sysid.pipeline.simulate_trials`: the subject's
 identified model on the trial's recorded ship motion):
 
 - predicted: the exits of the model's centre of force at the sole
@@ -894,7 +894,7 @@ def trial_mii_comparison(processed, response, result, *, support=None, window: t
     processed: the `ProcessedTrial`; response, result: its `TrialResponse`
     and the `TrialResult` simulated from it
     (`sysid.identification.predict_response`, as
-    `diagrams.studies.pipeline.simulate_trials` does); the simulation starts
+    `sysid.pipeline.simulate_trials` does); the simulation starts
     at the response's first valid frame.  support: default
     `capture_support` of the trial.  window: s, `match_events`'.
     stance_offset: move the model's centre of force by `recorded_cof_offset`

@@ -1,6 +1,6 @@
 """The study's summary figures of the thesis' chapter 5, drawn from a pipeline output (matplotlib, Agg; PNG).
 
-Two kinds, both from what :mod:`diagrams.studies.pipeline` writes (``trials/<key>.json`` rows, as in
+Two kinds, both from what :mod:`sysid.pipeline` writes (``trials/<key>.json`` rows, as in
 ``trials.csv``, and the arrays of :func:`diagrams.studies.appendix_c.page_series` in ``trials/<key>.npz``):
 
 Study figures, one point per trial (section 5.8), the Pearson r of each trial against its standing
@@ -12,7 +12,7 @@ with each direction's median marked; roll and pitch in the person's axes, one pa
 - Figure 5.15: EXP against the simulation (4BAR) (``moment_4BAR_EXP_*``);
 - Figure 5.16: the simulated CoM angle against the acceleration vector's, both in the person frame
   from the ship's vertical (eqs. 5.15-5.16, 5.23; ``angle_person_4BAR_ACCEL_*``, the correlations that
-  give Figure 5.19's correlation direction in :func:`~diagrams.studies.pipeline.compare_trial`);
+  give Figure 5.19's correlation direction in :func:`~sysid.pipeline.compare_trial`);
 - Figure 5.17: 4BAR against ID ankle moments (``moment_4BAR_ID_*``);
 - Figure 5.18: ID's ankle moment against its knee, hip and neck moments (``joint_ID_ankle_<joint>_*``;
   the knee turns about pitch only);
@@ -27,7 +27,7 @@ fell), the one whose mean of the person-frame 4BAR-ACCEL correlations (roll and 
 of an even number, the lower of the two middle ones (ties by trial name):
 
 - Figure 5.2: EXP against ID, ankle moments (means removed, as the thesis') and the deck's normal
-  force (the load cell and the right insole against ID's reaction; :func:`~diagrams.studies.pipeline.
+  force (the load cell and the right insole against ID's reaction; :func:`~sysid.pipeline.
   compare_trial`); an output written before the forces were stored shows the moments only;
 - Figure 5.8: ID's knee, hip and neck pitch moments against the ankle's, with their least-squares
   slopes (the thesis found 30-50 %, 20-30 % and 1 %);
@@ -47,7 +47,10 @@ from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
+from data_io._files import atomic_write
 from diagrams.studies.appendix_c import read_page_series
 from diagrams.studies.directions import direction_statistics
 
@@ -132,8 +135,6 @@ def representative_trials(rows: Sequence[Mapping]) -> dict[float, str]:
 # ---------------------------------------------------------------------------
 
 def _figure(width: float, height: float):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
 
     fig = Figure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(fig)
@@ -417,7 +418,6 @@ def write_summary_figures(output_folder, rows: Sequence[Mapping], *,
     ``trial_folders``: output folders whose ``trials/<key>.npz`` hold the representative trials' arrays,
     searched in order (default ``output_folder``).
     """
-    from data_io._files import atomic_write
 
     output_folder = Path(output_folder)
     folders = [Path(f) for f in (trial_folders if trial_folders is not None else [output_folder]) if f is not None]

@@ -108,10 +108,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from data_io.errors import DataFormatError, ParameterError
+from data_io.sea_state import SeaState, SmallShipParticulars, generate_ship_motion
+from diagrams.parameters import human_like
+from diagrams.sea_trial import simulate_trial
 from diagrams.studies.kernels import compile_kernels
+from diagrams.studies.mii_criteria import BaseOfSupportRectangle, reaction_force_person_frame, sole_centre_of_force
+from diagrams.studies.operability import count_interruptions
 from diagrams.studies.tasks import TaskPool, dask_outcomes, serial_outcomes
+from diagrams.systems.controllers import SensoryControllerParameters
 
 __all__ = [
     "BACKENDS",
@@ -123,7 +130,6 @@ __all__ = [
     "SweepDefinitionError",
     "SweepRun",
     "gather_results",
-    "main",
     "run_case",
     "run_sweep",
     "simulate_case",
@@ -222,23 +228,19 @@ class SweepCase:
 
     def sea_state(self):
         """The `data_io.sea_state.SeaState` (JONSWAP with gamma = peak_enhancement)."""
-        from data_io.sea_state import SeaState
         return SeaState(self.significant_wave_height, self.peak_period, self.peak_enhancement)
 
     def controller(self):
         """The `SensoryControllerParameters`: these gains and error reference, the rest their defaults."""
-        from diagrams.systems.controllers import SensoryControllerParameters
         return SensoryControllerParameters(roll_gain=self.roll_gain, pitch_gain=self.pitch_gain,
                                            error_reference=self.error_reference)
 
     def person(self):
         """The `PendulumParameters` of `diagrams.parameters.human_like` for this stature, mass and direction."""
-        from diagrams.parameters import human_like
         return human_like(self.height, self.mass, direction=self.direction)
 
     def base_of_support(self):
         """operability's `BaseOfSupportRectangle` for this stature (toe, heel and ankle height scaled)."""
-        from diagrams.studies.operability import BaseOfSupportRectangle
         return BaseOfSupportRectangle.for_stature(self.height)
 
 
@@ -453,9 +455,6 @@ def simulate_case(case: SweepCase) -> tuple[dict, dict]:
     Raises whatever the ship-motion generator, the runner or the centre of
     force raise (the sweep records it).
     """
-    from data_io.sea_state import SmallShipParticulars, generate_ship_motion
-    from diagrams.sea_trial import simulate_trial
-    from diagrams.studies.operability import count_interruptions, reaction_force_person_frame, sole_centre_of_force
 
     motion = generate_ship_motion(case.sea_state(), SmallShipParticulars(), case.duration, case.sample_rate,
                                   speed=case.speed, heading=case.heading, seed=case.seed,
@@ -658,7 +657,6 @@ class SweepRun:
 
 def _say(message: str) -> None:
     """A line on stderr, above the progress bar if one is showing."""
-    from tqdm import tqdm
     tqdm.write(message, file=sys.stderr)
 
 
@@ -747,7 +745,6 @@ def run_sweep(sweep, folder, *, backend: str = "dask", scheduler=None, workers: 
     start = time.perf_counter()
     retried = 0
     if todo:
-        from tqdm import tqdm
 
         runner = {"serial": _run_serial, "processes": _run_processes, "dask": _run_dask}[backend]
         if engine in (None, simulate_case) and scheduler is None:

@@ -1,6 +1,6 @@
 """Many independent tasks on worker processes (a spawned process pool or Dask), every one accounted for.
 
-Used by the study pipeline (:func:`diagrams.studies.pipeline.run_tasks`), the sweeps
+Used by the study pipeline (:func:`sysid.pipeline.run_tasks`), the sweeps
 (:mod:`diagrams.studies.sweep`) and the synthetic-study generator (:mod:`diagrams.studies.synthetic.study`).
 
 Each task ends as one :class:`TaskOutcome`, with a status:

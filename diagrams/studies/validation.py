@@ -86,16 +86,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from data_io.errors import ParameterError
-from data_io.sea_state import (HarmonicMotion, SeaState, SmallShipParticulars, generate_ship_motion,
-                               ship_motion_harmonics)
+from data_io.instruments.seapath import read_seapath, seapath_motion
 from data_io.recordings import recording_path
+from data_io.sea_state import (DOF_NAMES, HarmonicMotion, SeaState, SmallShipParticulars, generate_ship_motion,
+                               ship_motion_harmonics)
 from data_io.ship_motion import ShipMotion
-
-from diagrams.systems.controllers import JointSpringDamperController, PSM3DController, table_4_5_gains
 from diagrams.parameters import GRM3D, PLANAR, PSM3D, PendulumParameters, four_equal_links, single_segment
 from diagrams.sea_trial import IntegratorSettings, TrialResult, evaluate_plant_outputs, simulate_trial
-from diagrams.studies.reference_models import (CartInvertedPendulumModel, CartPendulumParameters, RigidPersonModel, RigidSegment,
-                                ShipMotionSpline, SpatialInvertedPendulumModel)
+from diagrams.studies.reference_models import (CartInvertedPendulumModel, CartPendulumParameters, RigidPersonModel,
+                                               RigidSegment, ShipMotionSpline, SpatialInvertedPendulumModel)
+from diagrams.systems.controllers import JointSpringDamperController, PSM3DController, table_4_5_gains
 
 #: Hz, the sampling of generated ship motions and of every compared output.
 SAMPLE_RATE = 20.0
@@ -181,13 +181,11 @@ def sea_state_motion(case: int, duration: float, *, sample_rate: float = SAMPLE_
 
 def seapath_validation_motion(path=SEAPATH_FILE) -> ShipMotion:
     """The NBP1406 Seapath 330 record as ship motion (rates derived from the attitude)."""
-    from data_io.instruments.seapath import read_seapath, seapath_motion
     return seapath_motion(read_seapath(path))
 
 
 def _restricted_harmonics(case: int, keep: tuple[str, ...], rms_surge_acceleration: float | None = None):
     """Test `case`'s harmonics with only the DOF in `keep` (names of data_io.sea_state.DOF_NAMES)."""
-    from data_io.sea_state import DOF_NAMES
     c = SEA_STATE_CASES[case]
     h = ship_motion_harmonics(c.sea_state, SmallShipParticulars(), speed=c.speed, heading=c.heading, seed=c.seed)
     amplitude = np.array(h.amplitude)

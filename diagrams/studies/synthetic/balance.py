@@ -66,7 +66,7 @@ _ANKLE = np.array([1.0, 1.0, 1.0] + [0.0] * 9)  # A: the ankle's three moments (
 
 def controller_for(balance: Balance):
     """The subject's ``SensoryControllerParameters`` (the law K of both kinds)."""
-    from diagrams.systems.controllers import SensoryControllerParameters
+    from diagrams.systems.controllers import SensoryControllerParameters  # Drake only where it simulates
 
     return SensoryControllerParameters(roll_gain=balance.roll_gain, pitch_gain=balance.pitch_gain,
                                        distribution=DISTRIBUTION, rate_factor=balance.rate_factor,

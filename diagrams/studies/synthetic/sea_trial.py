@@ -108,6 +108,8 @@ def full_angles(positions: np.ndarray, position_names) -> np.ndarray:
 
 def _simulate(plan: SessionPlan, trial: TrialPlan):
     """The model's trial (``simulate_trial``) and its inputs; raises :class:`SubjectFell`."""
+    # Drake is imported where a trial is simulated: the process that writes a study's files (its pool's
+    # parent) never simulates, and never loads Drake (tests/test_synthetic_generator.py)
     from diagrams.sea_trial import simulate_trial
     from diagrams.studies.synthetic.balance import OffModelController, controller_for, motor_noise
     from diagrams.studies.synthetic.subjects import pendulum_parameters
@@ -254,7 +256,7 @@ def generate_trial(plan: SessionPlan, trial: TrialPlan) -> TrialData:
 def _trial_truth(plan, trial, result, params, props, loads, O, direction, offsets, anchor_L, anchor_R, ankle,
                  mount_point):
     """The truth file's contents: scalars (JSON) and time series (NPZ)."""
-    from diagrams.systems.kane_plant import inverse_dynamics
+    from diagrams.systems.kane_plant import inverse_dynamics  # Drake where it simulates, as in _simulate
 
     recipe, c_A = plan.recipe, offsets["ahrs"]
     joint = inverse_dynamics(params, result.ship_motion, result.positions, result.velocities, result.accelerations)

@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
+from tqdm import tqdm
 
 from data_io.errors import ParameterError
 from data_io.frames import GRAVITY
@@ -296,7 +297,6 @@ class _Scheduler:
 
 
 def _run(recipe, root: Path, compress, jobs, progress, trial_writer) -> _Scheduler:
-    from tqdm import tqdm
 
     total = recipe.subjects * recipe.trials_per_subject
     bar = tqdm(total=total, unit="trial", desc="sea trials", disable=not progress)

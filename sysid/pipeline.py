@@ -84,24 +84,44 @@ files of an uninterrupted run (``tests/test_crash_safety.py``).
 
 from __future__ import annotations
 
+import csv
 import fcntl
 import glob
+import io
 import json
 import os
 import shutil
+import sys
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
+from tqdm import tqdm
 
+from data_io._files import atomic_write
+from data_io._files import check_output_folder as check_writable_folder
+from data_io.analysis.body_com import IPI_JOINT_MAP
+from data_io.checks import TIME_LIMIT, check_count, check_parameter
+from data_io.errors import DataFormatError, ParameterError
 from data_io.frames import centre_of_force, person_rotation, ship_to_person
+from data_io.kinematics import bryant_rotation
 from data_io.ship_motion import SHIP_ANGLES
+from data_io.synthetic.sample import sample_study
+from data_io.synthetic.study import StudyIndex, read_study
+from data_io.trial_processing import nav_motion, process_trial
+from diagrams.parameters import DOF_NAMES, JOINT_NAMES
+from diagrams.studies.appendix_c import _ANGLE_PAIRS, _MOMENT_PAIRS, page_series, read_page_series, write_page
 from diagrams.studies.directions import OUTLIER_FLOOR_DEG, OUTLIER_MADS, direction_statistics
 from diagrams.studies.kernels import compile_kernels
+from diagrams.studies.stability import MAX_OPERATING_POINTS, stability_along_trial
+from diagrams.studies.summary_figures import write_summary_figures
 from diagrams.studies.tasks import TaskCounts, TaskPool, crash_point, serial_outcomes
 from diagrams.systems.controller_kernels import sensory_output_slices
+from diagrams.systems.controllers import SensoryController
+from sysid.identification import DELAYS, identify_gains, predict_response, thesis_gains, trial_response
+from sysid.personal import personal_parameters, subject_mass
 
 __all__ = ["ERROR_REFERENCES", "OUTLIER_FLOOR_DEG", "OUTLIER_MADS", "STABILITY_INTERVAL", "SubjectModel",
            "TrialComparison", "TrialSimulation", "check_output_apart", "compare_trial", "direction_statistics",
@@ -132,13 +152,10 @@ def open_study(folder_or_index):
         ParameterError: the folder is not a study (no ``trials.csv`` or ``platform.json``).
         DataFormatError: its index cannot be read.
     """
-    from data_io.errors import DataFormatError, ParameterError
-    from data_io.synthetic.study import StudyIndex, read_study
 
     if isinstance(folder_or_index, StudyIndex):
         return folder_or_index
     if str(folder_or_index) == "sample":
-        from data_io.synthetic.sample import sample_study
         return sample_study()
     folder = Path(folder_or_index)
     for name in ("trials.csv", "platform.json"):
@@ -260,13 +277,11 @@ class TrialFailure:
 def _failure_or_raise(failure: TrialFailure, failures: list | None) -> None:
     """Record ``failure`` in ``failures``, or raise it when there is no list."""
     if failures is None:
-        from data_io.errors import DataFormatError
         raise (RuntimeError if failure.lost else DataFormatError)(f"{failure.key}: {failure.message}")
     failures.append(failure)
 
 
 def _process_one(folder, subject: str, number: int):
-    from data_io.trial_processing import nav_motion, process_trial
 
     study = open_study(folder)
     trial = next(t for t in study.trials if t.subject == subject and t.trial == number)
@@ -346,9 +361,6 @@ def identify_subject(processed: Mapping, subject: str | None = None, *, error_re
     ``bootstrap``: resamples of the gains' 95 % intervals; ``delays``: the ankle delays scanned (s; default
     ``sysid.identification.DELAYS``, 0 to 250 ms by 10 ms).
     """
-    from data_io.errors import ParameterError
-    from sysid.identification import identify_gains, thesis_gains, trial_response
-    from sysid.personal import personal_parameters, subject_mass
 
     if error_reference not in ERROR_REFERENCES:
         raise ParameterError(f"error reference {error_reference!r}", name="error_reference",
@@ -362,7 +374,6 @@ def identify_subject(processed: Mapping, subject: str | None = None, *, error_re
     responses = {key: trial_response(p, params) for key, p in processed.items()}
     listed = list(responses.values())
     forced = None if error_reference == "identified" else error_reference
-    from sysid.identification import DELAYS
     delays = DELAYS if delays is None else np.asarray(delays, float)
     fit = identify_gains(listed, error_reference=forced, bootstrap=bootstrap, delays=delays)
     if forced:
@@ -484,8 +495,6 @@ def _joint_moments_person(response, frames) -> dict:
     the ankle up, so ``R_PL_k m_k`` is the moment in P, the rotation that puts the ankle's moment in P
     (``R_SP^T ankle_moment = R_PL_1 m_1``).
     """
-    from data_io.kinematics import bryant_rotation
-    from diagrams.parameters import JOINT_NAMES
 
     angles = np.zeros((len(frames), 12))
     angles[:, np.asarray(response.params.free, bool)] = response.positions[frames]
@@ -501,7 +510,6 @@ def _joint_moments_person(response, frames) -> dict:
 
 def compare_trial(processed, response, result) -> TrialComparison:
     """Model (``result``, from :func:`sysid.identification.predict_response`) against the recording."""
-    from diagrams.systems.controllers import SensoryController
 
     frames = np.flatnonzero(response.valid)
     t0 = response.time[frames[0]]
@@ -535,7 +543,6 @@ def compare_trial(processed, response, result) -> TrialComparison:
             for k, axis in enumerate(("roll", "pitch")):
                 correlations[f"{group}_{a}_{b}_{axis}"] = _pearson(series[a][:, k], series[b][:, k])
     # Figures 5.8 and 5.18: inverse dynamics' knee, hip and neck moments against the ankle's, person axes
-    from diagrams.parameters import DOF_NAMES
     joint_moments = _joint_moments_person(response, frames)
     free = dict(zip(DOF_NAMES, response.params.free))
     for joint in ("knee", "hip", "neck"):
@@ -558,7 +565,6 @@ def compare_trial(processed, response, result) -> TrialComparison:
     directions["ship_vs_correlation"] = abs(directions["correlation"] - directions["ship"])
     directions["ship_vs_sway"] = abs(directions["sway"] - directions["ship"])
     # the feet, CoM and CoF on the deck (ship axes, from the AHRS)
-    from data_io.analysis.body_com import IPI_JOINT_MAP
     name = IPI_JOINT_MAP.resolve
     joints = {k: v[span][frames][:, :2] for k, v in processed.joints.items()}
     M, F = response.ankle_moment[frames], response.reaction_force[frames]
@@ -573,13 +579,11 @@ def compare_trial(processed, response, result) -> TrialComparison:
 
 def judge_stability(result, controller, *, interval: float = STABILITY_INTERVAL):
     """The closed loop linearized every ``interval`` s along a simulated trial (section 5.7)."""
-    from diagrams.studies.stability import stability_along_trial
 
     return stability_along_trial(result, controller, interval=interval)
 
 
 def _simulate_one(key, subject, orientation_deg, processed, response, controller, stability_interval):
-    from sysid.identification import predict_response
 
     result, rms = predict_response(response, controller)
     stability = None if stability_interval is None else judge_stability(result, controller,
@@ -639,13 +643,11 @@ def _json_default(value):
 
 
 def _write_json(path: Path, data) -> None:
-    import json
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(data, indent=1, default=_json_default) + "\n", encoding="utf-8")
 
 
 def _write_csv(path: Path, rows: Sequence[Mapping]) -> None:
-    import csv
     if not rows:
         return
     names = list(dict.fromkeys(k for row in rows for k in row))
@@ -672,10 +674,7 @@ def _csv_rows(path: Path) -> list[dict]:
         DataFormatError: the file is not UTF-8 text, not CSV, or has no ``trial`` column, naming the file
             (and the line or the field): an earlier run's file that something else overwrote.
     """
-    import csv
-    import io
 
-    from data_io.errors import DataFormatError
 
     if not path.is_file():
         return []
@@ -700,7 +699,6 @@ def _finished(output: Path, key: str, stage: str, processed: set) -> bool:
     """Whether ``output`` holds ``key``'s results of ``stage``: its row in ``processed.csv`` (``processed``, the
     trials that file lists; and its subject's ``subjects/<subject>.json`` for ``identify``), or its trial files
     from ``stage`` or a later one."""
-    import json
     if stage in ("process", "identify") and key in processed and (
             stage == "process" or (output / "subjects" / f"{key.rsplit('_trial', 1)[0]}.json").is_file()):
         return True
@@ -730,10 +728,14 @@ def _processed_row(key, p) -> dict:
             **{f"offset_{k}_s": v for k, v in p.offsets.items()}}
 
 
+#: the files a run writes at the top of its output folder (none of them may be a folder there)
+OUTPUT_FILES = ("processed.csv", "failed.csv", "trials.csv", "statistics.csv", "summary.txt")
+
+
 def check_output_folder(output: Path) -> None:
-    """Refuse an output folder that cannot be written (as ``diagrams.main.check_output_folder``)."""
-    from diagrams.main import check_output_folder as check
-    check(output)
+    """Refuse an output folder that cannot be written (`data_io._files.check_output_folder` with the
+    pipeline's own files, :data:`OUTPUT_FILES`)."""
+    check_writable_folder(output, files=OUTPUT_FILES)
 
 
 def check_output_apart(output: Path, study) -> None:
@@ -746,7 +748,6 @@ def check_output_apart(output: Path, study) -> None:
     Raises:
         ParameterError: naming ``OUTPUT_DIR`` and the input folder it overlaps.
     """
-    from data_io.errors import ParameterError
 
     out = Path(output).resolve()
     for folder in dict.fromkeys([Path(study.folder), *(Path(t.folder) for t in study.trials)]):
@@ -773,8 +774,6 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
     TaskCounts}``: ``failed`` lists the trials left out (bad recordings, and those whose worker died,
     ``lost``), also in ``failed.csv``; ``tasks`` counts the pool's tasks (ok, failed, lost, retried).
     """
-    from data_io.checks import TIME_LIMIT, check_count, check_parameter
-    from data_io.errors import ParameterError
 
     if stage not in STAGES:
         raise ParameterError(f"stage {stage!r}", name="stage", expected=" or ".join(STAGES))
@@ -802,7 +801,6 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
         processed = process_study(study, subjects=subjects, workers=workers, progress=tick, failures=failures,
                                   counts=counts) if todo else {}
         if STAGES.index(stage) >= 3:  # the linearizations' grid, bounded before identification starts
-            from diagrams.studies.stability import MAX_OPERATING_POINTS
             for key, trial in processed.items():
                 span = trial.ship.time[-1] - trial.ship.time[0]
                 check_count(span / stability_interval + 1, "stability_interval", MAX_OPERATING_POINTS,
@@ -822,7 +820,6 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
                                             k.rsplit("_trial", 1)[0] in models},
                                    stability_interval=interval, workers=workers, progress=tick, failures=failures,
                                    counts=counts)
-            from diagrams.studies.appendix_c import page_series
             for key, sim in sims.items():
                 (tree / "trials").mkdir(parents=True, exist_ok=True)
                 np.savez_compressed(tree / "trials" / f"{key}.npz", **page_series(sim.comparison))
@@ -856,8 +853,6 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
 def _progress_bar(enabled: bool, total: int):
     if not enabled:
         return None
-    import sys
-    from tqdm import tqdm
     return tqdm(total=total, unit="task", desc="shipbalance", file=sys.stderr)
 
 
@@ -917,7 +912,6 @@ def recover(output) -> list[Path]:
     completed if it had committed, and the folder deleted; an empty one is removed. A folder whose lock is
     held belongs to a live run: :class:`~data_io.errors.ParameterError`. Anything else is left alone.
     """
-    from data_io.errors import ParameterError
 
     output = Path(output)
     handled = []
@@ -1009,7 +1003,6 @@ def rewrite_report(output) -> None:
 
 def _report_numbers() -> tuple[str, ...]:
     """The number fields of a trial summary that the report's pages and ``summary.txt`` draw."""
-    from diagrams.studies.appendix_c import _ANGLE_PAIRS, _MOMENT_PAIRS
     pairs = [f"{group}_{a}_{b}_{axis}" for group, table in (("moment", _MOMENT_PAIRS), ("angle", _ANGLE_PAIRS))
              for a, b in table for axis in ("roll", "pitch")]
     directions = [f"direction_{k}_deg" for k in ("ship", "correlation", "sway", "ship_vs_correlation",
@@ -1025,9 +1018,7 @@ def read_trial_summary(path: Path) -> dict:
             the report's fields (``trial``, ``fell`` and the numbers of :func:`_report_numbers`) or has
             it of another type, naming the file and the field.
     """
-    import json
 
-    from data_io.errors import DataFormatError
 
     expected = "a trial summary (a JSON object) written by shipbalance simulate, stability or study"
     data = Path(path).read_bytes()
@@ -1072,9 +1063,6 @@ def write_report(source: Path, *, keys: Sequence[str] | None = None, also: Path 
     figures of :mod:`diagrams.studies.summary_figures` (``figures/``, over all the trials found; ``figures``
     False: not drawn).
     """
-    from data_io._files import atomic_write
-    from diagrams.studies.appendix_c import read_page_series, write_page
-    from diagrams.studies.summary_figures import write_summary_figures
 
     source = Path(source)
     into = Path(into) if into is not None else source
@@ -1092,13 +1080,11 @@ def write_report(source: Path, *, keys: Sequence[str] | None = None, also: Path 
                 break
     if not rows:
         return
-    import io
-    import csv as _csv
 
     def csv_bytes(table):
         stream = io.StringIO()
         names_ = list(dict.fromkeys(k for row in table for k in row))
-        writer = _csv.DictWriter(stream, fieldnames=names_, lineterminator="\n")
+        writer = csv.DictWriter(stream, fieldnames=names_, lineterminator="\n")
         writer.writeheader()
         for row in table:
             writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
