@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import gzip
 import io
+import json
 import lzma
 import os
 import secrets
@@ -24,7 +25,7 @@ from typing import Callable, Sequence
 from data_io.errors import DataFormatError, ParameterError
 
 __all__ = ["COMPRESSION_MAGIC", "FILE_SIZE_LIMIT", "atomic_write", "check_destination", "check_output_folder",
-           "read_file_bytes"]
+           "read_file_bytes", "read_json_object", "read_text"]
 
 COMPRESSION_MAGIC = {"xz": b"\xfd7zXZ\x00", "gzip": b"\x1f\x8b"}
 """The first bytes of an xz (``.xz``) and a gzip (``.gz``) file, by which :func:`read_file_bytes`
@@ -86,6 +87,38 @@ def read_file_bytes(path: str | os.PathLike, *, limit: int | None = None) -> byt
                                   expected=f"a complete {kind} file, or the plain file") from None
         return b"".join(pieces)
     return data
+
+
+def read_text(path: str | os.PathLike, expected: str) -> str:
+    """The UTF-8 text of the file at ``path`` (:func:`read_file_bytes`: plain or compressed).
+
+    Raises:
+        DataFormatError: not UTF-8, naming the file, the line of the first bad byte and ``expected``.
+    """
+    data = read_file_bytes(path)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise DataFormatError(f"not UTF-8 text ({error.reason} at byte {error.start})", file=path,
+                              line=data[:error.start].count(b"\n") + 1, expected=expected) from None
+
+
+def read_json_object(path: str | os.PathLike, expected: str) -> dict:
+    """The JSON object in the file at ``path`` (UTF-8, plain or compressed); its fields are the caller's to check.
+
+    Raises:
+        DataFormatError: not UTF-8 or not JSON (the line named), nested too deeply, or JSON that is not an
+            object, naming the file and ``expected``.
+    """
+    try:
+        value = json.loads(read_text(path, expected))
+    except json.JSONDecodeError as error:
+        raise DataFormatError(f"not JSON ({error.msg})", file=path, line=error.lineno, expected=expected) from None
+    except RecursionError:
+        raise DataFormatError("nested too deeply", file=path, expected=expected) from None
+    if not isinstance(value, dict):
+        raise DataFormatError(f"a JSON {type(value).__name__}, not an object", file=path, expected=expected)
+    return value
 
 
 def check_destination(path: str | os.PathLike) -> Path:

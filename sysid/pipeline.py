@@ -100,7 +100,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 from tqdm import tqdm
 
-from data_io._files import atomic_write
+from data_io._files import atomic_write, read_json_object
 from data_io._files import check_output_folder as check_writable_folder
 from data_io.analysis.body_com import IPI_JOINT_MAP
 from data_io.checks import TIME_LIMIT, check_count, check_parameter
@@ -1018,21 +1018,8 @@ def read_trial_summary(path: Path) -> dict:
             the report's fields (``trial``, ``fell`` and the numbers of :func:`_report_numbers`) or has
             it of another type, naming the file and the field.
     """
-
-
     expected = "a trial summary (a JSON object) written by shipbalance simulate, stability or study"
-    data = Path(path).read_bytes()
-    try:
-        row = json.loads(data.decode("utf-8"))
-    except UnicodeDecodeError as error:
-        raise DataFormatError(f"not UTF-8 text ({error.reason} at byte {error.start})", file=path,
-                              line=data[:error.start].count(b"\n") + 1, expected=expected) from None
-    except json.JSONDecodeError as error:
-        raise DataFormatError(f"not JSON ({error.msg})", file=path, line=error.lineno, expected=expected) from None
-    except RecursionError:
-        raise DataFormatError("nested too deeply", file=path, expected=expected) from None
-    if not isinstance(row, dict):
-        raise DataFormatError(f"a JSON {type(row).__name__}, not an object", file=path, expected=expected)
+    row = read_json_object(path, expected)
     checks = [("trial", str, "a text"), ("fell", bool, "true or false")]
     checks += [(name, (int, float), "a number") for name in _report_numbers()]
     for name, kind, what in checks:

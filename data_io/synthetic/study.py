@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from data_io._files import read_file_bytes
+from data_io._files import read_file_bytes, read_json_object, read_text
 from data_io.checks import DECK_POINT_LIMIT, parse_decimal
 from data_io.errors import DataFormatError, ParameterError
 from data_io.instruments.ahrs_csv import write_ahrs_csv
@@ -233,27 +233,10 @@ TRIAL_COLUMNS = ("subject", "trial", "orientation_deg", "folder")
 PLATFORM_FIELDS = {"deck_height": 1, "motion_capture_origin": 3, "nav": 3, "load_cell_rotation_deg": 1}
 
 
-def _text(path: Path, expected: str) -> str:
-    """The UTF-8 text of an index file, or a DataFormatError naming it and the line of the first bad byte."""
-    data = read_file_bytes(path)
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as error:
-        raise DataFormatError(f"not UTF-8 text ({error.reason} at byte {error.start})", file=path,
-                              line=data[:error.start].count(b"\n") + 1, expected=expected) from None
-
-
 def _platform(path: Path) -> dict:
     """``platform.json``'s survey, every field of :data:`PLATFORM_FIELDS` a finite number (or three)."""
     expected = "a JSON object with deck_height (m), motion_capture_origin and nav (3 numbers each, m)"
-    try:
-        platform = json.loads(_text(path, expected))
-    except json.JSONDecodeError as error:
-        raise DataFormatError(f"not JSON ({error.msg})", file=path, line=error.lineno, expected=expected) from None
-    except RecursionError:
-        raise DataFormatError("nested too deeply", file=path, expected=expected) from None
-    if not isinstance(platform, dict):
-        raise DataFormatError(f"a JSON {type(platform).__name__}, not an object", file=path, expected=expected)
+    platform = read_json_object(path, expected)
     for name, size in PLATFORM_FIELDS.items():
         if name not in platform:
             if name == "load_cell_rotation_deg":
@@ -280,7 +263,7 @@ def read_study(folder: str | os.PathLike) -> StudyIndex:
     folder = Path(folder)
     index = folder / "trials.csv"
     expected = "a CSV of columns " + ", ".join(TRIAL_COLUMNS)
-    reader = csv.DictReader(io.StringIO(_text(index, expected), newline=""))
+    reader = csv.DictReader(io.StringIO(read_text(index, expected), newline=""))
     trials = []
     try:
         missing = [c for c in TRIAL_COLUMNS if c not in (reader.fieldnames or ())]
