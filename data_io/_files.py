@@ -11,6 +11,7 @@ them) reads as the plain file would.
 
 from __future__ import annotations
 
+import csv
 import gzip
 import io
 import json
@@ -20,12 +21,12 @@ import secrets
 import stat
 import zlib
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Callable, Mapping, Sequence
 
 from data_io.errors import DataFormatError, ParameterError
 
 __all__ = ["COMPRESSION_MAGIC", "FILE_SIZE_LIMIT", "atomic_write", "check_destination", "check_output_folder",
-           "read_file_bytes", "read_json_object", "read_text"]
+           "read_file_bytes", "read_json_object", "read_text", "write_table"]
 
 COMPRESSION_MAGIC = {"xz": b"\xfd7zXZ\x00", "gzip": b"\x1f\x8b"}
 """The first bytes of an xz (``.xz``) and a gzip (``.gz``) file, by which :func:`read_file_bytes`
@@ -239,6 +240,26 @@ def atomic_write(
             os.unlink(temporary)
         raise
     _sync_folder(directory)
+
+
+def write_table(path: str | os.PathLike, rows: Sequence[Mapping], *, digits: int) -> None:
+    """``rows`` (dicts) as a CSV table at ``path``, written atomically (:func:`atomic_write`); the one table
+    writer of the package's outputs.
+
+    The columns are the union of the rows' keys, in the order first seen; a missing value is empty. Floats
+    are written with ``digits`` significant digits (``%.{digits}g``): as many as the table's quantities
+    resolve (12 keep 0.1 us of a clock offset of 1e5 s; 6 are the correlations' and angles' precision).
+    Lines end with ``\n``. No rows: nothing is written.
+    """
+    if not rows:
+        return
+    stream = io.StringIO()
+    writer = csv.DictWriter(stream, fieldnames=list(dict.fromkeys(k for row in rows for k in row)),
+                            lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: (f"{v:.{digits}g}" if isinstance(v, float) else v) for k, v in row.items()})
+    atomic_write(path, [stream.getvalue().encode("utf-8")])
 
 
 def _sync_folder(directory: Path) -> None:

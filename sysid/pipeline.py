@@ -100,7 +100,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 from tqdm import tqdm
 
-from data_io._files import atomic_write, read_json_object
+from data_io._files import atomic_write, read_json_object, write_table
 from data_io._files import check_output_folder as check_writable_folder
 from data_io.analysis.body_com import IPI_JOINT_MAP
 from data_io.checks import TIME_LIMIT, check_count, check_parameter
@@ -647,16 +647,11 @@ def _write_json(path: Path, data) -> None:
     path.write_text(json.dumps(data, indent=1, default=_json_default) + "\n", encoding="utf-8")
 
 
-def _write_csv(path: Path, rows: Sequence[Mapping]) -> None:
-    if not rows:
-        return
-    names = list(dict.fromkeys(k for row in rows for k in row))
-    with open(path, "w", newline="", encoding="utf-8") as stream:
-        writer = csv.DictWriter(stream, fieldnames=names)
-        writer.writeheader()
-        for row in rows:
-            # 12 digits: clock offsets of 1e4-1e5 s keep 0.1 us (six digits lost 0.05 s of them)
-            writer.writerow({k: (f"{v:.12g}" if isinstance(v, float) else v) for k, v in row.items()})
+#: significant digits of the run's own tables (processed.csv, failed.csv): clock offsets of 1e4-1e5 s keep
+#: 0.1 us (six digits lost 0.05 s of them)
+RUN_TABLE_DIGITS = 12
+#: significant digits of the report's tables (trials.csv, statistics.csv): correlations and angles
+REPORT_TABLE_DIGITS = 6
 
 
 def trial_files(output: Path, key: str, stage: str) -> list[Path]:
@@ -831,12 +826,13 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
         failed_keys = {f.key for f in failures}
         todo = [k for k in todo if k in processed and k not in failed_keys]
         rerun = set(todo) | failed_keys  # an earlier run's rows of these are replaced
-        _write_csv(tree / "processed.csv", _merged_rows(output / "processed.csv", rerun, keys,
-                                                       [_processed_row(k, p) for k, p in processed.items()]))
+        write_table(tree / "processed.csv", _merged_rows(output / "processed.csv", rerun, keys,
+                                                         [_processed_row(k, p) for k, p in processed.items()]),
+                    digits=RUN_TABLE_DIGITS)
         failed = _merged_rows(output / "failed.csv", rerun, keys,
                               [{"trial": f.key, "error": f.message} for f in failures])
         if failed:
-            _write_csv(tree / "failed.csv", failed)
+            write_table(tree / "failed.csv", failed, digits=RUN_TABLE_DIGITS)
         elif (output / "failed.csv").exists():
             (tree / "failed.csv").write_text("trial,error\n", encoding="utf-8")  # none fail any more
         crash_point("wrote processed.csv")
@@ -1068,18 +1064,9 @@ def write_report(source: Path, *, keys: Sequence[str] | None = None, also: Path 
     if not rows:
         return
 
-    def csv_bytes(table):
-        stream = io.StringIO()
-        names_ = list(dict.fromkeys(k for row in table for k in row))
-        writer = csv.DictWriter(stream, fieldnames=names_, lineterminator="\n")
-        writer.writeheader()
-        for row in table:
-            writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
-        return stream.getvalue().encode()
-
     statistics = direction_statistics(rows)
-    atomic_write(into / "trials.csv", [csv_bytes(rows)])
-    atomic_write(into / "statistics.csv", [csv_bytes(statistics)])
+    write_table(into / "trials.csv", rows, digits=REPORT_TABLE_DIGITS)
+    write_table(into / "statistics.csv", statistics, digits=REPORT_TABLE_DIGITS)
     drawn = write_summary_figures(into, rows, trial_folders=[source, also]) if figures else []
     lines = [f"{len(rows)} trials; Pearson r and directions per trial in trials.csv, Appendix C pages in pages/, "
              f"{len(drawn)} study figures of chapter 5 (Figures 5.2, 5.8, 5.10-5.12, 5.14-5.19) in figures/",
