@@ -107,12 +107,18 @@ def test_bad_folder_is_one_line_error(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.slow
-def test_every_subcommand_has_help():
+def test_every_subcommand_has_help(capsys):
+    """Each subcommand's help, through the command's main (a subprocess apiece cost 17 s); the module entry
+    a user runs, ``python3 -m sysid.cli``, once."""
+    from sysid.cli import main
+
     for command in ("process", "identify", "simulate", "stability", "study", "report", "demo", "sweep", "synth",
                     "validate"):
-        run = _shipbalance(command, "--help")
-        assert run.returncode == 0 and "--debug" in run.stdout, command
+        with pytest.raises(SystemExit) as status:
+            main([command, "--help"])
+        assert status.value.code == 0 and "--debug" in capsys.readouterr().out, command
+    run = _shipbalance("--help")
+    assert run.returncode == 0 and all(command in run.stdout for command in ("study", "sweep", "validate"))
 
 
 @pytest.mark.slow
