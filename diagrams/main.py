@@ -46,7 +46,6 @@ REFERENCES = ("ship_vertical", "acceleration_vector")
 def run_study(ship_motion, *, duration=None, height=1.75, mass=78.0, gain=950.0, directions=DIRECTIONS_DEG,
               references=REFERENCES):
     """Simulate every direction and reference; returns {(reference, direction_deg): TrialResult}."""
-
     results = {}
     for reference in references:
         gains = SensoryControllerParameters(roll_gain=gain, pitch_gain=gain, error_reference=reference)
@@ -148,7 +147,6 @@ def run_demo(output_dir, *, ship_motion=None, duration=None, height: float = 1.7
             sample (``ship_motion``) or a duration longer than the motion (``duration``), before anything
             is simulated.
     """
-
     output_dir = Path(output_dir)
     check_output_folder(output_dir)
     if ship_motion is None:

@@ -308,7 +308,6 @@ def _evaluate_samples(params, plant_kind, controller, translational_input, state
 
 def _evaluate_samples_compiled(params, model, controller, states, ships):
     """`_evaluate_samples` for the Kane plant and a compiled-kernel controller, in parallel threads."""
-
     N = len(ships)
     kind, cf, ci = (clk.NO_CONTROLLER, np.zeros(1), np.zeros(1, np.int64)) if controller is None \
         else controller.closed_loop_parameters()
@@ -379,7 +378,6 @@ def simulate_trial(ship_motion, params: PendulumParameters, controller=SensoryCo
     `data_io.checks.MAX_SAMPLES` samples or steps, raises a
     `data_io.errors.ParameterError` naming it.
     """
-
     trial = _prepare(ship_motion, params, controller, duration, output_rate, translational_input,
                      integrator=integrator, fall_angle=fall_angle, initial_state=initial_state,
                      max_steps=max_steps, max_wall_time=max_wall_time)
@@ -694,7 +692,6 @@ def simulate_batch(trials, *, threads: int | None = None) -> list[TrialResult]:
     `closed_loop_kernel.integrate_batch` over ``threads`` threads (default:
     numba's, one per core).  Falls end their trial only.
     """
-
     trials = list(trials)
     prepared = []
     for k, spec in enumerate(trials):
@@ -717,8 +714,6 @@ def simulate_batch(trials, *, threads: int | None = None) -> list[TrialResult]:
 
 def _simulate_compiled(trials, prepared) -> list[TrialResult]:
     """The compiled engine for prepared trials, grouped by locking pattern and controller kind."""
-
-
     models = [KaneModel(spec.params, "acceleration") for spec in trials]  # the spline holds a_O
     controls = [(clk.NO_CONTROLLER, np.zeros(1), np.zeros(1, np.int64)) if trial.controller is None
                 else trial.controller.closed_loop_parameters() for trial in prepared]
@@ -741,7 +736,6 @@ def _simulate_compiled(trials, prepared) -> list[TrialResult]:
 
 def _integrate_group(clk, specs, prepared, models, controls, kind, timer):
     """`integrate_batch` over trials of one locking pattern and controller kind."""
-
     T = len(specs)
     n = models[0].n
     # each trial's spline as it is, in typed lists: padded to one (T, K-1, 12, 4) array, 49 six-minute

@@ -251,7 +251,6 @@ class _BvhTrack:
     """A recorded skeleton placed beside O: node positions per frame in S, and its bones."""
 
     def __init__(self, bvh, style: SceneStyle):
-
         kinematics = forward_kinematics(bvh) if isinstance(bvh, MotionCapture) else bvh
         if kinematics.axes == "BVH":
             kinematics = to_model_axes(kinematics)
@@ -460,7 +459,6 @@ def export_trial_html(result, path: str | PathLike, *, meshcat: Meshcat | None =
 
 @TemplateSystem.define("PersonVisualizer_", T_list=SCALAR_TYPES)
 def PersonVisualizer_(T):
-
     class Impl(LeafSystem_[T]):
         """Draws the person on the deck in Meshcat while a simulation runs (the scene of `publish_trial`).
 

@@ -264,7 +264,6 @@ def measured_reaction(trial: ProcessedTrial, mass: float, time: np.ndarray,
     weighted by their forces. So the moment
     ``(q - A) x F_n`` these give owes nothing to the inverse dynamics' moments.
     """
-
     t = np.asarray(time, float)
     span = np.ones(len(trial.capture_time), bool) if span is None else span
     nan = np.full(len(t), np.nan)
@@ -600,7 +599,6 @@ def predict_response(response: TrialResponse, controller: SensoryControllerParam
     frames before it (``result.fall`` says so), and a fall counts as
     :data:`FALL_RMS` when predictions are compared.
     """
-
     params = response.params if params is None else params.with_direction(response.params.direction)
     frames = np.flatnonzero(response.valid)
     first, last = frames[0], frames[-1]
@@ -650,7 +648,6 @@ def refine_by_simulation(responses: Sequence[TrialResponse], start: GainIdentifi
     above m g h: module docstring) this is the estimate that predicts: it
     fits what the gains do to the sway, which is what a prediction needs.
     """
-
     mgh = min(r.params.total_mass * r.params.gravity * r.params.upright_com_height() for r in responses)
     low, high = REFINE_GAIN_RANGE[0] * mgh, REFINE_GAIN_RANGE[1]
     base = start.controller()

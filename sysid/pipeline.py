@@ -152,7 +152,6 @@ def open_study(folder_or_index):
         ParameterError: the folder is not a study (no ``trials.csv`` or ``platform.json``).
         DataFormatError: its index cannot be read.
     """
-
     if isinstance(folder_or_index, StudyIndex):
         return folder_or_index
     if str(folder_or_index) == "sample":
@@ -282,7 +281,6 @@ def _failure_or_raise(failure: TrialFailure, failures: list | None) -> None:
 
 
 def _process_one(folder, subject: str, number: int):
-
     study = open_study(folder)
     trial = next(t for t in study.trials if t.subject == subject and t.trial == number)
     logs = study.nav_logs(subject)
@@ -361,7 +359,6 @@ def identify_subject(processed: Mapping, subject: str | None = None, *, error_re
     ``bootstrap``: resamples of the gains' 95 % intervals; ``delays``: the ankle delays scanned (s; default
     ``sysid.identification.DELAYS``, 0 to 250 ms by 10 ms).
     """
-
     if error_reference not in ERROR_REFERENCES:
         raise ParameterError(f"error reference {error_reference!r}", name="error_reference",
                              expected=" or ".join(ERROR_REFERENCES))
@@ -495,7 +492,6 @@ def _joint_moments_person(response, frames) -> dict:
     the ankle up, so ``R_PL_k m_k`` is the moment in P, the rotation that puts the ankle's moment in P
     (``R_SP^T ankle_moment = R_PL_1 m_1``).
     """
-
     angles = np.zeros((len(frames), 12))
     angles[:, np.asarray(response.params.free, bool)] = response.positions[frames]
     angles = angles.reshape(len(frames), len(JOINT_NAMES), 3)
@@ -510,7 +506,6 @@ def _joint_moments_person(response, frames) -> dict:
 
 def compare_trial(processed, response, result) -> TrialComparison:
     """Model (``result``, from :func:`sysid.identification.predict_response`) against the recording."""
-
     frames = np.flatnonzero(response.valid)
     t0 = response.time[frames[0]]
     since = response.time[frames] - t0
@@ -579,12 +574,10 @@ def compare_trial(processed, response, result) -> TrialComparison:
 
 def judge_stability(result, controller, *, interval: float = STABILITY_INTERVAL):
     """The closed loop linearized every ``interval`` s along a simulated trial (section 5.7)."""
-
     return stability_along_trial(result, controller, interval=interval)
 
 
 def _simulate_one(key, subject, orientation_deg, processed, response, controller, stability_interval):
-
     result, rms = predict_response(response, controller)
     stability = None if stability_interval is None else judge_stability(result, controller,
                                                                         interval=stability_interval)
@@ -669,8 +662,6 @@ def _csv_rows(path: Path) -> list[dict]:
         DataFormatError: the file is not UTF-8 text, not CSV, or has no ``trial`` column, naming the file
             (and the line or the field): an earlier run's file that something else overwrote.
     """
-
-
     if not path.is_file():
         return []
     expected = "a CSV written by an earlier shipbalance run into this folder (remove it to start afresh)"
@@ -743,7 +734,6 @@ def check_output_apart(output: Path, study) -> None:
     Raises:
         ParameterError: naming ``OUTPUT_DIR`` and the input folder it overlaps.
     """
-
     out = Path(output).resolve()
     for folder in dict.fromkeys([Path(study.folder), *(Path(t.folder) for t in study.trials)]):
         source = folder.resolve()
@@ -769,7 +759,6 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
     TaskCounts}``: ``failed`` lists the trials left out (bad recordings, and those whose worker died,
     ``lost``), also in ``failed.csv``; ``tasks`` counts the pool's tasks (ok, failed, lost, retried).
     """
-
     if stage not in STAGES:
         raise ParameterError(f"stage {stage!r}", name="stage", expected=" or ".join(STAGES))
     if STAGES.index(stage) >= 3:
@@ -908,7 +897,6 @@ def recover(output) -> list[Path]:
     completed if it had committed, and the folder deleted; an empty one is removed. A folder whose lock is
     held belongs to a live run: :class:`~data_io.errors.ParameterError`. Anything else is left alone.
     """
-
     output = Path(output)
     handled = []
     for folder in _partial_folders(output):
@@ -1046,7 +1034,6 @@ def write_report(source: Path, *, keys: Sequence[str] | None = None, also: Path 
     figures of :mod:`diagrams.studies.summary_figures` (``figures/``, over all the trials found; ``figures``
     False: not drawn).
     """
-
     source = Path(source)
     into = Path(into) if into is not None else source
     names = keys if keys is not None else sorted({p.stem for folder in (source, also) if folder is not None

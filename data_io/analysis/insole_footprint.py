@@ -268,7 +268,6 @@ def plot_mask_hull(mask: np.ndarray, filled: np.ndarray, *, axes=None):
     Returns the two matplotlib axes (made in a new figure unless ``axes``,
     a pair of axes, is given). Images are drawn toe up, as the thesis plots.
     """
-
     if axes is None:
         _, axes = plt.subplots(1, 2, figsize=(5, 6), sharey=True)
     for ax, image, title in zip(axes, (mask, filled), ("mask", "convex hull")):

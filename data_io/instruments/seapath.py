@@ -502,9 +502,6 @@ def write_seapath_log(
         roll, pitch, heading: (N,) rad, the sensor's conventions (module docstring).
         heave: (N,) m, positive down, or None.
     """
-
-
-
     if not isinstance(epoch, datetime) or epoch.tzinfo is None:
         raise ParameterError("epoch must be timezone-aware (UTC)", name="epoch")
     for name, decimals in (("angle_decimals", angle_decimals), ("heave_decimals", heave_decimals)):

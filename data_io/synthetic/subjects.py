@@ -310,7 +310,6 @@ def draw_subject(rng: np.random.Generator, name: str, *, kind: str = "model", er
 
 
 def _replace(body: Body, **changes) -> Body:
-
     return dataclasses.replace(body, **changes)
 
 

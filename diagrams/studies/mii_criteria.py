@@ -755,7 +755,6 @@ def stepping_comparison(predicted, time, left_ankle, right_ankle, *, window: tup
     foot's stance place; a step back towards it is a repositioning), each at
     its peak speed.  Returns ``(EventMatch, the stepping events counted as MIIs)``.
     """
-
     times = [e.start if isinstance(e, MiiEvent) else float(e) for e in predicted]
     steps = stepping_events(time, left_ankle, right_ankle, **detect_options)
     counted = [step for step in steps if step.kind == "mii"]
@@ -775,7 +774,6 @@ def capture_support(processed, *, ankle_height: float | None = None):
     width (Winter's 0.055 H / 0.152 H of its length).  ``ankle_height``: A
     above the deck (default: the ankles' median height above ``deck_height``).
     """
-
     frames = processed.capture_inside()
     places = stance_places(processed.ankles[:, 0], processed.ankles[:, 1])
     A = places.mean(axis=0)
@@ -797,7 +795,6 @@ def capture_support(processed, *, ankle_height: float | None = None):
 
 
 def _model_cof(result, ankle_height: float) -> np.ndarray:
-
     return sole_centre_of_force(result.ankle_moment_person_frame, reaction_force_person_frame(result),
                                 ankle_height=ankle_height)
 
@@ -873,7 +870,6 @@ def recorded_cof_offset(response, result, ankle_height: float) -> np.ndarray:
     the synthetic subjects by ``ankle_set_back``, 5 cm): the model's centre of
     force sways about a place that is not the person's.
     """
-
     frames = np.flatnonzero(response.valid)
     t0 = response.time[frames[0]]
     frames = frames[response.time[frames] - t0 <= result.time[-1] + 1e-9]

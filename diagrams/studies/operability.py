@@ -135,7 +135,6 @@ def case_motion(case: OperabilityCase, *, duration: float, sample_rate: float, s
     The same realisation as ``data_io.sea_state.generate_ship_motion`` with
     the same arguments (the generic small ship when ``rao`` is None).
     """
-
     if not (duration > 0 and sample_rate > 0):
         raise ParameterError(f"duration ({duration!r} s) and sample_rate ({sample_rate!r} Hz) must be positive",
                              name="duration" if not duration > 0 else "sample_rate", expected="a positive number")
@@ -194,7 +193,6 @@ def assess_case(case: OperabilityCase, *, duration: float = 300.0, seed: int = 0
                 mii_limit_per_minute: float = MII_CRITERION_PER_MINUTE, sample_rate: float = 50.0,
                 criteria=None) -> OperabilityOutcome:
     """Simulate one case and judge it (see the module docstring and `judge_trial`)."""
-
     motion, harmonic = case_motion(case, duration=duration, sample_rate=sample_rate, seed=seed, rao=rao)
     person = (params if params is not None else human_like()).with_direction(case.direction)
     result = simulate_trial(motion, person, controller, duration=duration, output_rate=sample_rate)
@@ -210,7 +208,6 @@ def assess_cases(cases, *, duration: float = 300.0, seed: int = 0, params=None, 
     Each outcome equals `assess_case`'s for the same case and options (the
     batch integrates each trial as the compiled engine does, bitwise).
     """
-
     cases = list(cases)
     person = params if params is not None else human_like()
     motions = [case_motion(case, duration=duration, sample_rate=sample_rate, seed=seed, rao=rao) for case in cases]
@@ -308,7 +305,6 @@ def operability_polar(headings, deck_points, *, base_case: OperabilityCase = Ope
     Other case fields come from `base_case`; options go to `assess_cases`
     (``mii_limit_per_minute`` also sets the polar's criterion level).
     """
-
     headings = np.asarray(headings, float).ravel()
     points = tuple(tuple(float(v) for v in point) for point in deck_points)
     cases = [dataclasses.replace(base_case, heading=float(h), deck_point=point) for h in headings for point in points]
@@ -328,7 +324,6 @@ def plot_operability_polar(polar: OperabilityPolar, labels=None, *, axes=None):
     level is the dashed circle; the model's falls are marked x; Graham's
     spectral (Rice) rate is dotted beside his time-domain count.
     """
-
     if axes is None:
         fig, axes = plt.subplots(1, 2, figsize=(11, 5.2), subplot_kw={"projection": "polar"})
     labels = labels if labels is not None else [f"({x:g}, {y:g}, {z:g}) m" for x, y, z in polar.deck_points]

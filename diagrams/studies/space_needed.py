@@ -209,7 +209,6 @@ class SpaceNeeded:
 
 def landmarks_from_trial(result) -> tuple[dict, dict]:
     """``(landmarks, upright)`` of a `TrialResult`: name -> (N, 3) and (3,) ``p_OX_S`` (module docstring)."""
-
     params = result.params
     R_SP = person_rotation(params.direction)
     moving = person_kinematics(params, joint_angles(params, result.positions))
@@ -339,7 +338,6 @@ def space_needed_study(headings, sea_states, *, deck_point=(0.0, 0.0, 0.0), dire
     `diagrams.studies.operability.DEFAULT_CONTROLLER`; the ship motion is
     `diagrams.studies.operability.case_motion`'s.
     """
-
     headings = np.asarray(headings, float).ravel()
     sea_states = tuple((float(hs), float(tp)) for hs, tp in sea_states)
     person = (params if params is not None else human_like()).with_direction(direction)
@@ -361,7 +359,6 @@ def space_needed_study(headings, sea_states, *, deck_point=(0.0, 0.0, 0.0), dire
 
 def plot_space_needed(space: SpaceNeeded, ax=None):
     """One trial from above, ship frame about O: landmark paths and hulls, the upright body, the clearance box."""
-
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 6))
     for k, name in enumerate(space.landmarks):
@@ -396,7 +393,6 @@ def plot_space_needed(space: SpaceNeeded, ax=None):
 
 def plot_clearance(study: SpaceNeededStudy, axes=None):
     """Clearance towards the person's front, back, left and right against heading, one line per sea state."""
-
     if axes is None:
         _, axes = plt.subplots(1, 4, figsize=(13, 3.2), sharey=True)
     degrees = np.degrees(study.headings)

@@ -442,7 +442,6 @@ def design_lqr(params: PendulumParameters, *, angle_scale: float = 0.05, rate_sc
     Q = diag(1/angle_scale^2 (rad), 1/rate_scale^2 (rad/s)), R = 1/moment_scale^2 (N m)
     per free axis.  Checks controllability with Drake's ControllabilityMatrix.
     """
-
     A, B = open_loop_linearization(params, plant=plant)
     n = params.num_free
     rank = int(np.linalg.matrix_rank(ControllabilityMatrix(LinearSystem(A, B, np.zeros((0, 2 * n)),

@@ -135,7 +135,6 @@ def representative_trials(rows: Sequence[Mapping]) -> dict[float, str]:
 # ---------------------------------------------------------------------------
 
 def _figure(width: float, height: float):
-
     fig = Figure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(fig)
     return fig
@@ -191,7 +190,6 @@ def _correlation_figure(rows, name, title, panels):
 
 def _direction_figure(rows):
     """Figure 5.19 over the study: each trial's three directions and the two angle differences."""
-
     order = sorted(range(len(rows)), key=lambda k: (_direction_of(rows[k]), k))
     ordered = [rows[k] for k in order]
     x = np.arange(len(ordered))
@@ -418,7 +416,6 @@ def write_summary_figures(output_folder, rows: Sequence[Mapping], *,
     ``trial_folders``: output folders whose ``trials/<key>.npz`` hold the representative trials' arrays,
     searched in order (default ``output_folder``).
     """
-
     output_folder = Path(output_folder)
     folders = [Path(f) for f in (trial_folders if trial_folders is not None else [output_folder]) if f is not None]
     figures = summary_figures(rows, _npz_reader(folders))

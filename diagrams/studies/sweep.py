@@ -455,7 +455,6 @@ def simulate_case(case: SweepCase) -> tuple[dict, dict]:
     Raises whatever the ship-motion generator, the runner or the centre of
     force raise (the sweep records it).
     """
-
     motion = generate_ship_motion(case.sea_state(), SmallShipParticulars(), case.duration, case.sample_rate,
                                   speed=case.speed, heading=case.heading, seed=case.seed,
                                   deck_point=np.asarray(case.deck_point, float))

@@ -297,7 +297,6 @@ class _Scheduler:
 
 
 def _run(recipe, root: Path, compress, jobs, progress, trial_writer) -> _Scheduler:
-
     total = recipe.subjects * recipe.trials_per_subject
     bar = tqdm(total=total, unit="trial", desc="sea trials", disable=not progress)
     scheduler = _Scheduler(recipe, root, compress, bar)
