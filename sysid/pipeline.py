@@ -100,7 +100,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 from tqdm import tqdm
 
-from data_io._files import atomic_write, read_json_object, write_table
+from data_io._files import atomic_write, read_json_object, read_text, write_table
 from data_io._files import check_output_folder as check_writable_folder
 from data_io.analysis.body_com import IPI_JOINT_MAP
 from data_io.checks import TIME_LIMIT, check_count, check_parameter
@@ -217,12 +217,10 @@ def run_tasks(function: Callable, tasks: Sequence[tuple], *, workers: int = 2,
     out = [None] * len(tasks)
     if workers <= 1 or len(tasks) <= 1:
         for k, (task, label) in enumerate(zip(tasks, labels)):
-            if errors == "raise":
-                out[k] = function(*task)
-                counts.ok += 1
-            else:
-                outcome = counts.add(next(serial_outcomes(function, [(k, task)])))
-                out[k] = outcome.value if outcome.ok else FailedTask(label, outcome.error)
+            outcome = counts.add(next(serial_outcomes(function, [(k, task)])))
+            if not outcome.ok and errors == "raise":
+                raise outcome.exception  # its own traceback, as the pool's branch below raises it
+            out[k] = outcome.value if outcome.ok else FailedTask(label, outcome.error)
             crash_point(f"task {label}")
             if progress:
                 progress(label)
@@ -665,13 +663,7 @@ def _csv_rows(path: Path) -> list[dict]:
     if not path.is_file():
         return []
     expected = "a CSV written by an earlier shipbalance run into this folder (remove it to start afresh)"
-    data = path.read_bytes()
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as error:
-        raise DataFormatError(f"not UTF-8 text ({error.reason} at byte {error.start})", file=path,
-                              line=data[:error.start].count(b"\n") + 1, expected=expected) from None
-    reader = csv.DictReader(io.StringIO(text, newline=""))
+    reader = csv.DictReader(io.StringIO(read_text(path, expected), newline=""))
     try:
         rows = list(reader)
     except csv.Error as error:
