@@ -103,9 +103,6 @@ class TaskCounts:
         self.retried += outcome.retries > 0
         return outcome
 
-    def __bool__(self) -> bool:  # any task counted
-        return bool(self.ok or self.failed or self.lost)
-
     @property
     def all_ok(self) -> bool:
         return not (self.failed or self.lost)
