@@ -1,5 +1,9 @@
 """Closed-loop trials: the lean law, stability on the sample motion, falls."""
 
+import contextlib
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from pydrake.systems.primitives import ConstantVectorSource
@@ -153,12 +157,10 @@ def test_specific_force_and_acceleration_conventions_give_the_same_trial(sample_
     np.testing.assert_allclose(f.acceleration_angles, a.acceleration_angles, rtol=0, atol=1e-8)
 
 
-@pytest.fixture
-def cpu_hogs():
-    """Two processes that spin on a core each for as long as the test runs (a loaded laptop)."""
-    import subprocess
-    import sys
-    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
+@contextlib.contextmanager
+def cpu_hogs(count=2):
+    """``count`` processes that each spin on a core while the block runs (a loaded laptop); yields them."""
+    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(count)]
     try:
         yield hogs
     finally:
@@ -168,10 +170,10 @@ def cpu_hogs():
 
 
 @pytest.mark.parametrize("engine", ["compiled", "drake"])
-def test_a_trial_under_cpu_hogs_is_bit_identical(sample_motion, cpu_hogs, engine):
+def test_a_trial_under_cpu_hogs_is_bit_identical(sample_motion, engine):
     """No result depends on the clock: a trial run beside two CPU hogs gives the same samples, steps and
-    outcome, to the bit, as the same trial on its own; the hogs are started after the quiet run and
-    checked to be running throughout, and a fall (gains below m g h) ends at the same instant."""
+    outcome, to the bit, as the same trial run before them on a quieter machine; the hogs are checked to
+    be running throughout, and a fall (gains below m g h) ends at the same instant."""
     params = human_like(direction=0.4)
     mgh = params.total_mass * params.gravity * params.upright_com_height()
     duration = 20.0 if engine == "compiled" else 4.0
@@ -179,10 +181,9 @@ def test_a_trial_under_cpu_hogs_is_bit_identical(sample_motion, cpu_hogs, engine
              SensoryControllerParameters(roll_gain=0.8 * mgh, pitch_gain=0.8 * mgh)]
     for gains in cases:
         quiet = simulate_trial(sample_motion, params, gains, duration=duration, engine=engine)
-        for hog in cpu_hogs:
-            hog.poll()
-        loaded = simulate_trial(sample_motion, params, gains, duration=duration, engine=engine)
-        assert all(hog.poll() is None for hog in cpu_hogs), "a CPU hog stopped before the loaded run ended"
+        with cpu_hogs() as hogs:
+            loaded = simulate_trial(sample_motion, params, gains, duration=duration, engine=engine)
+            assert all(hog.poll() is None for hog in hogs), "a CPU hog stopped before the loaded run ended"
         assert loaded.num_steps == quiet.num_steps and loaded.complete and quiet.complete
         assert np.array_equal(loaded.time, quiet.time) and np.array_equal(loaded.positions, quiet.positions)
         assert np.array_equal(loaded.velocities, quiet.velocities)
