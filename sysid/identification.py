@@ -144,7 +144,7 @@ from sysid.personal import ankle_midpoint
 from sysid.posture import PIVOT_LIMIT, com_angles_from_deck_point, pivot_in_ship, state_about_pivot
 
 __all__ = ["BOOTSTRAP_BLOCK", "DELAYS", "FALL_RMS", "MAX_DELAYS", "FOLDS", "GainIdentification", "INSTRUMENT_LAGS", "TrialResponse",
-           "identify_gains", "identify_mean_posture", "measured_reaction", "posture_error", "predict_response", "prediction_error", "refine_by_simulation", "response_from_simulation",
+           "identify_gains", "identify_mean_posture", "measured_reaction", "posture_error", "predict_response", "prediction_error", "prediction_inputs", "refine_by_simulation", "response_from_simulation",
            "simulated_com_angles", "thesis_gains", "trial_response"]
 
 #: consecutive stretches of every trial the first stage is cross-fitted over (module docstring)
@@ -674,16 +674,24 @@ def predict_response(response: TrialResponse, controller: SensoryControllerParam
     the RMS is then over the frames before it (``result.fall`` says so), and a
     fall counts as :data:`FALL_RMS` when predictions are compared.
     """
+    ship, params, initial, rate = prediction_inputs(response, pivot=pivot, params=params)
+    result = simulate_trial(ship, params, controller, initial_state=initial, output_rate=rate)
+    error = posture_error(response, result, pivot)
+    return result, error["sway_rms"]
+
+
+def prediction_inputs(response: TrialResponse, *, pivot=(0.0, 0.0), params: PendulumParameters | None = None):
+    """``(ship, params, initial_state, output_rate)`` of :func:`predict_response`'s simulation of ``response``
+    (its recorded ship motion from the first valid frame, moved to the ankle at ``pivot``; the recorded state
+    there, re-solved about the pivot; the recording's frame rate, Hz): the arguments of
+    ``diagrams.sea_trial.simulate_trial`` or a ``TrialSpec`` of ``simulate_batch``."""
     params = response.params if params is None else params.with_direction(response.params.direction)
     ship, initial = recorded_ship(response)
     step = float(np.median(np.diff(ship.time)))  # the recording's frame interval
     if np.any(np.asarray(pivot, float) != 0.0):
         ship = ship.at_point(response.deck_point + pivot_in_ship(pivot, params.direction))
         initial = state_about_pivot(initial, params, pivot)
-    result = simulate_trial(ship, params, controller, initial_state=initial,
-                            output_rate=1.0 / step)
-    error = posture_error(response, result, pivot)
-    return result, error["sway_rms"]
+    return ship, params, initial, 1.0 / step
 
 
 def simulated_com_angles(response: TrialResponse, result, pivot=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
