@@ -129,7 +129,7 @@ def main() -> int:
             p = member.person.params
             rows.append((member, c, truth, p.total_mass * p.gravity * p.upright_com_height()))
             print(" ".join(line), flush=True)
-        delay_errors = []
+        delay_errors, by_reference, ridge_errors = [], {}, []
         for member, job in zip(quiet, delay_jobs):
             try:
                 out = job.result()
@@ -139,6 +139,10 @@ def main() -> int:
                 continue
             truth = _truth(member)
             delay_errors.append(abs(fit.delay - truth["delay"]))
+            reference = member.person.controller.error_reference
+            by_reference.setdefault(reference, []).append(abs(fit.delay - truth["delay"]))
+            if reference == "ship_vertical":  # what the ship's band determines: rf - delay (README, issue 26)
+                ridge_errors.append(abs((fit.rate_factor - fit.delay) - (truth["rate_factor"] - truth["delay"])))
             print(f"{member.name} (noise-free, {member.person.controller.error_reference}): delay "
                   f"{1e3 * fit.delay:.0f} ms for {1e3 * truth['delay']:.0f}; gains "
                   f"{100 * (fit.roll_gain / truth['roll_gain'] - 1):+.1f} %, "
@@ -177,6 +181,11 @@ def main() -> int:
     pooled = min(np.mean(pooled_hits[g]) for g in GAINS) if pooled_hits["roll_gain"] else float("nan")
     print(f"plan_to_achieved_width_median={np.median(ratios) if ratios else float('nan'):.2f} "
           f"over {len(ratios)} gains")
+    for reference, errors_ in sorted(by_reference.items()):
+        print(f"delay_error_ms_max_{reference}={1e3 * max(errors_):.1f} over {len(errors_)} noise-free subjects")
+    if ridge_errors:
+        print(f"ship_vertical_rate_factor_minus_delay_error_ms_max={1e3 * max(ridge_errors):.1f} (the combination "
+              "the ship's band determines)")
     print(f"subjects={used} coverage={coverage:.3f} block_coverage={block:.3f} pooled_coverage={pooled:.3f} "
           f"gain_error_median={np.median(errors):.4f} delay_error_ms_max={1e3 * max(delay_errors, default=np.nan):.1f} "
           f"seconds={seconds:.0f}")

@@ -73,7 +73,8 @@ from diagrams.parameters import human_like
 from diagrams.systems.controllers import GAIN_LIMIT
 from sysid import pipeline
 from sysid.identification import MAX_DELAYS
-from sysid.pipeline import ERROR_REFERENCES, STABILITY_INTERVAL
+from sysid.pipeline import CALIBRATION_REPLICATES, ERROR_REFERENCES, STABILITY_INTERVAL
+from sysid.uncertainty import DRAWS, MAX_DRAWS
 from sysid.planning import plan_trials, prior_person
 
 __all__ = ["ALIASES", "Parser", "main", "number", "report_errors", "shipbalance_run", "shipbalance_sweep",
@@ -195,7 +196,8 @@ _STAGES = {"process": "put every trial's recordings on one clock, in ship axes (
            "study": "everything, with the Appendix C page of every trial (pages/<trial>.png, .pdf)"}
 #: run_pipeline's arguments by the options that set them (for its errors)
 _PIPELINE_OPTIONS = {"stability_interval": "--stability-interval", "delays": "--delay-step",
-                     "bootstrap": "--bootstrap", "workers": "--workers", "error_reference": "--error-reference"}
+                     "bootstrap": "--bootstrap", "workers": "--workers", "error_reference": "--error-reference",
+                     "calibrate": "--calibrate", "draws": "--draws", "count": "--draws"}
 
 
 def _version() -> str:
@@ -259,6 +261,13 @@ def build_parser(prog: str = PROG) -> Parser:
                                 "choose; the others force that law")
             p.add_argument("--bootstrap", type=whole(0, 10000), default=200,
                            help="bootstrap resamples of the gains' 95%% intervals (default 200; 0: none)")
+            p.add_argument("--calibrate", type=whole(0, 1000), default=CALIBRATION_REPLICATES, metavar="N",
+                           help="resimulations of each subject's calibrated 95%% intervals (the parametric "
+                                f"bootstrap by simulation; default {CALIBRATION_REPLICATES}; 0: the block "
+                                "bootstrap's, which under-cover)")
+            p.add_argument("--draws", type=whole(0, MAX_DRAWS), default=DRAWS, metavar="N",
+                           help=f"draws of each subject's gains every trial is simulated with, for the bands "
+                                f"(default {DRAWS}; 0: none)")
             p.add_argument("--delay-step", type=number(0.0, 3600.0, "s", low_open=True, high_open=True),
                            default=0.01, metavar="S",
                            help="s between the ankle delays scanned from 0 to 0.25 s (default 0.01)")
@@ -504,7 +513,7 @@ def _pipeline(args) -> int:
             study, args.output_dir, stage=args.command, workers=args.workers, force=args.force,
             error_reference=getattr(args, "error_reference", "identified"), bootstrap=getattr(args, "bootstrap", 0),
             delays=delays, stability_interval=getattr(args, "stability_interval", STABILITY_INTERVAL),
-            progress=not args.no_progress,
+            progress=not args.no_progress, calibrate=getattr(args, "calibrate", 0), draws=getattr(args, "draws", 0),
             exports=tuple(e for e, flag in (("opensim", "osim"), ("html", "html")) if getattr(args, flag, False)))
     summary = args.output_dir / "summary.txt"
     if summary.is_file() and args.command in ("simulate", "stability", "study"):

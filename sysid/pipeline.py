@@ -95,6 +95,7 @@ import io
 import json
 import os
 import sys
+import zlib
 from dataclasses import dataclass, field, replace
 from datetime import timedelta
 from pathlib import Path
@@ -132,8 +133,10 @@ from diagrams.visualization import export_trial_html
 from sysid.diagnostics import DataWarning, checked_response, fit_warnings, mass_warnings
 from sysid.identification import (DELAYS, identify_gains, identify_mean_posture, posture_error, predict_response,
                                   refine_by_simulation, thesis_gains, trial_response)
+from sysid.coverage import calibrated_gains
 from sysid.personal import personal_parameters, subject_mass
 from sysid.posture import PIVOT_LIMIT, com_angles_from_deck_point, moment_about_deck_point
+from sysid.uncertainty import DRAWS, gain_distribution, trial_band, upright_stability
 
 __all__ = ["ERROR_REFERENCES", "OUTLIER_FLOOR_DEG", "OUTLIER_MADS", "STABILITY_INTERVAL", "SubjectModel",
            "TrialComparison", "TrialSimulation", "check_output_apart", "trial_record", "compare_trial", "direction_statistics",
@@ -359,6 +362,13 @@ class SubjectModel:
     #: the recordings do not carry them (sysid.diagnostics.fit_warnings): refine_by_simulation's gains, which
     #: reproduce the fitted trials' sway and are not the person's gains
     controller_source: str = "equation_error"
+    #: sysid.coverage.CalibratedGains of the fit (the parametric bootstrap by simulation), None without
+    #: calibration (``calibrate=0``) or when it failed (a warning says why)
+    calibration: object = None
+    #: sysid.uncertainty.GainDistribution the simulations draw from; None for a subject not identified (no band)
+    draws: object = None
+    #: sysid.uncertainty.UprightStability of the draws
+    upright: object = None
 
     @property
     def identified(self) -> bool:
@@ -387,15 +397,37 @@ class SubjectModel:
                 "posture_pivot_forward_m": self.pivot[0], "posture_pivot_left_m": self.pivot[1],
                 "reference_note": self.reference_note, "identified": self.identified,
                 "trials_left_out": list(self.left_out), "controller_source": self.controller_source,
-                "warnings": [w.as_dict() for w in self.warnings]}
+                **self._uncertainty(), "warnings": [w.as_dict() for w in self.warnings]}
+
+    def _uncertainty(self) -> dict:
+        """The calibrated intervals and the draws' source (sysid.uncertainty), NaN/none without them."""
+        out = {}
+        c = self.calibration
+        for q in ("roll_gain", "pitch_gain", "rate_factor", "delay"):
+            unit = "_s" if q == "delay" else ""
+            value = c.values[q] if c is not None else np.nan
+            low, high = c.intervals[q] if c is not None else (np.nan, np.nan)
+            out.update({f"calibrated_{q}{unit}": value, f"calibrated_{q}{unit}_low": low,
+                        f"calibrated_{q}{unit}_high": high})
+        d = self.draws
+        out["draws_source"] = d.source if d is not None else "none: subject not identified"
+        out["draws"] = len(d.values) if d is not None else 0
+        out["gains_determined"] = bool(d.determined) if d is not None else False
+        out.update(self.upright.scalars() if self.upright is not None else
+                   {"draws_stable_fraction": np.nan, "band_largest_real_low": np.nan,
+                    "band_largest_real_median": np.nan, "band_largest_real_high": np.nan})
+        return out
 
 
 def identify_subject(processed: Mapping, subject: str | None = None, *, error_reference: str = "identified",
-                     bootstrap: int = 200, delays=None) -> SubjectModel:
+                     bootstrap: int = 200, delays=None, calibrate: int = 0, draws: int = DRAWS) -> SubjectModel:
     """The subject's model and gains from their processed trials ``{key: ProcessedTrial}`` (module docstring).
 
     ``bootstrap``: resamples of the gains' 95 % intervals; ``delays``: the ankle delays scanned (s; default
-    ``sysid.identification.DELAYS``, 0 to 250 ms by 10 ms).
+    ``sysid.identification.DELAYS``, 0 to 250 ms by 10 ms). ``calibrate``: resimulations of
+    :func:`sysid.coverage.calibrated_gains` (0: none; the draws then come from the block bootstrap, which
+    under-covers, and the summary says so); ``draws``: draws of the gains the simulations are repeated with
+    (:mod:`sysid.uncertainty`; 0: none, and ``bootstrap`` 0 makes none either).
     """
     if error_reference not in ERROR_REFERENCES:
         raise ParameterError(f"error reference {error_reference!r}", name="error_reference",
@@ -445,9 +477,35 @@ def identify_subject(processed: Mapping, subject: str | None = None, *, error_re
                                           tolerance=FALLBACK_TOLERANCE, max_gain=FALLBACK_GAIN_LIMIT * mgh)
         source = "output_error"
     pivot = identify_mean_posture(listed, controller, start=start)
+    calibration, distribution, upright = None, None, None
+    not_identified = any(w.action == "subject not identified" for w in warnings)
+    if calibrate and not not_identified:
+        try:
+            calibration = calibrated_gains(listed, fit=fit, replicates=calibrate, delays=delays,
+                                           seed=_subject_seed(subject))
+        except ParameterError as error:  # its resimulations fell: the block bootstrap's intervals, said so
+            warnings.append(DataWarning("calibration_failed", subject, "", float(calibrate), 0.0,
+                                        "block-bootstrap intervals", f"the calibration failed: {error}"))
+    if draws and not not_identified and (calibration is not None or fit.intervals):
+        distribution = gain_distribution(fit, controller, calibrated=calibration, count=draws,
+                                         seed=_subject_seed(subject), floor=mgh)
+        upright = upright_stability(params, distribution)
+        if not distribution.determined:
+            intervals = calibration.intervals if calibration is not None else fit.intervals
+            low = min(intervals[q][0] for q in ("roll_gain", "pitch_gain"))
+            warnings.append(DataWarning("calibrated_gains_undetermined", subject, "", float(low / mgh), 1.0,
+                                        "stated: the bands carry it",
+                                        "a gain's calibrated 95 % interval reaches below m g h (no person stands "
+                                        "with it): the recordings do not determine it"))
     return SubjectModel(subject=subject, mass=mass, params=params, identification=fit, controller=controller,
                         thesis_gains=(float(roll.gain), float(pitch.gain)), responses=responses, reference_note=note,
-                        pivot=pivot, warnings=tuple(warnings), left_out=tuple(left_out), controller_source=source)
+                        pivot=pivot, warnings=tuple(warnings), left_out=tuple(left_out), controller_source=source,
+                        calibration=calibration, draws=distribution, upright=upright)
+
+
+def _subject_seed(subject: str) -> int:
+    """A seed of the subject's name (its draws and resimulations do not change with the study's order)."""
+    return zlib.crc32(subject.encode("utf-8"))
 
 
 #: the output-error fallback of a subject whose equation-error gains the recordings do not carry
@@ -457,13 +515,16 @@ def identify_subject(processed: Mapping, subject: str | None = None, *, error_re
 #: the order of m g h; a stiffer law only tracks its reference more closely, and its stiff simulations cost
 #: more steps)
 FALLBACK_EVALUATIONS = 6
+#: resimulations of each subject's calibrated intervals the study makes by default (sysid.coverage.calibrated_gains;
+#: a count: each simulates every trial of the subject once with the identified person's delay and noise)
+CALIBRATION_REPLICATES = 3
 FALLBACK_TOLERANCE = 1e-2
 FALLBACK_GAIN_LIMIT = 10.0
 
 
 def identify_study(processed: Mapping, *, error_reference: str = "identified", bootstrap: int = 200,
                    delays=None, workers: int = 2, progress=None, failures: list | None = None,
-                   counts: TaskCounts | None = None) -> dict:
+                   counts: TaskCounts | None = None, calibrate: int = 0, draws: int = DRAWS) -> dict:
     """``{subject: SubjectModel}``, one pool task per subject.
 
     A subject whose identification raised or whose worker died identifying them (:func:`run_tasks`) raises,
@@ -472,7 +533,7 @@ def identify_study(processed: Mapping, *, error_reference: str = "identified", b
     """
     subjects = sorted({key.rsplit("_trial", 1)[0] for key in processed})
     tasks = [({k: p for k, p in processed.items() if k.rsplit("_trial", 1)[0] == s}, s, error_reference, bootstrap,
-              delays) for s in subjects]
+              delays, calibrate, draws) for s in subjects]
     models = run_tasks(_identify_one, tasks, workers=workers, progress=progress, labels=subjects, counts=counts,
                        errors="raise" if failures is None else "record")
     out = {}
@@ -489,8 +550,9 @@ def identify_study(processed: Mapping, *, error_reference: str = "identified", b
     return out
 
 
-def _identify_one(processed, subject, error_reference, bootstrap, delays):
-    return identify_subject(processed, subject, error_reference=error_reference, bootstrap=bootstrap, delays=delays)
+def _identify_one(processed, subject, error_reference, bootstrap, delays, calibrate, draws):
+    return identify_subject(processed, subject, error_reference=error_reference, bootstrap=bootstrap, delays=delays,
+                            calibrate=calibrate, draws=draws)
 
 
 # ---------------------------------------------------------------------------
@@ -546,6 +608,8 @@ class TrialSimulation:
     unstable: object = None
     #: sysid.identification.posture_error of the simulation: the mean posture's error beside the sway's
     posture: dict = field(default_factory=dict)
+    #: sysid.uncertainty.TrialBand: the trial simulated with each draw of the subject's gains (None: no draws)
+    band: object = None
 
     def summary(self) -> dict:
         out = {"trial": self.key, "subject": self.subject, "orientation_deg": self.orientation_deg,
@@ -562,6 +626,7 @@ class TrialSimulation:
             out.update(stable_throughout=s.stable_throughout, stability_margin_max=float(s.margin.max()),
                        stability_margin_time_s=float(s.time[k]), stability_points=len(s.time))
         out.update(self.comparison.scalars())
+        out.update(self.band.scalars() if self.band is not None else {"draws": 0})
         return out
 
 
@@ -747,8 +812,9 @@ def printed_controller(controller):
 
 
 def _simulate_one(key, subject, orientation_deg, processed, response, controller, stability_interval,
-                  pivot=(0.0, 0.0)):
+                  pivot=(0.0, 0.0), draws=None):
     result, rms = predict_response(response, controller, pivot=pivot)
+    band = trial_band(response, processed, draws, pivot=pivot, threads=1) if draws is not None else None
     stability = unstable = None
     if stability_interval is not None:
         stability = judge_stability(result, controller, interval=stability_interval)
@@ -758,7 +824,7 @@ def _simulate_one(key, subject, orientation_deg, processed, response, controller
         unstable = judge_stability(run, bad, interval=max(span / UNSTABLE_POINTS, 1e-3)) if span > 0 else None
     return TrialSimulation(key=key, subject=subject, orientation_deg=orientation_deg, result=result, rms=rms,
                            stability=stability, comparison=compare_trial(processed, response, result, pivot),
-                           posture=posture_error(response, result, pivot), unstable=unstable)
+                           posture=posture_error(response, result, pivot), unstable=unstable, band=band)
 
 
 def simulate_trials(models: Mapping, processed: Mapping, *, keys: Sequence[str] | None = None,
@@ -775,7 +841,7 @@ def simulate_trials(models: Mapping, processed: Mapping, *, keys: Sequence[str] 
         model = models[subject]
         p = processed[key]
         tasks.append((key, subject, float(np.degrees(p.orientation)), p, model.responses[key], model.controller,
-                      stability_interval, model.pivot))
+                      stability_interval, model.pivot, model.draws))
     out = {}
     for key, result in zip(keys, run_tasks(_simulate_one, tasks, workers=workers, progress=progress, labels=keys,
                                            counts=counts, errors="raise" if failures is None else "record")):
@@ -952,7 +1018,7 @@ def check_output_apart(output: Path, study) -> None:
 def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force: bool = False,
                  error_reference: str = "identified", bootstrap: int = 200, delays=None,
                  stability_interval: float = STABILITY_INTERVAL, progress: bool = False,
-                 exports: Sequence[str] = ()) -> dict:
+                 exports: Sequence[str] = (), calibrate: int = CALIBRATION_REPLICATES, draws: int = DRAWS) -> dict:
     """Run the stages up to ``stage`` on ``study`` and write their outputs into ``output`` (module docstring).
 
     Everything is written into a temporary folder beside ``output`` and moved in when complete
@@ -963,7 +1029,9 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
     TaskCounts}``: ``failed`` lists the trials left out (bad recordings, and those whose worker died,
     ``lost``), also in ``failed.csv``; ``tasks`` counts the pool's tasks (ok, failed, lost, retried).
     ``exports``: any of `EXPORTS` for each simulated trial (stages simulate and later; a finished trial
-    without them is simulated again).
+    without them is simulated again). ``calibrate``: resimulations of each subject's calibrated intervals
+    (:func:`sysid.coverage.calibrated_gains`; 0: the block bootstrap's, which under-cover); ``draws``: draws of
+    each subject's gains every trial is simulated with (:mod:`sysid.uncertainty`; 0: no bands).
     """
     if stage not in STAGES:
         raise ParameterError(f"stage {stage!r}", name="stage", expected=" or ".join(STAGES))
@@ -1004,7 +1072,7 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
         if STAGES.index(stage) >= 1 and processed:
             models = identify_study(processed, error_reference=error_reference, bootstrap=bootstrap,
                                     delays=delays, workers=workers, progress=tick, failures=failures,
-                                    counts=counts)
+                                    counts=counts, calibrate=calibrate, draws=draws)
             for subject, model in models.items():
                 _write_json(tree / "subjects" / f"{subject}.json", model.summary())
                 crash_point(f"wrote subjects/{subject}.json")
@@ -1018,7 +1086,8 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
                 (tree / "trials").mkdir(parents=True, exist_ok=True)
                 np.savez_compressed(tree / "trials" / f"{key}.npz", **page_series(sim.comparison),
                                     **stability_series(sim.stability),
-                                    **stability_series(sim.unstable, prefix="unstable_"))
+                                    **stability_series(sim.unstable, prefix="unstable_"),
+                                    **(sim.band.series() if sim.band is not None else {}))
                 _write_json(tree / "trials" / f"{key}.json",
                             {**trial_record(sim, models[sim.subject], stage),
                              "subject_kind": subject_kind(study, sim.subject, models[sim.subject])})
@@ -1216,12 +1285,46 @@ def write_report(source: Path, *, keys: Sequence[str] | None = None, also: Path 
                      f"{_number(r, 'rms_com_roll_deg'):>9},{_number(r, 'rms_com_pitch_deg'):>7}")
     if any(r.get("subject_identified") is False for r in rows):
         lines.append("* its subject is not identified: what its trials are simulated with is said above")
+    banded = [r for r in rows if isinstance(r.get("draws"), int) and r["draws"] > 0]
+    if banded:
+        lines.append("the gains' uncertainty carried forward (sysid.uncertainty): each trial simulated with draws of "
+                     "its subject's gains; 95 % ranges over the draws of the simulated CoM sway (RMS about the mean, "
+                     "ship vertical) beside the recorded, and of the predicted MIIs; the draws that fell or whose CoM "
+                     "left the feet")
+        lines.append(f"{'trial':<20} {'draws':>5} {'lost':>5} {'sway roll deg':>22} {'sway pitch deg':>22} "
+                     f"{'MII/min':>12}")
+        for r in banded:
+            sway = [f"{_number(r, f'band_sway_{a}_deg_low')}-{_number(r, f'band_sway_{a}_deg_high')} "
+                    f"({_number(r, f'recorded_sway_{a}_deg')})" for a in ("roll", "pitch")]
+            lines.append(f"{r['trial']:<20} {r['draws']:>5} {_number(r, 'draws_lost_balance_fraction'):>5} "
+                         f"{sway[0]:>22} {sway[1]:>22} "
+                         f"{_number(r, 'band_mii_per_min_low') + '-' + _number(r, 'band_mii_per_min_high'):>12}")
     atomic_write(into / "summary.txt", ["\n".join(lines).encode() + b"\n"])
 
 
 def _number(row: Mapping, name: str) -> str:
     value = row.get(name)
     return f"{value:.3f}" if isinstance(value, (int, float)) and not isinstance(value, bool) else "-"
+
+
+def _interval_lines(row: Mapping) -> list[str]:
+    """A subject summary's gains with their 95 % intervals, calibrated where they were (sysid.coverage), and
+    what the draws of the bands came from."""
+    calibrated = all(isinstance(row.get(f"calibrated_{q}"), (int, float)) and np.isfinite(row[f"calibrated_{q}"])
+                     for q in ("roll_gain", "pitch_gain"))
+    if calibrated:
+        parts = [f"{q.split('_')[0]} gain {row[f'calibrated_{q}']:.0f} N m/rad [{row[f'calibrated_{q}_low']:.0f}, "
+                 f"{row[f'calibrated_{q}_high']:.0f}]" for q in ("roll_gain", "pitch_gain")]
+        text = "calibrated 95 % (parametric bootstrap by simulation): " + ", ".join(parts)
+    else:
+        parts = [f"{q.split('_')[0]} gain {row.get(q, np.nan):.0f} N m/rad [{row.get(f'{q}_low', np.nan):.0f}, "
+                 f"{row.get(f'{q}_high', np.nan):.0f}]" for q in ("roll_gain", "pitch_gain")]
+        text = "block-bootstrap 95 % (sampling spread only; under-covers): " + ", ".join(parts)
+    stable = row.get("draws_stable_fraction")
+    draws = (f"; {row.get('draws', 0)} draws ({row.get('draws_source')}), upright closed loop stable in "
+             f"{100 * stable:.0f} % of them" if isinstance(stable, (int, float)) and np.isfinite(stable)
+             else f"; no draws ({row.get('draws_source', 'none')})")
+    return [f"  {text}{draws}"]
 
 
 def _subject_lines(folders, subjects) -> list[str]:
@@ -1246,6 +1349,7 @@ def _subject_lines(folders, subjects) -> list[str]:
             state = ("NOT IDENTIFIED: its trials are simulated with the point estimate for display only, not as a "
                      "prediction of the person")
         lines.append(f"{subject}: {state}; {len(warnings)} warning(s)")
+        lines += _interval_lines(row)
         for w in warnings:
             if isinstance(w, dict):
                 where = f"{w.get('subject', subject)} {w.get('trial', '')}".strip()

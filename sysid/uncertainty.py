@@ -33,7 +33,7 @@ Where the draws come from (:class:`GainDistribution`'s ``source``):
 - for each quantity, an independent normal with the interval's half-width as 1.96 standard
   deviations (the resimulations are too few to estimate correlations between the gains).
 
-A subject whose gain interval reaches zero or below is not determined by their recordings
+A subject whose gain interval reaches zero (or m g h, below which nobody stands) is not determined by their recordings
 (:attr:`GainDistribution.determined` False): their draws still run, and the fraction that fall
 says what the point estimate alone would hide.
 
@@ -58,6 +58,7 @@ from diagrams.studies.mii_criteria import BaseOfSupportRectangle, capture_suppor
 from diagrams.studies.stability import linearize_closed_loop
 from diagrams.systems.controllers import SensoryControllerParameters
 from sysid.identification import GainIdentification, TrialResponse, prediction_inputs, simulated_com_angles
+from sysid.posture import com_angles_from_deck_point
 
 __all__ = ["DRAWS", "MAX_DRAWS", "GainDistribution", "TrialBand", "UprightStability", "gain_distribution",
            "trial_band", "upright_stability"]
@@ -82,7 +83,7 @@ class GainDistribution:
     spread: np.ndarray  # (3,) their standard deviations (the 95 % half-widths / 1.96)
     values: np.ndarray  # (D, 3) the draws
     law: SensoryControllerParameters  # the simulated law the draws vary (distribution, reference, scaling)
-    determined: bool  # False when a gain's 95 % interval reaches zero or below (module docstring)
+    determined: bool  # False when a gain's 95 % interval reaches the floor (zero, or m g h) (module docstring)
 
     def controllers(self) -> list[SensoryControllerParameters]:
         """One controller per draw (``law`` with the draw's gains and rate factor)."""
@@ -96,13 +97,15 @@ def _half_width(interval) -> float:
 
 
 def gain_distribution(fit: GainIdentification, law: SensoryControllerParameters, *, calibrated=None,
-                      count: int = DRAWS, seed: int = 0) -> GainDistribution:
+                      count: int = DRAWS, seed: int = 0, floor: float = 0.0) -> GainDistribution:
     """``count`` draws of the law ``law`` (the controller the study simulates) with the uncertainty of its gains.
 
     ``calibrated``: a :class:`sysid.coverage.CalibratedGains` of the same fit (its corrected values and
     intervals are the draws' centre and spread), else the fit's block-bootstrap intervals about
-    ``law``'s own gains. Raises ``ParameterError`` when the fit has no intervals (``bootstrap=0``):
-    a point estimate is not a distribution.
+    ``law``'s own gains. ``floor``: N m/rad, the gain below which no person stands (m g h for a
+    subject, :mod:`sysid.diagnostics`): an interval reaching it marks the draws not determined. Raises
+    ``ParameterError`` when the fit has no intervals (``bootstrap=0``): a point estimate is not a
+    distribution.
     """
     check_count(count, "count", MAX_DRAWS, what="draws of the gains", limit_name="sysid.uncertainty.MAX_DRAWS")
     if count < 2:
@@ -130,7 +133,7 @@ def gain_distribution(fit: GainIdentification, law: SensoryControllerParameters,
                              expected="finite gains, rate factor and intervals")
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(2026,)))
     values = centre + spread * rng.standard_normal((int(count), 3))
-    determined = all(float(low) > 0.0 for low, _ in bounds)
+    determined = all(float(low) > floor for low, _ in bounds)
     return GainDistribution(source=source, centre=centre, spread=spread, values=values, law=law,
                             determined=determined)
 
@@ -152,6 +155,9 @@ class TrialBand:
     median: np.ndarray  # (K, 2)
     high: np.ndarray  # (K, 2) its 97.5th percentile
     recorded: np.ndarray  # (K, 2) the recording's CoM angle at those frames
+    #: (K, 2) each, the same envelope of the CoM angle from the inertial vertical (the Appendix C page's frame)
+    low_inertial: np.ndarray
+    high_inertial: np.ndarray
     recorded_sway: np.ndarray  # (2,) the recording's RMS about its mean
     extra: dict = field(default_factory=dict)
 
@@ -196,6 +202,7 @@ class TrialBand:
     def series(self) -> dict:
         """Arrays for a trial's ``.npz`` (``band_*``)."""
         return {"band_time": self.time, "band_low": self.low, "band_median": self.median, "band_high": self.high,
+                "band_low_inertial": self.low_inertial, "band_high_inertial": self.high_inertial,
                 "band_fell": self.fell, "band_beyond_feet": self.beyond_feet, "band_sway": self.sway, "band_mii_per_min": self.mii_rate}
 
 
@@ -231,24 +238,29 @@ def trial_band(response: TrialResponse, processed, distribution: GainDistributio
         if result.fell:
             continue
         inside, angles = simulated_com_angles(response, result, pivot)
-        standing.append((inside, angles))
+        _, inertial = com_angles_from_deck_point(result, pivot)
+        at = response.time[inside] - t0
+        standing.append((inside, angles, np.column_stack([np.interp(at, result.time, inertial[:, k]) for k in (0, 1)])))
         sway[d] = angles.std(axis=0)
         beyond[d] = bool(np.any(support.margin(result.com_position[:, :2] + offset)[0] > 0))
         if span > 0:
             events = predicted_mii_events(result, support, start=t0, offset=offset)
             mii[d] = 60.0 * len(events) / span
     if standing:
-        common = min(len(inside) for inside, _ in standing)
+        common = min(len(inside) for inside, _, _ in standing)
         inside = standing[0][0][:common]
-        stack = np.stack([angles[:common] for _, angles in standing])  # (S, K, 2)
+        stack = np.stack([angles[:common] for _, angles, _ in standing])  # (S, K, 2)
         low, median, high = (np.percentile(stack, q, axis=0) for q in (BAND[0], 50.0, BAND[1]))
+        inertial = np.stack([a[:common] for _, _, a in standing])
+        low_i, high_i = (np.percentile(inertial, q, axis=0) for q in BAND)
         time = response.time[inside] - t0
         recorded = response.com_angles[inside]
     else:
-        time, low, median, high, recorded = (np.zeros(0),) + tuple(np.zeros((0, 2)) for _ in range(4))
+        time, low, median, high, recorded, low_i, high_i = (np.zeros(0),) + tuple(np.zeros((0, 2)) for _ in range(6))
     rec = response.com_angles[frames]
     return TrialBand(trial=response.name, draws=count, fell=fell, beyond_feet=beyond, sway=sway, mii_rate=mii, time=time, low=low,
-                     median=median, high=high, recorded=recorded, recorded_sway=rec.std(axis=0))
+                     median=median, high=high, recorded=recorded, recorded_sway=rec.std(axis=0), low_inertial=low_i,
+                     high_inertial=high_i)
 
 
 @dataclass(frozen=True, kw_only=True)

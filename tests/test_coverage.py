@@ -114,3 +114,32 @@ def test_crew_spans_the_stated_ranges_and_is_reproducible():
     member, responses = crew_responses(dataclasses.replace(crew[0], directions=crew[0].directions[:1],
                                                            durations=(30.0,)))
     assert len(responses) == 1 and responses[0].valid.sum() > 0.6 * 30 * 30
+
+
+@pytest.mark.slow
+def test_a_ship_vertical_delay_is_mostly_a_rate_factor_in_the_ships_band():
+    """Why the delay of a ship-vertical person is barely identified (README, findings of issue 26): the law
+    ``k (e + rf e')(t - tau)`` is ``k (e + (rf - tau) e')`` to first order in ``omega tau``. Simulated on
+    the same sea without noise, a person with a 90 ms delay and rate factor 0.26 s sways like the
+    undelayed person with rate factor 0.17 s to within 8 % of the sway on each axis, at most half the
+    difference from the undelayed person with the same rate factor: most of what a delay does in the
+    ship's band a smaller rate factor does too. What is left (the body's own faster motions) is what
+    the identification would have to resolve the delay from, through Table 5.2's filters."""
+    person = _person(34, "ship_vertical", 3.0)
+    k = person.controller.roll_gain
+    law = SensoryControllerParameters(roll_gain=k, pitch_gain=1.05 * k, rate_factor=0.26, error_reference="ship_vertical")
+    ship = sea_ship_motion(SEA, 70.0)
+    delayed = simulate_person(Person(params=person.params, controller=law, neural_delay=0.09), ship, duration=70.0)
+    ridge = simulate_person(Person(params=person.params, controller=law.replace(rate_factor=0.17)), ship, duration=70.0)
+    same_rf = simulate_person(Person(params=person.params, controller=law), ship, duration=70.0)
+    late = delayed.time >= 10.0
+    sway = delayed.com_angles[late] - delayed.com_angles[late].mean(axis=0)
+    scale = np.sqrt(np.mean(sway ** 2, axis=0))
+
+    def difference(other):
+        d = other.com_angles[late] - delayed.com_angles[late]
+        return np.sqrt(np.mean((d - d.mean(axis=0)) ** 2, axis=0)) / scale
+
+    on_ridge, off_ridge = difference(ridge), difference(same_rf)
+    assert np.all(on_ridge < 0.08), on_ridge
+    assert np.all(on_ridge < 0.6 * off_ridge), (on_ridge, off_ridge)

@@ -1,7 +1,8 @@
 """The study pipeline end to end on the bundled sample (sysid.pipeline, the shipbalance command).
 
 Short mode: all the sample's trials of 60 s as bundled, the ankle delays scanned every 50 ms, 20 bootstrap
-resamples, a linearization every 2 s.
+resamples, two resimulations for the calibrated intervals, eight draws of the gains per trial, a
+linearization every 2 s.
 """
 
 import csv
@@ -15,7 +16,8 @@ import pytest
 
 from sysid import pipeline
 
-SHORT = ["--bootstrap", "20", "--delay-step", "0.05", "--stability-interval", "2", "--no-progress"]
+SHORT = ["--bootstrap", "20", "--delay-step", "0.05", "--calibrate", "2", "--draws", "8", "--stability-interval", "2",
+         "--no-progress"]
 ROOT = Path(__file__).resolve().parents[1]
 #: the bundled sample's trials, in the study's order (its index, trials.csv)
 SAMPLE_KEYS = [pipeline.trial_key(t) for t in pipeline.open_study("sample").trials]
@@ -79,6 +81,35 @@ def test_model_subject_is_predicted_and_stable(study_output):
             first = arrays["unstable_eigen_real"][0]
             assert np.sum(first > 0) == 2, (key, first.max())
             assert arrays["unstable_time"][-1] < 10.0  # fell long before the trial's end
+
+
+@pytest.mark.slow
+def test_the_gains_uncertainty_reaches_every_prediction_and_a_subject_not_identified_gets_no_band(study_output):
+    """subject01 (made of the model, its true gains in the sample's truth): the calibrated 95 % intervals hold
+    its true gains (sysid.coverage; the block bootstrap's, written beside, are narrower than the bias the
+    measurement chain puts in the fit); each of its trials is simulated with the 8 draws, none of which loses
+    its balance, every one with a finite sway and an ordered envelope. subject02 (off-model,
+    not identified) gets no draws and says so."""
+    out, run = study_output
+    truth = json.loads((ROOT / "data_io" / "data" / "sample_trial" / "truth" / "subject01.json").read_text())
+    subject = json.loads((out / "subjects" / "subject01.json").read_text())
+    assert subject["draws"] == 8 and subject["draws_source"] == "calibrated" and subject["gains_determined"]
+    for q in ("roll_gain", "pitch_gain"):
+        assert subject[f"calibrated_{q}_low"] <= truth["balance"][q] <= subject[f"calibrated_{q}_high"], q
+        assert subject[f"calibrated_{q}_high"] - subject[f"calibrated_{q}_low"] > subject[f"{q}_high"] - subject[f"{q}_low"]
+    assert subject["draws_stable_fraction"] == 1.0 and subject["band_largest_real_high"] < 0.0
+    for key in ("subject01_trial1", "subject01_trial2", "subject01_trial3"):
+        trial = json.loads((out / "trials" / f"{key}.json").read_text())
+        assert trial["draws"] == 8 and trial["draws_lost_balance_fraction"] == 0.0
+        with np.load(out / "trials" / f"{key}.npz") as arrays:
+            sway = np.degrees(arrays["band_sway"])
+            assert sway.shape == (8, 2) and np.all(np.isfinite(sway))
+            assert np.all(arrays["band_low"] <= arrays["band_high"])
+    other = json.loads((out / "subjects" / "subject02.json").read_text())
+    assert other["identified"] is False and other["draws"] == 0 and other["draws_source"].startswith("none")
+    assert json.loads((out / "trials" / "subject02_trial1.json").read_text())["draws"] == 0
+    summary = (out / "summary.txt").read_text()
+    assert "calibrated 95 % (parametric bootstrap by simulation)" in summary and "no draws" in summary
 
 
 @pytest.mark.slow

@@ -245,6 +245,10 @@ def page_figure(series: Mapping, scalars: Mapping):
             for name in names:
                 y = series[f"{group}_{name}"][:, j] * scale
                 ax.plot(*break_at_gaps(t, y - np.nanmean(y) if group == "moment" else y), lw=0.6, label=name)
+            if group == "angle" and len(series.get("band_time", ())):  # sysid.uncertainty's 95 % envelope
+                ax.fill_between(series["band_time"], series["band_low_inertial"][:, j] * scale,
+                                series["band_high_inertial"][:, j] * scale, color="C0", alpha=0.25, lw=0,
+                                label=f"4BAR 95 % ({scalars.get('draws', 0)} draws)")
             for a, b in spliced:
                 ax.axvspan(a, b, color="0.85", lw=0, zorder=0)
             ax.set_ylabel(f"{axis} ({unit})", fontsize=8)
