@@ -31,7 +31,7 @@ from sysid.pipeline import identify_study, open_study, process_study, simulate_t
 
 import record  # benchmarks/record.py: the results document
 
-ORIENTATION_DEG = 90.0
+DIRECTION_DEG = 90.0
 
 
 def main(argv=None) -> int:
@@ -44,7 +44,7 @@ def main(argv=None) -> int:
     study = open_study(args.study)
     processed = process_study(study, workers=args.workers)
     models = identify_study(processed, bootstrap=0, workers=args.workers)
-    keys = [key for key, p in processed.items() if abs(np.degrees(p.orientation) - ORIENTATION_DEG) < 1e-6]
+    keys = [key for key, p in processed.items() if abs(np.degrees(p.direction) - DIRECTION_DEG) < 1e-6]
     simulations = simulate_trials(models, processed, keys=keys, stability_interval=None, workers=args.workers)
     totals = {"hits": 0, "misses": 0, "false_alarms": 0}
     print(f"hit window: a step starting {MII_WINDOW[0]:+g}..{MII_WINDOW[1]:+g} s from a predicted exit")

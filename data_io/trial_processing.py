@@ -244,7 +244,7 @@ class ProcessedTrial:
     """One trial's recordings on the AHRS's clock, ship axes, positions from the AHRS (module docstring)."""
 
     name: str
-    orientation: float  # rad, the person's facing direction from the ship's bow, about +Z
+    direction: float  # rad, the person's standing direction about the deck normal from the bow (pi/2: port)
     deck_height: float  # m
     offsets: Mapping[str, float]  # s: own clock + offset = AHRS clock
     nav_offset: float  # s: AHRS clock + nav_offset = NAV clock
@@ -338,7 +338,7 @@ def process_trial(trial, platform: Mapping, *, nav: ShipMotion | None = None,
     Args:
         trial: one row of a study's protocol sheet with its files: ``trial.path(stream)`` gives the file of
             ``"ahrs"``, ``"head_imu"``, ``"load_cell"``, ``"left_insole"``, ``"right_insole"``,
-            ``"motion_capture"``; ``trial.orientation_deg`` the person's facing direction (deg from the bow)
+            ``"motion_capture"``; ``trial.direction`` the person's standing direction (rad from the bow)
             (:class:`data_io.synthetic.study.StudyTrial`). A trial folder (``trial.folder``) holding
             `C3D_FILE` is read from it instead of the BVH, the load cell and the insoles
             (`read_c3d_trial`: markers and two force plates on one clock, the plates' stomp for it; no
@@ -472,7 +472,7 @@ def process_trial(trial, platform: Mapping, *, nav: ShipMotion | None = None,
             raise DataFormatError(f"{label}: {error}", file=trial.path(stream), field="values",
                                   expected="an insole loaded in some frame (thesis section 3.4.4)") from None
     return ProcessedTrial(
-        name=label, orientation=float(np.radians(trial.orientation_deg)), deck_height=deck, offsets=offsets,
+        name=label, direction=float(trial.direction), deck_height=deck, offsets=offsets,
         nav_offset=nav_offset, stomp_time=float(head_stomp.time), ship=ship, fault=fault, capture_time=capture_time,
         capture_rate=capture_rate,
         joints=joints, link_coms=link_coms, body_com=body_com, ankles=ankles, steps=steps, load_cell=cell,

@@ -363,7 +363,7 @@ def build_parser(prog: str = PROG) -> Parser:
                         "model, sharing nothing with the fitted model ('none' for none; default none; --sample: "
                         "3,4)")
     p.add_argument("--trials", type=whole(1, MAX_TRIALS_PER_SUBJECT),
-                   help="trials per subject, orientations 0, 45, 90 deg cycled (default 6)")
+                   help="trials per subject, standing directions 0, 45, 90 deg cycled (default 6)")
     p.add_argument("--duration", type=number(0.0, MAX_DURATION, "s", low_open=True),
                    help=f"seconds of every recording (default 360, at most {MAX_DURATION:g})")
     p.add_argument("--seed", type=whole(0, MAX_SEED),
@@ -435,8 +435,9 @@ def build_parser(prog: str = PROG) -> Parser:
                    metavar=("X", "Y", "Z"), help="the person's ankle point in ship axes, m (default 0 0 1.5)")
     p.add_argument("--height", type=number(*STATURE_RANGE, "m"), default=1.75, help="stature, m (default 1.75)")
     p.add_argument("--mass", type=number(*MASS_RANGE, "kg"), default=78.0, help="body mass, kg (default 78)")
-    p.add_argument("--direction", type=number(-360.0, 360.0, "deg"), default=0.0,
-                   help="standing direction, deg to the centreline (default 0)")
+    p.add_argument("--direction-deg", "--direction", type=number(-360.0, 360.0, "deg"), default=0.0, metavar="DEG",
+                   help="standing direction about the deck normal from the bow, deg, 90 faces port (default 0; "
+                        "--direction is its earlier name)")
     p.add_argument("--gain-factor", type=number(1.0, 50.0, "", low_open=True), default=2.5,
                    help="prior gains k1 = k2 as a factor of m g h (default 2.5)")
     p.add_argument("--rate-factor", type=number(0.0, 2.0, "s"), default=0.2, help="prior rate factor, s (default 0.2)")
@@ -573,7 +574,7 @@ def _sweep(args) -> int:
 
 
 def _plan(args) -> int:
-    params = human_like(args.height, args.mass, direction=float(np.radians(args.direction)))
+    params = human_like(args.height, args.mass, direction=float(np.radians(args.direction_deg)))
     person = prior_person(params, gain_factor=args.gain_factor, rate_factor=args.rate_factor,
                           error_reference=args.error_reference, neural_delay=args.delay,
                           motor_noise=args.motor_noise)

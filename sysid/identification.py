@@ -163,7 +163,7 @@ class TrialResponse:
     name: str
     time: np.ndarray  # (F,) s, AHRS clock
     valid: np.ndarray  # (F,) bool: frames away from the ends and the stomp
-    params: PendulumParameters  # the subject's, standing at the trial's orientation
+    params: PendulumParameters  # the subject's, standing at the trial's direction
     deck_point: np.ndarray  # (3,) m, A from the AHRS, ship axes
     ship: np.ndarray  # (F, 12) the ship's motion at A, the plants' layout
     positions: np.ndarray  # (F, 7) rad
@@ -189,13 +189,13 @@ class TrialResponse:
 def trial_response(trial: ProcessedTrial, params: PendulumParameters, *, edge: float = EDGE,
                    stomp_margin: float = STOMP_MARGIN) -> TrialResponse:
     """Inverse kinematics and dynamics of one processed trial with the subject's model (module docstring)."""
-    params = params.with_direction(trial.orientation)
+    params = params.with_direction(trial.direction)
     t = trial.capture_time
     span = (t >= trial.ship.time[0]) & (t <= trial.ship.time[-1])  # the frames the AHRS recorded the ship for
     inside = trial.capture_inside(edge, stomp_margin)
     valid = inside[span]
     A = ankle_midpoint(trial, inside)
-    R_SP = person_rotation(trial.orientation)
+    R_SP = person_rotation(trial.direction)
     t = t[span]
     kin = pendulum_kinematics(t, (trial.link_coms[span] - A) @ R_SP, params)
     ship = trial.ship_at(A, t)
@@ -206,7 +206,7 @@ def trial_response(trial: ProcessedTrial, params: PendulumParameters, *, edge: f
     F, M = joint["reaction_force"], joint["ankle_moment"]
     h = A[2] - trial.deck_height
     cof = A[:2] + centre_of_force(F, M, plane_height=-h)
-    moment = human_ship_moment(cof, trial.body_com.position[span], F[:, 2], direction=trial.orientation,
+    moment = human_ship_moment(cof, trial.body_com.position[span], F[:, 2], direction=trial.direction,
                                deck_height=trial.deck_height)
     force, measured_cof = measured_reaction(trial, params.total_mass, t, span)
     d = measured_cof - A[:2]

@@ -75,7 +75,7 @@ def _chain(trial: ProcessedTrial, joint_map: JointNameMap) -> tuple[np.ndarray, 
     points = np.stack([trial.ankles.mean(axis=1), 0.5 * (j[name("LShin")] + j[name("RShin")]), j[name("Hip")],
                        j[name("Neck")], j[head_top[0]]], axis=1)
     A = ankle_midpoint(trial)
-    R_SP = person_rotation(trial.orientation)
+    R_SP = person_rotation(trial.direction)
     return (points - A) @ R_SP, (trial.link_coms - A) @ R_SP
 
 

@@ -114,7 +114,7 @@ from data_io.frames import centre_of_force, person_rotation, ship_to_person
 from data_io.kinematics import bryant_rotation
 from data_io.ship_motion import SHIP_ANGLES
 from data_io.synthetic.sample import sample_study
-from data_io.synthetic.study import StudyIndex, read_study
+from data_io.synthetic.study import TRIAL_COLUMN_ALIASES, StudyIndex, read_study
 from data_io.trial_processing import nav_motion_and_epoch, process_trial
 from diagrams.opensim_export import write_opensim_trial
 from diagrams.parameters import DOF_NAMES, JOINT_NAMES
@@ -180,7 +180,7 @@ def open_study(folder_or_index):
         if isinstance(error, (DataFormatError, ParameterError)):
             raise
         raise DataFormatError(f"its index cannot be read ({type(error).__name__}: {error})",
-                              file=folder / "trials.csv", expected="columns subject, trial, orientation_deg, "
+                              file=folder / "trials.csv", expected="columns subject, trial, direction_deg, "
                                                                     "folder") from None
     if not study.trials:
         raise ParameterError(f"{str(folder)!r} lists no trials", name="STUDY", expected="at least one trial")
@@ -536,7 +536,7 @@ class TrialSimulation:
 
     key: str
     subject: str
-    orientation_deg: float
+    direction: float  # rad, the standing direction about the deck normal from the bow (pi/2 faces port)
     result: object  # TrialResult
     rms: np.ndarray  # (2,) rad, sway RMS: simulated minus recorded CoM angle, each mean removed (predict_response)
     stability: object  # StabilityAnalysis or None
@@ -548,7 +548,7 @@ class TrialSimulation:
     posture: dict = field(default_factory=dict)
 
     def summary(self) -> dict:
-        out = {"trial": self.key, "subject": self.subject, "orientation_deg": self.orientation_deg,
+        out = {"trial": self.key, "subject": self.subject, "direction_deg": float(np.degrees(self.direction)),
                "fell": self.result.fell, "fall_time_s": self.result.fall.time if self.result.fell else np.nan,
                "simulated_s": float(self.result.time[-1] - self.result.time[0]),
                "rms_com_roll_deg": float(np.degrees(self.rms[0])), "rms_com_pitch_deg": float(np.degrees(self.rms[1]))}
@@ -746,7 +746,7 @@ def printed_controller(controller):
     return replace(controller, distribution=(0.0, *tuple(controller.distribution)[1:]))
 
 
-def _simulate_one(key, subject, orientation_deg, processed, response, controller, stability_interval,
+def _simulate_one(key, subject, direction, processed, response, controller, stability_interval,
                   pivot=(0.0, 0.0)):
     result, rms = predict_response(response, controller, pivot=pivot)
     stability = unstable = None
@@ -756,7 +756,7 @@ def _simulate_one(key, subject, orientation_deg, processed, response, controller
         run, _ = predict_response(response, bad, pivot=pivot)
         span = float(run.time[-1] - run.time[0])
         unstable = judge_stability(run, bad, interval=max(span / UNSTABLE_POINTS, 1e-3)) if span > 0 else None
-    return TrialSimulation(key=key, subject=subject, orientation_deg=orientation_deg, result=result, rms=rms,
+    return TrialSimulation(key=key, subject=subject, direction=direction, result=result, rms=rms,
                            stability=stability, comparison=compare_trial(processed, response, result, pivot),
                            posture=posture_error(response, result, pivot), unstable=unstable)
 
@@ -774,7 +774,7 @@ def simulate_trials(models: Mapping, processed: Mapping, *, keys: Sequence[str] 
         subject = key.rsplit("_trial", 1)[0]
         model = models[subject]
         p = processed[key]
-        tasks.append((key, subject, float(np.degrees(p.orientation)), p, model.responses[key], model.controller,
+        tasks.append((key, subject, p.direction, p, model.responses[key], model.controller,
                       stability_interval, model.pivot))
     out = {}
     for key, result in zip(keys, run_tasks(_simulate_one, tasks, workers=workers, progress=progress, labels=keys,
@@ -880,7 +880,18 @@ def _csv_rows(path: Path) -> list[dict]:
         raise DataFormatError(f"not CSV ({error})", file=path, line=reader.line_num, expected=expected) from None
     if rows and "trial" not in (reader.fieldnames or ()):
         raise DataFormatError("no such column", file=path, line=1, field="trial", expected=expected)
-    return rows
+    return [_current_names(row) for row in rows]
+
+
+def _current_names(row: dict) -> dict:
+    """``row`` (a trial's summary or table row from an earlier run's output) with the fields it names by an
+    earlier name (``orientation_deg``: :data:`data_io.synthetic.study.TRIAL_COLUMN_ALIASES`) under their
+    name now (``direction_deg``), so that a folder written before the rename reports and reruns as one written
+    after."""
+    if not any(old in row for old in TRIAL_COLUMN_ALIASES):
+        return row
+    return {TRIAL_COLUMN_ALIASES.get(k, k) if TRIAL_COLUMN_ALIASES.get(k, k) not in row else k: v
+            for k, v in row.items()}
 
 
 def _finished(output: Path, key: str, stage: str, processed: set, exports: Sequence[str] = ()) -> bool:
@@ -910,7 +921,7 @@ def _merged_rows(earlier: Path, rerun, keys: Sequence[str], rows: Sequence[Mappi
 
 
 def _processed_row(key, p) -> dict:
-    return {"trial": key, "orientation_deg": float(np.degrees(p.orientation)), "frames": len(p.capture_time),
+    return {"trial": key, "direction_deg": float(np.degrees(p.direction)), "frames": len(p.capture_time),
             "capture_rate_hz": p.capture_rate, "ahrs_samples": len(p.ship.time),
             "ahrs_faulty_fraction": float(np.mean(p.fault)), "nav_offset_s": p.nav_offset, "stomp_time_s": p.stomp_time,
             **{f"offset_{k}_s": v for k, v in p.offsets.items()}}
@@ -1088,7 +1099,7 @@ def _report_numbers() -> tuple[str, ...]:
              for a, b in table for axis in ("roll", "pitch")]
     directions = [f"direction_{k}_deg" for k in ("ship", "correlation", "sway", "ship_vs_correlation",
                                                  "ship_vs_sway")]
-    return ("orientation_deg", "fall_time_s", *pairs, *directions)
+    return ("direction_deg", "fall_time_s", *pairs, *directions)
 
 
 def read_trial_summary(path: Path) -> dict:
@@ -1100,7 +1111,7 @@ def read_trial_summary(path: Path) -> dict:
             it of another type, naming the file and the field.
     """
     expected = "a trial summary (a JSON object) written by shipbalance simulate, stability or study"
-    row = read_json_object(path, expected)
+    row = _current_names(read_json_object(path, expected))
     checks = [("trial", str, "a text"), ("fell", bool, "true or false")]
     checks += [(name, (int, float), "a number") for name in _report_numbers()]
     for name, kind, what in checks:
@@ -1137,7 +1148,7 @@ def _table_5_4_rows(rows: Sequence[Mapping], folders: Sequence[Path | None]) -> 
             if path is not None and path.is_file():
                 analysis = analysis_from_series(read_page_series(path))
                 if analysis is not None:
-                    out += [{"trial": key, "orientation_deg": row.get("orientation_deg"), **entry}
+                    out += [{"trial": key, "direction_deg": row.get("direction_deg"), **entry}
                             for entry in table_5_4(analysis)]
                 break
     return out
@@ -1205,7 +1216,7 @@ def write_report(source: Path, *, keys: Sequence[str] | None = None, also: Path 
                  f"{'roll, pitch':>15}")
     for r in rows:
         mark = "*" if r.get("subject_identified") is False else " "
-        lines.append(f"{r['trial'] + mark:<20} {r['orientation_deg']:>4.0f} {str(r['fell']):>5} "
+        lines.append(f"{r['trial'] + mark:<20} {r['direction_deg']:>4.0f} {str(r['fell']):>5} "
                      f"{r['angle_4BAR_BVH_roll']:>11.3f},{r['angle_4BAR_BVH_pitch']:>6.3f} "
                      f"{r['angle_4BAR_ACCEL_roll']:>13.3f},{r['angle_4BAR_ACCEL_pitch']:>6.3f} "
                      f"{_value_text(r, 'angle_person_4BAR_ACCEL_roll'):>14},"

@@ -33,7 +33,7 @@ def dying_trial_writer(recipe, subject, attempt, trial, staging, compress):
     """A stand-in for ``write_one_trial`` that writes nothing; trial 2 kills its worker process."""
     if trial == 2:
         os.kill(os.getpid(), signal.SIGKILL)
-    return {"subject": f"subject{subject:02d}", "trial": trial, "orientation_deg": 0.0,
+    return {"subject": f"subject{subject:02d}", "trial": trial, "direction_deg": 0.0,
             "folder": f"subject{subject:02d}/trial{trial:02d}", "seconds": 0.0, "outside_stance": 0,
             "beyond_feet": 0}
 

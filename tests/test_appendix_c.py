@@ -22,9 +22,9 @@ PAIRS = [f"{g}_{a}_{b}_{axis}" for g, pairs in (("moment", appendix_c._MOMENT_PA
          for a, b in pairs for axis in ("roll", "pitch")]
 
 
-def _scalars(rng, trial="s_trial1", orientation=0.0):
+def _scalars(rng, trial="s_trial1", direction_deg=0.0):
     """A trial summary with every field a page and the report draw, values drawn at random."""
-    row = {"trial": trial, "subject": trial.split("_")[0], "orientation_deg": orientation, "fell": False,
+    row = {"trial": trial, "subject": trial.split("_")[0], "direction_deg": direction_deg, "fell": False,
            "fall_time_s": float("nan"), "stable_throughout": True, "stability_margin_max": -0.5}
     row.update({k: float(rng.uniform(-1, 1)) for k in PAIRS})
     for what in ("ship", "sway", "sway_person"):
@@ -162,7 +162,7 @@ def test_one_representative_trial_per_kind_whatever_the_kinds():
     for kind, subjects in (("model", "ab"), ("off_model", "c"), ("independent", "de")):
         for s in subjects:
             for k, direction in enumerate((0.0, 45.0, 90.0)):
-                rows.append({"trial": f"{s}_trial{k}", "orientation_deg": direction, "fell": False,
+                rows.append({"trial": f"{s}_trial{k}", "direction_deg": direction, "fell": False,
                              "subject_kind": kind, "angle_person_4BAR_ACCEL_roll": 0.1 * k + 0.01 * ord(s),
                              "angle_person_4BAR_ACCEL_pitch": 0.5})
     picked = summary_figures.representative_trials(rows)

@@ -456,7 +456,7 @@ def small_study(folder: Path) -> Path:
 
     from data_io.synthetic.sample import bundled_folder
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / "trials.csv").write_text("subject,trial,orientation_deg,folder\nsubject01,1,0,subject01/trial01\n")
+    (folder / "trials.csv").write_text("subject,trial,direction_deg,folder\nsubject01,1,0,subject01/trial01\n")
     shutil.copyfile(bundled_folder() / "platform.json", folder / "platform.json")
     return folder
 
@@ -521,7 +521,7 @@ def _study_file_cases(folder: Path) -> list[Case]:
                  "empty": b"", "nested 100,000 deep": b"[" * 100_000,
                  "no fell": json.dumps({k: v for k, v in trial_summary().items() if k != "fell"}).encode(),
                  "trial a number": json.dumps({**trial_summary(), "trial": 3}).encode(),
-                 "orientation_deg a text": json.dumps({**trial_summary(), "orientation_deg": "0"}).encode(),
+                 "direction_deg a text": json.dumps({**trial_summary(), "direction_deg": "0"}).encode(),
                  "a correlation null": json.dumps({**trial_summary(), "angle_4BAR_BVH_roll": None}).encode()}
     arrays = {"not a zip": b"PK\x03\x04 cut", "empty": b"", "one .npy array": None, "no moments": None,
               "time of another length": None}
@@ -581,7 +581,7 @@ def one_trial_study(folder: Path) -> Path:
         for part in ("trial01", "nav"):
             shutil.copytree(source / "subject01" / part, folder / "subject01" / part)
         shutil.copyfile(source / "platform.json", folder / "platform.json")
-        (folder / "trials.csv").write_text("subject,trial,orientation_deg,folder\nsubject01,1,0,subject01/trial01\n")
+        (folder / "trials.csv").write_text("subject,trial,direction_deg,folder\nsubject01,1,0,subject01/trial01\n")
     return folder
 
 

@@ -39,7 +39,7 @@ def processed(c3d_study):
 def test_the_c3d_trial_holds_markers_and_two_plates_instead_of_three_files(c3d_study):
     folder = c3d_study.trials[0].folder
     assert sorted(p.name for p in folder.iterdir()) == ["ahrs.csv", "head_imu.csv", "motion_capture.c3d"]
-    assert [t.orientation_deg for t in c3d_study.trials] == [0.0, 90.0]
+    assert [np.degrees(t.direction) for t in c3d_study.trials] == [0.0, 90.0]
     recording = read_c3d(c3d_file(folder))
     assert len(recording.plates) == 2 and recording.analog_rate == 10 * recording.point_rate == 300.0
     assert set(bundled_marker_set().joints["LShin"]) <= set(recording.marker_names)
@@ -133,7 +133,7 @@ def test_a_c3d_trial_with_one_plate_is_refused_naming_the_file(c3d_study, tmp_pa
     recording = read_c3d(c3d_file(folder))
     write_c3d(folder / "motion_capture.c3d", point_rate=recording.point_rate, marker_names=recording.marker_names,
               markers=recording.markers)
-    trial = StudyTrial(subject="subject01", trial=1, orientation_deg=0.0, folder=folder)
+    trial = StudyTrial(subject="subject01", trial=1, direction=0.0, folder=folder)
     with pytest.raises(DataFormatError, match="FORCE_PLATFORM|force platform") as error:
         process_trial(trial, c3d_study.platform)
     assert error.value.file == str(folder / "motion_capture.c3d")

@@ -200,7 +200,7 @@ def test_inverse_dynamics_of_the_recordings_is_the_simulated_ankle_moment(subjec
             if b.std() < 10.0:  # the axis the ship hardly moves the person about
                 continue
             assert np.std(a - b) < 0.13 * np.std(b), (processed.name, axis)
-        R_SP = person_rotation(processed.orientation)
+        R_SP = person_rotation(processed.direction)
         O = np.array(truth["stand_point_O"]) - _ahrs_position()
         set_back = (O - response.deck_point) @ R_SP[:, 0]
         expected = -response.reaction_force[response.valid, 2].mean() * set_back
@@ -239,7 +239,7 @@ def test_the_measured_moment_from_the_insoles_is_the_inverse_dynamics_normal_for
     for (_, processed), r in zip(trials, responses):
         ok = r.valid & np.isfinite(r.measured_normal_force)
         assert ok.mean() > 0.6, processed.name
-        R_SP = person_rotation(processed.orientation)
+        R_SP = person_rotation(processed.direction)
         h = r.deck_point[2] - processed.deck_height
         F = r.reaction_force
         normal_part = ((r.ankle_moment + h * np.column_stack((-F[:, 1], F[:, 0], np.zeros(len(F))))) @ R_SP)[:, :2]

@@ -144,7 +144,7 @@ def test_normal_forces_of_inverse_dynamics_and_instruments_carry_the_subjects_we
 
 
 def _row(trial, direction, roll, pitch, fell=False):
-    return {"trial": trial, "orientation_deg": direction, "fell": fell,
+    return {"trial": trial, "direction_deg": direction, "fell": fell,
             "angle_person_4BAR_ACCEL_roll": roll, "angle_person_4BAR_ACCEL_pitch": pitch}
 
 

@@ -303,7 +303,7 @@ def test_a_session_plan_depends_only_on_the_recipe_and_its_indices():
     a, b = plan_session(recipe, 2), plan_session(recipe, 2)
     assert a.subject == b.subject and a.sea == b.sea and a.trials[1].stomp == b.trials[1].stomp
     assert plan_session(recipe, 3).subject != a.subject
-    assert [t.orientation for t in plan_session(StudyRecipe(), 1).trials] == [0, 45, 90, 0, 45, 90]
+    assert [np.degrees(t.direction) for t in plan_session(StudyRecipe(), 1).trials] == [0, 45, 90, 0, 45, 90]
     raised = plan_session(recipe, 2, attempt=1)
     assert raised.subject.balance.roll_gain == pytest.approx(1.25 * a.subject.balance.roll_gain)
     assert raised.subject.body == a.subject.body

@@ -77,11 +77,11 @@ def masses(processed):
     return {subject: subject_mass(trials).mass for subject, trials in by_subject.items()}
 
 
-def test_the_bundle_is_the_sample_recipe_four_subjects_three_orientations_a_minute(study):
+def test_the_bundle_is_the_sample_recipe_four_subjects_three_directions_a_minute(study):
     assert len(study.trials) == 12
     subjects = ("subject01", "subject02", "subject03", "subject04")
     assert {t.subject for t in study.trials} == set(subjects)
-    assert sorted(t.orientation_deg for t in study.trials) == [0] * 4 + [45] * 4 + [90] * 4
+    assert sorted(np.degrees(t.direction) for t in study.trials) == [0] * 4 + [45] * 4 + [90] * 4
     kinds = [study.subject_truth(s)["balance"]["kind"] for s in subjects]
     assert kinds == ["model", "off_model", "independent", "independent"]
     ahrs = read_ahrs_csv(study.trials[0].path("ahrs"))

@@ -167,7 +167,8 @@ class StudyRecipe:
     subjects: int = 8
     trials_per_subject: int = 6
     duration: float = 360.0  # s of every recording
-    orientations: tuple[float, ...] = (0.0, 45.0, 90.0)  # deg to the centreline, cycled over the trials
+    # rad, the standing directions about the deck normal from the bow (pi/2 faces port), cycled over the trials
+    directions: tuple[float, ...] = (0.0, float(np.radians(45.0)), float(np.radians(90.0)))
     balance: str = "model"  # "model", "off_model", or "mixed" (odd subjects model, even off-model)
     # subjects (1-based) who are independent virtual persons instead (data_io.synthetic.independent_body: their
     # own bodies, contact and controller, simulated by diagrams.studies.synthetic.independent)
@@ -251,7 +252,7 @@ class TrialPlan:
     """One trial's schedule and draws (true clock: s since the session's epoch)."""
 
     index: int  # 1-based
-    orientation: float  # deg
+    direction: float  # rad, the standing direction about the deck normal from the bow (pi/2 faces port)
     start: float  # s, the trial's start (the simulation's)
     recording_starts: dict  # stream -> s, each recording's first sample (true clock)
     stomp: Stomp
@@ -378,8 +379,8 @@ def plan_session(recipe: StudyRecipe, subject: int, attempt: int = 0) -> Session
         calibrations = tuple(draw_insole_calibration(scale, cells, m.insole, r) for scale, cells in zip(scales, stuck))
         mount = (float(r.normal(0, m.head_imu.mount_tilt)), float(r.normal(0, m.head_imu.mount_tilt)),
                  float(r.normal(0, m.head_imu.mount_yaw)))
-        orientation = recipe.orientations[(k - 1) % len(recipe.orientations)]
-        trials.append(TrialPlan(index=k, orientation=float(orientation), start=start, recording_starts=starts,
+        direction = recipe.directions[(k - 1) % len(recipe.directions)]
+        trials.append(TrialPlan(index=k, direction=float(direction), start=start, recording_starts=starts,
                                 stomp=stomp, fault=fault, insole_calibrations=calibrations, head_mount=mount))
         start = max(starts.values()) + recipe.duration + float(r.uniform(*recipe.gap))
     plan = SessionPlan(recipe=recipe, subject_index=subject, subject=person, attempt=attempt, sea=sea, epoch=epoch,

@@ -5,7 +5,7 @@ A study (written by ``diagrams.studies.synthetic.study.write_study``, the
 
     README.md                  what the study is, its recipe, every file's format
     platform.json              the experimenters' survey: positions relative to the AHRS (processing may read it)
-    trials.csv                 the protocol sheet: subject, trial, orientation, folder
+    trials.csv                 the protocol sheet: subject, trial, direction_deg, folder
     subject01/nav/NAV_*.txt    the NAV unit's NMEA logs over the session
     subject01/trial01/         ahrs.csv head_imu.csv load_cell.csv left_insole.asf right_insole.asf motion_capture.bvh
     truth/                     recipe.json, subject01.json, subject01_trial01.json (+ .npz): processing never reads it
@@ -185,7 +185,7 @@ class StudyTrial:
 
     subject: str
     trial: int
-    orientation_deg: float
+    direction: float  # rad, the standing direction about the deck normal from the bow (pi/2 faces port)
     folder: Path
 
     def path(self, stream: str) -> Path:
@@ -227,8 +227,11 @@ class StudyIndex:
         return json.loads((self.folder / "truth" / f"{subject}.json").read_text(encoding="utf-8"))
 
 
-#: The protocol sheet's columns (``trials.csv``).
-TRIAL_COLUMNS = ("subject", "trial", "orientation_deg", "folder")
+#: The protocol sheet's columns (``trials.csv``); ``direction_deg`` is the standing direction in degrees.
+TRIAL_COLUMNS = ("subject", "trial", "direction_deg", "folder")
+#: Earlier names of protocol-sheet columns that :func:`read_study` still reads: a study written before the
+#: standing direction had one name (``orientation_deg``, the same degrees) -> the column's name now.
+TRIAL_COLUMN_ALIASES = {"orientation_deg": "direction_deg"}
 #: The platform survey's fields (``platform.json``) processing reads, each a number or three (m, ship axes,
 #: from the AHRS); ``load_cell_rotation_deg`` (deg) may be left out (135).
 PLATFORM_FIELDS = {"deck_height": 1, "motion_capture_origin": 3, "nav": 3, "load_cell_rotation_deg": 1}
@@ -258,8 +261,12 @@ def read_study(folder: str | os.PathLike) -> StudyIndex:
 
     Raises:
         DataFormatError: ``trials.csv`` or ``platform.json`` does not read (not UTF-8, a column or field
-            missing, a trial number that is not a whole number, an orientation that is not a finite
+            missing, a trial number that is not a whole number, a standing direction that is not a finite
             number of degrees, a survey value that is not a finite number), naming the file, line and field.
+
+    The standing direction is read from ``direction_deg`` (degrees) and kept in radians
+    (:attr:`StudyTrial.direction`); a sheet with the earlier column name ``orientation_deg`` reads the same
+    (:data:`TRIAL_COLUMN_ALIASES`).
     """
     folder = Path(folder)
     index = folder / "trials.csv"
@@ -267,7 +274,12 @@ def read_study(folder: str | os.PathLike) -> StudyIndex:
     reader = csv.DictReader(io.StringIO(read_text(index, expected), newline=""))
     trials = []
     try:
-        missing = [c for c in TRIAL_COLUMNS if c not in (reader.fieldnames or ())]
+        names, spelled = list(reader.fieldnames or ()), {}
+        for old, new in TRIAL_COLUMN_ALIASES.items():  # an index written with an earlier column name
+            if old in names and new not in names:
+                names[names.index(old)], spelled[new] = new, old
+        reader.fieldnames = names
+        missing = [c for c in TRIAL_COLUMNS if c not in names]
         if missing:
             raise DataFormatError("no such column", file=index, line=1, field=missing[0], expected=expected)
         for row in reader:
@@ -277,14 +289,16 @@ def read_study(folder: str | os.PathLike) -> StudyIndex:
             if not row["trial"].strip().isdecimal() or not row["trial"].strip().isascii():
                 raise DataFormatError(f"{row['trial']!r} is not a trial number", **where, field="trial",
                                       expected="a whole number (1, 2, ...)")
-            orientation = parse_decimal(row["orientation_deg"])
-            if orientation is None or not abs(orientation) <= 360.0:
-                raise DataFormatError(f"{row['orientation_deg']!r} is not an orientation", **where,
-                                      field="orientation_deg", expected="a finite number of degrees within +-360")
+            direction_deg = parse_decimal(row["direction_deg"])
+            if direction_deg is None or not abs(direction_deg) <= 360.0:
+                raise DataFormatError(f"{row['direction_deg']!r} is not a standing direction", **where,
+                                      field=spelled.get("direction_deg", "direction_deg"),
+                                      expected="a finite number of degrees within +-360")
             if not row["folder"].strip() or not row["subject"].strip():
                 name = "folder" if not row["folder"].strip() else "subject"
                 raise DataFormatError("empty", **where, field=name, expected=expected)
-            trials.append(StudyTrial(subject=row["subject"], trial=int(row["trial"]), orientation_deg=orientation,
+            trials.append(StudyTrial(subject=row["subject"], trial=int(row["trial"]),
+                                     direction=float(np.radians(direction_deg)),  # deg in the file -> rad
                                      folder=folder / row["folder"]))
     except csv.Error as error:
         raise DataFormatError(f"not CSV ({error})", file=index, line=reader.line_num, expected=expected) from None

@@ -174,7 +174,7 @@ def page_figure(series: Mapping, scalars: Mapping):
                             hspace=0.62, wspace=0.45, left=0.1, right=0.97)
     started = str(scalars.get("trial_start_utc") or "")
     title = (f"{scalars['trial']}" + (f", started {started} UTC" if started else "")
-             + f": standing at {scalars['orientation_deg']:.0f} deg"
+             + f": standing at {scalars['direction_deg']:.0f} deg"
              + (f", {scalars['subject_kind']} subject" if scalars.get("subject_kind") else "")
              + ("  (FELL at %.1f s)" % scalars["fall_time_s"] if scalars.get("fell") else ""))
     if scalars.get("subject_identified") is False:

@@ -777,7 +777,7 @@ def capture_support(processed, *, ankle_height: float | None = None):
     frames = processed.capture_inside()
     places = stance_places(processed.ankles[:, 0], processed.ankles[:, 1])
     A = places.mean(axis=0)
-    R = person_rotation(processed.orientation)[:2, :2]  # columns: P's x and y in S
+    R = person_rotation(processed.direction)[:2, :2]  # columns: P's x and y in S
 
     def forward(name):
         joint = processed.joints[IPI_JOINT_MAP.resolve(name) if name in IPI_JOINT_MAP.joints else name]

@@ -52,7 +52,7 @@ _COLUMNS = [
                          "(Appendix C's page heading; empty without a NAV)"),
     (r"subject_kind", "the kind of subject (the study truth's balance kind: model, off_model, independent...; "
                       "else 'identified <error reference>'): the representative trials are one per kind"),
-    (r"orientation_deg", "standing direction from the bow about the deck's normal (deg; 90 faces port)"),
+    (r"direction_deg", "standing direction from the bow about the deck's normal (deg; 90 faces port)"),
     (r"fell", "whether the simulation fell (true/false)"),
     (r"fall_time_s", "time of the fall from the simulation's start (s; empty/NaN if none)"),
     (r"simulated_s", "simulated span (s)"),

@@ -113,11 +113,11 @@ def _fell(row: Mapping) -> bool:
 
 def _direction_of(row: Mapping) -> float:
     """deg, the trial's standing direction, to the degree."""
-    return float(np.round(_value(row, "orientation_deg")))
+    return float(np.round(_value(row, "direction_deg")))
 
 
 def _directions(rows: Sequence[Mapping]) -> list[float]:
-    return sorted({_direction_of(r) for r in rows if np.isfinite(_value(r, "orientation_deg"))})
+    return sorted({_direction_of(r) for r in rows if np.isfinite(_value(r, "direction_deg"))})
 
 
 def _representative_score(row: Mapping) -> float:

@@ -17,6 +17,8 @@ import json
 from pathlib import Path
 from typing import Sequence
 
+import numpy as np
+
 from data_io.synthetic.c3d_trial import write_c3d_trial
 from data_io.synthetic.recipe import StudyRecipe, plan_session, subject_name, trial_name
 from data_io.synthetic.study import write_nav_logs, write_trial
@@ -46,7 +48,7 @@ def write_c3d_study(recipe: StudyRecipe, folder: str | Path, *, subjects: Sequen
                             recipe.layout.motion_capture_point())
             for stream in ("motion_capture", "load_cell", "left_insole", "right_insole"):
                 paths[stream].unlink()  # the C3D holds them
-            rows.append({"subject": name, "trial": k, "orientation_deg": spec.orientation,
+            rows.append({"subject": name, "trial": k, "direction_deg": float(np.degrees(spec.direction)),
                          "folder": f"{name}/{trial_name(k)}"})
         write_nav_logs(plan, root / name / "nav")
         props = link_properties(plan.subject.body)  # the subject's truth: what identification should find

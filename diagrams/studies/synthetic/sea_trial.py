@@ -113,7 +113,7 @@ def _simulate(plan: SessionPlan, trial: TrialPlan):
     from diagrams.studies.synthetic.subjects import pendulum_parameters
 
     recipe, person = plan.recipe, plan.subject
-    direction = np.radians(trial.orientation)
+    direction = trial.direction
     O = plan.stand_point(direction)
     first = trial.start - _WARM_UP
     span = trial.last_start + recipe.duration + _SIMULATION_TAIL - first
@@ -264,7 +264,7 @@ def _trial_truth(plan, trial, result, params, props, loads, O, direction, offset
     joint = inverse_dynamics(params, result.ship_motion, result.positions, result.velocities, result.accelerations)
     stomp = trial.stomp
     truth = {
-        "subject": plan.name, "trial": trial.index, "orientation_deg": trial.orientation,
+        "subject": plan.name, "trial": trial.index, "direction_deg": float(np.degrees(trial.direction)),
         "balance": dataclasses.asdict(plan.subject.balance), "attempt": plan.attempt,
         "mass": float(props.total_mass),
         "link_parameters": [dataclasses.asdict(link) for link in params.links],

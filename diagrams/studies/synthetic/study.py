@@ -39,7 +39,7 @@ from data_io.errors import ParameterError
 from data_io.folders import write_folder
 from data_io.frames import GRAVITY
 from data_io.synthetic.recipe import StudyRecipe, plan_session, subject_name, trial_name
-from data_io.synthetic.study import COMPRESSIONS, compress_file, write_nav_logs, write_trial
+from data_io.synthetic.study import COMPRESSIONS, TRIAL_COLUMNS, compress_file, write_nav_logs, write_trial
 from data_io.synthetic.subjects import link_properties
 from diagrams.studies.synthetic.sea_trial import TRUTH_RATE, SubjectFell, generate_trial
 from diagrams.studies.tasks import TaskCounts, TaskPool
@@ -75,7 +75,7 @@ def write_one_trial(recipe: StudyRecipe, subject: int, attempt: int, trial: int,
                         bvh_decimals=recipe.motion_capture.decimals)
     for path in paths.values():
         compress_file(path, compress)
-    return {"subject": name, "trial": trial, "orientation_deg": spec.orientation,
+    return {"subject": name, "trial": trial, "direction_deg": float(np.degrees(spec.direction)),
             "folder": f"{name}/{trial_name(trial)}", "seconds": time.perf_counter() - start,
             "outside_stance": (sum(data.truth["samples_foot_unloaded"].values()) if independent
                                else data.truth["samples_outside_stance"]),
@@ -141,7 +141,7 @@ def _readme(recipe: StudyRecipe, compress: str, summaries: list[dict], command: 
         "`diagrams.studies.synthetic` (`diagrams.studies.synthetic.study.write_study`); nothing here was measured.",
         "",
         f"- {recipe.subjects} subjects x {recipe.trials_per_subject} trials x {recipe.duration:g} s "
-        f"({trials} trials), orientations {', '.join(f'{o:g}' for o in recipe.orientations)} deg, cycled;",
+        f"({trials} trials), standing directions {', '.join(f'{np.degrees(d):g}' for d in recipe.directions)} deg, cycled;",
         f"- balance: `{recipe.balance}`; independent subjects: "
         f"{', '.join(map(str, recipe.independent_subjects)) or 'none'}; seed {recipe.seed}; AHRS faults (subject, "
         f"trial): {', '.join(map(str, recipe.ahrs_faults)) or 'none'};",
@@ -181,7 +181,8 @@ def _readme(recipe: StudyRecipe, compress: str, summaries: list[dict], command: 
         f"split at {recipe.instruments.nav.file_duration / 60:g}-minute windows of its clock | NMEA `$PSXN,23` (0.01 deg, "
         "0.01 m) with UTC time stamps (`data_io.instruments.seapath`) | the NAV logger's UTC |",
         "| `platform.json` | the experimenters' survey | positions (m, ship axes) relative to the AHRS | |",
-        "| `trials.csv` | the protocol sheet | subject, trial, orientation (deg to the centreline), folder | |",
+        "| `trials.csv` | the protocol sheet | subject, trial, direction_deg (standing direction, deg from the bow, "
+        "90 faces port), folder | |",
         "",
         "Each trial starts with a stomp of the left foot (thesis section 2.13.1) within its first 30 s: a peak in the",
         "head IMU's Z, the load cell's Fz, the left insole's sum and the left ankle's height. The AHRS's accelerometers",
@@ -375,10 +376,10 @@ def _write_index(root: Path, recipe: StudyRecipe, compress: str, summaries: list
     (root / "platform.json").write_text(json.dumps(survey, indent=1) + "\n", encoding="utf-8")
     with open(root / "trials.csv", "w", newline="", encoding="utf-8") as stream:
         writer = csv.writer(stream, lineterminator="\n")
-        writer.writerow(["subject", "trial", "orientation_deg", "folder"])
+        writer.writerow(list(TRIAL_COLUMNS))
         for summary in summaries:
             for t in summary["trials"]:
-                writer.writerow([t["subject"], t["trial"], f"{t['orientation_deg']:g}", t["folder"]])
+                writer.writerow([t["subject"], t["trial"], f"{t['direction_deg']:g}", t["folder"]])
     truth = root / "truth"
     truth.mkdir(exist_ok=True)
     (truth / "recipe.json").write_text(json.dumps(_plain(dataclasses.asdict(recipe)), indent=1) + "\n",

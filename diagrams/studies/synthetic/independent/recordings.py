@@ -278,7 +278,7 @@ def generate_independent_trial(plan: SessionPlan, trial: TrialPlan) -> TrialData
     recipe, person = plan.recipe, plan.subject
     m = recipe.instruments
     seed, s, k = recipe.seed, plan.subject_index, trial.index
-    direction = np.radians(trial.orientation)
+    direction = trial.direction
     O = plan.stand_point(direction)  # the ankles' midpoint, ankle height above the deck
     D = np.array([O[0], O[1], recipe.layout.deck_height])
     first = trial.start - WARM_UP
@@ -370,7 +370,7 @@ def _truth(plan, trial, run, D, direction, offsets, ankle, mount):
                             & (run.time <= trial.last_start + recipe.duration))
     unloaded = {side: int(np.count_nonzero(run.foot_force[side][inside, 2] < 1.0)) for side in ("left", "right")}
     truth = {
-        "subject": plan.name, "trial": trial.index, "orientation_deg": trial.orientation,
+        "subject": plan.name, "trial": trial.index, "direction_deg": float(np.degrees(trial.direction)),
         "balance": dataclasses.asdict(person.balance), "body": dataclasses.asdict(person.body),
         "attempt": plan.attempt, "mass": run.mass,
         "segments": [dataclasses.asdict(seg) for seg in person.body.segments()],
