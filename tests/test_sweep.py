@@ -200,6 +200,57 @@ def test_a_case_row_agrees_with_the_operability_study_for_the_same_case():
     assert row["mii_count"] >= 1 and row["max_com_tilt"] == outcome.max_com_angle and math.isnan(row["fall_time"])
 
 
+def _drawn_cases(seed, count, duration):
+    """Sweep cases drawn across the sweep's range: statures, masses, gains, both error references, standing
+    directions, seas, headings, speeds, deck points and seeds."""
+    rng = np.random.default_rng(seed)
+    return [SweepCase(height=float(rng.uniform(1.55, 1.95)), mass=float(rng.uniform(50.0, 100.0)),
+                      roll_gain=float(rng.uniform(600.0, 1400.0)), pitch_gain=float(rng.uniform(600.0, 1400.0)),
+                      error_reference=("acceleration_vector", "ship_vertical")[k % 2],
+                      direction=float(rng.uniform(-np.pi, np.pi)), significant_wave_height=float(rng.uniform(0.5, 4.5)),
+                      peak_period=float(rng.uniform(6.0, 12.0)), peak_enhancement=float(rng.uniform(1.0, 5.0)),
+                      heading=float(rng.uniform(0.0, 2 * np.pi)), speed=float(rng.uniform(0.0, 8.0)),
+                      deck_point=tuple(float(v) for v in rng.uniform(-1.0, 1.0, 3) * (30.0, 5.0, 8.0)),
+                      duration=duration, sample_rate=50.0, seed=int(rng.integers(0, 10**6))) for k in range(count)]
+
+
+def test_a_sweep_case_is_an_operability_case_and_its_motion_is_the_generators():
+    """The sweep runs a case through the operability study's functions: its situation is an OperabilityCase
+    field for field, and `case_motion` samples the realisation `generate_ship_motion` makes (the sweep's
+    generator before it was the operability study's), bit for bit."""
+    import dataclasses
+
+    from data_io.sea_state import SmallShipParticulars, generate_ship_motion
+    from diagrams.studies.operability import OperabilityCase, case_motion
+
+    for case in _drawn_cases(11, 4, 30.0):
+        situation = case.operability_case()
+        assert isinstance(situation, OperabilityCase)
+        assert all(getattr(situation, f.name) == getattr(case, f.name) for f in dataclasses.fields(OperabilityCase))
+        motion, harmonic = case_motion(situation, duration=case.duration, sample_rate=case.sample_rate,
+                                       seed=case.seed, rao=case.ship)
+        generated = generate_ship_motion(case.sea_state(), SmallShipParticulars(), case.duration, case.sample_rate,
+                                         speed=case.speed, heading=case.heading, seed=case.seed,
+                                         deck_point=np.asarray(case.deck_point, float))
+        assert harmonic is not None and np.array_equal(motion.time, generated.time)
+        assert all(np.array_equal(getattr(motion, name), getattr(generated, name))
+                   for name in ("angles", "angular_velocity", "angular_acceleration", "acceleration", "deck_point"))
+
+
+def test_a_sweep_rows_mii_count_is_the_exits_of_the_cof_from_the_base_of_support():
+    """For drawn persons and seas the row counts what `count_interruptions` counts of the CoF at the sole
+    (its own series) outside the subject's base of support, and its tilt and rate are the series'."""
+    from diagrams.studies.operability import count_interruptions
+
+    for case in _drawn_cases(24, 3, 15.0):
+        row, series = sweep_module.simulate_case(case)
+        cof, time = series["centre_of_force"], series["time"]
+        inside = case.base_of_support().contains(cof[:, 0], cof[:, 1])
+        assert row["mii_count"] == count_interruptions(time, inside)
+        assert row["mii_per_minute"] == pytest.approx(60.0 * row["mii_count"] / (time[-1] - time[0]), rel=1e-12)
+        assert 0.0 <= row["max_com_tilt"] < np.pi / 2
+
+
 @pytest.mark.slow
 def test_serial_processes_and_dask_give_bitwise_identical_results(tmp_path):
     base = SweepCase(duration=15.0, sample_rate=50.0)

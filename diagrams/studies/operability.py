@@ -63,7 +63,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from data_io.errors import ParameterError
-from data_io.sea_state import SeaState, SmallShipParticulars, ship_motion_harmonics
+from data_io.sea_state import SeaState, SmallShipParticulars, generate_ship_motion, ship_motion_harmonics
 from data_io.ship_motion import ShipMotion
 from data_io.ships import resolve_ship
 from diagrams.parameters import human_like
@@ -130,11 +130,14 @@ def count_interruptions(time, inside, *, min_separation: float = 1.0) -> int:
 DEFAULT_CONTROLLER = SensoryControllerParameters(error_reference="acceleration_vector")
 
 
-def case_motion(case: OperabilityCase, *, duration: float, sample_rate: float, seed: int = 0, rao=None):
+def case_motion(case: OperabilityCase, *, duration: float, sample_rate: float, seed: int = 0, rao=None,
+                harmonics: bool = True):
     """The ship motion at the case's deck point and its harmonics: ``(ShipMotion, HarmonicMotion)``.
 
-    The same realisation as ``data_io.sea_state.generate_ship_motion`` with
-    the same arguments. ``rao``: the generic small ship when None; a
+    The motion is ``data_io.sea_state.generate_ship_motion``'s realisation
+    with the case's arguments, the harmonics ``ship_motion_harmonics``' of
+    the same (None when ``harmonics`` is False: the motion alone, as the
+    sweep runs a case). ``rao``: the generic small ship when None; a
     ``ResponseAmplitudeOperator`` for the case's speed and heading; an
     ``RAOSet`` over speeds and headings (a hull's, ``data_io.hull_rao``, or a
     file's, ``data_io.rao_files``); or a recorded ``ShipMotion``, moved to the
@@ -148,17 +151,53 @@ def case_motion(case: OperabilityCase, *, duration: float, sample_rate: float, s
         raise ParameterError(f"duration ({duration!r} s) and sample_rate ({sample_rate!r} Hz) must be positive",
                              name="duration" if not duration > 0 else "sample_rate", expected="a positive number")
     if isinstance(rao, ShipMotion):
-        span = float(rao.time[-1] - rao.time[0])
-        if duration > span + 1e-9:
-            raise ParameterError(f"the recorded ship motion lasts {span:g} s, not {duration:g} s",
-                                 name="duration", expected=f"at most {span:g} s")
-        point = np.asarray(case.deck_point, float)
-        return (rao.at_point(point) if np.any(point != 0) else rao), None
+        return recorded_motion_at(rao, case.deck_point, duration), None
     sea = SeaState(case.significant_wave_height, case.peak_period, case.peak_enhancement)
-    harmonic = ship_motion_harmonics(sea, rao if rao is not None else SmallShipParticulars(), speed=case.speed,
-                                     heading=case.heading, seed=seed, deck_point=np.asarray(case.deck_point, float))
-    time = 0.0 + np.arange(int(round(duration * sample_rate)) + 1) / sample_rate
-    return harmonic.evaluate(time), harmonic
+    ship = rao if rao is not None else SmallShipParticulars()
+    options = dict(speed=case.speed, heading=case.heading, seed=seed, deck_point=np.asarray(case.deck_point, float))
+    motion = generate_ship_motion(sea, ship, duration, sample_rate, **options)
+    return motion, (ship_motion_harmonics(sea, ship, **options) if harmonics else None)
+
+
+def recorded_motion_at(motion: ShipMotion, deck_point, duration: float) -> ShipMotion:
+    """A recorded ship motion moved to ``deck_point`` (m, ship frame, from the recording's point), checked
+    to last ``duration`` s (a `ParameterError` naming ``duration`` if it is shorter)."""
+    span = float(motion.time[-1] - motion.time[0])
+    if duration > span + 1e-9:
+        raise ParameterError(f"the recorded ship motion lasts {span:g} s, not {duration:g} s",
+                             name="duration", expected=f"at most {span:g} s")
+    point = np.asarray(deck_point, float)
+    return motion.at_point(point) if np.any(point != 0) else motion
+
+
+@dataclass(frozen=True)
+class ModelJudgement:
+    """The four-link model's side of a trial's verdict (`judge_model`): its CoF at the sole against the BoS."""
+
+    cof: np.ndarray = field(repr=False)  # (N, 2) m, CoF at the sole from below the ankle, frame 2
+    events: tuple  # the model's MiiEvents (criterion "model"), by time
+    mii_per_minute: float  # 1/min, events per simulated minute (first logged sample to the last)
+    max_com_angle: float  # rad, largest CoM angle from the ship vertical
+
+    @property
+    def mii_count(self) -> int:
+        return len(self.events)
+
+
+def judge_model(result, *, support=BaseOfSupportRectangle(), min_separation: float = 1.0) -> ModelJudgement:
+    """The model's CoF at the sole (`sole_centre_of_force`, the support's ankle height) of a `TrialResult`, its
+    exits from ``support`` as MII events (`detect_events`: exits closer than ``min_separation`` s merged, the
+    count of `count_interruptions`), their rate and the largest CoM tilt: what `judge_trial` and the sweep's
+    `diagrams.studies.sweep.simulate_case` both report for the model."""
+    cof = sole_centre_of_force(result.ankle_moment_person_frame, reaction_force_person_frame(result),
+                               ankle_height=support.ankle_height)
+    margin, side = support.margin(cof)
+    events = detect_events(result.time, margin, side, criterion="model", min_separation=min_separation)
+    minutes = max(result.time[-1] - result.time[0], 1e-9) / 60.0
+    p = result.com_position
+    tilt = np.arccos(np.clip(p[:, 2] / np.linalg.norm(p, axis=1), -1, 1))
+    return ModelJudgement(cof=cof, events=tuple(events), mii_per_minute=len(events) / minutes,
+                          max_com_angle=float(tilt.max()))
 
 
 def judge_trial(result, case: OperabilityCase, *, support=BaseOfSupportRectangle(), criteria=None, motion=None,
@@ -176,14 +215,8 @@ def judge_trial(result, case: OperabilityCase, *, support=BaseOfSupportRectangle
     (nan without it); Graham's verdict uses the spectral rate when known.
     """
     direction = result.params.direction
-    cof = sole_centre_of_force(result.ankle_moment_person_frame, reaction_force_person_frame(result),
-                               ankle_height=support.ankle_height)
-    margin, side = support.margin(cof)
-    events = detect_events(result.time, margin, side, criterion="model", min_separation=min_separation)
-    minutes = max(result.time[-1] - result.time[0], 1e-9) / 60.0
-    p = result.com_position
-    tilt = np.arccos(np.clip(p[:, 2] / np.linalg.norm(p, axis=1), -1, 1))
-    rate = len(events) / minutes
+    model = judge_model(result, support=support, min_separation=min_separation)
+    rate = model.mii_per_minute
     if criteria is None:
         criteria = GrahamCriteria.for_person(result.params, ankle_height=support.ankle_height)
     if motion is not None:
@@ -197,9 +230,10 @@ def judge_trial(result, case: OperabilityCase, *, support=BaseOfSupportRectangle
     spectral = spectral_mii_rate(harmonic, criteria, direction=direction).total if harmonic is not None else np.nan
     judged = spectral if np.isfinite(spectral) else graham_rate
     return OperabilityOutcome(case=case, fell=result.fell, fall_time=result.fall.time if result.fell else np.nan,
-                              mii_count=len(events), mii_per_minute=rate, max_com_angle=float(tilt.max()), cof=cof,
-                              time=result.time, operable=(not result.fell) and rate <= mii_limit_per_minute,
-                              events=tuple(events), graham_events=graham_list, graham_mii_per_minute=graham_rate,
+                              mii_count=model.mii_count, mii_per_minute=rate, max_com_angle=model.max_com_angle,
+                              cof=model.cof, time=result.time,
+                              operable=(not result.fell) and rate <= mii_limit_per_minute,
+                              events=model.events, graham_events=graham_list, graham_mii_per_minute=graham_rate,
                               graham_spectral_mii_per_minute=float(spectral),
                               graham_operable=bool(judged <= mii_limit_per_minute), graham=estimators)
 

@@ -36,19 +36,24 @@ definition raises `SweepDefinitionError`, naming the file, the section and
 the field.
 
 One case.  `simulate_case` is the one function that runs a case (the runner
-calls it in `_execute` and nowhere else: a faster engine is swapped in there):
-the ship motion at the case's deck point is generated from the sea state
-through the response operators of the case's ``ship`` (`data_io.ships`: the
-generic small ship by default, a hull's Capytaine RAOs, an RAO file; or a
-recorded ship motion, moved to the deck point) by
-`data_io.sea_state.generate_ship_motion` (phases from the case's seed: same
-seed, same sea, whatever the heading), the person is simulated
-(`diagrams.sea_trial.simulate_trial`), and motion-induced interruptions are
-counted as `diagrams.studies.operability` counts them (centre of force from
-the ankle reaction against the base of support, here scaled to the
-subject's stature).  It returns the case's outcome (`RESULT_COLUMNS`) and its
-time series (`SERIES`); `run_case` returns the case's whole table row, its
-inputs (`SweepCase.columns`) and its outcome.
+calls it in `_execute` and nowhere else: a faster engine is swapped in there).
+A sweep case is an operability case (`SweepCase.operability_case`: deck
+point, sea state, heading, speed, standing direction) with a person, a
+controller and a run's length, and it is run with the operability study's own
+functions: the ship motion at the case's deck point by
+`diagrams.studies.operability.case_motion` from the sea state through the
+response operators of the case's ``ship`` (`data_io.ships`: the generic small
+ship by default, a hull's Capytaine RAOs, an RAO file; or a recorded ship
+motion, moved to the deck point; phases from the case's seed: same seed, same
+sea, whatever the heading; the realisation of
+`data_io.sea_state.generate_ship_motion`), the person simulated
+(`diagrams.sea_trial.simulate_trial`), and the model judged by
+`diagrams.studies.operability.judge_model` (centre of force at the sole from
+the ankle reaction against the base of support, here scaled to the subject's
+stature; what `judge_trial` reports for the model, without Graham's
+criteria).  It returns the case's outcome (`RESULT_COLUMNS`) and its time
+series (`SERIES`); `run_case` returns the case's whole table row, its inputs
+(`SweepCase.columns`) and its outcome.
 
 The runner.  `run_sweep(sweep, folder)` runs every case not finished yet and
 writes, each file completely or not at all (a temporary file beside it,
@@ -113,14 +118,14 @@ from tqdm import tqdm
 
 from data_io._files import atomic_write
 from data_io.errors import DataFormatError, ParameterError
-from data_io.sea_state import SeaState, generate_ship_motion
-from data_io.ship_motion import ShipMotion
+from data_io.sea_state import SeaState
 from data_io.ships import check_ship, resolve_ship
 from diagrams.parameters import human_like
 from diagrams.sea_trial import simulate_trial
 from diagrams.studies.kernels import compile_kernels
-from diagrams.studies.mii_criteria import BaseOfSupportRectangle, reaction_force_person_frame, sole_centre_of_force
-from diagrams.studies.operability import count_interruptions
+from diagrams.studies.mii_criteria import BaseOfSupportRectangle
+# recorded_motion_at: the sweep's name for it since before the operability study's was the one
+from diagrams.studies.operability import OperabilityCase, case_motion, judge_model, recorded_motion_at  # noqa: F401
 from diagrams.studies.tasks import TaskPool, dask_outcomes, serial_outcomes
 from diagrams.systems.controllers import SensoryControllerParameters
 
@@ -255,6 +260,12 @@ class SweepCase:
     def base_of_support(self):
         """operability's `BaseOfSupportRectangle` for this stature (toe, heel and ankle height scaled)."""
         return BaseOfSupportRectangle.for_stature(self.height)
+
+    def operability_case(self) -> OperabilityCase:
+        """The situation this case assesses as the operability study takes it: every field of
+        `diagrams.studies.operability.OperabilityCase` (deck point, sea state, heading, speed, standing
+        direction) is a field of this case, carried over."""
+        return OperabilityCase(**{f.name: getattr(self, f.name) for f in dataclasses.fields(OperabilityCase)})
 
 
 FIELD_NAMES = tuple(f.name for f in dataclasses.fields(SweepCase))
@@ -462,40 +473,20 @@ SERIES = {
 }
 
 
-def recorded_motion_at(motion: ShipMotion, deck_point, duration: float) -> ShipMotion:
-    """A recorded ship motion moved to ``deck_point`` (m, ship frame, from the recording's point), checked
-    to last ``duration`` s."""
-    span = float(motion.time[-1] - motion.time[0])
-    if duration > span + 1e-9:
-        raise ParameterError(f"the recorded ship motion lasts {span:g} s, the case {duration:g} s",
-                             name="duration", expected=f"at most {span:g} s")
-    point = np.asarray(deck_point, float)
-    return motion.at_point(point) if np.any(point != 0) else motion
-
-
 def simulate_case(case: SweepCase) -> tuple[dict, dict]:
-    """Simulate one case: its outcome row (`RESULT_COLUMNS`) and its time series (`SERIES`).
+    """Simulate one case: its outcome row (`RESULT_COLUMNS`) and its time series (`SERIES`), with the
+    operability study's motion (`case_motion`) and judgement of the model (`judge_model`) (module docstring).
 
     Raises whatever the ship-motion generator, the runner or the centre of
     force raise (the sweep records it).
     """
-    ship = resolve_ship(case.ship)
-    if isinstance(ship, ShipMotion):
-        motion = recorded_motion_at(ship, case.deck_point, case.duration)
-    else:
-        motion = generate_ship_motion(case.sea_state(), ship, case.duration, case.sample_rate,
-                                      speed=case.speed, heading=case.heading, seed=case.seed,
-                                      deck_point=np.asarray(case.deck_point, float))
+    motion, _ = case_motion(case.operability_case(), duration=case.duration, sample_rate=case.sample_rate,
+                            seed=case.seed, rao=case.ship, harmonics=False)
     result = simulate_trial(motion, case.person(), case.controller(), duration=case.duration,
                             output_rate=case.sample_rate)
     ankle = result.ankle_moment_person_frame
-    support = case.base_of_support()
-    cof = sole_centre_of_force(ankle, reaction_force_person_frame(result), ankle_height=support.ankle_height)
-    inside = support.contains(cof[:, 0], cof[:, 1])
-    count = count_interruptions(result.time, inside)
+    judged = judge_model(result, support=case.base_of_support())
     simulated = float(result.time[-1] - result.time[0])
-    p = result.com_position
-    tilt = np.arccos(np.clip(p[:, 2] / np.linalg.norm(p, axis=1), -1, 1))
     com = result.com_angles
     rms_com = np.sqrt(np.mean(com**2, axis=0))
     rms_ankle = np.sqrt(np.mean((ankle[:, :2] - ankle[:, :2].mean(axis=0)) ** 2, axis=0))
@@ -505,13 +496,13 @@ def simulate_case(case: SweepCase) -> tuple[dict, dict]:
         "fall_time": float(result.fall.time) if result.fell else math.nan,
         "fall_reason": result.fall.reason if result.fell else "",
         "simulated_time": simulated,
-        "mii_count": int(count),
-        "mii_per_minute": count / (max(simulated, 1e-9) / 60.0),
+        "mii_count": judged.mii_count,
+        "mii_per_minute": judged.mii_per_minute,
         "rms_com_roll": float(rms_com[0]),
         "rms_com_pitch": float(rms_com[1]),
         "max_com_roll": float(np.abs(com[:, 0]).max()),
         "max_com_pitch": float(np.abs(com[:, 1]).max()),
-        "max_com_tilt": float(tilt.max()),
+        "max_com_tilt": judged.max_com_angle,
         "correlation_roll": person["roll"],
         "correlation_pitch": person["pitch"],
         "correlation_inertial_roll": inertial["roll"],
@@ -528,7 +519,7 @@ def simulate_case(case: SweepCase) -> tuple[dict, dict]:
         "acceleration_angles_inertial": result.acceleration_angles_inertial,
         "ankle_moment": ankle,
         "reaction_force": result.reaction_force,
-        "centre_of_force": cof,
+        "centre_of_force": judged.cof,
     }
     return row, series
 

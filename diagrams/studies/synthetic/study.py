@@ -141,7 +141,8 @@ def _readme(recipe: StudyRecipe, compress: str, summaries: list[dict], command: 
         "`diagrams.studies.synthetic` (`diagrams.studies.synthetic.study.write_study`); nothing here was measured.",
         "",
         f"- {recipe.subjects} subjects x {recipe.trials_per_subject} trials x {recipe.duration:g} s "
-        f"({trials} trials), standing directions {', '.join(f'{np.degrees(d):g}' for d in recipe.directions)} deg, cycled;",
+        f"({trials} trials), standing directions "
+        f"{', '.join(f'{np.degrees(d):g}' for d in recipe.directions)} deg, cycled;",
         f"- balance: `{recipe.balance}`; independent subjects: "
         f"{', '.join(map(str, recipe.independent_subjects)) or 'none'}; seed {recipe.seed}; AHRS faults (subject, "
         f"trial): {', '.join(map(str, recipe.ahrs_faults)) or 'none'};",
