@@ -429,8 +429,9 @@ def build_parser(prog: str = PROG) -> Parser:
     p.add_argument("--peak-period", type=number(2.0, 25.0, "s"), default=9.0, metavar="S",
                    help="sea state's peak period, s (default 9)")
     p.add_argument("--speed", type=number(0.0, 15.0, "m/s"), default=3.0, metavar="M_S", help="ship speed (default 3)")
-    p.add_argument("--heading", type=number(0.0, 360.0, "deg"), default=120.0, metavar="DEG",
-                   help="wave heading relative to the bow, deg (180: head seas; default 120)")
+    p.add_argument("--heading-deg", "--heading", type=number(0.0, 360.0, "deg"), default=120.0, metavar="DEG",
+                   help="wave heading relative to the bow, deg (180: head seas; default 120; --heading is its "
+                        "earlier name)")
     p.add_argument("--deck-point", type=number(-200.0, 200.0, "m"), nargs=3, default=(0.0, 0.0, 1.5),
                    metavar=("X", "Y", "Z"), help="the person's ankle point in ship axes, m (default 0 0 1.5)")
     p.add_argument("--height", type=number(*STATURE_RANGE, "m"), default=1.75, help="stature, m (default 1.75)")
@@ -583,10 +584,10 @@ def _plan(args) -> int:
         where = f"the recording {str(args.ship_motion)!r}"
     else:
         motion = dict(significant_wave_height=args.significant_wave_height, peak_period=args.peak_period,
-                      speed=args.speed, heading=float(np.radians(args.heading)), seed=args.seed,
+                      speed=args.speed, heading=float(np.radians(args.heading_deg)), seed=args.seed,
                       deck_point=tuple(args.deck_point))
         where = (f"Hs {args.significant_wave_height:g} m, Tp {args.peak_period:g} s, {args.speed:g} m/s, waves at "
-                 f"{args.heading:g} deg, deck point {' '.join(f'{x:g}' for x in args.deck_point)} m")
+                 f"{args.heading_deg:g} deg, deck point {' '.join(f'{x:g}' for x in args.deck_point)} m")
     with _named_as_options({"trial_length": "--trial-length", "target": "--target", "ship_motion": "--ship-motion",
                             "person": "--gain-factor"}):
         plan = plan_trials(motion, person, args.trial_length, trials=args.trials, replicates=args.replicates,

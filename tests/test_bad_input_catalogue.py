@@ -997,7 +997,7 @@ def _model_argument_cases() -> list[Case]:
         ("inverse_dynamics", "v[sample 2]", lambda: inverse_dynamics(
             person, np.zeros((4, 12)), np.zeros((4, n)), np.where(np.arange(4)[:, None] == 2, np.nan, 0.0)
             * np.ones((4, n)), np.zeros((4, n)))),
-        ("inverse_dynamics", "ship_motion", lambda: inverse_dynamics(person, np.full((4, 12), np.inf),
+        ("inverse_dynamics", "ship_motion_vectors", lambda: inverse_dynamics(person, np.full((4, 12), np.inf),
                                                                      np.zeros((4, n)), np.zeros((4, n)),
                                                                      np.zeros((4, n)))),
         ("MultibodyTwin", "translational_input", lambda: MultibodyTwin(person, translational_input="jerk")),

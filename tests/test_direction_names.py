@@ -90,3 +90,11 @@ def test_the_plan_commands_direction_is_in_degrees_under_its_name_and_its_earlie
     args = build_parser().parse_args(["plan", option, "-37.5"])
     assert args.direction_deg == -37.5
     assert build_parser().parse_args(["plan"]).direction_deg == 0.0
+
+
+@pytest.mark.parametrize("option", ["--heading-deg", "--heading"])
+def test_the_plan_commands_heading_is_in_degrees_under_the_demos_name_and_its_earlier_one(option):
+    """The wave heading in degrees is ``--heading-deg`` in ``demo`` and ``plan`` alike."""
+    assert build_parser().parse_args(["plan", option, "150"]).heading_deg == 150.0
+    assert build_parser().parse_args(["plan"]).heading_deg == 120.0
+    assert build_parser().parse_args(["demo", "out", "--heading-deg", "150"]).heading_deg == 150.0

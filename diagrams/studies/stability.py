@@ -78,10 +78,10 @@ class ClosedLoopLinearizer:
         self._source = self.diagram.GetSubsystemByName("ship_motion")
         self._plant = self.diagram.GetSubsystemByName("plant")
 
-    def __call__(self, state, ship_motion) -> np.ndarray:
+    def __call__(self, state, ship_motion_vector) -> np.ndarray:
         """The closed loop's state matrix (2n x 2n) at this state and ship-motion value."""
         src_ctx = self._source.GetMyMutableContextFromRoot(self.context)
-        self._source.get_mutable_source_value(src_ctx).SetFromVector(np.asarray(ship_motion, float))
+        self._source.get_mutable_source_value(src_ctx).SetFromVector(np.asarray(ship_motion_vector, float))
         self._plant.GetMyMutableContextFromRoot(self.context).SetContinuousState(np.asarray(state, float))
         lin = FirstOrderTaylorApproximation(self.diagram, self.context,
                                             input_port_index=InputPortSelection.kNoInput,
@@ -89,9 +89,9 @@ class ClosedLoopLinearizer:
         return np.array(lin.A())
 
 
-def linearize_closed_loop(params, controller, state, ship_motion, *, plant: str = "kane") -> np.ndarray:
+def linearize_closed_loop(params, controller, state, ship_motion_vector, *, plant: str = "kane") -> np.ndarray:
     """Drake's linearization of plant + controller at one operating point."""
-    return ClosedLoopLinearizer(params, controller, plant=plant)(state, ship_motion)
+    return ClosedLoopLinearizer(params, controller, plant=plant)(state, ship_motion_vector)
 
 
 class ClosedLoopEquations:
@@ -120,21 +120,21 @@ class ClosedLoopEquations:
             self.plant_context = self.plant.GetMyMutableContextFromRoot(self.context)
             self.source_context = self.source.GetMyMutableContextFromRoot(self.context)
 
-    def _float_at(self, state, ship_motion):
+    def _float_at(self, state, ship_motion_vector):
         parts = self._float
-        parts.source.get_mutable_source_value(parts.source_context).SetFromVector(np.asarray(ship_motion, float))
+        parts.source.get_mutable_source_value(parts.source_context).SetFromVector(np.asarray(ship_motion_vector, float))
         parts.plant_context.SetContinuousState(np.asarray(state, float))
         return parts
 
-    def mass_matrix(self, state, ship_motion) -> np.ndarray:
-        parts = self._float_at(state, ship_motion)
+    def mass_matrix(self, state, ship_motion_vector) -> np.ndarray:
+        parts = self._float_at(state, ship_motion_vector)
         return np.array(parts.plant.CalcMassMatrix(parts.plant_context), float)
 
-    def active_forces(self, state, ship_motion) -> np.ndarray:
-        parts = self._float_at(state, ship_motion)
+    def active_forces(self, state, ship_motion_vector) -> np.ndarray:
+        parts = self._float_at(state, ship_motion_vector)
         return np.array(parts.plant.CalcActiveForces(parts.plant_context), float)
 
-    def derivatives(self, state, ship_motion) -> dict[str, np.ndarray]:
+    def derivatives(self, state, ship_motion_vector) -> dict[str, np.ndarray]:
         """Values and exact state Jacobians of qdot, vdot, A4, f and b at one point.
 
         Keys: ``vdot`` (n), ``A`` (n, n); ``d_qdot``, ``d_vdot``, ``d_f``,
@@ -142,7 +142,7 @@ class ClosedLoopEquations:
         """
         parts = self._autodiff
         n = self.n
-        ship = np.array([AutoDiffXd(float(v)) for v in np.asarray(ship_motion, float)], dtype=object)
+        ship = np.array([AutoDiffXd(float(v)) for v in np.asarray(ship_motion_vector, float)], dtype=object)
         parts.source.get_mutable_source_value(parts.source_context).SetFromVector(ship)
         parts.plant_context.SetContinuousState(InitializeAutoDiff(np.asarray(state, float)).reshape(-1))
         xdot = parts.plant.EvalTimeDerivatives(parts.plant_context).CopyToVector()
@@ -160,7 +160,7 @@ class ClosedLoopEquations:
                 "d_qdot": dx[:n], "d_vdot": dx[n:], "d_A": dA, "d_f": jacobian(f), "d_b": jacobian(b)}
 
 
-def thesis_linearization(params: PendulumParameters, controller, state, ship_motion, *, epsilon: float = 1e-7,
+def thesis_linearization(params: PendulumParameters, controller, state, ship_motion_vector, *, epsilon: float = 1e-7,
                          difference: str = "forward", equations: ClosedLoopEquations | None = None) -> np.ndarray:
     """Eqs. 5.28-5.34: companion matrix from A(x_p) and finite differences of f.
 
@@ -173,23 +173,23 @@ def thesis_linearization(params: PendulumParameters, controller, state, ship_mot
     eq = equations or ClosedLoopEquations(params, controller)
     n = params.num_free
     x = np.asarray(state, float)
-    A = eq.mass_matrix(x, ship_motion)
-    f_p = eq.active_forces(x, ship_motion)
+    A = eq.mass_matrix(x, ship_motion_vector)
+    f_p = eq.active_forces(x, ship_motion_vector)
     D = np.empty((n, 2 * n))
     for i in range(2 * n):
         e = np.zeros(2 * n)
         e[i] = epsilon
-        f_plus = eq.active_forces(x + e, ship_motion)
+        f_plus = eq.active_forces(x + e, ship_motion_vector)
         if difference == "forward":
             D[:, i] = (f_plus - f_p) / epsilon
         else:
-            D[:, i] = (f_plus - eq.active_forces(x - e, ship_motion)) / (2 * epsilon)
+            D[:, i] = (f_plus - eq.active_forces(x - e, ship_motion_vector)) / (2 * epsilon)
     K, C = D[:, :n], D[:, n:]  # eqs. 5.31-5.33
     Ainv = np.linalg.inv(A)
     return np.block([[np.zeros((n, n)), np.eye(n)], [Ainv @ K, Ainv @ C]])  # eq. 5.34
 
 
-def linearization_terms(params: PendulumParameters, controller, state, ship_motion, *,
+def linearization_terms(params: PendulumParameters, controller, state, ship_motion_vector, *,
                         equations: ClosedLoopEquations | None = None) -> dict[str, np.ndarray]:
     """The exact Jacobian of the closed loop split into the thesis' part and the three
     terms eq. 5.34 drops (see the module docstring); each (2n x 2n), exact (AutoDiffXd).
@@ -200,7 +200,7 @@ def linearization_terms(params: PendulumParameters, controller, state, ship_moti
     """
     eq = equations or ClosedLoopEquations(params, controller)
     n = params.num_free
-    d = eq.derivatives(state, ship_motion)
+    d = eq.derivatives(state, ship_motion_vector)
     Ainv = np.linalg.inv(d["A"])
     Z, I = np.zeros((n, n)), np.eye(n)
     df, db = d["d_f"], d["d_b"]

@@ -347,11 +347,12 @@ def KanePlant_(T):
 KanePlant = KanePlant_[None]
 
 
-def inverse_dynamics(params: PendulumParameters, ship_motion, q, v, vdot, *,
+def inverse_dynamics(params: PendulumParameters, ship_motion_vectors, q, v, vdot, *,
                      translational_input: str = "acceleration") -> dict[str, np.ndarray]:
     """Joint moments and reaction force that produce a prescribed motion (eq. 4.55).
 
-    ship_motion: (N, 12) in the plant's port layout; q, v, vdot: (N, n) angles,
+    ship_motion_vectors: (N, 12) ship-motion vectors in the plant's port layout
+    (`data_io.ship_motion.SHIP_MOTION_VECTOR_NAMES`); q, v, vdot: (N, n) angles,
     speeds and their derivatives of the free DOF (the plant's conventions).
     Returns ``joint_moments`` (N, 12): for each joint, the moment the parent
     exerts on the distal links about the joint point, child frame (the
@@ -361,7 +362,7 @@ def inverse_dynamics(params: PendulumParameters, ship_motion, q, v, vdot, *,
     """
     model = KaneModel(params, translational_input)
     n = model.n
-    ship = np.atleast_2d(np.asarray(ship_motion, float))
+    ship = np.atleast_2d(np.asarray(ship_motion_vectors, float))
     N = ship.shape[0]
     arrays = {}
     for name, arr, width in (("q", q, n), ("v", v, n), ("vdot", vdot, n)):
@@ -376,8 +377,9 @@ def inverse_dynamics(params: PendulumParameters, ship_motion, q, v, vdot, *,
                                  name=f"{name}[sample {bad}]", expected="finite values in every sample")
         arrays[name] = a
     if ship.shape[1] != 12 or not np.all(np.isfinite(ship)):
-        raise ParameterError(f"inverse_dynamics: ship_motion must be finite with shape ({N}, 12), got {ship.shape}",
-                             name="ship_motion", expected=f"finite values of shape ({N}, 12)")
+        raise ParameterError(f"inverse_dynamics: ship_motion_vectors must be finite with shape ({N}, 12), "
+                             f"got {ship.shape}", name="ship_motion_vectors",
+                             expected=f"finite values of shape ({N}, 12)")
     out = model.evaluate_batch(np.concatenate((arrays["q"], arrays["v"]), axis=1), ship, np.zeros((N, 12)),
                                vdot=arrays["vdot"])
     return {name: out[name] for name in ("joint_moments", "reaction_force", "ankle_moment",
