@@ -372,7 +372,7 @@ def build_parser(prog: str = PROG) -> Parser:
                         "model, sharing nothing with the fitted model ('none' for none; default none; --sample: "
                         "3,4)")
     p.add_argument("--trials", type=whole(1, MAX_TRIALS_PER_SUBJECT),
-                   help="trials per subject, orientations 0, 45, 90 deg cycled (default 6)")
+                   help="trials per subject, standing directions 0, 45, 90 deg cycled (default 6)")
     p.add_argument("--duration", type=number(0.0, MAX_DURATION, "s", low_open=True),
                    help=f"seconds of every recording (default 360, at most {MAX_DURATION:g})")
     p.add_argument("--seed", type=whole(0, MAX_SEED),
@@ -438,14 +438,16 @@ def build_parser(prog: str = PROG) -> Parser:
     p.add_argument("--peak-period", type=number(2.0, 25.0, "s"), default=9.0, metavar="S",
                    help="sea state's peak period, s (default 9)")
     p.add_argument("--speed", type=number(0.0, 15.0, "m/s"), default=3.0, metavar="M_S", help="ship speed (default 3)")
-    p.add_argument("--heading", type=number(0.0, 360.0, "deg"), default=120.0, metavar="DEG",
-                   help="wave heading relative to the bow, deg (180: head seas; default 120)")
+    p.add_argument("--heading-deg", "--heading", type=number(0.0, 360.0, "deg"), default=120.0, metavar="DEG",
+                   help="wave heading relative to the bow, deg (180: head seas; default 120; --heading is its "
+                        "earlier name)")
     p.add_argument("--deck-point", type=number(-200.0, 200.0, "m"), nargs=3, default=(0.0, 0.0, 1.5),
                    metavar=("X", "Y", "Z"), help="the person's ankle point in ship axes, m (default 0 0 1.5)")
     p.add_argument("--height", type=number(*STATURE_RANGE, "m"), default=1.75, help="stature, m (default 1.75)")
     p.add_argument("--mass", type=number(*MASS_RANGE, "kg"), default=78.0, help="body mass, kg (default 78)")
-    p.add_argument("--direction", type=number(-360.0, 360.0, "deg"), default=0.0,
-                   help="standing direction, deg to the centreline (default 0)")
+    p.add_argument("--direction-deg", "--direction", type=number(-360.0, 360.0, "deg"), default=0.0, metavar="DEG",
+                   help="standing direction about the deck normal from the bow, deg, 90 faces port (default 0; "
+                        "--direction is its earlier name)")
     p.add_argument("--gain-factor", type=number(1.0, 50.0, "", low_open=True), default=2.5,
                    help="prior gains k1 = k2 as a factor of m g h (default 2.5)")
     p.add_argument("--rate-factor", type=number(0.0, 2.0, "s"), default=0.2, help="prior rate factor, s (default 0.2)")
@@ -582,7 +584,7 @@ def _sweep(args) -> int:
 
 
 def _plan(args) -> int:
-    params = human_like(args.height, args.mass, direction=float(np.radians(args.direction)))
+    params = human_like(args.height, args.mass, direction=float(np.radians(args.direction_deg)))
     person = prior_person(params, gain_factor=args.gain_factor, rate_factor=args.rate_factor,
                           error_reference=args.error_reference, neural_delay=args.delay,
                           motor_noise=args.motor_noise)
@@ -591,10 +593,10 @@ def _plan(args) -> int:
         where = f"the recording {str(args.ship_motion)!r}"
     else:
         motion = dict(significant_wave_height=args.significant_wave_height, peak_period=args.peak_period,
-                      speed=args.speed, heading=float(np.radians(args.heading)), seed=args.seed,
+                      speed=args.speed, heading=float(np.radians(args.heading_deg)), seed=args.seed,
                       deck_point=tuple(args.deck_point))
         where = (f"Hs {args.significant_wave_height:g} m, Tp {args.peak_period:g} s, {args.speed:g} m/s, waves at "
-                 f"{args.heading:g} deg, deck point {' '.join(f'{x:g}' for x in args.deck_point)} m")
+                 f"{args.heading_deg:g} deg, deck point {' '.join(f'{x:g}' for x in args.deck_point)} m")
     with _named_as_options({"trial_length": "--trial-length", "target": "--target", "ship_motion": "--ship-motion",
                             "person": "--gain-factor"}):
         plan = plan_trials(motion, person, args.trial_length, trials=args.trials, replicates=args.replicates,
