@@ -11,14 +11,21 @@ reference (the two laws need different gains; a reference with fewer than
 wider side, so an asymmetric interval is not narrowed; an interval reaching
 zero or below gives ``s_i`` of :data:`UNDETERMINED`: the data say nothing).
 
-``mu`` and ``tau^2`` by DerSimonian and Laird's moment estimator (no
-likelihood iteration, and ``tau^2 >= 0``); the posterior of ``y_i`` given the
-crew is normal with weight ``w_i = tau^2 / (tau^2 + s_i^2)`` on the subject's
-own estimate::
+``mu`` and ``tau^2`` by Paule and Mandel's estimator (``tau^2 >= 0`` where the
+generalised Q statistic equals its expectation, a one-dimensional root): the
+DerSimonian-Laird moment estimator used before underestimates ``tau^2`` when
+most of a group is barely determined, and its pooled intervals then held
+86-90 % of the truth on crews whose gains are log-uniform over 1.2-6 m g h
+with six of ten barely determined (``tests/test_pooling.py``). The posterior
+of ``y_i`` given the crew is normal with weight ``w_i = tau^2 / (tau^2 +
+s_i^2)`` on the subject's own estimate::
 
     mean_i = mu + w_i (y_hat_i - mu),   var_i = w_i s_i^2 + (1 - w_i)^2 var(mu_hat)
 
 and ``1 - w_i`` is how much came from the crew (:attr:`PooledGain.crew_share`).
+The 95 % interval's quantile is ``w_i 1.96 + (1 - w_i) t``, ``t`` Student's
+0.975 quantile with the group's size minus one degrees of freedom: the crew's
+part predicts a new member from a spread estimated on a few subjects.
 A well-determined subject (a few per cent) keeps its own estimate; one whose
 interval spans zero gets the crew's, with the crew's spread as its interval.
 Why this and not a full hierarchical model: with a normal prior and
@@ -32,6 +39,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+from scipy import optimize, stats
 
 from data_io.errors import ParameterError
 
@@ -67,16 +75,25 @@ def _log_estimate(value: float, interval: tuple, mgh: float) -> tuple[float, flo
     return float(y), float(max(s, 1e-6))
 
 
-def _dersimonian_laird(y: np.ndarray, s: np.ndarray) -> tuple[float, float, float]:
-    """(mu, tau^2, var(mu_hat)) of y_i ~ N(mu, tau^2 + s_i^2)."""
-    w = 1.0 / s**2
-    mu_fixed = np.sum(w * y) / np.sum(w)
-    q = np.sum(w * (y - mu_fixed) ** 2)
-    denominator = np.sum(w) - np.sum(w**2) / np.sum(w)
-    tau2 = max(0.0, (q - (len(y) - 1)) / denominator) if denominator > 0 else 0.0
+def _paule_mandel(y: np.ndarray, s: np.ndarray) -> tuple[float, float, float]:
+    """(mu, tau^2, var(mu_hat)) of y_i ~ N(mu, tau^2 + s_i^2): tau^2 where the generalised Q statistic
+    equals its expectation n - 1 (zero when it falls short at tau^2 = 0)."""
+    n = len(y)
+
+    def excess(tau2):
+        v = 1.0 / (s**2 + tau2)
+        mu = np.sum(v * y) / np.sum(v)
+        return float(np.sum(v * (y - mu) ** 2) - (n - 1))
+
+    tau2 = 0.0
+    if n > 1 and excess(0.0) > 0:
+        high = max(1.0, 10.0 * float(np.var(y)))
+        while excess(high) > 0:
+            high *= 10.0
+        tau2 = float(optimize.brentq(excess, 0.0, high, xtol=1e-12))
     v = 1.0 / (s**2 + tau2)
     mu = float(np.sum(v * y) / np.sum(v))
-    return mu, float(tau2), float(1.0 / np.sum(v))
+    return mu, tau2, float(1.0 / np.sum(v))
 
 
 def pool_gains(values: Sequence[float], intervals: Sequence[tuple], mgh: Sequence[float],
@@ -104,11 +121,14 @@ def pool_gains(values: Sequence[float], intervals: Sequence[tuple], mgh: Sequenc
     out = []
     for i in range(n):
         members = groups[references[i]]
-        mu, tau2, var_mu = _dersimonian_laird(y[members], s[members])
+        mu, tau2, var_mu = _paule_mandel(y[members], s[members])
         w = tau2 / (tau2 + s[i] ** 2) if tau2 + s[i] ** 2 > 0 else 1.0
         mean = mu + w * (y[i] - mu)
         var = w * s[i] ** 2 + (1 - w) ** 2 * var_mu
-        half = _Z * np.sqrt(var)
+        # the crew's part is a prediction for a new member of a crew whose spread is estimated from the
+        # group: Student's t with the group's degrees of freedom, the subject's own part normal
+        quantile = w * _Z + (1 - w) * stats.t.ppf(0.975, max(int(members.sum()) - 1, 1))
+        half = quantile * np.sqrt(var)
         out.append(PooledGain(value=float(mgh[i] * np.exp(mean)),
                               interval=(float(mgh[i] * np.exp(mean - half)), float(mgh[i] * np.exp(mean + half))),
                               own=float(values[i]), own_interval=tuple(map(float, intervals[i])),

@@ -42,6 +42,27 @@ def test_pooled_intervals_hold_95_percent_and_the_barely_determined_borrow_from_
     assert np.mean(narrower) > 0.95
 
 
+def test_pooled_intervals_hold_when_most_of_a_small_crew_is_barely_determined_and_gains_are_not_normal():
+    """Crews of 10 whose gains are log-uniform over 1.2-6 m g h (the virtual crew's range, not the normal
+    the pooling assumes), six of them barely determined (log errors 0.3-1.5): over 300 crews the pooled
+    intervals hold the truth for at least 92 % of all subjects and at least 90 % of the barely determined
+    (with DerSimonian-Laird's tau^2 and normal quantiles they held 90 % and 86 %)."""
+    rng = np.random.default_rng(2604)
+    hits, barely = [], []
+    for _ in range(300):
+        y = rng.uniform(np.log(1.2), np.log(6.0), 10)
+        s = rng.uniform(0.01, 0.08, 10)
+        s[:6] = rng.uniform(0.3, 1.5, 6)
+        estimate = y + s * rng.standard_normal(10)
+        mgh = np.full(10, 650.0)
+        intervals = [(m * np.exp(e - Z * si), m * np.exp(e + Z * si)) for m, e, si in zip(mgh, estimate, s)]
+        pooled = pool_gains(mgh * np.exp(estimate), intervals, mgh, ["acceleration_vector"] * 10)
+        inside = [q.interval[0] <= t <= q.interval[1] for t, q in zip(mgh * np.exp(y), pooled)]
+        hits += inside
+        barely += inside[:6]
+    assert np.mean(hits) >= 0.92 and np.mean(barely) >= 0.90, (np.mean(hits), np.mean(barely))
+
+
 def test_an_interval_reaching_zero_takes_the_crews_gain():
     rng = np.random.default_rng(2602)
     truth, values, intervals, mgh = _crew(rng, undetermined=0)
