@@ -35,7 +35,9 @@ from __future__ import annotations
 import argparse
 import concurrent.futures
 import dataclasses
+import json
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -86,6 +88,9 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=260)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--plan-every", type=int, default=5, help="plan every n-th member's trials (0: none)")
+    parser.add_argument("--save", type=Path, default=None,
+                        help="also write each subject's truth, calibrated values and intervals and m g h as JSON "
+                             "(to pool the crew again without identifying it)")
     args = parser.parse_args()
     start = time.perf_counter()
     crew = draw_crew(args.subjects, args.seed)
@@ -148,6 +153,11 @@ def main() -> int:
                   f"{100 * (fit.roll_gain / truth['roll_gain'] - 1):+.1f} %, "
                   f"{100 * (fit.pitch_gain / truth['pitch_gain'] - 1):+.1f} %; rate factor "
                   f"{100 * (fit.rate_factor / truth['rate_factor'] - 1):+.1f} %", flush=True)
+        if args.save is not None:
+            args.save.write_text(json.dumps([
+                {"name": m.name, "reference": m.person.controller.error_reference, "mgh": mgh, "truth": t,
+                 "values": {g: c.values[g] for g in GAINS}, "intervals": {g: list(c.intervals[g]) for g in GAINS}}
+                for m, c, t, mgh in rows], indent=1))
         pooled_hits, shares = {g: [] for g in GAINS}, []
         if len(rows) >= 3:
             for g in GAINS:
