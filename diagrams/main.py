@@ -47,15 +47,15 @@ DIRECTIONS_DEG = (0.0, 45.0, 90.0)
 REFERENCES = ("ship_vertical", "acceleration_vector")
 
 
-def run_study(ship_motion, *, duration=None, height=1.75, mass=78.0, gain=950.0, directions=DIRECTIONS_DEG,
+def run_study(ship_motion, *, duration=None, height=1.75, mass=78.0, gain=950.0, directions_deg=DIRECTIONS_DEG,
               references=REFERENCES):
-    """Simulate every direction and reference; returns {(reference, direction_deg): TrialResult}."""
+    """Simulate every standing direction (deg) and reference; returns {(reference, direction_deg): TrialResult}."""
     results = {}
     for reference in references:
         gains = SensoryControllerParameters(roll_gain=gain, pitch_gain=gain, error_reference=reference)
-        for direction in directions:
-            params = human_like(height, mass, direction=np.radians(direction))
-            results[reference, direction] = simulate_trial(ship_motion, params, gains, duration=duration)
+        for direction_deg in directions_deg:
+            params = human_like(height, mass, direction=np.radians(direction_deg))
+            results[reference, direction_deg] = simulate_trial(ship_motion, params, gains, duration=duration)
     return results
 
 
@@ -63,17 +63,17 @@ def _plots(results, folder: Path):
     matplotlib.use("Agg")
 
     references = sorted({r for r, _ in results}, key=REFERENCES.index)
-    directions = sorted({d for _, d in results})
+    directions_deg = sorted({d for _, d in results})
     for reference in references:
-        fig, axes = plt.subplots(len(directions), 2, figsize=(12, 2.6 * len(directions)), sharex=True,
+        fig, axes = plt.subplots(len(directions_deg), 2, figsize=(12, 2.6 * len(directions_deg)), sharex=True,
                                  squeeze=False)
-        for row, direction in enumerate(directions):
-            r = results[reference, direction]
+        for row, direction_deg in enumerate(directions_deg):
+            r = results[reference, direction_deg]
             for col, name in enumerate(("roll", "pitch")):
                 ax = axes[row, col]
                 ax.plot(r.time, np.degrees(r.acceleration_angles[:, col]), lw=0.8, label="ACCEL")
                 ax.plot(r.time, np.degrees(r.com_angles[:, col]), lw=0.8, label="4BAR CoM")
-                ax.set_ylabel(f"{direction:.0f} deg: {name} (deg)")
+                ax.set_ylabel(f"{direction_deg:.0f} deg: {name} (deg)")
                 ax.grid(alpha=0.3)
         axes[0, 0].legend(loc="upper right")
         axes[-1, 0].set_xlabel("time (s)")
@@ -83,15 +83,15 @@ def _plots(results, folder: Path):
         fig.savefig(folder / f"com_vs_acceleration_{reference}.png", dpi=110)
         plt.close(fig)
 
-        fig, axes = plt.subplots(len(directions), 2, figsize=(12, 2.6 * len(directions)), sharex=True,
+        fig, axes = plt.subplots(len(directions_deg), 2, figsize=(12, 2.6 * len(directions_deg)), sharex=True,
                                  squeeze=False)
-        for row, direction in enumerate(directions):
-            r = results[reference, direction]
+        for row, direction_deg in enumerate(directions_deg):
+            r = results[reference, direction_deg]
             M = r.ankle_moment_person_frame
             for col, name in enumerate(("roll", "pitch")):
                 ax = axes[row, col]
                 ax.plot(r.time, M[:, col], lw=0.8)
-                ax.set_ylabel(f"{direction:.0f} deg: M_{name} (N m)")
+                ax.set_ylabel(f"{direction_deg:.0f} deg: M_{name} (N m)")
                 ax.grid(alpha=0.3)
         axes[-1, 0].set_xlabel("time (s)")
         axes[-1, 1].set_xlabel("time (s)")
@@ -109,13 +109,13 @@ def summary_text(results, source: str) -> str:
     header = (f"{'reference':<20} {'dir':>5} {'r_roll':>8} {'r_pitch':>8} {'r_roll_in':>9} {'r_pitch_in':>10} "
               f"{'max|CoM| roll,pitch (deg)':>26} {'RMS M roll,pitch (N m)':>24} {'wall (s)':>8}  fall")
     lines.append(header)
-    for (reference, direction), r in results.items():
+    for (reference, direction_deg), r in results.items():
         person, inertial = r.correlation("person"), r.correlation("inertial")
         max_com = np.degrees(np.abs(r.com_angles).max(axis=0))
         M = r.ankle_moment_person_frame
         rms = np.sqrt(np.mean((M[:, :2] - M[:, :2].mean(axis=0)) ** 2, axis=0))
         fall = "none" if r.fall is None else f"{r.fall.reason} at {r.fall.time:.2f} s"
-        lines.append(f"{reference:<20} {direction:>5.0f} {person['roll']:>8.3f} {person['pitch']:>8.3f} "
+        lines.append(f"{reference:<20} {direction_deg:>5.0f} {person['roll']:>8.3f} {person['pitch']:>8.3f} "
                      f"{inertial['roll']:>9.3f} {inertial['pitch']:>10.3f} "
                      f"{max_com[0]:>12.2f},{max_com[1]:>7.2f}      {rms[0]:>10.1f},{rms[1]:>8.1f}    "
                      f"{r.wall_time:>8.2f}  {fall}")
