@@ -124,7 +124,7 @@ from diagrams.parameters import human_like
 from diagrams.sea_trial import simulate_trial
 from diagrams.studies.kernels import compile_kernels
 from diagrams.studies.mii_criteria import BaseOfSupportRectangle
-# recorded_motion_at: the sweep's name for it since before the operability study's was the one
+# recorded_motion_at is re-exported: it was the sweep's before the operability study held it
 from diagrams.studies.operability import OperabilityCase, case_motion, judge_model, recorded_motion_at  # noqa: F401
 from diagrams.studies.tasks import TaskPool, dask_outcomes, serial_outcomes
 from diagrams.systems.controllers import SensoryControllerParameters
