@@ -138,7 +138,7 @@ def test_closed_loop_derivative_is_the_kernels_composed_bitwise(motion, case):
         if kind == clk.SENSORY:
             tau = ck.sensory_control(z, n, model.free, model.mode, model.mass, model.com, model.qvec,
                                      params.gravity, model.R12, params.direction, model.translational, cf[0:7],
-                                     cf[7:14], cf[14], ci[0] == 1, ci[1] == 1, np.empty(ck.SENSORY_OUTPUTS))[:12]
+                                     cf[7:14], cf[14], cf[15], ci[1] == 1, np.empty(ck.SENSORY_OUTPUTS))[:12]
         else:
             tau = ck.psm3d_control(z, n, model.free, model.mode, model.mass, model.com, model.qvec, model.R12,
                                    cf[0:4], np.empty(12))

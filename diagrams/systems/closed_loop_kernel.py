@@ -99,7 +99,7 @@ def _controller(kind, z, n, mass, com, qvec, gravity, R12, free, direction, tran
     as the sensory law is into it (the calls' argument passing cost a tenth of a derivative)."""
     if kind == SENSORY:
         ck.sensory_control_into(z, n, mass, com, qvec, gravity, R12, direction, translational, cf[0:7], cf[7:14],
-                                cf[14], ci[0] == 1, ci[1] == 1, inertial, kinematics, control_work, buffer)
+                                cf[14], cf[15], ci[1] == 1, inertial, kinematics, control_work, buffer)
     elif kind == PSM3D:
         ck.psm3d_control_into(z, n, mass, com, qvec, R12, cf[0:4], kinematics, control_work, buffer)
     elif kind == SPRING_DAMPER:

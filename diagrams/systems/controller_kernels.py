@@ -178,23 +178,25 @@ def person_angles_batch(Z, n, free, mode, mass, com, qvec, gravity, R12, directi
 
 @numba.njit(cache=True)
 def sensory_control(z, n, free, mode, mass, com, qvec, gravity, R12, direction, translational,
-                    gains, a, rate_factor, accel_reference, absolute_rates, out):
+                    gains, a, rate_factor, sensory_weight, absolute_rates, out):
     """The sensory-based controller of section 5.5 (eqs. 5.15-5.27).
 
     gains (7): k1 h1, k2 h1, k2 h2, k1 h3, k2 h3, k1 h4, k2 h4 (the
-    per-output products of eq. 5.27).  out: 12 joint moments (child frames),
+    per-output products of eq. 5.27).  sensory_weight: w of the ankle's error
+    ``e = theta_CoM - w phi`` (a float; 0 the ship's vertical, 1 the acceleration
+    vector: `diagrams.systems.controllers`).  out: 12 joint moments (child frames),
     then CoM angles (roll, pitch) in frame 2, acceleration-vector angles in
     frame 2 (eqs. 5.15-5.16), and both again from the inertial vertical.
     """
     kinematics = kinematics_workspace(z)
     state_kinematics(z, n, free, mode, kinematics)
     return sensory_control_into(z, n, mass, com, qvec, gravity, R12, direction, translational, gains, a,
-                                rate_factor, accel_reference, absolute_rates, True, kinematics, workspace(z), out)
+                                rate_factor, sensory_weight, absolute_rates, True, kinematics, workspace(z), out)
 
 
 @numba.njit(cache=True, inline="always")
 def sensory_control_into(z, n, mass, com, qvec, gravity, R12, direction, translational, gains, a, rate_factor,
-                         accel_reference, absolute_rates, inertial, kinematics, work, out):
+                         sensory_weight, absolute_rates, inertial, kinematics, work, out):
     """`sensory_control` from the state's rotations (`kane_kernel.state_kinematics`) into work arrays
     (`workspace`); ``inertial = False`` leaves the angles from the inertial vertical unwritten
     (the law does not read them).  Inlined where it is called: the closed loop's calls through
@@ -204,9 +206,13 @@ def sensory_control_into(z, n, mass, com, qvec, gravity, R12, direction, transla
     w2 = work[1]
     com_roll, com_pitch = out[_ANGLES_AT], out[_ANGLES_AT + 1]  # com_angles
     acc_roll, acc_pitch = out[_ANGLES_AT + 2], out[_ANGLES_AT + 3]  # acceleration_angles
-    # state angles of eq. 5.23 (all joint angles of the controlled pattern are in q)
-    e = (com_roll - (acc_roll if accel_reference else 0.0), com_pitch - (acc_pitch if accel_reference else 0.0),
-         z[2], z[3], z[4], z[5], z[6])
+    # state angles of eq. 5.23 (all joint angles of the controlled pattern are in q), the CoM's from the
+    # weighted vertical w phi (w = 1: phi exactly); w = 0 reads no acceleration angle, which is NaN without gravity
+    if sensory_weight == 0.0:
+        ref_roll, ref_pitch = 0.0 * com_roll, 0.0 * com_pitch
+    else:
+        ref_roll, ref_pitch = sensory_weight * acc_roll, sensory_weight * acc_pitch
+    e = (com_roll - ref_roll, com_pitch - ref_pitch, z[2], z[3], z[4], z[5], z[6])
     # error rates, eqs. 5.24-5.25: links' angular velocity relative to the ship (frame 2), plus the ship's own
     # with absolute rates
     d = (w2[0, 0], w2[0, 1], w2[1, 1], w2[2, 0], w2[2, 1], w2[3, 0], w2[3, 1])

@@ -39,6 +39,25 @@ Two error references (``error_reference``):
   so quasi-static balance k (e - phi) = m g h (e - phi) holds at e = phi: the
   CoM aligns with the apparent vertical for any k > m g h.
 
+A weighted vertical (``sensory_weight`` w, between the two): e = CoM angle - w phi.
+A person who weighs the senses is neither reference.  Peterka's independent-channel
+model (Peterka 2002, J Neurophysiol 88:1097; Mergner 2010 and Assländer & Peterka 2014
+for a tilting support) orients the body to a sum of references with weights that add to
+one, W_p + W_g (+ W_v) = 1: proprioception measures the body from the support surface
+(here the deck's normal, phi's weight 0), graviception the gravito-inertial vertical
+(the acceleration vector, weight 1), vision the visual scene (a cabin moves with the
+deck, weight 0; the horizon is the true vertical, close to phi in the ship's band).
+Healthy subjects on a support tilting by a few degrees give W_g of 0.3-0.7, rising with
+the tilt's size.  The effective weight of phi is w = W_g (+ W_v for the horizon); it is
+dimensionless, within [0, 1], and ``None`` keeps ``error_reference``'s (0 for
+``"ship_vertical"``, 1 for ``"acceleration_vector"``).  Quasi-static balance
+k (e - w phi) = m g h (e - phi) gives
+``e = (w k - m g h) / (k - m g h) * phi``: w = 0 is the ship-vertical lean above, w = 1
+the acceleration vector, and w = m g h / k holds the CoM on the deck's normal
+(tests/test_controllers.py::test_weighted_vertical_leans_as_the_statics_says).  The thesis'
+two references are the ends of this continuum; the weight is linear in the moments
+(k e = k theta - (k w) phi), so `sysid.identification.identify_gains` can fit it.
+
 Angle signs: roll is about +X (positive lifts the left side, so a CoM to the
 left is a negative roll angle, eq. 5.15's minus sign), pitch about +Y
 (positive leans forward).  A static ship roll phi gives an acceleration roll
@@ -88,6 +107,9 @@ class SensoryControllerParameters:
     output_scaling: tuple = (1.0,) * 7  # a (Figure 5.9), one per controlled DOF
     error_reference: str = "ship_vertical"  # or "acceleration_vector"
     error_rates: str = "relative_to_ship"  # or "absolute" (adds the ship's angular velocity)
+    #: dimensionless w in [0, 1], the acceleration vector's weight in the ankle's error e = theta - w phi
+    #: (module docstring: Peterka 2002's graviceptive weight); None: error_reference's (0 or 1)
+    sensory_weight: float | None = None
 
     def __post_init__(self):
         if self.error_reference not in ("ship_vertical", "acceleration_vector"):
@@ -106,10 +128,20 @@ class SensoryControllerParameters:
                                                            "N m/rad"))
         object.__setattr__(self, "rate_factor", check_parameter(self.rate_factor, "rate_factor",
                                                                 -RATE_FACTOR_LIMIT, RATE_FACTOR_LIMIT, "s"))
+        if self.sensory_weight is not None:
+            object.__setattr__(self, "sensory_weight", check_parameter(self.sensory_weight, "sensory_weight",
+                                                                       0.0, 1.0))
         for name in ("distribution", "output_scaling"):
             values = tuple(check_parameter(x, f"{name}[{k}]", -RATIO_LIMIT, RATIO_LIMIT)
                            for k, x in enumerate(getattr(self, name)))
             object.__setattr__(self, name, values)
+
+    @property
+    def weight(self) -> float:
+        """w of e = theta - w phi: ``sensory_weight``, or error_reference's (0 ship vertical, 1 acceleration)."""
+        if self.sensory_weight is not None:
+            return float(self.sensory_weight)
+        return 1.0 if self.error_reference == "acceleration_vector" else 0.0
 
     def per_output_gains(self) -> np.ndarray:
         """k1 h1, k2 h1, k2 h2, k1 h3, k2 h3, k1 h4, k2 h4 (eq. 5.27)."""
@@ -214,7 +246,7 @@ def SensoryController_(T):
             m = kin.model
             self._args = kin.base + (plant_params.gravity, m.R12, plant_params.direction, m.translational,
                                      gains.per_output_gains(), np.array(gains.output_scaling), gains.rate_factor,
-                                     gains.error_reference == "acceleration_vector", gains.error_rates == "absolute")
+                                     gains.weight, gains.error_rates == "absolute")
             self._is_float = T == float
             _declare_common_inputs(self, kin.n)
             self._buffer = np.empty(ck.SENSORY_OUTPUTS)
@@ -234,7 +266,7 @@ def SensoryController_(T):
         def closed_loop_parameters(self):
             """(kind, float parameters, integer flags) for `closed_loop_kernel` (the compiled engine)."""
             g = self.gains
-            floats = np.concatenate((g.per_output_gains(), np.array(g.output_scaling), [g.rate_factor]))
+            floats = np.concatenate((g.per_output_gains(), np.array(g.output_scaling), [g.rate_factor, g.weight]))
             flags = np.array([g.error_reference == "acceleration_vector", g.error_rates == "absolute"], np.int64)
             return clk.SENSORY, floats, flags
 
