@@ -234,7 +234,7 @@ def simulate_person(person: Person, ship: ShipMotion, *, rng=None, initial_state
     noise = motor_noise(balance, count, SIMULATION_RATE, rng if rng is not None else np.random.default_rng(0))
     x0 = np.zeros(2 * params.num_free) if initial_state is None else np.asarray(initial_state, float)
     initial = np.concatenate([x0, ship.as_vector_array()[0]])
-    controller = OffModelController(params, balance, noise, initial, update_period=1.0 / SIMULATION_RATE)
+    controller = OffModelController(params, balance, noise, initial, update_period=1.0 / SIMULATION_RATE, law=c)
     return simulate_trial(ship, params, controller, duration=duration, output_rate=SIMULATION_RATE,
                           initial_state=initial_state)
 

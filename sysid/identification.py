@@ -348,6 +348,9 @@ class GainIdentification:
     misfits: dict  # error reference -> its misfit
     predictions: dict  # error reference -> RMS CoM-angle error (rad) of its fitted law simulated (the choice)
     pivot_offset: tuple = (0.0, 0.0)  # m, (forward, left) of the law's pivot from A, person axes (module docstring)
+    #: the acceleration vector's weight w in e = theta - w phi per axis (roll, pitch), dimensionless, when the
+    #: error reference is ``"weighted"`` (NaN otherwise: the reference's own 0 or 1)
+    axis_weights: tuple = (np.nan, np.nan)
 
     @property
     def rate_factor(self) -> float:
@@ -355,24 +358,58 @@ class GainIdentification:
         k = self.roll_gain + self.pitch_gain
         return (self.roll_gain * self.roll_rate_factor + self.pitch_gain * self.pitch_rate_factor) / k
 
+    @property
+    def sensory_weight(self) -> float:
+        """w of e = theta - w phi, one for both axes: the gain-weighted mean of :attr:`axis_weights` for the
+        ``"weighted"`` reference (unclipped: a value outside [0, 1] says the data pull past an end), else the
+        reference's own (0 ship vertical, 1 acceleration vector)."""
+        if self.error_reference != WEIGHTED:
+            return 1.0 if self.error_reference == "acceleration_vector" else 0.0
+        k = self.roll_gain + self.pitch_gain
+        return float((self.roll_gain * self.axis_weights[0] + self.pitch_gain * self.axis_weights[1]) / k)
+
     def controller(self, distribution=(1.0, 0.88, 0.8, 0.1)) -> SensoryControllerParameters:
-        """The identified sensory controller (eq. 5.27)."""
+        """The identified sensory controller (eq. 5.27; the weighted law's w clipped into [0, 1], its label
+        the nearer end's)."""
+        weight, reference = None, self.error_reference
+        if reference == WEIGHTED:
+            weight = float(np.clip(self.sensory_weight, 0.0, 1.0))
+            reference = "acceleration_vector" if weight >= 0.5 else "ship_vertical"
         return SensoryControllerParameters(roll_gain=self.roll_gain, pitch_gain=self.pitch_gain,
                                            distribution=tuple(distribution), rate_factor=self.rate_factor,
-                                           error_reference=self.error_reference)
+                                           error_reference=reference, sensory_weight=weight)
+
+
+#: the error reference whose acceleration-vector weight is fitted with the gains (e = theta - w phi)
+WEIGHTED = "weighted"
+#: the error references :func:`identify_gains` knows: the thesis' two and the weighted vertical between them
+REFERENCES = ("ship_vertical", "acceleration_vector", WEIGHTED)
 
 
 def _regressors(response: TrialResponse, error_reference: str, distribution) -> np.ndarray:
-    """(4, F, 2): the ankle's moments for unit k1, unit k2 (rate factor 0) and their rate parts."""
+    """(4, F, 2): the ankle's moments for unit k1, unit k2 (rate factor 0) and their rate parts; for
+    ``"weighted"`` (6, F, 2): those of the ship-vertical law and, fifth and sixth, the acceleration
+    vector's part (the acceleration-vector law's unit moments minus the ship-vertical law's: the moment
+    per unit k w)."""
     x, s = response.state, response.ship
     out = []
-    for k1, k2, rf in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (1.0, 0.0, 1.0), (0.0, 1.0, 1.0)):
-        law = SensoryControllerParameters(roll_gain=k1, pitch_gain=k2, rate_factor=rf, distribution=distribution,
-                                          error_reference=error_reference)
-        out.append(SensoryController(response.params, law).evaluate_batch(x, s)[:, _SLOTS])
+    ends = ("ship_vertical", "acceleration_vector") if error_reference == WEIGHTED else (error_reference,)
+    for reference in ends:
+        for k1, k2, rf in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (1.0, 0.0, 1.0), (0.0, 1.0, 1.0))[:4 if not out else 2]:
+            law = SensoryControllerParameters(roll_gain=k1, pitch_gain=k2, rate_factor=rf, distribution=distribution,
+                                              error_reference=reference)
+            out.append(SensoryController(response.params, law).evaluate_batch(x, s)[:, _SLOTS])
     out[2] = out[2] - out[0]
     out[3] = out[3] - out[1]
+    if error_reference == WEIGHTED:
+        out[4] = out[4] - out[0]
+        out[5] = out[5] - out[1]
     return np.stack(out)
+
+
+def _columns(error_reference: str) -> tuple:
+    """Per axis, the regressors' rows (`_regressors`) of its columns: gain, (weight,) rate."""
+    return ((0, 4, 2), (1, 5, 3)) if error_reference == WEIGHTED else ((0, 2), (1, 3))
 
 
 def _delayed(series: np.ndarray, time: np.ndarray, delay: float) -> tuple[np.ndarray, np.ndarray]:
@@ -412,13 +449,15 @@ class _Design:
 
     def __init__(self, responses, error_reference, distribution, lags=INSTRUMENT_LAGS, folds: int = FOLDS):
         self.folds = folds
+        self.columns = _columns(error_reference)
         self.trials = [(r, _regressors(r, error_reference, distribution), r.joint_moments[:, _SLOTS],
                         *_instruments(r, lags)) for r in responses]
 
     def arrays(self, delay: float = 0.0, slope: float | None = None):
         """X (N, 2, 3), y (N, 2), Z (N, m), folds (N,): every trial's valid frames, demeaned per trial.
 
-        ``X[:, a]`` are axis a's regressors: its gain's error term and rate
+        ``X[:, a]`` are axis a's regressors: its gain's error term (for the
+        weighted reference, then the acceleration vector's part) and rate
         term ``delay`` s earlier (the ankle's roll moment depends on k1 only,
         its pitch moment on k2), and the deck's normal force on the person
         (undelayed: the pivot regressor, module docstring). ``folds``: each
@@ -428,7 +467,7 @@ class _Design:
         slope: a step (s) for the derivative of the delayed terms with
         respect to the delay, by central difference over ``delay +/- slope``
         (the frames those define): returned fifth, ``dX`` (N, 2, 2), the
-        gain and rate terms' derivatives (:func:`_refine_delay`).
+        delayed terms' derivatives (:func:`_refine_delay`).
         """
         Xs, ys, Zs, fs, ds = [], [], [], [], []
         for r, X, y, Z, z_ok in self.trials:
@@ -440,12 +479,13 @@ class _Design:
             keep = r.valid & z_ok & ok
             Xa = shifted[keep]
             normal = r.reaction_force[keep, 2]
-            Xk = np.stack((np.column_stack((Xa[:, 0, [0, 2]], normal)),
-                           np.column_stack((Xa[:, 1, [1, 3]], normal))), axis=1)  # (N, axis, (gain, rate, F_z))
+            c0, c1 = (list(c) for c in self.columns)
+            Xk = np.stack((np.column_stack((Xa[:, 0, c0], normal)),
+                           np.column_stack((Xa[:, 1, c1], normal))), axis=1)  # (N, axis, (gain, (w,) rate, F_z))
             pairs = [(Xk, Xs), (y[keep], ys), (Z[keep], Zs)]
             if slope is not None:
                 d = (late[keep] - early[keep]) / step
-                pairs.append((np.stack((d[:, 0, [0, 2]], d[:, 1, [1, 3]]), axis=1), ds))
+                pairs.append((np.stack((d[:, 0, c0], d[:, 1, c1]), axis=1), ds))
             for arr, out in pairs:
                 out.append(arr - arr.mean(axis=0))
             fs.append(np.arange(len(Xk)) * self.folds // max(len(Xk), 1))
@@ -531,18 +571,19 @@ def _refine_delay(design: _Design, fit, low: float, high: float):
         X, y, Z, folds, dX = design.arrays(tau, slope=DELAY_STEP)
         if first is None or not first.matches(Z, folds):
             first = _CrossFit(Z, folds)
-        n = len(y)
-        rf = beta[:, 1] / beta[:, 0]
-        shared = np.concatenate([beta[a, 0] * (dX[:, a, 0] + rf[a] * dX[:, a, 1]) for a in (0, 1)])
-        stacked = np.zeros((2 * n, 7))
-        stacked[:n, 0:3], stacked[n:, 3:6], stacked[:, 6] = X[:, 0], X[:, 1], shared
-        predicted = first.predict(np.column_stack((X[:, 0], X[:, 1], dX.reshape(n, 4))))
+        n, p = len(y), X.shape[2]  # p columns per axis, the last (F_z) undelayed
+        q = p - 1
+        # k g = the delayed columns' derivatives weighted by their coefficients (k, (k w,) k rf)
+        shared = np.concatenate([dX[:, a] @ beta[a, :q] for a in (0, 1)])
+        stacked = np.zeros((2 * n, 2 * p + 1))
+        stacked[:n, 0:p], stacked[n:, p:2 * p], stacked[:, 2 * p] = X[:, 0], X[:, 1], shared
+        predicted = first.predict(np.column_stack((X[:, 0], X[:, 1], dX.reshape(n, 2 * q))))
         # the shared regressor's instrument: its own parts' predictions combined as it is
-        sh = np.concatenate([beta[a, 0] * (predicted[:, 6 + 2 * a] + rf[a] * predicted[:, 7 + 2 * a]) for a in (0, 1)])
-        H = np.zeros((2 * n, 7))
-        H[:n, 0:3], H[n:, 3:6], H[:, 6] = predicted[:, 0:3], predicted[:, 3:6], sh
+        sh = np.concatenate([predicted[:, 2 * p + q * a:2 * p + q * (a + 1)] @ beta[a, :q] for a in (0, 1)])
+        H = np.zeros((2 * n, 2 * p + 1))
+        H[:n, 0:p], H[n:, p:2 * p], H[:, 2 * p] = predicted[:, 0:p], predicted[:, p:2 * p], sh
         coef = np.linalg.solve(H.T @ stacked, H.T @ np.concatenate((y[:, 0], y[:, 1])))
-        step = float(coef[6])
+        step = float(coef[2 * p])
         new = float(np.clip(tau + step, low, high))
         fit, first = _fit_at(design, new, first)
         if abs(new - tau) < DELAY_TOLERANCE:
@@ -567,7 +608,8 @@ def _fit(design: _Design, delays):
 
 def _block_bootstrap(X, Xh, y, block: int, count: int, seed: int) -> np.ndarray:
     """(count, 4) k1, k2, rf1, rf2 of the instrumental-variable fits (instruments Xh) to resampled
-    blocks of ``block`` consecutive frames.
+    blocks of ``block`` consecutive frames; with the weighted reference's four columns per axis (gain,
+    k w, rate, F_z), (count, 7): those and w1, w2 and the gain-weighted w (:attr:`GainIdentification.sensory_weight`).
 
     Each block's cross products (Xh'X, Xh'y) are formed once; a resample
     sums those of the blocks drawn, so a draw costs two small solves.
@@ -580,23 +622,32 @@ def _block_bootstrap(X, Xh, y, block: int, count: int, seed: int) -> np.ndarray:
           for a in (0, 1)]
     Hy = [np.einsum("bri,br->bi", Xh[:n, a].reshape(-1, block, p), y[:n, a].reshape(-1, block)) for a in (0, 1)]
     rng = np.random.default_rng(seed)
-    draws = np.empty((count, 4))
+    weighted = p == 4
+    rate = 2 if weighted else 1
+    draws = np.empty((count, 7 if weighted else 4))
     for i in range(count):
         picks = rng.integers(0, n // block, n // block)
         for a in (0, 1):
             beta = np.linalg.solve(HX[a][picks].sum(axis=0), Hy[a][picks].sum(axis=0))
-            draws[i, a], draws[i, 2 + a] = beta[0], beta[1] / beta[0]
+            draws[i, a], draws[i, 2 + a] = beta[0], beta[rate] / beta[0]
+            if weighted:
+                draws[i, 4 + a] = beta[1] / beta[0]
+        if weighted:
+            draws[i, 6] = (draws[i, 0] * draws[i, 4] + draws[i, 1] * draws[i, 5]) / (draws[i, 0] + draws[i, 1])
     return draws
 
 
 def identify_gains(responses: Sequence[TrialResponse], *, error_reference: str | None = None,
-                   distribution=(1.0, 0.88, 0.8, 0.1), delays=DELAYS, instrument_lags=INSTRUMENT_LAGS,
-                   folds: int = FOLDS, bootstrap: int = 200, seed: int = 0) -> GainIdentification:
+                   fit_weight: bool = False, distribution=(1.0, 0.88, 0.8, 0.1), delays=DELAYS,
+                   instrument_lags=INSTRUMENT_LAGS, folds: int = FOLDS, bootstrap: int = 200,
+                   seed: int = 0) -> GainIdentification:
     """k1, k2, rate factors and error reference of one subject from their trials (module docstring).
 
-    error_reference: ``"ship_vertical"``, ``"acceleration_vector"`` or None
-    (both fitted; kept is the one whose fitted law, simulated on the recorded
-    ship motion, reproduces the recorded CoM angles best). bootstrap:
+    error_reference: ``"ship_vertical"``, ``"acceleration_vector"``, ``"weighted"`` (the acceleration
+    vector's weight w of e = theta - w phi fitted with the gains: one more regressor per axis, the
+    acceleration vector's part of the law, whose coefficient is k w; `diagrams.systems.controllers`)
+    or None (the two ends fitted, and the weighted law too when ``fit_weight``; kept is the one whose
+    fitted law, simulated on the recorded ship motion, reproduces the recorded CoM angles best). bootstrap:
     resamples for the 95 % intervals (0: none). instrument_lags (s) and
     folds (1: an in-sample first stage, two-stage least squares): the
     instruments (module docstring).
@@ -608,7 +659,11 @@ def identify_gains(responses: Sequence[TrialResponse], *, error_reference: str |
     delays = np.asarray(delays, float).reshape(-1)
     if delays.size == 0 or not np.all(np.isfinite(delays)) or np.any(delays < 0) or np.any(delays > 1.0):
         raise ParameterError(f"{delays!r}", name="delays", expected="one or more finite delays within [0, 1] s")
-    references = (error_reference,) if error_reference else ("ship_vertical", "acceleration_vector")
+    if error_reference is not None and error_reference not in REFERENCES:
+        raise ParameterError(f"error reference {error_reference!r}", name="error_reference",
+                             expected=" or ".join(map(repr, REFERENCES)) + " or None")
+    references = ((error_reference,) if error_reference else
+                  ("ship_vertical", "acceleration_vector") + ((WEIGHTED,) if fit_weight else ()))
     if folds < 1 or not instrument_lags:
         raise ParameterError(f"identify_gains needs folds >= 1 and instrument lags, got {folds} and "
                              f"{instrument_lags!r}", name="folds")
@@ -618,10 +673,8 @@ def identify_gains(responses: Sequence[TrialResponse], *, error_reference: str |
         # not by misfit: statics makes the acceleration-vector law fit every subject with k near m g h
         # (module docstring); the law that, simulated, reproduces the recorded sway is the subject's
         for r_, fit in fits.items():
-            (g1, c1_, _), (g2, c2_, _) = fit[0]
             try:
-                law = SensoryControllerParameters(roll_gain=g1, pitch_gain=g2, distribution=tuple(distribution),
-                                                  rate_factor=(c1_ + c2_) / (g1 + g2), error_reference=r_)
+                law = _result(r_, fit, responses).controller(distribution)
                 predictions[r_] = prediction_error(responses, law)
             except ValueError:  # a fitted gain or rate factor no controller can have
                 predictions[r_] = np.inf
@@ -629,21 +682,33 @@ def identify_gains(responses: Sequence[TrialResponse], *, error_reference: str |
     else:
         ref = references[0]
     beta, misfit, X, Xh, y, delay = fits[ref]
-    residual = np.column_stack([y[:, a] - X[:, a] @ beta[a] for a in (0, 1)])
-    (k1, c1, roll_arm), (k2, c2, pitch_arm) = beta
     intervals = {}
     if bootstrap:
         rate = 1.0 / np.median(np.diff(responses[0].time))
         draws = _block_bootstrap(X, Xh, y, max(1, int(round(BOOTSTRAP_BLOCK * rate))), bootstrap, seed)
         lo, hi = np.percentile(draws, [2.5, 97.5], axis=0)
-        for k, name in enumerate(("roll_gain", "pitch_gain", "roll_rate_factor", "pitch_rate_factor")):
+        for k, name in enumerate(("roll_gain", "pitch_gain", "roll_rate_factor", "pitch_rate_factor", "roll_weight",
+                                  "pitch_weight", "sensory_weight")[:draws.shape[1]]):
             intervals[name] = (float(lo[k]), float(hi[k]))
+    return _result(ref, fits[ref], responses, intervals=intervals, misfits={r: float(f[1]) for r, f in fits.items()},
+                   predictions=predictions)
+
+
+def _result(reference, fit, responses, *, intervals=None, misfits=None, predictions=None) -> GainIdentification:
+    """The :class:`GainIdentification` of one reference's fit ``(beta, misfit, X, Xh, y, delay)``."""
+    beta, misfit, X, Xh, y, delay = fit
+    residual = np.column_stack([y[:, a] - X[:, a] @ beta[a] for a in (0, 1)])
+    k1, k2 = beta[:, 0]
+    c1, c2 = beta[:, -2]
+    roll_arm, pitch_arm = beta[:, -1]
+    weights = (float(beta[0, 1] / k1), float(beta[1, 1] / k2)) if reference == WEIGHTED else (np.nan, np.nan)
     return GainIdentification(roll_gain=float(k1), pitch_gain=float(k2), roll_rate_factor=float(c1 / k1),
-                              pitch_rate_factor=float(c2 / k2), delay=delay, error_reference=ref,
-                              intervals=intervals, residual_rms=np.sqrt(residual.var(axis=0)),
-                              misfit=float(misfit), samples=len(y),
-                              misfits={r: float(f[1]) for r, f in fits.items()}, predictions=predictions,
-                              pivot_offset=(float(-pitch_arm), float(roll_arm)))
+                              pitch_rate_factor=float(c2 / k2), delay=delay, error_reference=reference,
+                              intervals={} if intervals is None else intervals,
+                              residual_rms=np.sqrt(residual.var(axis=0)), misfit=float(misfit), samples=len(y),
+                              misfits={reference: float(misfit)} if misfits is None else misfits,
+                              predictions={} if predictions is None else predictions,
+                              pivot_offset=(float(-pitch_arm), float(roll_arm)), axis_weights=weights)
 
 
 def recorded_ship(response: TrialResponse) -> tuple[ShipMotion, np.ndarray]:

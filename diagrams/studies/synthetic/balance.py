@@ -144,12 +144,13 @@ def _controller_class():
         """
 
         def __init__(self, params, balance: Balance, noise: np.ndarray, initial_input: np.ndarray,
-                     update_period: float):
+                     update_period: float, law=None):
             super().__init__()
             self.params, self.balance, self.noise = params, balance, np.asarray(noise, float)
             self.initial_input = np.asarray(initial_input, float)
             self.update_period = float(update_period)
-            self.law = SensoryController(params, controller_for(balance))
+            self.law_parameters = controller_for(balance) if law is None else law
+            self.law = SensoryController(params, self.law_parameters)
             self.n = params.num_free
             self.free_index = np.flatnonzero(params.free).astype(np.int64)
             # the hold adds one period: the delay line holds d = tau / h - 1 samples
@@ -172,7 +173,8 @@ def _controller_class():
 
         def copy(self):
             """A new, identical controller (a System belongs to one Diagram only)."""
-            return type(self)(self.params, self.balance, self.noise, self.initial_input, self.update_period)
+            return type(self)(self.params, self.balance, self.noise, self.initial_input, self.update_period,
+                              self.law_parameters)
 
         def _update(self, context, discrete_state):
             z = np.concatenate([self._state_port.Eval(context), self._ship_port.Eval(context)])
@@ -216,7 +218,7 @@ def _controller_class():
 
 
 def OffModelController(params, balance: Balance, noise: np.ndarray, initial_input: np.ndarray, *,
-                       update_period: float = 0.01):
+                       update_period: float = 0.01, law=None):
     """The off-model person's controller system (module docstring), for ``simulate_trial``.
 
     Args:
@@ -229,5 +231,8 @@ def OffModelController(params, balance: Balance, noise: np.ndarray, initial_inpu
         initial_input: ``[state, ship_motion]`` at the start: what the delay
             line holds before the first ``tau``.
         update_period: s; the trial's output rate must be its inverse.
+        law: the ``SensoryControllerParameters`` delayed (default :func:`controller_for` ``balance``:
+            its gains and error reference; a law of its own carries what a Balance has not, such as a
+            sensory weight).
     """
-    return _controller_class()(params, balance, noise, initial_input, update_period)
+    return _controller_class()(params, balance, noise, initial_input, update_period, law)
