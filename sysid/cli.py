@@ -256,7 +256,8 @@ def build_parser(prog: str = PROG) -> Parser:
             p.add_argument("--error-reference", choices=ERROR_REFERENCES, default="identified",
                            help="the controller's error reference: 'identified' (default) keeps the one "
                                 "identification chooses by simulation, acceleration_vector where it cannot "
-                                "choose; the others force that law")
+                                "choose; the others force that law (weighted: e = theta - w phi, the "
+                                "acceleration vector's weight w fitted with the gains)")
             p.add_argument("--bootstrap", type=whole(0, 10000), default=200,
                            help="bootstrap resamples of the gains' 95%% intervals (default 200; 0: none)")
             p.add_argument("--delay-step", type=number(0.0, 3600.0, "s", low_open=True, high_open=True),

@@ -142,7 +142,7 @@ __all__ = ["ERROR_REFERENCES", "OUTLIER_FLOOR_DEG", "OUTLIER_MADS", "STABILITY_I
            "run_tasks", "available_workers", "LostTask", "TrialFailure"]
 
 #: the pipeline's error-reference choices (module docstring)
-ERROR_REFERENCES = ("identified", "acceleration_vector", "ship_vertical")
+ERROR_REFERENCES = ("identified", "acceleration_vector", "ship_vertical", "weighted")
 #: s between the operating points of the stability study (the thesis' half second, section 5.7)
 STABILITY_INTERVAL = 0.5
 #: s from a simulation's start left out of the comparison: started from the recorded state, whose knee, hip and
@@ -376,7 +376,10 @@ class SubjectModel:
         return {"subject": self.subject, "mass_kg": self.mass,
                 "stature_m": float(sum(link.joint_to_joint[2] for link in self.params.links)),
                 "error_reference": c.error_reference, "roll_gain": c.roll_gain, "pitch_gain": c.pitch_gain,
-                "rate_factor": c.rate_factor, "delay_s": fit.delay, "misfit": fit.misfit,
+                "rate_factor": c.rate_factor, "sensory_weight": c.weight,
+                "sensory_weight_low": fit.intervals.get("sensory_weight", (np.nan, np.nan))[0],
+                "sensory_weight_high": fit.intervals.get("sensory_weight", (np.nan, np.nan))[1],
+                "delay_s": fit.delay, "misfit": fit.misfit,
                 "identified_reference": fit.error_reference,
                 "roll_gain_low": fit.intervals.get("roll_gain", (np.nan, np.nan))[0],
                 "roll_gain_high": fit.intervals.get("roll_gain", (np.nan, np.nan))[1],
@@ -422,14 +425,19 @@ def identify_subject(processed: Mapping, subject: str | None = None, *, error_re
         listed = list(responses.values())
     forced = None if error_reference == "identified" else error_reference
     delays = DELAYS if delays is None else np.asarray(delays, float)
-    fit = identify_gains(listed, error_reference=forced, bootstrap=bootstrap, delays=delays)
+    # the weighted vertical (e = theta - w phi) is a third candidate, kept when its simulation reproduces the
+    # recorded sway best (identify_gains' choice)
+    fit = identify_gains(listed, error_reference=forced, fit_weight=True, bootstrap=bootstrap, delays=delays)
     if forced:
         note = f"forced: {forced}"
     elif all(np.isinf(v) for v in fit.predictions.values()):
         fit = identify_gains(listed, error_reference="acceleration_vector", bootstrap=bootstrap, delays=delays)
         note = "both fitted laws fall on the recorded motion: the default acceleration_vector"
     else:
-        note = (f"identified by simulation: {fit.error_reference} (RMS CoM error "
+        weighted = (f", w = {fit.sensory_weight:.3f} (95 % {fit.intervals['sensory_weight'][0]:.3f} to "
+                    f"{fit.intervals['sensory_weight'][1]:.3f})" if fit.error_reference == "weighted" and
+                    "sensory_weight" in fit.intervals else "")
+        note = (f"identified by simulation: {fit.error_reference}{weighted} (RMS CoM error "
                 + ", ".join(f"{k} {np.degrees(v):.3f} deg" for k, v in fit.predictions.items()) + ")")
     roll, pitch = thesis_gains(listed)
     controller = fit.controller()
