@@ -843,7 +843,8 @@ REFINE_RATE_FACTOR_RANGE = (0.0, 2.0)
 
 def refine_by_simulation(responses: Sequence[TrialResponse], start: GainIdentification, *,
                          max_evaluations: int = 40, pivot=(0.0, 0.0),
-                         tolerance: float = 1e-8, max_gain: float = REFINE_GAIN_RANGE[1]) -> SensoryControllerParameters:
+                         tolerance: float = 1e-8, max_gain: float = REFINE_GAIN_RANGE[1],
+                         fit_weight: bool = False) -> SensoryControllerParameters:
     """Output error: the gains and rate factor whose simulations best reproduce the recorded CoM angles.
 
     Starts from the equation-error fit ``start`` (its error reference) and
@@ -856,14 +857,19 @@ def refine_by_simulation(responses: Sequence[TrialResponse], start: GainIdentifi
     fits what the gains do to the sway, which is what a prediction needs.
     ``pivot``: the model's ankle from A (:func:`predict_response`); ``tolerance``: scipy's ``ftol`` and
     ``xtol`` (relative changes of the misfit and of the log-gains that end the search; ``max_evaluations``
-    bounds it in any case: a count, not a time); ``max_gain``: N m/rad, the search's upper bound.
+    bounds it in any case: a count, not a time); ``max_gain``: N m/rad, the search's upper bound;
+    ``fit_weight``: the acceleration vector's weight w of e = theta - w phi searched too, within [0, 1],
+    from ``start``'s (:attr:`GainIdentification.sensory_weight`, clipped): what leans the person's
+    sway towards the acceleration vector or the deck's normal.
     """
     mgh = min(r.params.total_mass * r.params.gravity * r.params.upright_com_height() for r in responses)
     low, high = REFINE_GAIN_RANGE[0] * mgh, min(REFINE_GAIN_RANGE[1], max_gain)
     base = start.controller()
 
     def law(x):
-        return base.replace(roll_gain=float(np.exp(x[0])), pitch_gain=float(np.exp(x[1])), rate_factor=float(x[2]))
+        weight = {"sensory_weight": float(np.clip(x[3], 0.0, 1.0))} if fit_weight else {}
+        return base.replace(roll_gain=float(np.exp(x[0])), pitch_gain=float(np.exp(x[1])), rate_factor=float(x[2]),
+                            **weight)
 
     def residual(x):
         out = []
@@ -875,8 +881,12 @@ def refine_by_simulation(responses: Sequence[TrialResponse], start: GainIdentifi
     x0 = np.array([np.log(np.clip(start.roll_gain, low * 1.01, high * 0.99)),
                    np.log(np.clip(start.pitch_gain, low * 1.01, high * 0.99)),
                    np.clip(start.rate_factor, *REFINE_RATE_FACTOR_RANGE)])
-    bounds = ([np.log(low), np.log(low), REFINE_RATE_FACTOR_RANGE[0]],
-              [np.log(high), np.log(high), REFINE_RATE_FACTOR_RANGE[1]])
-    solution = least_squares(residual, x0, bounds=bounds, diff_step=1e-3, x_scale=[0.1, 0.1, 0.05],
+    lower, upper = [np.log(low), np.log(low), REFINE_RATE_FACTOR_RANGE[0]], [np.log(high), np.log(high),
+                                                                               REFINE_RATE_FACTOR_RANGE[1]]
+    scale = [0.1, 0.1, 0.05]
+    if fit_weight:
+        x0 = np.append(x0, np.clip(base.weight, 0.01, 0.99))
+        lower, upper, scale = lower + [0.0], upper + [1.0], scale + [0.05]
+    solution = least_squares(residual, x0, bounds=(lower, upper), diff_step=1e-3, x_scale=scale,
                              max_nfev=max_evaluations, ftol=tolerance, xtol=tolerance)
     return law(solution.x)

@@ -449,8 +449,14 @@ def identify_subject(processed: Mapping, subject: str | None = None, *, error_re
     # simulated; its nearest point inside them is the start
     start = tuple(np.clip(np.nan_to_num(np.asarray(fit.pivot_offset, float)), -0.9 * PIVOT_LIMIT, 0.9 * PIVOT_LIMIT))
     if unfit:  # the gains are not in these recordings: simulate with the law that reproduces their sway
-        controller = refine_by_simulation(listed, fit, pivot=start, max_evaluations=FALLBACK_EVALUATIONS,
-                                          tolerance=FALLBACK_TOLERANCE, max_gain=FALLBACK_GAIN_LIMIT * mgh)
+        # unless a reference is forced, from the weighted vertical's equation-error fit, its weight searched too
+        # (what leans the sway towards the acceleration vector or the deck's normal)
+        weighted = forced is None or forced == "weighted"
+        begin = fit if not weighted or fit.error_reference == "weighted" else identify_gains(
+            listed, error_reference="weighted", bootstrap=0, delays=delays)
+        controller = refine_by_simulation(listed, begin, pivot=start, max_evaluations=FALLBACK_EVALUATIONS,
+                                          tolerance=FALLBACK_TOLERANCE, max_gain=FALLBACK_GAIN_LIMIT * mgh,
+                                          fit_weight=weighted)
         source = "output_error"
     pivot = identify_mean_posture(listed, controller, start=start)
     return SubjectModel(subject=subject, mass=mass, params=params, identification=fit, controller=controller,
