@@ -90,3 +90,4 @@ def test_delayed_noisy_persons_of_any_weight_come_back_and_the_two_ends_stay_end
         fit = identify_gains(_responses(person, sea, 90.0, 80), fit_weight=True, bootstrap=0)
         assert set(fit.predictions) == {"ship_vertical", "acceleration_vector", "weighted"}
         assert abs(fit.controller().weight - end) < 0.08, (reference, fit.error_reference, fit.sensory_weight)
+
