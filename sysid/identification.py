@@ -88,6 +88,12 @@ Choices in it, each forced by something the data do:
   midpoint rather than the person's pivot);
 - a neural delay on the ankle loop: the regressors delayed by ``tau``,
   scanned over :data:`DELAYS`, the least misfit choosing;
+- the weighted vertical between the two references (``error_reference="weighted"``: e = theta - w phi,
+  `diagrams.systems.controllers`): one more regressor per axis, the acceleration vector's part of the
+  law, whose coefficient is k w, so w is estimated with the gains and has its bootstrap interval; where
+  the ship drives the error above the noise it comes back within a few hundredths
+  (``tests/test_weight_identification.py``), where the person stands near the deck's normal (w k near
+  m g h) or follows the acceleration vector closely, w and k are one parameter and the interval says so;
 - the error reference chosen by simulation, not by misfit: statics makes
   the acceleration-vector law fit the moments of every subject, with k near
   m |f| h (the identity the thesis' method measures), so the misfit prefers

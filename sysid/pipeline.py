@@ -34,7 +34,11 @@ fit everyone's moments, so the misfit cannot choose; its docstring). The pipelin
 identified reference when identification can tell (``error_reference="identified"``, the default) and
 ``acceleration_vector`` when it cannot (both fitted laws fall on the recorded motion); either reference
 can be forced (``error_reference="acceleration_vector"`` or ``"ship_vertical"``: the fit is then of that
-law only). On the bundled sample, subject01 balances on the ship's vertical and is identified so;
+law only). Beside the two ends the weighted vertical e = theta - w phi is fitted
+(:func:`identify_gains` ``fit_weight=True``; ``error_reference="weighted"`` forces it) and kept when its
+simulation reproduces the sway best; a subject whose gains the recordings do not carry is simulated with
+an output-error law whose search includes w (:func:`sysid.identification.refine_by_simulation`
+``fit_weight``). On the bundled sample, subject01 balances on the ship's vertical and is identified so;
 forcing ``acceleration_vector`` on them gives k near m g h and a worse prediction.
 
 Points and frames of the comparison (the thesis compared moments about different points; here
