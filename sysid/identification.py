@@ -93,7 +93,13 @@ Choices in it, each forced by something the data do:
   law, whose coefficient is k w, so w is estimated with the gains and has its bootstrap interval; where
   the ship drives the error above the noise it comes back within a few hundredths
   (``tests/test_weight_identification.py``), where the person stands near the deck's normal (w k near
-  m g h) or follows the acceleration vector closely, w and k are one parameter and the interval says so;
+  m g h) or follows the acceleration vector closely, w and k are one parameter and the interval says so.
+  Freeing w opens the statics ridge the two fixed references cut: the ankle's moment also equals
+  ``m g h (theta - phi) + J theta''``, and in the ship's narrow band ``theta''`` is nearly ``-w_s^2
+  theta``, so ``k ~ m g h - J w_s^2, k w ~ m g h`` (w near 1) fits any person's moments too; where the
+  band is narrow the fit can fall on it with an interval that does not hold the person's w (the
+  bundled sample's ship-vertical subject01: the README's corrections), and only the choice by simulation, which
+  such a law fails, keeps it out;
 - the error reference chosen by simulation, not by misfit: statics makes
   the acceleration-vector law fit the moments of every subject, with k near
   m |f| h (the identity the thesis' method measures), so the misfit prefers
