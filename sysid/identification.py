@@ -98,8 +98,8 @@ Choices in it, each forced by something the data do:
   ``m g h (theta - phi) + J theta''``, and in the ship's narrow band ``theta''`` is nearly ``-w_s^2
   theta``, so ``k ~ m g h - J w_s^2, k w ~ m g h`` (w near 1) fits any person's moments too; where the
   band is narrow the fit can fall on it with an interval that does not hold the person's w (the
-  bundled sample's ship-vertical subject01: the README's corrections), and only the choice by simulation, which
-  such a law fails, keeps it out;
+  bundled sample's ship-vertical subject01: the README's corrections), and only the choice by
+  simulation, which such a law fails, keeps it out;
 - the error reference chosen by simulation, not by misfit: statics makes
   the acceleration-vector law fit the moments of every subject, with k near
   m |f| h (the identity the thesis' method measures), so the misfit prefers
