@@ -34,7 +34,11 @@ fit everyone's moments, so the misfit cannot choose; its docstring). The pipelin
 identified reference when identification can tell (``error_reference="identified"``, the default) and
 ``acceleration_vector`` when it cannot (both fitted laws fall on the recorded motion); either reference
 can be forced (``error_reference="acceleration_vector"`` or ``"ship_vertical"``: the fit is then of that
-law only). On the bundled sample, subject01 balances on the ship's vertical and is identified so;
+law only). Beside the two ends the weighted vertical e = theta - w phi is fitted
+(:func:`identify_gains` ``fit_weight=True``; ``error_reference="weighted"`` forces it) and kept when its
+simulation reproduces the sway best; a subject whose gains the recordings do not carry is simulated with
+an output-error law whose search includes w (:func:`sysid.identification.refine_by_simulation`
+``fit_weight``). On the bundled sample, subject01 balances on the ship's vertical and is identified so;
 forcing ``acceleration_vector`` on them gives k near m g h and a worse prediction.
 
 Points and frames of the comparison (the thesis compared moments about different points; here
@@ -142,7 +146,7 @@ __all__ = ["ERROR_REFERENCES", "OUTLIER_FLOOR_DEG", "OUTLIER_MADS", "STABILITY_I
            "run_tasks", "available_workers", "LostTask", "TrialFailure"]
 
 #: the pipeline's error-reference choices (module docstring)
-ERROR_REFERENCES = ("identified", "acceleration_vector", "ship_vertical")
+ERROR_REFERENCES = ("identified", "acceleration_vector", "ship_vertical", "weighted")
 #: s between the operating points of the stability study (the thesis' half second, section 5.7)
 STABILITY_INTERVAL = 0.5
 #: s from a simulation's start left out of the comparison: started from the recorded state, whose knee, hip and
@@ -376,7 +380,10 @@ class SubjectModel:
         return {"subject": self.subject, "mass_kg": self.mass,
                 "stature_m": float(sum(link.joint_to_joint[2] for link in self.params.links)),
                 "error_reference": c.error_reference, "roll_gain": c.roll_gain, "pitch_gain": c.pitch_gain,
-                "rate_factor": c.rate_factor, "delay_s": fit.delay, "misfit": fit.misfit,
+                "rate_factor": c.rate_factor, "sensory_weight": c.weight,
+                "sensory_weight_low": fit.intervals.get("sensory_weight", (np.nan, np.nan))[0],
+                "sensory_weight_high": fit.intervals.get("sensory_weight", (np.nan, np.nan))[1],
+                "delay_s": fit.delay, "misfit": fit.misfit,
                 "identified_reference": fit.error_reference,
                 "roll_gain_low": fit.intervals.get("roll_gain", (np.nan, np.nan))[0],
                 "roll_gain_high": fit.intervals.get("roll_gain", (np.nan, np.nan))[1],
@@ -422,14 +429,19 @@ def identify_subject(processed: Mapping, subject: str | None = None, *, error_re
         listed = list(responses.values())
     forced = None if error_reference == "identified" else error_reference
     delays = DELAYS if delays is None else np.asarray(delays, float)
-    fit = identify_gains(listed, error_reference=forced, bootstrap=bootstrap, delays=delays)
+    # the weighted vertical (e = theta - w phi) is a third candidate, kept when its simulation reproduces the
+    # recorded sway best (identify_gains' choice)
+    fit = identify_gains(listed, error_reference=forced, fit_weight=True, bootstrap=bootstrap, delays=delays)
     if forced:
         note = f"forced: {forced}"
     elif all(np.isinf(v) for v in fit.predictions.values()):
         fit = identify_gains(listed, error_reference="acceleration_vector", bootstrap=bootstrap, delays=delays)
         note = "both fitted laws fall on the recorded motion: the default acceleration_vector"
     else:
-        note = (f"identified by simulation: {fit.error_reference} (RMS CoM error "
+        weighted = (f", w = {fit.sensory_weight:.3f} (95 % {fit.intervals['sensory_weight'][0]:.3f} to "
+                    f"{fit.intervals['sensory_weight'][1]:.3f})" if fit.error_reference == "weighted" and
+                    "sensory_weight" in fit.intervals else "")
+        note = (f"identified by simulation: {fit.error_reference}{weighted} (RMS CoM error "
                 + ", ".join(f"{k} {np.degrees(v):.3f} deg" for k, v in fit.predictions.items()) + ")")
     roll, pitch = thesis_gains(listed)
     controller = fit.controller()
@@ -441,8 +453,14 @@ def identify_subject(processed: Mapping, subject: str | None = None, *, error_re
     # simulated; its nearest point inside them is the start
     start = tuple(np.clip(np.nan_to_num(np.asarray(fit.pivot_offset, float)), -0.9 * PIVOT_LIMIT, 0.9 * PIVOT_LIMIT))
     if unfit:  # the gains are not in these recordings: simulate with the law that reproduces their sway
-        controller = refine_by_simulation(listed, fit, pivot=start, max_evaluations=FALLBACK_EVALUATIONS,
-                                          tolerance=FALLBACK_TOLERANCE, max_gain=FALLBACK_GAIN_LIMIT * mgh)
+        # unless a reference is forced, from the weighted vertical's equation-error fit, its weight searched too
+        # (what leans the sway towards the acceleration vector or the deck's normal)
+        weighted = forced is None or forced == "weighted"
+        begin = fit if not weighted or fit.error_reference == "weighted" else identify_gains(
+            listed, error_reference="weighted", bootstrap=0, delays=delays)
+        controller = refine_by_simulation(listed, begin, pivot=start, max_evaluations=FALLBACK_EVALUATIONS,
+                                          tolerance=FALLBACK_TOLERANCE, max_gain=FALLBACK_GAIN_LIMIT * mgh,
+                                          fit_weight=weighted)
         source = "output_error"
     pivot = identify_mean_posture(listed, controller, start=start)
     return SubjectModel(subject=subject, mass=mass, params=params, identification=fit, controller=controller,
