@@ -13,15 +13,16 @@ from __future__ import annotations
 import pytest
 
 from diagrams.studies.mii_criteria import trial_mii_comparison
-from sysid.pipeline import identify_subject, open_study, process_study
+from sysid.pipeline import identify_subject, open_study
 from sysid.identification import predict_response
+from tests.sample_cache import subject_trials
 
 KEY = "subject01_trial3"  # 90 deg
 
 
 @pytest.fixture(scope="module")
 def comparison():
-    processed = process_study("sample", subjects=["subject01"], workers=1)
+    processed = subject_trials("subject01")  # the sample as processed once for the run (tests/sample_cache.py)
     model = identify_subject(processed, "subject01", bootstrap=0)
     response = model.responses[KEY]
     result, _ = predict_response(response, model.controller)

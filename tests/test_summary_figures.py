@@ -17,6 +17,7 @@ from diagrams.parameters import DOF_NAMES, JOINT_NAMES
 from diagrams.studies import summary_figures
 from diagrams.studies.appendix_c import page_series
 from sysid import pipeline
+from tests.sample_cache import subject_trials
 
 SUBJECT = "subject01"
 
@@ -32,7 +33,7 @@ def pipeline_output(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
-    processed = pipeline.process_study("sample", subjects=[SUBJECT], workers=2)
+    processed = subject_trials(SUBJECT)  # the sample as processed once for the run (tests/sample_cache.py)
     models = pipeline.identify_study(processed, bootstrap=0, delays=[0.0, 0.1], workers=1)
     sims = pipeline.simulate_trials(models, processed, stability_interval=None, workers=2)
     out = tmp_path_factory.mktemp("summary") / "results"
