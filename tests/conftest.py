@@ -4,9 +4,10 @@
 loadgroup --no-loadscope-reorder``: one worker per core, at most four). ``--dist loadgroup`` sends the tests
 of one ``xdist_group`` to one worker, in their order, and every test file is one group
 (:func:`pytest_collection_modifyitems`): its module fixtures are computed once, not once per worker, and
-the draws of a module-level random generator fall to the same tests as in one process. A file whose tests
-share neither (``SPREAD_OVER_WORKERS = True`` in the module, e.g. the notebooks) has its tests spread one
-by one. The files that take longest are handed out first (:data:`LONGEST_FIRST`), so the run does not end
+the draws of a module-level random generator fall to the same tests as in one process. A file with
+``SPREAD_OVER_WORKERS = True`` (its tests draw no shared random numbers) is spread instead: the tests that
+share a module-scoped fixture, directly or through another, form one group, so the fixture is still
+computed once, and every other test of the file goes to whichever worker is free. The files that take longest are handed out first (:data:`LONGEST_FIRST`), so the run does not end
 on one worker finishing a long file while the other idles. For debugging, ``python3 -m pytest -n 0`` (xdist loaded, no workers) or
 ``python3 -m pytest -p no:xdist`` (xdist not loaded: this file then accepts the ``addopts``' xdist options
 and ignores them) runs the suite in one process, as does a machine without pytest-xdist.
@@ -23,7 +24,10 @@ from tests import shared
 
 #: the test files that take longest (``--durations``, README's suite measurement), handed out first; the
 #: other files follow in collection order. A stale list costs balance between the workers, not correctness.
-LONGEST_FIRST = ()
+LONGEST_FIRST = ("test_pipeline.py", "test_identification.py", "test_notebooks.py", "test_synthetic_reproducible.py",
+                 "test_summary_figures.py", "test_crash_safety.py", "test_sea_trial.py", "test_planning.py",
+                 "test_validation.py", "test_atlas.py", "test_lost_workers.py", "test_synthetic_sample_trial.py",
+                 "test_sweep.py", "test_short_crested.py", "test_prediction.py", "test_coverage.py")
 
 
 def pytest_addoption(parser, pluginmanager):
@@ -51,13 +55,48 @@ def _shared_folder(tmp_path_factory, request):
     shared.FOLDER[0] = None
 
 
+def _module_fixtures(item) -> set:
+    """The fixtures of a wider scope than the test (module, class, package) that ``item`` uses, directly or
+    through other fixtures; the session's are computed once per worker whatever the grouping."""
+    info = getattr(item, "_fixtureinfo", None)
+    if info is None:
+        return set()
+    return {name for name, defs in info.name2fixturedefs.items()
+            if defs and defs[-1].scope in ("module", "class", "package")}
+
+
+def _groups_of_a_spread_file(items) -> dict:
+    """``{item: group}`` for the tests of one spread file that share a module fixture (union-find over the
+    fixtures, so that tests linked through any chain of them are one group); the others are left out."""
+    parent = {}
+
+    def find(name):
+        while parent.setdefault(name, name) != name:
+            name = parent[name]
+        return name
+
+    uses = {item: _module_fixtures(item) for item in items}
+    for names in uses.values():
+        names = sorted(names)
+        for other in names[1:]:
+            parent[find(other)] = find(names[0])
+    return {item: f"{item.nodeid.split('::', 1)[0]}::{find(min(names))}" for item, names in uses.items() if names}
+
+
 def pytest_collection_modifyitems(config, items):
-    """Every test file one ``xdist_group`` (unless ``SPREAD_OVER_WORKERS``), the longest files first."""
+    """Every test file one ``xdist_group`` (a ``SPREAD_OVER_WORKERS`` file: one per module fixture shared),
+    the longest files first."""
+    spread = {}
     for item in items:
-        module = getattr(item, "module", None)
-        if getattr(module, "SPREAD_OVER_WORKERS", False) or item.get_closest_marker("xdist_group"):
+        if item.get_closest_marker("xdist_group"):
             continue
-        item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::", 1)[0]))
+        if getattr(getattr(item, "module", None), "SPREAD_OVER_WORKERS", False):
+            spread.setdefault(item.nodeid.split("::", 1)[0], []).append(item)
+        else:
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::", 1)[0]))
+    for file_items in spread.values():
+        for item, group in _groups_of_a_spread_file(file_items).items():
+            item.add_marker(pytest.mark.xdist_group(group))
     if not hasattr(config, "workerinput"):
         return  # one process: the collection order
     rank = {name: k for k, name in enumerate(LONGEST_FIRST)}

@@ -18,7 +18,6 @@ from scipy.interpolate import CubicSpline
 from data_io.frames import GRAVITY, person_rotation
 from data_io.ship_motion import load_sample_ship_motion
 from data_io.synthetic.sample import sample_study
-from data_io.trial_processing import nav_motion, process_trial
 from diagrams.parameters import human_like
 from diagrams.sea_trial import simulate_trial
 from diagrams.systems.controllers import JointSpringDamperController, SensoryControllerParameters
@@ -31,6 +30,8 @@ from sysid.identification import (
     trial_response,
 )
 from sysid.personal import personal_parameters, subject_mass
+from sysid.pipeline import trial_key
+from tests.sample_cache import processed_sample
 
 DURATION = 90.0  # s of the sample ship motion per simulated trial
 
@@ -166,10 +167,12 @@ def test_moments_about_a_point_off_the_pivot_are_fitted_with_the_pivot_regressor
 @pytest.fixture(scope="module")
 def sample():
     study = sample_study()
+    # each trial through process_trial with its NAV, as the pipeline's processing does it, done once for the
+    # run's test files (tests/sample_cache.py)
+    shared = processed_sample()
     processed = {}
     for trial in study.trials:
-        nav = nav_motion(study.nav_logs(trial.subject), study.platform["nav"])
-        processed.setdefault(trial.subject, []).append((trial, process_trial(trial, study.platform, nav=nav)))
+        processed.setdefault(trial.subject, []).append((trial, shared[trial_key(trial)]))
     return study, processed
 
 

@@ -10,6 +10,9 @@ NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.i
 #: the notebook the fast subset (``-m "not slow"``) runs: a kernel starts, the package imports, a recording
 #: is read and drawn; the others take seconds each and run in the full suite
 FAST_NOTEBOOK = "motion_capture.ipynb"
+#: each notebook runs in its own kernel and shares nothing with the others: spread over the xdist workers
+#: one by one rather than run on one worker as one file (tests/conftest.py)
+SPREAD_OVER_WORKERS = True
 
 
 def test_there_are_notebooks():

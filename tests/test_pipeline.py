@@ -14,12 +14,16 @@ import numpy as np
 import pytest
 
 from sysid import pipeline
+from tests.sample_cache import subject_trials
 
 SHORT = ["--bootstrap", "20", "--delay-step", "0.05", "--stability-interval", "2", "--no-progress"]
 ROOT = Path(__file__).resolve().parents[1]
 #: the bundled sample's trials, in the study's order (its index, trials.csv)
 SAMPLE_KEYS = [pipeline.trial_key(t) for t in pipeline.open_study("sample").trials]
 SAMPLE_TRIALS = len(SAMPLE_KEYS)
+#: no module-level random draws here: the tests go to both xdist workers, those of one module fixture
+#: together (tests/conftest.py)
+SPREAD_OVER_WORKERS = True
 
 
 def _shipbalance(*args, cwd=None):
@@ -91,24 +95,48 @@ def test_rerun_skips_finished_trials(study_output):
     assert (out / "pages" / "subject01_trial1.png").stat().st_mtime_ns == before
 
 
+def _sample_cut_to(subjects, folder: Path) -> Path:
+    """A copy of the bundled sample holding only ``subjects``: their folders, truth and rows of trials.csv."""
+    import shutil
+
+    from data_io.synthetic.sample import sample_trial_folder
+
+    shutil.copytree(sample_trial_folder(), folder, ignore=lambda _, names: [
+        n for n in names if n.startswith("subject") and not n.startswith(tuple(subjects))])
+    with open(folder / "trials.csv", newline="") as stream:
+        rows = list(csv.reader(stream))
+    with open(folder / "trials.csv", "w", newline="") as stream:
+        csv.writer(stream, lineterminator="\n").writerows([rows[0]] + [r for r in rows[1:] if r[0] in subjects])
+    return folder
+
+
 @pytest.mark.slow
 def test_process_and_identify_reruns_skip_finished_work_and_keep_every_row(tmp_path):
-    """A rerun of ``process`` or ``identify`` skips the trials (and subjects) done and keeps their rows."""
+    """A rerun of ``process`` or ``identify`` skips the trials (and subjects) done and keeps their rows.
+
+    The sample cut to its two subjects made of the model, one the recordings identify and one they do not
+    (output-error gains): the skipping is per trial and subject, whatever the subject, and the two
+    independent persons' output-error fits would only add minutes (the whole sample goes through the
+    stages in ``study_output``)."""
+    study = _sample_cut_to(("subject01", "subject02"), tmp_path / "study")
+    keys = [pipeline.trial_key(t) for t in pipeline.open_study(study).trials]
+    assert keys == [k for k in SAMPLE_KEYS if k.startswith(("subject01", "subject02"))] and len(keys) == 6
     out = tmp_path / "results"
     short = SHORT[:4] + ["--no-progress"]
-    first = _shipbalance("identify", "sample", out, *short)
+    first = _shipbalance("identify", study, out, *short)
     assert first.returncode == 0, first.stderr[-2000:]
-    assert f"{SAMPLE_TRIALS} trials run, 0 skipped" in first.stdout
+    assert f"{len(keys)} trials run, 0 skipped" in first.stdout
     identified = (out / "subjects" / "subject01.json").stat().st_mtime_ns
     for command in ("process", "identify"):
-        run = _shipbalance(command, "sample", out, *(short if command == "identify" else ["--no-progress"]))
+        run = _shipbalance(command, study, out, *(short if command == "identify" else ["--no-progress"]))
         assert run.returncode == 0, run.stderr[-2000:]
-        assert f"0 trials run, {SAMPLE_TRIALS} skipped" in run.stdout, (command, run.stdout)
+        assert f"0 trials run, {len(keys)} skipped" in run.stdout, (command, run.stdout)
         with open(out / "processed.csv", newline="") as stream:
-            assert [row["trial"] for row in csv.DictReader(stream)] == SAMPLE_KEYS
+            assert [row["trial"] for row in csv.DictReader(stream)] == keys
     assert (out / "subjects" / "subject01.json").stat().st_mtime_ns == identified
-    again = _shipbalance("process", "sample", out, "--force", "--no-progress")
-    assert again.returncode == 0 and f"{SAMPLE_TRIALS} trials run, 0 skipped" in again.stdout, again.stdout
+    assert not json.loads((out / "subjects" / "subject02.json").read_text())["identified"]
+    again = _shipbalance("process", study, out, "--force", "--no-progress")
+    assert again.returncode == 0 and f"{len(keys)} trials run, 0 skipped" in again.stdout, again.stdout
 
 
 def test_bad_folder_is_one_line_error(tmp_path):
@@ -135,7 +163,7 @@ def test_every_subcommand_has_help(capsys):
 
 @pytest.mark.slow
 def test_parallel_run_equals_serial_run():
-    processed = pipeline.process_study("sample", subjects=["subject01"], workers=2)
+    processed = subject_trials("subject01")  # the sample as processed once for the run (tests/sample_cache.py)
     models = pipeline.identify_study(processed, bootstrap=0, delays=[0.0, 0.1], workers=1)
     parallel = pipeline.simulate_trials(models, processed, stability_interval=10.0, workers=2)
     serial = pipeline.simulate_trials(models, processed, stability_interval=10.0, workers=1)

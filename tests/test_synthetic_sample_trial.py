@@ -27,8 +27,10 @@ from data_io.instruments.seapath import read_seapath, seapath_motion
 from data_io.instruments.ship_imu import concatenate_motions, mean_heading, nav_substitute, process_ahrs
 from data_io.frames import person_rotation
 from data_io.synthetic.sample import SAMPLE_RECIPE, bundled_folder, sample_study
-from data_io.trial_processing import EDGE, NAV_CUTOFFS, ProcessedTrial, nav_motion, process_trial
+from data_io.trial_processing import EDGE, NAV_CUTOFFS, ProcessedTrial
 from sysid.personal import link_mass_fractions, subject_mass
+from sysid.pipeline import trial_key
+from tests.sample_cache import processed_sample
 
 
 @pytest.fixture(scope="module")
@@ -59,13 +61,14 @@ class Processed:
 
 @pytest.fixture(scope="module")
 def processed(study):
-    navs, out = {}, []
+    # each trial through process_trial with its subject's NAV, as the pipeline's processing does it, done
+    # once for the run's test files (tests/sample_cache.py)
+    shared, out = processed_sample(), []
     for trial in study.trials:
-        if trial.subject not in navs:
-            navs[trial.subject] = nav_motion(study.nav_logs(trial.subject), study.platform["nav"])
         truth, series = study.truth(trial)
-        p = process_trial(trial, study.platform, nav=navs[trial.subject])
-        out.append(Processed(name=p.name, truth=truth, series=series, trial=p))
+        # named as process_trial names a trial by default (the pipeline names it by its key)
+        out.append(Processed(name=f"{trial.subject} trial {trial.trial}", truth=truth, series=series,
+                             trial=shared[trial_key(trial)]))
     return out
 
 
