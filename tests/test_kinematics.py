@@ -146,14 +146,16 @@ FORMULAS = {
 
 @pytest.mark.parametrize("formula", list(FORMULAS), ids=lambda f: f.__name__)
 def test_compiled_formula_equals_the_python_one(formula):
-    """numba compiles the very same function; float64 and complex128 results agree to rounding."""
+    """numba compiles the very same function; float64 and complex128 results agree to rounding (a few units
+    in the last place of each value: relative and absolute 1e-15, as entries reach about 8)."""
     compiled = numba.njit(formula)
     for args in RNG.uniform(-1.0, 1.0, (20, FORMULAS[formula])):
-        np.testing.assert_allclose(compiled(*args), formula(*args), rtol=0, atol=ROUNDING)
+        np.testing.assert_allclose(compiled(*args), formula(*args), rtol=ROUNDING, atol=ROUNDING)
         z = tuple(args + 1j * STEP * RNG.normal(size=args.size))
         ours, python = np.array(compiled(*z), complex), np.array(formula(*z), complex)
-        np.testing.assert_allclose(ours.real, python.real, rtol=0, atol=ROUNDING)
-        np.testing.assert_allclose(ours.imag / STEP, python.imag / STEP, rtol=0, atol=4 * ROUNDING)  # derivatives
+        np.testing.assert_allclose(ours.real, python.real, rtol=ROUNDING, atol=ROUNDING)
+        np.testing.assert_allclose(ours.imag / STEP, python.imag / STEP, rtol=4 * ROUNDING,
+                                   atol=4 * ROUNDING)  # derivatives
 
 
 def test_compiled_kernels_call_the_same_formulas():
