@@ -36,6 +36,7 @@ import argparse
 import concurrent.futures
 import dataclasses
 import json
+import os
 import time
 from pathlib import Path
 
@@ -80,6 +81,22 @@ def _delay_only(member) -> dict:
     return {"member": member, "fit": identify_gains(responses, bootstrap=0)}
 
 
+def _pool_again(path: Path) -> int:
+    """The pooled coverage of a crew saved by ``--save`` (sysid.pooling as it is now)."""
+    os.environ["SHIPBALANCE_NO_RECORD"] = "1"  # a re-pooling is not the crew's benchmark
+    rows = json.loads(path.read_text())
+    coverage = []
+    for g in GAINS:
+        pooled = pool_gains([r["values"][g] for r in rows], [tuple(r["intervals"][g]) for r in rows],
+                            [r["mgh"] for r in rows], [r["reference"] for r in rows])
+        hits = [q.interval[0] <= r["truth"][g] <= q.interval[1] for q, r in zip(pooled, rows)]
+        coverage.append(float(np.mean(hits)))
+        print(f"{g}: pooled intervals hold {sum(hits)} of {len(rows)}; misses "
+              f"{[r['name'] for r, h in zip(rows, hits) if not h]}")
+    print(f"subjects={len(rows)} pooled_coverage={min(coverage):.3f}")
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--subjects", type=int, default=20)
@@ -91,7 +108,12 @@ def main() -> int:
     parser.add_argument("--save", type=Path, default=None,
                         help="also write each subject's truth, calibrated values and intervals and m g h as JSON "
                              "(to pool the crew again without identifying it)")
+    parser.add_argument("--pool-from", type=Path, default=None,
+                        help="pool a crew saved by --save again and print its pooled coverage (nothing identified; "
+                             "not recorded: the crew's own record stays)")
     args = parser.parse_args()
+    if args.pool_from is not None:
+        return _pool_again(args.pool_from)
     start = time.perf_counter()
     crew = draw_crew(args.subjects, args.seed)
     quiet = draw_crew(args.delayed, args.seed + 1, CrewRanges(neural_delay=(0.04, 0.15), motor_noise=(0.0, 0.0)))
