@@ -1345,6 +1345,11 @@ def _interval_lines(row: Mapping) -> list[str]:
         parts = [f"{q.split('_')[0]} gain {row[f'calibrated_{q}']:.0f} N m/rad [{row[f'calibrated_{q}_low']:.0f}, "
                  f"{row[f'calibrated_{q}_high']:.0f}]" for q in ("roll_gain", "pitch_gain")]
         text = "calibrated 95 % (parametric bootstrap by simulation): " + ", ".join(parts)
+    elif row.get("controller_source") == "output_error":  # the intervals are the equation-error fit's, not theirs
+        parts = [f"{q.split('_')[0]} gain [{row.get(f'{q}_low', np.nan):.0f}, {row.get(f'{q}_high', np.nan):.0f}]"
+                 for q in ("roll_gain", "pitch_gain")]
+        text = ("the equation-error fit's block-bootstrap 95 % intervals: " + ", ".join(parts)
+                + " N m/rad; the simulated output-error gains have none")
     else:
         parts = [f"{q.split('_')[0]} gain {row.get(q, np.nan):.0f} N m/rad [{row.get(f'{q}_low', np.nan):.0f}, "
                  f"{row.get(f'{q}_high', np.nan):.0f}]" for q in ("roll_gain", "pitch_gain")]
