@@ -54,7 +54,7 @@ dimensionless, within [0, 1], and ``None`` keeps ``error_reference``'s (0 for
 k (e - w phi) = m g h (e - phi) gives
 ``e = (w k - m g h) / (k - m g h) * phi``: w = 0 is the ship-vertical lean above, w = 1
 the acceleration vector, and w = m g h / k holds the CoM on the deck's normal
-(tests/test_controllers.py::test_weighted_vertical_leans_as_the_statics_says).  The thesis'
+(tests/test_sensory_weight.py::test_weighted_vertical_leans_as_the_statics_says).  The thesis'
 two references are the ends of this continuum; the weight is linear in the moments
 (k e = k theta - (k w) phi), so `sysid.identification.identify_gains` can fit it.
 
