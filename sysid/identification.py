@@ -155,7 +155,7 @@ from sysid.inverse_kinematics import pendulum_kinematics
 from sysid.personal import ankle_midpoint
 from sysid.posture import PIVOT_LIMIT, com_angles_from_deck_point, pivot_in_ship, state_about_pivot
 
-__all__ = ["BOOTSTRAP_BLOCK", "DELAYS", "FALL_RMS", "MAX_DELAYS", "FOLDS", "GainIdentification", "INSTRUMENT_LAGS", "TrialResponse",
+__all__ = ["at_response_frames", "BOOTSTRAP_BLOCK", "DELAYS", "FALL_RMS", "MAX_DELAYS", "FOLDS", "GainIdentification", "INSTRUMENT_LAGS", "TrialResponse",
            "identify_gains", "identify_mean_posture", "measured_reaction", "posture_error", "predict_response", "prediction_error", "prediction_inputs", "refine_by_simulation", "response_from_simulation",
            "simulated_com_angles", "thesis_gains", "trial_response"]
 
@@ -775,12 +775,19 @@ def simulated_com_angles(response: TrialResponse, result, pivot=(0.0, 0.0)) -> t
     """(frames (K,), angles (K, 2) rad): the simulated CoM's roll and pitch seen from A in the person frame
     (eq. 5.23; :func:`sysid.posture.com_angles_from_deck_point`) at the response's valid frames inside
     the simulated span (the simulation of :func:`predict_response`, starting at the first valid frame)."""
+    person, _ = com_angles_from_deck_point(result, pivot)
+    return at_response_frames(response, result, person)
+
+
+def at_response_frames(response: TrialResponse, result, series: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(frames (K,), values (K, m)): a simulated ``series`` (N, m) on ``result``'s times, interpolated to the
+    response's valid frames inside the simulated span (the simulation starting at the first valid frame,
+    as :func:`predict_response`'s does)."""
     frames = np.flatnonzero(response.valid)
     t0 = response.time[frames[0]]
     inside = frames[response.time[frames] - t0 <= result.time[-1]]
-    person, _ = com_angles_from_deck_point(result, pivot)
-    return inside, np.column_stack([np.interp(response.time[inside] - t0, result.time, person[:, k])
-                                    for k in (0, 1)])
+    return inside, np.column_stack([np.interp(response.time[inside] - t0, result.time, series[:, k])
+                                    for k in range(series.shape[1])])
 
 
 def posture_error(response: TrialResponse, result, pivot=(0.0, 0.0)) -> dict:

@@ -46,7 +46,7 @@ random draw).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -57,7 +57,7 @@ from diagrams.sea_trial import TrialSpec, simulate_batch
 from diagrams.studies.mii_criteria import BaseOfSupportRectangle, capture_support, predicted_mii_events
 from diagrams.studies.stability import linearize_closed_loop
 from diagrams.systems.controllers import SensoryControllerParameters
-from sysid.identification import GainIdentification, TrialResponse, prediction_inputs, simulated_com_angles
+from sysid.identification import GainIdentification, TrialResponse, at_response_frames, prediction_inputs
 from sysid.posture import com_angles_from_deck_point
 
 __all__ = ["DRAWS", "MAX_DRAWS", "GainDistribution", "TrialBand", "UprightStability", "gain_distribution",
@@ -143,7 +143,6 @@ class TrialBand:
     """One trial predicted with every draw (:func:`trial_band`); angles rad, person frame, seen from A."""
 
     trial: str
-    draws: int
     fell: np.ndarray  # (D,) bool: the draws that fell (the simulation's fall angle)
     #: (D,) bool: draws that stood but whose CoM's ground projection left the base of support (a pinned-ankle
     #: model can lean on a law softer than m g h far past its feet without reaching the fall angle)
@@ -159,7 +158,10 @@ class TrialBand:
     low_inertial: np.ndarray
     high_inertial: np.ndarray
     recorded_sway: np.ndarray  # (2,) the recording's RMS about its mean
-    extra: dict = field(default_factory=dict)
+
+    @property
+    def draws(self) -> int:
+        return len(self.fell)
 
     @property
     def fell_fraction(self) -> float:
@@ -189,12 +191,13 @@ class TrialBand:
         """The band's numbers for a trial's summary (degrees, per minute, fractions)."""
         out = {"draws": self.draws, "draws_fell_fraction": self.fell_fraction,
                "draws_lost_balance_fraction": self.lost_balance_fraction}
+        inside = self.inside_fraction()
         for k, axis in enumerate(("roll", "pitch")):
             low, mid, high = self._range(np.degrees(self.sway[:, k]))
             out.update({f"band_sway_{axis}_deg_low": low, f"band_sway_{axis}_deg_median": mid,
                         f"band_sway_{axis}_deg_high": high,
                         f"recorded_sway_{axis}_deg": float(np.degrees(self.recorded_sway[k])),
-                        f"band_recorded_inside_{axis}": float(self.inside_fraction()[k])})
+                        f"band_recorded_inside_{axis}": float(inside[k])})
         low, mid, high = self._range(self.mii_rate)
         out.update(band_mii_per_min_low=low, band_mii_per_min_median=mid, band_mii_per_min_high=high)
         return out
@@ -237,10 +240,9 @@ def trial_band(response: TrialResponse, processed, distribution: GainDistributio
     for d, result in enumerate(results):
         if result.fell:
             continue
-        inside, angles = simulated_com_angles(response, result, pivot)
-        _, inertial = com_angles_from_deck_point(result, pivot)
-        at = response.time[inside] - t0
-        standing.append((inside, angles, np.column_stack([np.interp(at, result.time, inertial[:, k]) for k in (0, 1)])))
+        person, inertial = com_angles_from_deck_point(result, pivot)
+        inside, angles = at_response_frames(response, result, person)
+        standing.append((inside, angles, at_response_frames(response, result, inertial)[1]))
         sway[d] = angles.std(axis=0)
         beyond[d] = bool(np.any(support.margin(result.com_position[:, :2] + offset)[0] > 0))
         if span > 0:
@@ -258,7 +260,7 @@ def trial_band(response: TrialResponse, processed, distribution: GainDistributio
     else:
         time, low, median, high, recorded, low_i, high_i = (np.zeros(0),) + tuple(np.zeros((0, 2)) for _ in range(6))
     rec = response.com_angles[frames]
-    return TrialBand(trial=response.name, draws=count, fell=fell, beyond_feet=beyond, sway=sway, mii_rate=mii, time=time, low=low,
+    return TrialBand(trial=response.name, fell=fell, beyond_feet=beyond, sway=sway, mii_rate=mii, time=time, low=low,
                      median=median, high=high, recorded=recorded, recorded_sway=rec.std(axis=0), low_inertial=low_i,
                      high_inertial=high_i)
 
