@@ -19,22 +19,25 @@ def sample_motion():
     return load_sample_ship_motion()
 
 
-@pytest.mark.parametrize("axis", [0, 1])
-def test_quasi_static_lean_law(axis):
-    """Published controller (ship-vertical reference): e = -m g h / (k - m g h) * phi."""
-    params = human_like()
-    k = 1100.0
-    gains = SensoryControllerParameters(roll_gain=k, pitch_gain=k)
-    tilt = 0.004  # rad, static ship roll (axis 0) or pitch (axis 1)
+def static_lean(params, law, axis: int, tilt: float = 0.004):
+    """A statically tilted deck (``tilt`` rad of ship roll, axis 0, or pitch, axis 1) for 40 s: the trial,
+    the acceleration-vector angle phi (checked to be -tilt), the CoM angle e it settles at and m g h (the
+    CoM's final distance from the ankle)."""
     ship = np.zeros(12)
     ship[axis] = tilt
-    result = simulate_trial(ConstantVectorSource(ship), params, gains, duration=40.0)
+    result = simulate_trial(ConstantVectorSource(ship), params, law, duration=40.0)
     assert result.fall is None
     phi = result.acceleration_angles[-1, axis]
     assert phi == pytest.approx(-tilt, rel=1e-9)
-    e = result.com_angles[-1, axis]
     h = np.linalg.norm(result.com_position[-1])
-    mgh = params.total_mass * params.gravity * h
+    return result, phi, result.com_angles[-1, axis], params.total_mass * params.gravity * h
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_quasi_static_lean_law(axis):
+    """Published controller (ship-vertical reference): e = -m g h / (k - m g h) * phi."""
+    k = 1100.0
+    result, phi, e, mgh = static_lean(human_like(), SensoryControllerParameters(roll_gain=k, pitch_gain=k), axis)
     assert e == pytest.approx(-mgh / (k - mgh) * phi, rel=0.005)  # issue bar 5 %; measured 0.007 %
     # and it has settled: the last 5 s move by under 1 % of the lean
     late = result.com_angles[result.time > 35.0, axis]

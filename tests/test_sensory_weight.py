@@ -3,7 +3,6 @@ its two ends are the thesis' two references on every engine, and between them th
 
 import numpy as np
 import pytest
-from pydrake.systems.primitives import ConstantVectorSource
 
 from data_io.errors import ParameterError
 from data_io.ship_motion import load_sample_ship_motion
@@ -14,6 +13,7 @@ from diagrams.systems import closed_loop_kernel as clk
 from diagrams.systems.controllers import SensoryController, SensoryControllerParameters
 from diagrams.systems.kane_plant import KaneModel
 from diagrams.sea_trial import make_ship_motion_source
+from tests.test_sea_trial import static_lean
 
 REFERENCES = {0.0: "ship_vertical", 1.0: "acceleration_vector"}
 
@@ -91,18 +91,8 @@ def test_an_intermediate_weight_is_linear_between_the_ends_on_every_path():
 @pytest.mark.parametrize("axis, weight, gain", [(0, 0.35, 1300.0), (1, 0.7, 1000.0), (0, 0.55, 2200.0)])
 def test_weighted_vertical_leans_as_the_statics_says(axis, weight, gain):
     """A statically tilted deck: k (e - w phi) = m g h (e - phi) gives e = (w k - m g h) / (k - m g h) phi."""
-    params = human_like()
     law = SensoryControllerParameters(roll_gain=gain, pitch_gain=gain, sensory_weight=weight)
-    tilt = 0.004  # rad, static ship roll (axis 0) or pitch (axis 1)
-    ship = np.zeros(12)
-    ship[axis] = tilt
-    result = simulate_trial(ConstantVectorSource(ship), params, law, duration=40.0)
-    assert result.fall is None
-    phi = result.acceleration_angles[-1, axis]
-    assert phi == pytest.approx(-tilt, rel=1e-9)
-    e = result.com_angles[-1, axis]
-    h = np.linalg.norm(result.com_position[-1])
-    mgh = params.total_mass * params.gravity * h
+    _, phi, e, mgh = static_lean(human_like(), law, axis)
     expected = (weight * gain - mgh) / (gain - mgh) * phi
     assert e == pytest.approx(expected, rel=0.01)
     # and neither end's lean: the weight moves it by more than the tolerance
