@@ -165,6 +165,18 @@ class PendulumParameters:
     def with_direction(self, direction: float) -> "PendulumParameters":
         return dataclasses.replace(self, direction=float(direction))
 
+    def stature(self, table: AnthropometricTable = WINTER) -> float:
+        """The person's stature (m), sole to the top of the head, standing upright.
+
+        The links' lengths give the top of the head above the ankle; the ankle
+        stands ``table.ankle_height`` of the stature above the sole (Winter's
+        segment table, as :func:`human_like` builds the shank), so the stature
+        is their sum over ``1 - table.ankle_height``: exactly the ``height`` a
+        :func:`human_like` model was made from
+        (``tests/test_parameters.py::test_the_stature_is_the_height_a_model_was_made_from``).
+        """
+        return sum(link.joint_to_joint[2] for link in self.links) / (1.0 - table.ankle_height)
+
     def upright_com_height(self) -> float:
         """Height of the whole-body CoM above the ankle when upright, m."""
         z = 0.0

@@ -388,7 +388,7 @@ class SubjectModel:
         fit = self.identification
         c = self.controller
         return {"subject": self.subject, "mass_kg": self.mass,
-                "stature_m": float(sum(link.joint_to_joint[2] for link in self.params.links)),
+                "stature_m": self.params.stature(),
                 "error_reference": c.error_reference, "roll_gain": c.roll_gain, "pitch_gain": c.pitch_gain,
                 "rate_factor": c.rate_factor, "sensory_weight": c.weight,
                 "sensory_weight_low": fit.intervals.get("sensory_weight", (np.nan, np.nan))[0],
@@ -446,7 +446,7 @@ def identify_subject(processed: Mapping, subject: str | None = None, *, error_re
     masses = subject_mass(trials)
     mass = float(masses.mass)
     params = personal_parameters(trials, mass)
-    warnings = mass_warnings(masses, subject, stature=float(sum(link.joint_to_joint[2] for link in params.links)))
+    warnings = mass_warnings(masses, subject, stature=params.stature())
     responses, left_out = {}, []
     for key, p in processed.items():
         response, found, dropped = checked_response(p, trial_response(p, params), subject, key)

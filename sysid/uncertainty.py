@@ -226,7 +226,7 @@ def trial_band(response: TrialResponse, processed, distribution: GainDistributio
     results = simulate_batch(specs, threads=threads)
     if support is None:
         support = (capture_support(processed) if processed is not None else
-                   BaseOfSupportRectangle.for_stature(sum(link.joint_to_joint[2] for link in params.links)))
+                   BaseOfSupportRectangle.for_stature(params.stature()))
     offset = np.asarray(pivot, float)
     frames = np.flatnonzero(response.valid)
     t0 = float(response.time[frames[0]])

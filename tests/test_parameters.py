@@ -51,3 +51,12 @@ def test_patterns_and_validation():
         PendulumParameters(links=four_equal_links().links, free=(True,) * 5)
     with pytest.raises(ValueError, match="only the ankle"):
         single_segment(free=ALL_FREE)
+
+
+def test_the_stature_is_the_height_a_model_was_made_from():
+    """PendulumParameters.stature: ankle to head top over 1 - Winter's ankle height, across the stated range."""
+    rng = np.random.default_rng(20261224)
+    for height, mass in zip(rng.uniform(1.45, 2.05, 8), rng.uniform(45.0, 120.0, 8)):
+        params = human_like(height, mass)
+        assert params.stature() == pytest.approx(height, rel=1e-12)
+        assert sum(link.joint_to_joint[2] for link in params.links) < 0.97 * height  # the links alone are short

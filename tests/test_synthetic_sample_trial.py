@@ -12,6 +12,7 @@ the CoM comparison, as the processing leaves them out of its fits.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,7 +29,7 @@ from data_io.instruments.ship_imu import concatenate_motions, mean_heading, nav_
 from data_io.frames import person_rotation
 from data_io.synthetic.sample import SAMPLE_RECIPE, bundled_folder, sample_study
 from data_io.trial_processing import EDGE, NAV_CUTOFFS, ProcessedTrial
-from sysid.personal import link_mass_fractions, subject_mass
+from sysid.personal import link_mass_fractions, personal_parameters, subject_mass
 from sysid.pipeline import trial_key
 from tests.sample_cache import processed_sample
 
@@ -121,6 +122,15 @@ def test_subject_mass_from_eq_3_32_is_within_3_percent(processed, masses):
     for subject, mass in masses.items():
         true = next(p.truth["mass"] for p in processed if p.truth["subject"] == subject)
         assert mass == pytest.approx(true, rel=0.03), subject
+
+
+def test_the_personal_models_stature_is_the_persons_within_2_cm(processed, masses):
+    """PendulumParameters.stature: the links (ankle to the top of the head) and the ankle's height, against
+    the generator's stature, for every kind of subject (the links alone are some 7 cm short)."""
+    for subject, mass in masses.items():
+        trials = [p.trial for p in processed if p.truth["subject"] == subject]
+        true = json.loads((bundled_folder() / "truth" / f"{subject}.json").read_text())["stature"]
+        assert personal_parameters(trials, mass).stature() == pytest.approx(true, abs=0.02), subject
 
 
 def test_insole_calibration_is_within_2_percent(processed, masses):
