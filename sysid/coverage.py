@@ -52,9 +52,21 @@ ankle residual RMS):
    bias of a person who stands, and the profile below reaches the delays
    between); fewer than two standing is an error: the identified law is not
    the person.
-2. The bias at theta_hat is ``b = mean(theta*) - theta_hat``; the corrected
-   estimate ``theta_hat - b`` (the bias assumed to change slowly with theta:
-   it is mostly a filter's distortion, proportional to the gains).
+2. The bias at theta_hat is ``b = mean(theta*) - theta_hat``, itself
+   uncertain by ``se = s* / sqrt(R)``. The corrected estimate is
+   ``theta_hat - c b`` with the correction shrunk by its own signal to noise,
+   ``c = b^2 / (b^2 + se^2)`` (:func:`shrunk_correction`; the bias assumed to
+   change slowly with theta: it is mostly a filter's distortion, proportional
+   to the gains). A full correction (``c = 1``) adds the bias estimate's
+   whole variance to the point value, and where the data barely determine a
+   gain ``se`` is large and the correction mostly noise (Efron, B. and
+   Tibshirani, R. J. 1993, An Introduction to the Bootstrap, section 10.6:
+   bias correction "can be dangerous in practice" for this reason); the
+   shrunk one keeps a clear bias's correction whole and leaves a noisy one
+   mostly out (``tests/test_coverage.py::test_the_shrunk_bias_correction_errs_less_than_the_full_one``).
+   The interval stays centred on the full correction (step 3, whose
+   coverage is the benchmark's): the shrunk point lies within ``se / 2`` of
+   that centre, well inside it.
 3. The half-width is ``sqrt((1.96 s)^2 + (t s* / sqrt(R))^2)``: ``s`` the
    larger of the replicates' spread ``s*`` and the data's own
    block-bootstrap spread (each estimates the same sampling spread, the
@@ -269,6 +281,19 @@ def _values(fit: GainIdentification) -> np.ndarray:
     return np.array([fit.roll_gain, fit.pitch_gain, fit.rate_factor, fit.delay])
 
 
+def shrunk_correction(bias, standard_error):
+    """The fraction ``c = b^2 / (b^2 + se^2)`` of an estimated bias ``b`` (standard error ``se``) to correct.
+
+    Elementwise over arrays; 0 where both are 0. The minimum-mean-square
+    multiple of a noisy estimate ``b`` of a bias when the bias's own size is
+    estimated by ``b`` itself (empirical Bayes; module docstring, step 2):
+    near 1 for a bias well above its noise, near 0 for one buried in it.
+    """
+    b2, v = np.square(np.asarray(bias, float)), np.square(np.asarray(standard_error, float))
+    total = b2 + v
+    return np.divide(b2, total, out=np.zeros_like(total), where=total > 0)
+
+
 def calibrated_gains(responses: Sequence[TrialResponse], *, error_reference: str | None = None,
                      replicates: int = REPLICATES, model: MeasurementModel = MeasurementModel(),
                      delays=DELAYS, bootstrap: int = 200, seed: int = 0,
@@ -321,8 +346,9 @@ def calibrated_gains(responses: Sequence[TrialResponse], *, error_reference: str
     draws = np.array(draws)
     point = _values(fit)
     bias = draws.mean(axis=0) - point
-    corrected = point - bias
     spread = draws.std(axis=0, ddof=1)
+    centre = point - bias  # the intervals' centre (module docstring, step 3)
+    corrected = point - shrunk_correction(bias, spread / np.sqrt(len(draws))) * bias
     block = np.zeros(4)
     names = ("roll_gain", "pitch_gain")
     for k, name in enumerate(names):
@@ -335,7 +361,7 @@ def calibrated_gains(responses: Sequence[TrialResponse], *, error_reference: str
     values = {q: float(corrected[k]) for k, q in enumerate(QUANTITIES)}
     scanned = np.asarray(delays, float).reshape(-1)
     values["delay"] = float(np.clip(values["delay"], scanned.min(), scanned.max()))
-    intervals = {q: (float(corrected[k] - half[k]), float(corrected[k] + half[k])) for k, q in enumerate(QUANTITIES)}
+    intervals = {q: (float(centre[k] - half[k]), float(centre[k] + half[k])) for k, q in enumerate(QUANTITIES)}
     # the delay's interval profiled: gains and rate factor refitted at delays across it, the union taken
     low_d, high_d = (float(np.clip(x, scanned.min(), scanned.max())) for x in intervals["delay"])
     intervals["delay"] = (low_d, high_d)

@@ -16,7 +16,7 @@ from data_io.synthetic.subjects import draw_subject
 from diagrams.studies.synthetic.subjects import pendulum_parameters
 from diagrams.systems.controllers import SensoryControllerParameters
 from sysid.coverage import (NOISELESS, CrewRanges, MeasurementModel, Person, calibrated_gains, crew_responses,
-                            draw_crew, measured_response, sea_ship_motion, simulate_person)
+                            draw_crew, measured_response, sea_ship_motion, shrunk_correction, simulate_person)
 from sysid.identification import DELAYS, identify_gains
 
 SEA = dict(significant_wave_height=2.2, peak_period=9.0, speed=3.0, heading=np.radians(120.0), seed=11,
@@ -86,6 +86,35 @@ def test_calibrated_interval_holds_a_biased_fit_that_the_block_bootstrap_misses(
         assert low <= value <= high, (name, value, calibrated.intervals[name], calibrated.fit.intervals[name])
         assert (high - low) / 2 < 0.15 * value
     assert calibrated.replicate_values.shape == (2, 4)
+    for name in truth:  # the point value: the fit corrected by a shrunk share of its bias, inside the interval
+        fit, bias, value = getattr(calibrated.fit, name), calibrated.bias[name], calibrated.values[name]
+        low, high = calibrated.intervals[name]
+        assert min(fit, fit - bias) - 1e-9 <= value <= max(fit, fit - bias) + 1e-9
+        assert low < value < high
+
+
+def test_the_shrunk_bias_correction_errs_less_than_the_full_one():
+    """sysid.coverage.shrunk_correction on the bootstrap's own model: a fit theta + b + e, replicates that
+    see the same bias b plus their own spread, R = 3. Where the bias is at most twice its standard error
+    (the barely determined gains) the shrunk correction's mean squared error is below the full one's and
+    below no correction's; where it is ten times the error, within 10 % of the full correction's."""
+    rng = np.random.default_rng(2612)
+    R, trials, spread = 3, 20000, 1.0
+    se = spread / np.sqrt(R)
+
+    def mse(true_bias):
+        fit = true_bias + spread * rng.standard_normal(trials)  # the truth is 0
+        replicates = fit[:, None] + true_bias + spread * rng.standard_normal((trials, R))
+        bias = replicates.mean(axis=1) - fit
+        s = replicates.std(axis=1, ddof=1)
+        shrunk = fit - shrunk_correction(bias, s / np.sqrt(R)) * bias
+        return np.mean(shrunk ** 2), np.mean((fit - bias) ** 2), np.mean(fit ** 2)
+
+    small = np.array([mse(b) for b in rng.uniform(0.0, 2.0 * se, 12)])
+    assert small[:, 0].mean() < small[:, 1].mean() and small[:, 0].mean() < small[:, 2].mean()
+    large = mse(10.0 * se)
+    assert large[0] < 1.1 * large[1]
+    assert shrunk_correction([0.0, 1.0, 1e-3], [0.0, 1e-3, 1.0]).tolist() == pytest.approx([0.0, 1.0, 0.0], abs=1e-5)
 
 
 def test_bad_input_is_a_parameter_error():
