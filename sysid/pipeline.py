@@ -135,8 +135,8 @@ from diagrams.systems.controller_kernels import sensory_output_slices
 from diagrams.systems.controllers import SensoryController
 from diagrams.visualization import export_trial_html
 from sysid.diagnostics import DataWarning, checked_response, fit_warnings, mass_warnings
-from sysid.identification import (DELAYS, identify_gains, identify_mean_posture, posture_error, predict_response,
-                                  refine_by_simulation, thesis_gains, trial_response)
+from sysid.identification import (DELAYS, FALL_RMS, identify_gains, identify_mean_posture, posture_error,
+                                  predict_response, refine_by_simulation, thesis_gains, trial_response)
 from sysid.coverage import calibrated_gains
 from sysid.personal import personal_parameters, subject_mass
 from sysid.posture import PIVOT_LIMIT, com_angles_from_deck_point, moment_about_deck_point
@@ -466,7 +466,7 @@ def identify_subject(processed: Mapping, subject: str | None = None, *, error_re
     fit = identify_gains(listed, error_reference=forced, fit_weight=True, bootstrap=bootstrap, delays=delays)
     if forced:
         note = f"forced: {forced}"
-    elif all(np.isinf(v) for v in fit.predictions.values()):
+    elif fit.predictions and all(v >= FALL_RMS for v in fit.predictions.values()):  # every trial fell, both laws
         fit = identify_gains(listed, error_reference="acceleration_vector", bootstrap=bootstrap, delays=delays)
         note = "both fitted laws fall on the recorded motion: the default acceleration_vector"
     else:

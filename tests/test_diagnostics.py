@@ -194,3 +194,23 @@ def test_a_pulling_foot_reaches_the_summary_and_its_frames_leave_the_fit(subject
     lines = _subject_lines([tmp_path], ["subject01"])
     assert lines[0].startswith("subject01: identified") and any("WARNING foot_pulling" in x for x in lines)
     assert diagnostics.PULL_FRACTION * model.mass * 9.81 < 120.0
+
+
+def test_when_every_candidate_law_falls_the_subject_gets_the_default_reference_said(subject01, monkeypatch):
+    """identify_subject: a fitted law that falls on every recorded trial scores FALL_RMS (a law no controller
+    can have, inf); when all candidates do, the acceleration-vector fit is kept and the note says why."""
+    from sysid import pipeline
+    from sysid.identification import FALL_RMS
+    real = pipeline.identify_gains
+
+    def every_law_falls(responses, **options):
+        fit = real(responses, **options)
+        if options.get("error_reference") is None:  # the choice between the candidates
+            fit = dataclasses.replace(fit, predictions={r: (FALL_RMS if k else np.inf)
+                                                        for k, r in enumerate(fit.predictions)})
+        return fit
+
+    monkeypatch.setattr(pipeline, "identify_gains", every_law_falls)
+    model = identify_subject(subject01, "subject01", bootstrap=0, delays=np.arange(0.0, 0.2501, 0.05))
+    assert model.reference_note.startswith("both fitted laws fall")
+    assert model.identification.error_reference == "acceleration_vector"
