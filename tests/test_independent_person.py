@@ -28,7 +28,8 @@ ROOT = Path(__file__).resolve().parents[1]
 #: The person's physics: nothing of the model may be reached from these, directly or through other modules.
 PHYSICS = ("data_io/synthetic/independent_body.py", "diagrams/studies/synthetic/independent/person.py",
            "diagrams/studies/synthetic/independent/controller.py",
-           "diagrams/studies/synthetic/independent/simulation.py")
+           "diagrams/studies/synthetic/independent/simulation.py",
+           "diagrams/studies/synthetic/independent/stepping.py")
 #: Its recorder: shares the session plan and the instruments with the other families, not their persons.
 RECORDER = ("diagrams/studies/synthetic/independent/recordings.py",)
 #: The fitted model: the Kane kernel and plant, the sensory controller and the distribution h, the parameters
@@ -226,3 +227,59 @@ def test_a_large_sideways_sea_asks_for_a_step_and_a_fall_is_recorded(simulate):
     assert run.xcom_outside[before].any()
     lifted = (run.foot_force["left"][before, 2] < 1.0) | (run.foot_force["right"][before, 2] < 1.0)
     assert lifted.any()
+
+
+# ---------------------------------------------------------------------------
+# Stepping (the person's own rule, diagrams.studies.synthetic.independent.stepping)
+# ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", [21, 22])
+def test_a_person_whose_xcom_stays_inside_never_steps_and_records_as_without_the_rule(simulate, seed):
+    """Quiet stance on a still deck: the rule is evaluated at every update but never fires, and every record is
+    bit for bit the one made without the rule (the bundled trials that never step keep their files)."""
+    from diagrams.studies.synthetic.independent.stepping import SteppingRule
+
+    person = draw_independent_person(np.random.default_rng(seed), "x")
+    runs = [simulate(person, _STILL, direction=0.4, deck_point=_DECK, start=0.0, duration=1.5, output_rate=50.0,
+                     rng=np.random.default_rng(seed), stepping=rule) for rule in (None, SteppingRule())]
+    assert runs[1].steps == () and runs[0].steps == ()
+    for name in ("joint_angles", "body_rotations", "body_origins", "com", "com_velocity", "xcom_outside",
+                 "actuation", "contact_force_world"):
+        np.testing.assert_array_equal(getattr(runs[0], name), getattr(runs[1], name), err_msg=name)
+    for side in ("left", "right"):
+        np.testing.assert_array_equal(runs[0].foot_force[side], runs[1].foot_force[side])
+
+
+@pytest.mark.parametrize("seed, direction", [(None, 0.0), (12, 1.0)])
+def test_a_forward_push_makes_the_person_lift_move_and_place_a_foot(simulate, seed, direction):
+    """A 100 N push forward on the trunk for 0.2 s (20 N s): Hof's XcoM leaves the soles ahead, the rule fires
+    after its dwell, and the step is in the dynamics: a foot's deck force falls to nothing during the swing and
+    comes back after the landing, the foot lands forward (along the push, the exit's direction) by a step's
+    length and back on the deck, and the run's truth records it (foot, lift-off, landing, displacement in S).
+    Two persons (the reference body and a drawn one) facing two ways on the ship.
+
+    Not asserted, because not achieved yet: that the person then stands (the stepping module's status)."""
+    from diagrams.studies.synthetic.independent.stepping import SteppingRule
+
+    rule = SteppingRule()
+    person = (IndependentPerson("x", IndependentBody(stature=1.75, mass=75.0), IndependentBalance()) if seed is None
+              else draw_independent_person(np.random.default_rng(seed), "x"))
+    forward = np.array([np.cos(direction), np.sin(direction)])
+    run = simulate(person, _STILL, direction=direction, deck_point=_DECK, start=0.0, duration=2.0,
+                   output_rate=100.0, rng=np.random.default_rng(4), stepping=rule,
+                   push=(1.0, 0.2, np.array([*(100.0 * forward), 0.0])))
+    assert len(run.steps) == 1
+    step = run.steps[0]
+    assert 1.0 < step["exit_time"] < step["start"] < 1.5
+    assert step["start"] - step["exit_time"] == pytest.approx(rule.dwell, abs=0.011)
+    assert step["end"] - step["start"] == pytest.approx(rule.swing_time, abs=0.011)
+    force = run.foot_force[step["foot"]][:, 2]
+    swing = (run.time > step["start"] + 0.1) & (run.time < step["end"] - 0.1)
+    assert force[swing].max() < 1.0  # the foot is off the deck
+    after = (run.time > step["end"]) & (run.time < step["end"] + 0.2)
+    assert force[after].max() > 0.3 * run.mass * GRAVITY  # placed, the contact loads it again
+    d = np.asarray(step["displacement"])
+    assert 0.1 < d[:2] @ forward < rule.max_length + 0.02
+    assert abs(d[:2] @ np.array([-forward[1], forward[0]])) < 0.05
+    assert abs(d[2]) < 0.01  # back on the deck

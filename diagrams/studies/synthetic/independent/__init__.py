@@ -7,7 +7,9 @@
   (sensory weights on the deck's normal, the gravito-inertial and the visual vertical; a neural delay line;
   PID; intrinsic stiffness and damping; coloured motor noise; a drifting lean; hip and frontal channels);
 - :mod:`~diagrams.studies.synthetic.independent.simulation`: the diagram and the run (falls recorded, Hof's
-  extrapolated CoM against the base of support);
+  extrapolated CoM against the base of support, an optional push);
+- :mod:`~diagrams.studies.synthetic.independent.stepping`: the person's own stepping rule (Hof's XcoM out of the
+  standing feet's soles) and the step in the dynamics (opt-in; its status in its docstring);
 - :mod:`~diagrams.studies.synthetic.independent.recordings`: a trial's recordings in the instruments' files,
   the truth apart.
 

@@ -72,8 +72,17 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from data_io.frames import GRAVITY
 from data_io.synthetic.independent_body import IndependentBalance
 from diagrams.studies.synthetic.independent.person import JOINTS, PersonModel
+from diagrams.studies.synthetic.independent.stepping import (
+    LEG_JOINTS,
+    SteppingRule,
+    plan_step,
+    step_wanted,
+    swing_leg_angles,
+    swing_target,
+)
 
-__all__ = ["CHANNELS", "UPDATE_PERIOD", "NeuralController", "SensoryChannels", "sway_angles", "tonic_torques"]
+__all__ = ["CHANNELS", "STEP_PHASES", "STEP_STATE", "UPDATE_PERIOD", "NeuralController", "SensoryChannels",
+           "sway_angles", "tonic_torques"]
 
 UPDATE_PERIOD = 0.01  # s, the controller's sample period h (and the delay line's)
 #: s, the time constant with which the intrinsic set-points of the ankles
@@ -122,16 +131,18 @@ def sway_angles(model: PersonModel, context, direction: float, gravitoinertial_u
     return np.array([p_d, p_g, p_v, r_d, r_g, r_v, t_g])
 
 
-def tonic_torques(model: PersonModel, context) -> np.ndarray:
+def tonic_torques(model: PersonModel, context, shares: dict | None = None) -> np.ndarray:
     """N m, the actuators' efforts that hold the configuration in ``context`` still against gravity (JOINTS'
-    order; ``person``'s module docstring for signs), each foot's reaction half the weight, upward, on the
-    sole's plane where the vertical through the whole body's CoM meets it, moved sideways below its own ankle.
+    order; ``person``'s module docstring for signs), each foot's reaction its share of the weight (``shares``
+    {side: fraction}, default half each; a swinging foot's 0), upward, on the sole's plane where the vertical
+    through the whole body's CoM meets it, moved sideways below its own ankle.
 
     Upper-body joints (the tree's outboard bodies above them) hold their outboard bodies' weight
     (``-CalcGravityGeneralizedForces``); a leg's joint holds what is below it, its segments' weight and
     the foot's reaction.
     """
     plant = model.plant
+    shares = {"left": 0.5, "right": 0.5} if shares is None else shares
     gravity = plant.CalcGravityGeneralizedForces(context)
     mass = plant.CalcTotalMass(context, [model.person])
     com = plant.CalcCenterOfMassPositionInWorld(context, [model.person])
@@ -155,8 +166,17 @@ def tonic_torques(model: PersonModel, context) -> np.ndarray:
             plane = ankle + sole * normal
             foot_of_com = com + ((plane - com) @ normal) / normal[2] * np.array([0.0, 0.0, 1.0])
             side_axis = np.cross(normal, forward)
-            centre = foot_of_com - ((foot_of_com - ankle) @ side_axis) * side_axis
-            moment += np.cross(centre - X_WJ.translation(), [0.0, 0.0, 0.5 * mass * GRAVITY])
+            if shares[side] == 1.0:  # the only foot on the deck: under the CoM as far as its sole reaches
+                across = (foot_of_com - ankle) @ side_axis
+                reach = np.abs(model.contact_points[side][:, 1]).max()
+                centre = foot_of_com + (min(max(across, -reach), reach) - across) * side_axis
+            else:
+                centre = foot_of_com - ((foot_of_com - ankle) @ side_axis) * side_axis
+            along = (centre - ankle) @ forward  # held within the sole (the CoM beyond it: a foot rolling over)
+            heel, toe = model.contact_points[side][:, 0].min(), model.contact_points[side][:, 0].max()
+            if not heel <= along <= toe:
+                centre = centre + (min(max(along, heel), toe) - along) * forward
+            moment += np.cross(centre - X_WJ.translation(), [0.0, 0.0, shares[side] * mass * GRAVITY])
             u[i] = -(moment @ axis)
         else:
             u[i] = -gravity[joint.velocity_start()]
@@ -187,6 +207,28 @@ class SensoryChannels(LeafSystem):
         output.SetFromVector(sway_angles(self._model, self._context, self._direction, self._up[k], self._visual))
 
 
+#: The stepping state's phases (:class:`NeuralController`, :mod:`~diagrams.studies.synthetic.independent.stepping`).
+STEP_PHASES = ("standing", "swing", "placed", "closing")
+_STANDING, _SWING, _PLACED, _RETURN = range(4)
+#: The stepping state's fields -> their slice (times s on the ship's clock, places m in D, angles rad).
+STEP_STATE = {"phase": slice(0, 1), "outside_time": slice(1, 2), "phase_start": slice(2, 3), "foot": slice(3, 4),
+              "p_from": slice(4, 7), "p_to": slice(7, 10), "p_home": slice(10, 13), "exit_time": slice(13, 14),
+              "count": slice(14, 15), "lift_off": slice(15, 16), "landing": slice(16, 17),
+              "return_lift_off": slice(17, 18), "return_landing": slice(18, 19), "q_target": slice(19, 24),
+              "q_hold": slice(24, 29), "inertia": slice(29, 34), "ready": slice(34, 35),
+              "error_offset": slice(35, 37), "offset_start": slice(37, 38), "swing": slice(38, 39),
+              "p_home_other": slice(39, 42)}
+_STEP_SIZE = 42
+#: s, the time constant over which the balance errors' offset at a landing fades (the CoM moved over the new
+#: stance in about a second).
+TRANSFER_TIME = 0.5
+_SIDES = ("left", "right")
+
+
+def _other(side: str) -> str:
+    return "right" if side == "left" else "left"
+
+
 class NeuralController(LeafSystem):
     """The delayed channels to the person's actuation (module docstring); the output is a state (held).
 
@@ -198,17 +240,29 @@ class NeuralController(LeafSystem):
         mgh: N m, ``m g h`` of the whole body; ``trunk_mgh`` the trunk's (head, arms, pelvis) about the hips.
         noise: (K, 2) standard normal draws, one row per update (motor noise, lean drift).
         start: s, the time of the first row (the ship's clock).
+        set_points: (16,) rad, the intrinsic set-points at the start (default the habitual posture).
+        stepping: the person's stepping rule (:mod:`~diagrams.studies.synthetic.independent.stepping`); None or
+            ``enabled=False``: never steps (the rule is not evaluated).
+        direction: rad, the standing direction (the person frame's forward axis from S's X about Z).
+
+    Stepping: while the rule's step, stand or return is under way (the discrete state ``step``,
+    :data:`STEP_STATE`), the swinging leg's joints follow the step's inverse kinematics (their PD set-points
+    and the swing's motor command), the standing foot takes the ankles' and hips' whole balance torques, and
+    the legs' tonic torques are those of the configuration with the feet's loads shared as they stand
+    (:func:`tonic_torques`); without a step everything is as without the rule.
     """
 
     def __init__(self, model: PersonModel, balance: IndependentBalance, references: np.ndarray, tonic: np.ndarray,
                  mgh: float, trunk_mgh: float, noise: np.ndarray, start: float = 0.0,
-                 set_points: np.ndarray | None = None):
+                 set_points: np.ndarray | None = None, *, stepping: SteppingRule | None = None,
+                 direction: float = 0.0):
         super().__init__()
         self._start = float(start)
         self._model = model
         posture = np.array([model.posture[name] for name in JOINTS])
         self._adapting = np.array([name.endswith(ADAPTING) for name in JOINTS])
         initial = posture if set_points is None else np.asarray(set_points, dtype=float)
+        self._home = np.array(initial, dtype=float)
         self._b, self._ref, self._tonic = balance, np.asarray(references, float), np.asarray(tonic, float)
         self._mgh, self._tmgh = float(mgh), float(trunk_mgh)
         self._noise = np.asarray(noise, dtype=float)
@@ -225,16 +279,27 @@ class NeuralController(LeafSystem):
         memory[3] = self._tonic[ankles].sum() / (self._mgh * balance.integral_gain)
         self._tonic[ankles] = 0.0
         self._memory = self.DeclareDiscreteState(BasicVector(memory))
+        self._rule = stepping if stepping is not None and stepping.enabled else None
+        self._direction = float(direction)
+        self._step = self.DeclareDiscreteState(BasicVector(np.zeros(_STEP_SIZE)))
+        self._scratch = model.plant.CreateDefaultContext()
         self.DeclarePeriodicDiscreteUpdateEvent(UPDATE_PERIOD, 0.0, self._update)
         self.DeclareStateOutputPort("person_actuation", self._u)
         self.DeclareStateOutputPort("person_desired_state", self._desired)
         self._positions = [model.joints[name].position_start() for name in JOINTS]
+        self._velocities = [model.joints[name].velocity_start() for name in JOINTS]
+        self._legs = {side: [self._index[f"{side}_{name}"] for name in LEG_JOINTS] for side in _SIDES}
 
     def get_delayed_channels_input_port(self):
         return self._input
 
     def get_plant_state_input_port(self):
         return self._state
+
+    def step_state(self, context) -> dict:
+        """The stepping state in this system's ``context`` (:data:`STEP_STATE`: field -> value or array)."""
+        x = context.get_discrete_state(self._step).get_value()
+        return {name: (float(x[s][0]) if s.stop - s.start == 1 else np.array(x[s])) for name, s in STEP_STATE.items()}
 
     def _update(self, context, discrete_state):
         b, h = self._b, UPDATE_PERIOD
@@ -250,6 +315,21 @@ class NeuralController(LeafSystem):
         e_pitch = w @ (y[0:3] - self._ref[0:3]) - memory[6]
         e_roll = w @ (y[3:6] - self._ref[3:6])
         e_trunk = y[6] - self._ref[6]
+        desired = context.get_discrete_state(self._desired).get_value().copy()
+        x = self._state.Eval(context)
+        step = None
+        if self._rule is not None:
+            step = context.get_discrete_state(self._step).get_value().copy()
+            self._advance_step(context.get_time(), x, step, desired, (e_pitch, e_roll))
+            # after a landing the errors are measured from the new stance, what they were at the landing
+            # fading out over TRANSFER_TIME (the CoM brought over the new stance, not thrown at it)
+            since = context.get_time() - step[STEP_STATE["offset_start"]][0]
+            if since >= 0.0 and np.any(step[STEP_STATE["error_offset"]] != 0.0):
+                fade = np.exp(-since / TRANSFER_TIME)
+                e_pitch = e_pitch - fade * step[STEP_STATE["error_offset"]][0]
+                e_roll = e_roll - fade * step[STEP_STATE["error_offset"]][1]
+                if since < 0.5 * h:  # the landing: the rates start from the offset errors, not a kick
+                    memory[0:2] = (e_pitch, e_roll)
         errors = np.array([e_pitch, e_roll, e_trunk])
         if memory[7] == 0.0:  # the first sample: no rate yet
             memory[0:3] = errors
@@ -258,23 +338,181 @@ class NeuralController(LeafSystem):
         memory[0:3] = errors
         memory[3] += h * e_pitch
         memory[4] += h * e_roll
+        phase = _STANDING if step is None else int(step[0])
         u = self._tonic.copy()
+        shares = {"left": 0.5, "right": 0.5}
+        if phase != _STANDING:
+            u = self._stepping_tonic(x, step, phase)
+            if phase in (_SWING, _RETURN):
+                swing = _SIDES[int(step[38])]
+                shares = {swing: 0.0, _other(swing): 1.0}
+            else:  # on the new stance: each foot's share of the balance torques by where the CoM stands
+                shares = self._load_shares(x)
         ankle = self._mgh * (b.active_stiffness * e_pitch + b.active_damping * rates[0]
                              + b.integral_gain * memory[3] + memory[5])
+        if phase in (_SWING, _RETURN):  # a swing: the step, not the ankles, balances; the integral waits
+            memory[3] -= h * e_pitch
+            memory[4] -= h * e_roll
+            ankle = 0.0
         hip = self._tmgh * (b.hip_gain * e_trunk + b.hip_damping * rates[2])
         frontal = self._mgh * (b.frontal_gain * e_roll + b.frontal_damping * rates[1])
         for side in ("left", "right"):
-            u[self._index[f"{side}_ankle_pitch"]] += 0.5 * ankle
-            u[self._index[f"{side}_hip_pitch"]] += 0.5 * hip
+            share = shares[side]
+            u[self._index[f"{side}_ankle_pitch"]] += share * ankle
+            u[self._index[f"{side}_hip_pitch"]] += (0.5 if phase == _STANDING else share) * hip
             # the legs turned back as a parallelogram: the shank on the foot one way, the thigh on the pelvis
             # the other
-            u[self._index[f"{side}_hip_roll"]] -= 0.5 * HIP_SHARE * frontal
-            u[self._index[f"{side}_ankle_roll"]] += 0.5 * (1.0 - HIP_SHARE) * frontal
+            # (the hips' loading and unloading needs both feet: half each on a stance, none in a swing)
+            hip_share = share if phase == _STANDING else (0.5 if phase == _PLACED else 0.0)
+            u[self._index[f"{side}_hip_roll"]] -= hip_share * HIP_SHARE * frontal
+            u[self._index[f"{side}_ankle_roll"]] += share * (1.0 - HIP_SHARE) * frontal
+        if phase in (_SWING, _RETURN):
+            self._swing_command(x, step, u, context.get_time())
         discrete_state.get_mutable_vector(self._u).SetFromVector(u)
         # the intrinsic set-points of the adapting joints follow their angles (undelayed: the muscles' own)
-        desired = context.get_discrete_state(self._desired).get_value().copy()
-        q = self._state.Eval(context)[self._positions]
+        q = x[self._positions]
         rate = h / SET_POINT_TIME
-        desired[:len(JOINTS)] += np.where(self._adapting, rate * (q - desired[:len(JOINTS)]), 0.0)
+        adapting = self._adapting
+        if phase in (_SWING, _RETURN):  # the swinging leg's set-points are the step's
+            adapting = adapting.copy()
+            adapting[self._legs[_SIDES[int(step[38])]]] = False
+        desired[:len(JOINTS)] += np.where(adapting, rate * (q - desired[:len(JOINTS)]), 0.0)
         discrete_state.get_mutable_vector(self._desired).SetFromVector(desired)
         discrete_state.get_mutable_vector(self._memory).SetFromVector(memory)
+        if step is not None:
+            discrete_state.get_mutable_vector(self._step).SetFromVector(step)
+
+    # -- stepping ------------------------------------------------------------------------------------------
+
+    def _deck(self, x):
+        plant, model = self._model.plant, self._model
+        plant.SetPositionsAndVelocities(self._scratch, x)
+        return (plant.EvalBodyPoseInWorld(self._scratch, model.deck_body),
+                plant.EvalBodySpatialVelocityInWorld(self._scratch, model.deck_body))
+
+    def _ankle_in_deck(self, X_WD, side):
+        X_WF = self._model.plant.EvalBodyPoseInWorld(self._scratch, self._model.bodies[f"{side}_foot"])
+        return (X_WD.inverse() @ X_WF).translation()
+
+    def _advance_step(self, t, x, step, desired, errors):
+        """The stepping state machine at time ``t`` (s) on the plant state ``x``: ``step`` and ``desired`` (the
+        PD set-points) updated in place; ``errors`` (pitch, roll) rad, the balance errors now (kept as the
+        offset at a landing)."""
+        rule, S = self._rule, STEP_STATE
+        phase = int(step[0])
+        if phase == _STANDING and step[S["count"]][0] > 0:  # after a step: the legs' set-points relax home
+            fixed = [i for side_ in _SIDES for i in self._legs[side_] if not self._adapting[i]]
+            desired[fixed] += (UPDATE_PERIOD / SET_POINT_TIME) * (self._home[fixed] - desired[fixed])
+        if phase == _STANDING and t + 1e-9 < step[S["ready"]][0]:
+            return
+        X_WD, V_WD = self._deck(x)
+        if phase == _STANDING:
+            outside, xcom, nearest, com, w0 = step_wanted(self._model, self._scratch, X_WD, V_WD)
+            step[1] = step[1] + UPDATE_PERIOD if outside else 0.0
+            if step[1] < rule.dwell - 1e-9:
+                return
+            foot, displacement = plan_step(rule, self._model, self._scratch, X_WD, xcom, nearest, com, w0,
+                                           self._direction)
+            side = _SIDES.index(foot)
+            p_home = self._ankle_in_deck(X_WD, foot)
+            step[0], step[2], step[3], step[S["swing"]] = _SWING, t, side, side
+            step[S["p_from"]], step[S["p_to"]], step[S["p_home"]] = p_home, p_home + displacement, p_home
+            step[S["p_home_other"]] = self._ankle_in_deck(X_WD, _other(foot))
+            step[S["exit_time"]], step[S["lift_off"]] = t - step[1], t
+            step[S["landing"]] = step[S["return_lift_off"]] = step[S["return_landing"]] = np.nan
+            step[S["q_target"]] = x[self._positions][self._legs[foot]]
+            M = self._model.plant.CalcMassMatrix(self._scratch)
+            columns = np.array(self._velocities)[self._legs[foot]]
+            # each joint's effective inertia (the others free): the swing's command stays stable on any of them
+            step[S["inertia"]] = 1.0 / np.diag(np.linalg.inv(M))[columns]
+            return
+        side = _SIDES[int(step[S["swing"]][0])]  # the leg swinging now, or the last to have swung
+        legs = self._legs[side]
+        if phase == _SWING and t >= step[2] + rule.swing_time - 1e-9:
+            step[0], step[S["landing"]] = _PLACED, t
+            step[S["error_offset"]], step[S["offset_start"]] = errors, t
+            step[S["count"]] += 1
+            step[S["q_hold"]] = step[S["q_target"]]
+            desired[legs] = step[S["q_target"]]
+            desired[[len(JOINTS) + i for i in legs]] = 0.0
+            # the other leg's habitual posture for the new placement: its angles at the landing
+            other = [i for i in self._legs[_other(side)] if not self._adapting[i]]
+            desired[other] = x[self._positions][other]
+        elif phase == _PLACED and t >= step[S["landing"]][0] + rule.stand_time - 1e-9:
+            # the closing step: the other foot follows by the step's displacement
+            side = _other(side)
+            legs = self._legs[side]
+            step[0], step[2], step[S["return_lift_off"]], step[S["swing"]] = _RETURN, t, t, _SIDES.index(side)
+            moved = self._ankle_in_deck(X_WD, _other(side)) - step[S["p_home"]]
+            step[S["p_from"]] = self._ankle_in_deck(X_WD, side)
+            step[S["p_to"]] = step[S["p_home_other"]] + np.array([moved[0], moved[1], 0.0])
+            step[S["q_target"]] = x[self._positions][legs]
+            M = self._model.plant.CalcMassMatrix(self._scratch)
+            step[S["inertia"]] = 1.0 / np.diag(np.linalg.inv(M))[np.array(self._velocities)[legs]]
+        elif phase == _RETURN and t >= step[2] + rule.swing_time - 1e-9:
+            step[0], step[S["return_landing"]], step[1] = _STANDING, t, 0.0
+            step[S["error_offset"]], step[S["offset_start"]] = errors, t
+            step[S["ready"]] = t + rule.refractory
+            # the legs held as they landed, relaxing to the habitual posture (_relax) while the balance brings
+            # the body over the new stance
+            desired[legs] = step[S["q_target"]]
+            other = [i for i in self._legs[_other(side)] if not self._adapting[i]]
+            desired[other] = x[self._positions][other]
+            desired[[len(JOINTS) + i for i in legs]] = 0.0
+            return
+        if int(step[0]) in (_SWING, _RETURN):  # the swing's next set-points
+            u = (t + UPDATE_PERIOD - step[2]) / rule.swing_time
+            target = swing_target(step[S["p_from"]], step[S["p_to"]], u, rule.clearance)
+            R_WD = X_WD.rotation().matrix()
+            q_new = swing_leg_angles(self._model, self._scratch, side, X_WD @ target, R_WD[:, 2], step[S["q_target"]])
+            if not np.all(np.isfinite(q_new)):  # out of reach: the leg keeps its last targets
+                q_new = step[S["q_target"]]
+            self._model.plant.SetPositionsAndVelocities(self._scratch, x)  # the IK moved the scratch leg
+            desired[legs] = q_new
+            desired[[len(JOINTS) + i for i in legs]] = (q_new - step[S["q_target"]]) / UPDATE_PERIOD
+            step[S["q_target"]] = q_new
+        elif int(step[0]) == _PLACED:
+            desired[[i for i in legs if not self._adapting[i]]] = step[S["q_hold"]][
+                [k for k, i in enumerate(legs) if not self._adapting[i]]]
+
+    def _load_shares(self, x) -> dict:
+        """{side: fraction}: the CoM's projection between the ankles (the lever rule; 1/2 each when centred)."""
+        plant, model = self._model.plant, self._model
+        plant.SetPositionsAndVelocities(self._scratch, x)
+        com = plant.CalcCenterOfMassPositionInWorld(self._scratch, [model.person])
+        a = {side: plant.EvalBodyPoseInWorld(self._scratch, model.bodies[f"{side}_foot"]).translation()[:2]
+             for side in _SIDES}
+        span = a["left"] - a["right"]
+        left = float(np.clip((com[:2] - a["right"]) @ span / max(span @ span, 1e-9), 0.0, 1.0))
+        return {"left": left, "right": 1.0 - left}
+
+    def _stepping_tonic(self, x, step, phase):
+        """The tonic torques while a step is under way: the upper body's as standing, the legs' from the
+        configuration with the feet's loads as they stand (the ankles' pitch in the integrator, as standing)."""
+        self._model.plant.SetPositionsAndVelocities(self._scratch, x)
+        if phase in (_SWING, _RETURN):
+            swing = _SIDES[int(step[38])]
+            shares = {swing: 0.0, _other(swing): 1.0}
+        else:
+            shares = self._load_shares(x)
+            self._model.plant.SetPositionsAndVelocities(self._scratch, x)
+        legs = tonic_torques(self._model, self._scratch, shares)
+        u = self._tonic.copy()
+        for side in _SIDES:
+            for i in self._legs[side]:
+                # the ankles' pitch: in the integrator, but for the stance ankle's own hold during a swing
+                if not list(JOINTS)[i].endswith("ankle_pitch") or phase in (_SWING, _RETURN):
+                    u[i] = legs[i]
+        return u
+
+    def _swing_command(self, x, step, u, context_time):
+        """The swing's motor command added to ``u``: a PD of the leg's joint inertias on the step's targets."""
+        rule, S = self._rule, STEP_STATE
+        legs = self._legs[_SIDES[int(step[38])]]
+        wn = 2 * np.pi * rule.swing_frequency
+        inertia = step[S["inertia"]]
+        q = x[self._positions][legs]
+        v = x[self._model.plant.num_positions():][self._velocities][legs]
+        # faded out over the swing's last fifth: the landing is the intrinsic PD's and the contact's
+        fade = np.clip(5.0 * (1.0 - (context_time - step[2]) / rule.swing_time), 0.0, 1.0)
+        u[legs] += fade * (inertia * wn**2 * (step[S["q_target"]] - q) - 2 * rule.swing_damping_ratio * wn * inertia * v)

@@ -32,7 +32,9 @@ raises :class:`~diagrams.studies.synthetic.sea_trial.SubjectFell`.
 The truth (``truth/<subject>_<trial>.json`` and ``.npz``) keeps the
 person's own parameters (``balance.kind == "independent"``), the samples
 where a foot was unloaded or Hof's extrapolated CoM left the base of
-support, and the time series of :data:`INDEPENDENT_TRUTH_SERIES`.
+support, the person's steps over the recordings (``PersonTrial.steps``;
+empty, as the generator runs the person without its stepping rule), and
+the time series of :data:`INDEPENDENT_TRUTH_SERIES`.
 """
 
 from __future__ import annotations
@@ -391,7 +393,10 @@ def _truth(plan, trial, run, D, direction, offsets, ankle, mount):
         # over the recordings: a foot off the deck, and where the person's own rule (Hof) asks for a step
         "samples_foot_unloaded": unloaded, "samples_recorded": int(inside.size),
         "samples_xcom_outside": int(np.count_nonzero(run.xcom_outside[inside])),
-        "steps": [],  # the step itself is not modelled (simulation module docstring)
+        # the person's own steps in the dynamics (PersonTrial.steps, true clock, displacements in S); none
+        # unless the simulation steps (the generator does not pass a stepping rule: simulation's docstring)
+        "steps": [dict(step) for step in run.steps
+                  if min(trial.recording_starts.values()) <= step["start"] <= trial.last_start + recipe.duration],
         "fall": run.fall,
         "simulation": {"deck_tracking_error_m": run.deck_tracking_error, "warm_up_s": WARM_UP, "ramp_s": RAMP},
     }

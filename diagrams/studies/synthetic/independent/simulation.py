@@ -18,11 +18,20 @@ standing height) ends the run and is recorded as such
 Stepping (Hof, A. L. et al. 2005, J. Biomech. 38:1-8): the extrapolated
 centre of mass ``XcoM = x + v / w0`` (``w0 = sqrt(g / l)``, l the CoM's
 height above the ankles) is computed at every sample and the samples
-where it lies outside the base of support (the convex hull of the soles'
-loaded contact points) are recorded (:attr:`PersonTrial.xcom_outside`):
-where the person's own rule asks for a step. The step itself (the foot
-lifted, moved and placed in the dynamics) is not modelled: a person whose
-XcoM stays out either recovers by the ankles and hips or falls.
+where it lies outside the loaded contact points' convex hull are recorded
+(:attr:`PersonTrial.xcom_outside`: the centre of pressure cannot reach it
+at that instant). The person's own rule (its neural controller, the rule of
+:mod:`~diagrams.studies.synthetic.independent.stepping`) judges the XcoM
+against its standing feet's whole soles and, when it stays outside for a
+short dwell, steps in the dynamics: the foot lifted, moved and placed by
+the swing leg's joints, the contact loading it again; the other foot's
+closing step later.
+Each step is recorded (:attr:`PersonTrial.steps`). A person whose XcoM
+leaves faster than its steps recover falls, recorded as any fall.
+``stepping=None`` (the default) or ``SteppingRule(enabled=False)`` never
+steps; a run in which the rule never fires gives the same records either
+way. Stepping is opt-in while the person does not yet recover after its
+step (the stepping module's status).
 """
 
 from __future__ import annotations
@@ -32,7 +41,10 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import DiscreteTimeDelay, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 from scipy.spatial import ConvexHull, QhullError
@@ -55,6 +67,7 @@ from diagrams.studies.synthetic.independent.person import (
     place_person,
     tilted_posture,
 )
+from diagrams.studies.synthetic.independent.stepping import SteppingRule
 
 __all__ = ["FALL_ANGLE", "FALL_HEIGHT", "PersonTrial", "deck_motion", "simulate_person"]
 
@@ -86,6 +99,11 @@ class PersonTrial:
         deck_tracking_error: m, the largest distance between the deck point's prescribed and simulated
             positions.
         mass: kg; ``direction`` rad; ``deck_point`` (3,) m, D in S (the deck below the ankles' midpoint).
+        steps: the person's steps, in order, each a dict: ``foot`` ("left"/"right"), ``exit_time`` s (the
+            XcoM's exit that the rule answered), ``start`` and ``end`` s (lift-off and landing),
+            ``displacement`` (3,) m (the ankle's, landing less lift-off, in S), ``closing_foot`` (the other),
+            ``closing_start`` and ``closing_end`` s (its closing step's lift-off and landing; None if the run
+            ended before), ``closing_displacement`` (3,) m (None likewise).
     """
 
     time: np.ndarray
@@ -109,6 +127,7 @@ class PersonTrial:
     mass: float
     direction: float
     deck_point: np.ndarray
+    steps: tuple = ()
 
     @property
     def fell(self) -> bool:
@@ -173,13 +192,19 @@ def _deck_sources(builder, harmonics, deck_point, start, end, ramp):
 
 def simulate_person(person: IndependentPerson, harmonics: HarmonicMotion, *, direction: float,
                     deck_point: np.ndarray, start: float, duration: float, output_rate: float = 100.0,
-                    ramp_duration: float = 0.0, rng: np.random.Generator) -> PersonTrial:
+                    ramp_duration: float = 0.0, rng: np.random.Generator,
+                    stepping: SteppingRule | None = None,
+                    push: tuple[float, float, np.ndarray] | None = None) -> PersonTrial:
     """Simulate ``person`` standing at ``deck_point`` (D in S, m) facing ``direction`` (rad) from ``start``
     for ``duration`` s of the ship's clock (module docstring); ``rng`` draws the motor noise and drift.
 
     ``ramp_duration`` > 0: the ship's motion grows smoothly from rest over that first span
     (:func:`deck_motion`'s ``ramp``), so that the person, placed on a level deck at rest, is in its
     controller's equilibrium at the start; what follows is the ship's own motion.
+
+    ``stepping``: the person's stepping rule (module docstring); None or ``enabled=False``: it never steps.
+    ``push``: (start s, duration s, force (3,) N in S), a constant force on the trunk at its CoM over that span
+    (a push, as in perturbation experiments of stepping); None: none.
     """
     ramp = (float(start), float(ramp_duration))
     body, balance = person.body, person.balance
@@ -189,6 +214,10 @@ def simulate_person(person: IndependentPerson, harmonics: HarmonicMotion, *, dir
     deck_state, deck_feed, q_deck = _deck_sources(builder, harmonics, deck_point, start, start + duration, ramp)
     builder.Connect(deck_state.get_output_port(), plant.get_desired_state_input_port(model.deck))
     builder.Connect(deck_feed.get_output_port(), plant.get_actuation_input_port(model.deck))
+    if push is not None:
+        pusher = builder.AddSystem(_Push(model, *push))
+        builder.Connect(pusher.get_output_port(), plant.get_applied_spatial_force_input_port())
+        builder.Connect(plant.get_state_output_port(), pusher.get_input_port())
 
     # the habitual posture on the deck at the start: references, tonic torques
     steps = int(np.ceil(duration / UPDATE_PERIOD)) + 2
@@ -226,7 +255,8 @@ def simulate_person(person: IndependentPerson, harmonics: HarmonicMotion, *, dir
     delay = builder.AddSystem(DiscreteTimeDelay(UPDATE_PERIOD, delay_steps, len(references)))
     neural = builder.AddSystem(NeuralController(model, balance, references, tonic, mgh, trunk_mgh,
                                                 rng.standard_normal((steps, 2)), start,
-                                                set_points=np.array([start_posture[n] for n in JOINTS])))
+                                                set_points=np.array([start_posture[n] for n in JOINTS]),
+                                                stepping=stepping, direction=direction))
     builder.Connect(plant.get_state_output_port(), sensors.get_plant_state_input_port())
     builder.Connect(sensors.get_output_port(), delay.get_input_port())
     builder.Connect(delay.get_output_port(), neural.get_delayed_channels_input_port())
@@ -252,6 +282,34 @@ def simulate_person(person: IndependentPerson, harmonics: HarmonicMotion, *, dir
     simulator.Initialize()
     return _record(model, simulator, diagram, neural, harmonics, deck_point, direction, start, duration,
                    output_rate, mass, hip0, X_WD, ramp)
+
+
+class _Push(LeafSystem):
+    """A constant force (N, given in S) on the trunk's CoM from ``start`` for ``duration`` s, else none."""
+
+    def __init__(self, model, start, duration, force_S):
+        super().__init__()
+        self._model, self._span = model, (float(start), float(start) + float(duration))
+        self._force = np.asarray(force_S, dtype=float)
+        self._context = model.plant.CreateDefaultContext()
+        self.DeclareVectorInputPort("plant_state", model.plant.num_multibody_states())
+        self.DeclareAbstractOutputPort("push", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+                                       self._calc)
+
+    def _calc(self, context, output):
+        trunk = self._model.bodies["trunk"]
+        t = context.get_time()
+        force = np.zeros(3)
+        if self._span[0] <= t < self._span[1]:
+            plant = self._model.plant
+            plant.SetPositionsAndVelocities(self._context, self.get_input_port().Eval(context))
+            R_WD = plant.EvalBodyPoseInWorld(self._context, self._model.deck_body).rotation().matrix()
+            force = R_WD @ self._force  # S and D share their axes
+        push = ExternallyAppliedSpatialForce()
+        push.body_index = trunk.index()
+        push.p_BoBq_B = trunk.default_com()
+        push.F_Bq_W = SpatialForce(np.zeros(3), force)
+        output.set_value([push])
 
 
 def _set_deck(model, context, harmonics, deck_point, t, ramp, velocities=False):
@@ -319,8 +377,12 @@ def _record(model, simulator, diagram, neural, harmonics, deck_point, direction,
     fall, tracking = None, 0.0
     pelvis_height0 = float((X_WD0.inverse() @ hip0)[2])
     points = model.contact_points["left"]
+    steps = {}  # count at the lift-off -> the stepping state's last view of that step
     for k, t in enumerate(time):
         simulator.AdvanceTo(t)
+        state = neural.step_state(neural_context)
+        if state["phase"] != 0 or state["count"] > 0:  # a step under way (its count at the landing) or done
+            steps[int(state["count"]) - (0 if state["phase"] == 1 else 1)] = state
         X_WD = plant.EvalBodyPoseInWorld(plant_context, model.deck_body)
         tracking = max(tracking, float(np.linalg.norm(X_WD.translation() - q_prescribed[k, :3])))
         # S from D: same axes, D at deck_point in S
@@ -362,7 +424,9 @@ def _record(model, simulator, diagram, neural, harmonics, deck_point, direction,
         rec["outside"].append(not _inside_hull(xcom, np.array(loaded_points)))
         # a fall
         up = X_SW.rotation().matrix() @ X_WD.rotation().matrix()[:, 2]  # the deck normal in S: (0, 0, 1)
-        mid = 0.5 * (poses[names.index("left_foot")].translation() + poses[names.index("right_foot")].translation())
+        # from the standing feet's ankles (both, unless one is off the deck: a step's swing)
+        standing = [side for side in ("left", "right") if feet[side]["loaded"][-1].any()] or ["left", "right"]
+        mid = np.mean([poses[names.index(f"{side}_foot")].translation() for side in standing], axis=0)
         lean = np.arccos(np.clip((com_S - mid) @ up / np.linalg.norm(com_S - mid), -1, 1))
         pelvis = poses[names.index("pelvis")].translation()[2] - deck_point[2]
         if lean > FALL_ANGLE or pelvis < FALL_HEIGHT * pelvis_height0:
@@ -370,6 +434,7 @@ def _record(model, simulator, diagram, neural, harmonics, deck_point, direction,
             time = time[: k + 1]
             break
     as_array = {key: np.array(value) for key, value in rec.items()}
+    step_records = _step_records(steps, time, as_array["p"], names)
     return PersonTrial(
         time=time, joint_names=tuple(JOINTS), joint_angles=as_array["angles"], body_names=names,
         body_rotations=as_array["R"], body_origins=as_array["p"], com=as_array["com"],
@@ -381,7 +446,34 @@ def _record(model, simulator, diagram, neural, harmonics, deck_point, direction,
         xcom_outside=as_array["outside"].astype(bool), actuation=as_array["u"],
         contact_force_world=as_array["F_W"], com_velocity_world=as_array["v_W"], fall=fall,
         deck_tracking_error=tracking, mass=float(mass), direction=float(direction),
-        deck_point=np.asarray(deck_point, dtype=float))
+        deck_point=np.asarray(deck_point, dtype=float), steps=step_records)
+
+
+def _step_records(states, time, origins, names) -> tuple:
+    """:attr:`PersonTrial.steps` from the stepping state's last view of each step and the recorded ankles."""
+    out = []
+
+    def at(t, side):
+        i = names.index(f"{side}_foot")
+        return np.array([np.interp(t, time, origins[:, i, j]) for j in range(3)])
+
+    def known(t):
+        return t is not None and np.isfinite(t) and t <= time[-1]
+
+    for key in sorted(states):
+        s = states[key]
+        foot = ("left", "right")[int(s["foot"])]
+        other = "right" if foot == "left" else "left"
+        landed, closed = known(s["landing"]), known(s["return_landing"])
+        out.append({"foot": foot, "exit_time": s["exit_time"], "start": s["lift_off"],
+                    "end": s["landing"] if landed else None,
+                    "displacement": (at(s["landing"], foot) - at(s["lift_off"], foot)) if landed else None,
+                    "closing_foot": other,
+                    "closing_start": s["return_lift_off"] if known(s["return_lift_off"]) else None,
+                    "closing_end": s["return_landing"] if closed else None,
+                    "closing_displacement": ((at(s["return_landing"], other) - at(s["return_lift_off"], other))
+                                             if closed else None)})
+    return tuple(out)
 
 
 def _inside_hull(point, points) -> bool:
