@@ -283,3 +283,19 @@ def test_a_forward_push_makes_the_person_lift_move_and_place_a_foot(simulate, se
     assert 0.1 < d[:2] @ forward < rule.max_length + 0.02
     assert abs(d[:2] @ np.array([-forward[1], forward[0]])) < 0.05
     assert abs(d[2]) < 0.01  # back on the deck
+
+
+def test_a_stepping_rule_or_a_push_out_of_range_is_refused():
+    pytest.importorskip("pydrake")
+    from data_io.errors import ParameterError
+    from diagrams.studies.synthetic.independent.simulation import simulate_person
+    from diagrams.studies.synthetic.independent.stepping import SteppingRule
+
+    with pytest.raises(ParameterError, match="swing_time"):
+        SteppingRule(swing_time=5.0)
+    with pytest.raises(ParameterError, match="max_length"):
+        SteppingRule(min_length=0.4, max_length=0.3)
+    person = IndependentPerson("x", IndependentBody(stature=1.75, mass=75.0), IndependentBalance())
+    with pytest.raises(ParameterError, match="push"):
+        simulate_person(person, _STILL, direction=0.0, deck_point=_DECK, start=0.0, duration=0.1,
+                        rng=np.random.default_rng(0), push=(0.0, 0.1, [np.nan, 0.0, 0.0]))

@@ -49,6 +49,8 @@ from pydrake.systems.primitives import DiscreteTimeDelay, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 from scipy.spatial import ConvexHull, QhullError
 
+from data_io.checks import check_parameter
+from data_io.errors import ParameterError
 from data_io.frames import GRAVITY
 from data_io.kinematics import bryant_rate_matrix, bryant_rate_matrix_derivative, bryant_rotation
 from data_io.sea_state import HarmonicMotion
@@ -215,7 +217,14 @@ def simulate_person(person: IndependentPerson, harmonics: HarmonicMotion, *, dir
     builder.Connect(deck_state.get_output_port(), plant.get_desired_state_input_port(model.deck))
     builder.Connect(deck_feed.get_output_port(), plant.get_actuation_input_port(model.deck))
     if push is not None:
-        pusher = builder.AddSystem(_Push(model, *push))
+        push_start, push_duration, push_force = push
+        check_parameter(push_start, "push start", -1e9, 1e9, "s")
+        check_parameter(push_duration, "push duration", 0.0, 60.0, "s")
+        push_force = np.asarray(push_force, dtype=float)
+        if push_force.shape != (3,) or not np.all(np.isfinite(push_force)):
+            raise ParameterError(f"push force {push_force!r} is not a finite (3,) vector", name="push",
+                                 expected="(start s, duration s, force (3,) N in S)")
+        pusher = builder.AddSystem(_Push(model, push_start, push_duration, push_force))
         builder.Connect(pusher.get_output_port(), plant.get_applied_spatial_force_input_port())
         builder.Connect(plant.get_state_output_port(), pusher.get_input_port())
 
