@@ -251,13 +251,15 @@ def test_a_person_whose_xcom_stays_inside_never_steps_and_records_as_without_the
         np.testing.assert_array_equal(runs[0].foot_force[side], runs[1].foot_force[side])
 
 
-@pytest.mark.parametrize("seed, direction", [(None, 0.0), (12, 1.0)])
-def test_a_forward_push_makes_the_person_lift_move_and_place_a_foot(simulate, seed, direction):
-    """A 100 N push forward on the trunk for 0.2 s (20 N s): Hof's XcoM leaves the soles ahead, the rule fires
-    after its dwell, and the step is in the dynamics: a foot's deck force falls to nothing during the swing and
-    comes back after the landing, the foot lands forward (along the push, the exit's direction) by a step's
-    length and back on the deck, and the run's truth records it (foot, lift-off, landing, displacement in S).
-    Two persons (the reference body and a drawn one) facing two ways on the ship.
+@pytest.mark.parametrize("seed, direction, force", [(None, 0.0, 100.0), (12, 1.0, 100.0), (None, 0.0, -70.0),
+                                                    (11, 0.0, -80.0)])
+def test_a_push_makes_the_person_lift_move_and_place_a_foot_and_close_with_the_other(simulate, seed, direction,
+                                                                                    force):
+    """A push on the trunk for 0.2 s, forward (100 N: 20 N s) or backward (70-80 N): Hof's XcoM leaves the soles,
+    the rule fires after its dwell, and the step is in the dynamics: a foot's deck force falls to nothing during
+    the swing and comes back after the landing, the foot lands along the push by a step's length and back on
+    the deck, the other foot's closing step follows it, and the run's truth records both (foot, lift-off,
+    landing, displacement in S). Three persons (the reference body and two drawn), facing two ways on the ship.
 
     Not asserted, because not achieved yet: that the person then stands (the stepping module's status)."""
     from diagrams.studies.synthetic.independent.stepping import SteppingRule
@@ -266,23 +268,30 @@ def test_a_forward_push_makes_the_person_lift_move_and_place_a_foot(simulate, se
     person = (IndependentPerson("x", IndependentBody(stature=1.75, mass=75.0), IndependentBalance()) if seed is None
               else draw_independent_person(np.random.default_rng(seed), "x"))
     forward = np.array([np.cos(direction), np.sin(direction)])
-    run = simulate(person, _STILL, direction=direction, deck_point=_DECK, start=0.0, duration=2.0,
+    run = simulate(person, _STILL, direction=direction, deck_point=_DECK, start=0.0, duration=2.7,
                    output_rate=100.0, rng=np.random.default_rng(4), stepping=rule,
-                   push=(1.0, 0.2, np.array([*(100.0 * forward), 0.0])))
+                   push=(1.0, 0.2, np.array([*(force * forward), 0.0])))
     assert len(run.steps) == 1
     step = run.steps[0]
     assert 1.0 < step["exit_time"] < step["start"] < 1.5
     assert step["start"] - step["exit_time"] == pytest.approx(rule.dwell, abs=0.011)
     assert step["end"] - step["start"] == pytest.approx(rule.swing_time, abs=0.011)
-    force = run.foot_force[step["foot"]][:, 2]
+    force_z = run.foot_force[step["foot"]][:, 2]
     swing = (run.time > step["start"] + 0.1) & (run.time < step["end"] - 0.1)
-    assert force[swing].max() < 1.0  # the foot is off the deck
+    assert force_z[swing].max() < 1.0  # the foot is off the deck
     after = (run.time > step["end"]) & (run.time < step["end"] + 0.2)
-    assert force[after].max() > 0.3 * run.mass * GRAVITY  # placed, the contact loads it again
+    assert force_z[after].max() > 0.3 * run.mass * GRAVITY  # placed, the contact loads it again
+    along = np.sign(force) * forward
     d = np.asarray(step["displacement"])
-    assert 0.1 < d[:2] @ forward < rule.max_length + 0.02
-    assert abs(d[:2] @ np.array([-forward[1], forward[0]])) < 0.05
+    assert 0.1 < d[:2] @ along < rule.max_length + 0.02
+    assert abs(d[:2] @ np.array([-along[1], along[0]])) < 0.05
     assert abs(d[2]) < 0.01  # back on the deck
+    # the closing step: the other foot follows by about as much
+    assert step["closing_foot"] != step["foot"]
+    assert step["closing_start"] == pytest.approx(step["end"] + rule.stand_time, abs=0.011)
+    assert step["closing_end"] - step["closing_start"] == pytest.approx(rule.swing_time, abs=0.011)
+    closing = np.asarray(step["closing_displacement"])
+    assert abs(closing[:2] @ along - d[:2] @ along) < 0.5 * (d[:2] @ along)
 
 
 def test_a_stepping_rule_or_a_push_out_of_range_is_refused():

@@ -60,6 +60,11 @@ eqs. 1-3):
   follow their angles with the time constant :data:`SET_POINT_TIME` (the
   controller's second output, the plant's desired state).
 
+Stepping (:mod:`~diagrams.studies.synthetic.independent.stepping`, opt-in): the
+neural controller carries the person's stepping rule and its state machine
+(:data:`STEP_STATE`); :class:`SwingServo` applies the swing's motor command at the
+plant's rate.
+
 Not a ``TemplateSystem``: the person's plant is discrete with contact and is
 never linearized; these systems exist only to be simulated.
 """
@@ -82,7 +87,7 @@ from diagrams.studies.synthetic.independent.stepping import (
 )
 
 __all__ = ["CHANNELS", "STEP_PHASES", "STEP_STATE", "UPDATE_PERIOD", "NeuralController", "SensoryChannels",
-           "sway_angles", "tonic_torques"]
+           "SwingServo", "sway_angles", "tonic_torques"]
 
 UPDATE_PERIOD = 0.01  # s, the controller's sample period h (and the delay line's)
 #: s, the time constant with which the intrinsic set-points of the ankles
@@ -282,10 +287,12 @@ class NeuralController(LeafSystem):
         self._rule = stepping if stepping is not None and stepping.enabled else None
         self._direction = float(direction)
         self._step = self.DeclareDiscreteState(BasicVector(np.zeros(_STEP_SIZE)))
+        self._swing_gains = self.DeclareDiscreteState(BasicVector(np.zeros(2 * len(JOINTS))))
         self._scratch = model.plant.CreateDefaultContext()
         self.DeclarePeriodicDiscreteUpdateEvent(UPDATE_PERIOD, 0.0, self._update)
         self.DeclareStateOutputPort("person_actuation", self._u)
         self.DeclareStateOutputPort("person_desired_state", self._desired)
+        self.DeclareStateOutputPort("swing_gains", self._swing_gains)
         self._positions = [model.joints[name].position_start() for name in JOINTS]
         self._velocities = [model.joints[name].velocity_start() for name in JOINTS]
         self._legs = {side: [self._index[f"{side}_{name}"] for name in LEG_JOINTS] for side in _SIDES}
@@ -339,6 +346,8 @@ class NeuralController(LeafSystem):
         memory[3] += h * e_pitch
         memory[4] += h * e_roll
         phase = _STANDING if step is None else int(step[0])
+        if phase == _STANDING and step is not None and step[STEP_STATE["count"]][0] > 0:
+            phase = _PLACED  # standing after a step: the feet's loads as they are, not the habitual halves
         u = self._tonic.copy()
         shares = {"left": 0.5, "right": 0.5}
         if phase != _STANDING:
@@ -366,8 +375,9 @@ class NeuralController(LeafSystem):
             hip_share = share if phase == _STANDING else (0.5 if phase == _PLACED else 0.0)
             u[self._index[f"{side}_hip_roll"]] -= hip_share * HIP_SHARE * frontal
             u[self._index[f"{side}_ankle_roll"]] += share * (1.0 - HIP_SHARE) * frontal
-        if phase in (_SWING, _RETURN):
-            self._swing_command(x, step, u, context.get_time())
+        if step is not None:
+            discrete_state.get_mutable_vector(self._swing_gains).SetFromVector(
+                self._swing_command_gains(step, phase, context.get_time()))
         discrete_state.get_mutable_vector(self._u).SetFromVector(u)
         # the intrinsic set-points of the adapting joints follow their angles (undelayed: the muscles' own)
         q = x[self._positions]
@@ -423,8 +433,7 @@ class NeuralController(LeafSystem):
             step[S["q_target"]] = x[self._positions][self._legs[foot]]
             M = self._model.plant.CalcMassMatrix(self._scratch)
             columns = np.array(self._velocities)[self._legs[foot]]
-            # each joint's effective inertia (the others free): the swing's command stays stable on any of them
-            step[S["inertia"]] = 1.0 / np.diag(np.linalg.inv(M))[columns]
+            step[S["inertia"]] = np.diag(M)[columns]  # each joint's outboard bodies about its axis
             return
         side = _SIDES[int(step[S["swing"]][0])]  # the leg swinging now, or the last to have swung
         legs = self._legs[side]
@@ -448,7 +457,7 @@ class NeuralController(LeafSystem):
             step[S["p_to"]] = step[S["p_home_other"]] + np.array([moved[0], moved[1], 0.0])
             step[S["q_target"]] = x[self._positions][legs]
             M = self._model.plant.CalcMassMatrix(self._scratch)
-            step[S["inertia"]] = 1.0 / np.diag(np.linalg.inv(M))[np.array(self._velocities)[legs]]
+            step[S["inertia"]] = np.diag(M)[np.array(self._velocities)[legs]]
         elif phase == _RETURN and t >= step[2] + rule.swing_time - 1e-9:
             step[0], step[S["return_landing"]], step[1] = _STANDING, t, 0.0
             step[S["error_offset"]], step[S["offset_start"]] = errors, t
@@ -505,14 +514,46 @@ class NeuralController(LeafSystem):
                     u[i] = legs[i]
         return u
 
-    def _swing_command(self, x, step, u, context_time):
-        """The swing's motor command added to ``u``: a PD of the leg's joint inertias on the step's targets."""
-        rule, S = self._rule, STEP_STATE
+    def _swing_command_gains(self, step, phase, t) -> np.ndarray:
+        """(32,) the swing's motor command (:class:`SwingServo`): stiffnesses N m/rad then dampings N m s/rad of
+        the swinging leg's joints, a PD of the leg's own inertias about its joints at ``swing_frequency``,
+        faded out over the swing's last fifth (the landing is the intrinsic PD's and the contact's); zero
+        otherwise."""
+        out = np.zeros(2 * len(JOINTS))
+        if phase not in (_SWING, _RETURN):
+            return out
+        rule = self._rule
         legs = self._legs[_SIDES[int(step[38])]]
         wn = 2 * np.pi * rule.swing_frequency
-        inertia = step[S["inertia"]]
-        q = x[self._positions][legs]
-        v = x[self._model.plant.num_positions():][self._velocities][legs]
-        # faded out over the swing's last fifth: the landing is the intrinsic PD's and the contact's
-        fade = np.clip(5.0 * (1.0 - (context_time - step[2]) / rule.swing_time), 0.0, 1.0)
-        u[legs] += fade * (inertia * wn**2 * (step[S["q_target"]] - q) - 2 * rule.swing_damping_ratio * wn * inertia * v)
+        inertia = step[STEP_STATE["inertia"]]
+        fade = np.clip(5.0 * (1.0 - (t - step[2]) / rule.swing_time), 0.0, 1.0)
+        out[legs] = fade * inertia * wn**2
+        out[[len(JOINTS) + i for i in legs]] = fade * 2 * rule.swing_damping_ratio * wn * inertia
+        return out
+
+
+class SwingServo(LeafSystem):
+    """The swing's motor command at the plant's rate: ``u = K (q_d - q) + D (v_d - v)`` on the person's joints,
+    the gains and the targets from the :class:`NeuralController` (its ``swing_gains`` and
+    ``person_desired_state``), zero but while a foot swings. Direct feed-through of the plant's (discrete)
+    state, so evaluated at every plant step: stiff enough to move a leg along its swing, where the neural
+    controller's 10 ms hold would not be stable at that stiffness."""
+
+    def __init__(self, model: PersonModel):
+        super().__init__()
+        n = len(JOINTS)
+        self._positions = [model.joints[name].position_start() for name in JOINTS]
+        self._velocities = [model.plant.num_positions() + model.joints[name].velocity_start() for name in JOINTS]
+        self._state = self.DeclareVectorInputPort("plant_state", model.plant.num_multibody_states())
+        self._desired = self.DeclareVectorInputPort("person_desired_state", 2 * n)
+        self._gains = self.DeclareVectorInputPort("swing_gains", 2 * n)
+        self.DeclareVectorOutputPort("swing_actuation", n, self._calc)
+
+    def _calc(self, context, output):
+        n = len(JOINTS)
+        gains = self._gains.Eval(context)
+        if not np.any(gains):
+            output.SetFromVector(np.zeros(n))
+            return
+        x, d = self._state.Eval(context), self._desired.Eval(context)
+        output.SetFromVector(gains[:n] * (d[:n] - x[self._positions]) + gains[n:] * (d[n:] - x[self._velocities]))

@@ -45,7 +45,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import DiscreteTimeDelay, TrajectorySource
+from pydrake.systems.primitives import Adder, DiscreteTimeDelay, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 from scipy.spatial import ConvexHull, QhullError
 
@@ -59,6 +59,7 @@ from diagrams.studies.synthetic.independent.controller import (
     UPDATE_PERIOD,
     NeuralController,
     SensoryChannels,
+    SwingServo,
     sway_angles,
     tonic_torques,
 )
@@ -270,7 +271,17 @@ def simulate_person(person: IndependentPerson, harmonics: HarmonicMotion, *, dir
     builder.Connect(sensors.get_output_port(), delay.get_input_port())
     builder.Connect(delay.get_output_port(), neural.get_delayed_channels_input_port())
     builder.Connect(plant.get_state_output_port(), neural.get_plant_state_input_port())
-    builder.Connect(neural.GetOutputPort("person_actuation"), plant.get_actuation_input_port(model.person))
+    if stepping is not None and stepping.enabled:  # the swing's motor command at the plant's rate, added
+        servo = builder.AddSystem(SwingServo(model))
+        adder = builder.AddSystem(Adder(2, len(JOINTS)))
+        builder.Connect(plant.get_state_output_port(), servo.get_input_port(0))
+        builder.Connect(neural.GetOutputPort("person_desired_state"), servo.get_input_port(1))
+        builder.Connect(neural.GetOutputPort("swing_gains"), servo.get_input_port(2))
+        builder.Connect(neural.GetOutputPort("person_actuation"), adder.get_input_port(0))
+        builder.Connect(servo.get_output_port(), adder.get_input_port(1))
+        builder.Connect(adder.get_output_port(), plant.get_actuation_input_port(model.person))
+    else:
+        builder.Connect(neural.GetOutputPort("person_actuation"), plant.get_actuation_input_port(model.person))
     builder.Connect(neural.GetOutputPort("person_desired_state"), plant.get_desired_state_input_port(model.person))
     diagram = builder.Build()
 

@@ -41,8 +41,10 @@ to the new one, lifted along the deck's normal by
 parallel to the deck; the swing leg's five joints (hip pitch and roll, knee,
 ankle pitch and roll) follow it by inverse kinematics from the pelvis where
 it is (Gauss-Newton on the leg's Jacobian), as the targets of their PD
-actuators plus the swing's own motor command (a PD on the same targets with
-the leg's joint inertias, :attr:`SteppingRule.swing_frequency`). The contact
+actuators plus the swing's own motor command (a PD on the same targets
+with the leg's own inertias about its joints at ``swing_frequency``, at the
+plant's rate: :class:`~diagrams.studies.synthetic.independent.controller.SwingServo`;
+the intrinsic PD alone is too soft to move a leg in a swing's time). The contact
 loads the placed foot by itself.
 
 After a step (the choice of this module): the person stands on the new
@@ -71,17 +73,17 @@ Status: opt-in (``simulate_person(..., stepping=SteppingRule())``; the
 study's generator does not pass it, so the bundled trials are unchanged).
 What holds (``tests/test_independent_person.py``): a trial in which the
 rule never fires records bit for bit what it records without the rule; a
-push forward makes the person lift a foot, swing it and place it forward by
-a step's length along the push, its contact force going to nothing and
-back, and the truth of the run records the step. What does not, yet: the
-person does not recover. Forward, the step arrests the CoM over the placed
-foot, but the unloaded rear leg (no hip rotation in this body, so the
-pelvis yaws freely on one foot) is not placed where the closing step aims,
-and the person falls within one to three seconds; backward, the swing leg
-does not follow its targets fast enough to move the foot more than a few
-centimetres in the swing; a side step of the foot on the exit's side
-cannot lift the foot that carries the weight without an anticipatory shift
-of the weight onto the other foot, which is not modelled. The thresholds
+push forward or backward makes the person lift a foot, swing it and place
+it along the push by a step's length (0.15-0.4 m), its contact force going
+to nothing and back, the other foot's closing step follows it, and the
+truth of the run records both. What does not, yet: the person does not
+recover. After the closing step the CoM is not brought back over the new
+stance (it creeps on past the feet, or is thrown back), the rule fires
+again 0.5-1 s later, and the second step or the one after it fails; the
+person falls one to three seconds after the push. A side step of the foot
+on the exit's side cannot lift the foot that carries the weight without an
+anticipatory shift of the weight onto the other foot, which is not
+modelled. The thresholds
 (dwell, swing time, clearance, margin, lengths) are the published orders
 named at their fields, not fitted.
 
