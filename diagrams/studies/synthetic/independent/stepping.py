@@ -71,21 +71,17 @@ hips' frontal channel half each.
 
 Status: opt-in (``simulate_person(..., stepping=SteppingRule())``; the
 study's generator does not pass it, so the bundled trials are unchanged).
-What holds (``tests/test_independent_person.py``): a trial in which the
+What is shown (``tests/test_independent_person.py``): a trial in which the
 rule never fires records bit for bit what it records without the rule; a
-push forward or backward makes the person lift a foot, swing it and place
-it along the push by a step's length (0.15-0.4 m), its contact force going
-to nothing and back, the other foot's closing step follows it, and the
-truth of the run records both. What does not, yet: the person does not
-recover. After the closing step the CoM is not brought back over the new
-stance (it creeps on past the feet, or is thrown back), the rule fires
-again 0.5-1 s later, and the second step or the one after it fails; the
-person falls one to three seconds after the push. A side step of the foot
-on the exit's side cannot lift the foot that carries the weight without an
-anticipatory shift of the weight onto the other foot, which is not
-modelled. The thresholds
-(dwell, swing time, clearance, margin, lengths) are the published orders
-named at their fields, not fitted.
+push forward or backward makes the person lift a foot, swing it, place it
+along the push by a step's length, its contact force going to nothing and
+back, and close with the other foot, the run's truth recording both. What
+is not achieved: the person does not yet recover after its steps, and a
+side step of the foot that carries the weight would need an anticipatory
+weight shift, which is not modelled (the README's findings on independent
+persons say how it fails). The thresholds (dwell, swing time, clearance,
+margin, lengths) are the published orders named at their fields, not
+fitted.
 
 Frames: W the inertial (Drake's world), D the deck frame below the ankles'
 midpoint (axes of the ship frame S), P the person's; SI units.
