@@ -50,11 +50,14 @@ def small_study():
 
 def run_small_study(output, stage="study", workers=1):
     """``run_pipeline`` on :func:`small_study`, kept short (no bootstrap, two ankle delays, a linearization
-    every 10 s)."""
+    every 10 s) and without the gains' uncertainty (no calibration, no draws): the crash tests run it about
+    ten times and compare files, and the calibration's resimulations were three quarters of each run's CPU
+    without a crash point or a file of their own (the bands are arrays in the trial files every run writes;
+    ``tests/test_pipeline.py`` checks them)."""
     from sysid import pipeline
 
     return pipeline.run_pipeline(small_study(), output, stage=stage, workers=workers, bootstrap=0,
-                                 delays=[0.0, 0.1], stability_interval=10.0)
+                                 delays=[0.0, 0.1], stability_interval=10.0, calibrate=0, draws=0)
 
 
 if __name__ == "__main__":  # python3 -m tests.crash_helpers OUTPUT STAGE: what the crash tests kill
