@@ -43,7 +43,8 @@ def study_output(tmp_path_factory):
 
 @pytest.mark.slow
 def test_study_writes_every_output_completely(study_output):
-    out, _ = study_output
+    out, run = study_output
+    assert f"{SAMPLE_TRIALS} trials run, 0 skipped" in run.stdout  # a new output: every trial run
     keys = [f"subject0{s}_trial{t}" for s in (1, 2, 3, 4) for t in (1, 2, 3)]
     for key in keys:
         for path in pipeline.trial_files(out, key, "study"):
@@ -126,48 +127,34 @@ def test_rerun_skips_finished_trials(study_output):
     assert (out / "pages" / "subject01_trial1.png").stat().st_mtime_ns == before
 
 
-def _sample_cut_to(subjects, folder: Path) -> Path:
-    """A copy of the bundled sample holding only ``subjects``: their folders, truth and rows of trials.csv."""
-    import shutil
-
-    from data_io.synthetic.sample import sample_trial_folder
-
-    shutil.copytree(sample_trial_folder(), folder, ignore=lambda _, names: [
-        n for n in names if n.startswith("subject") and not n.startswith(tuple(subjects))])
-    with open(folder / "trials.csv", newline="") as stream:
-        rows = list(csv.reader(stream))
-    with open(folder / "trials.csv", "w", newline="") as stream:
-        csv.writer(stream, lineterminator="\n").writerows([rows[0]] + [r for r in rows[1:] if r[0] in subjects])
-    return folder
-
-
 @pytest.mark.slow
-def test_process_and_identify_reruns_skip_finished_work_and_keep_every_row(tmp_path):
+def test_process_and_identify_reruns_skip_finished_work_and_keep_every_row(study_output, tmp_path):
     """A rerun of ``process`` or ``identify`` skips the trials (and subjects) done and keeps their rows.
 
-    The sample cut to its two subjects made of the model, one the recordings identify and one they do not
-    (output-error gains): the skipping is per trial and subject, whatever the subject, and the two
-    independent persons' output-error fits would only add minutes (the whole sample goes through the
-    stages in ``study_output``)."""
-    study = _sample_cut_to(("subject01", "subject02"), tmp_path / "study")
-    keys = [pipeline.trial_key(t) for t in pipeline.open_study(study).trials]
-    assert keys == [k for k in SAMPLE_KEYS if k.startswith(("subject01", "subject02"))] and len(keys) == 6
+    On a copy of the whole sample's study output (``study_output``, whose first run ran every trial: its
+    ``processed.csv`` and ``subjects/*.json`` are what these two stages finish): the skipping is per trial and
+    subject, for the subject the recordings identify (subject01) and for those they do not (output-error
+    gains), and ``process --force`` runs every trial again. A copy, so that its own study run (a second
+    identification of two subjects, most of this test's former cost) is not needed."""
+    import shutil
+
     out = tmp_path / "results"
-    short = SHORT[:4] + ["--no-progress"]
-    first = _shipbalance("identify", study, out, *short)
-    assert first.returncode == 0, first.stderr[-2000:]
-    assert f"{len(keys)} trials run, 0 skipped" in first.stdout
+    shutil.copytree(study_output[0], out)
+    identify = SHORT[:8] + ["--no-progress"]  # the study's own identification options
     identified = (out / "subjects" / "subject01.json").stat().st_mtime_ns
     for command in ("process", "identify"):
-        run = _shipbalance(command, study, out, *(short if command == "identify" else ["--no-progress"]))
+        run = _shipbalance(command, "sample", out, *(identify if command == "identify" else ["--no-progress"]))
         assert run.returncode == 0, run.stderr[-2000:]
-        assert f"0 trials run, {len(keys)} skipped" in run.stdout, (command, run.stdout)
+        assert f"0 trials run, {SAMPLE_TRIALS} skipped" in run.stdout, (command, run.stdout)
         with open(out / "processed.csv", newline="") as stream:
-            assert [row["trial"] for row in csv.DictReader(stream)] == keys
+            assert [row["trial"] for row in csv.DictReader(stream)] == SAMPLE_KEYS
     assert (out / "subjects" / "subject01.json").stat().st_mtime_ns == identified
+    assert json.loads((out / "subjects" / "subject01.json").read_text())["identified"]
     assert not json.loads((out / "subjects" / "subject02.json").read_text())["identified"]
-    again = _shipbalance("process", study, out, "--force", "--no-progress")
-    assert again.returncode == 0 and f"{len(keys)} trials run, 0 skipped" in again.stdout, again.stdout
+    again = _shipbalance("process", "sample", out, "--force", "--no-progress")
+    assert again.returncode == 0 and f"{SAMPLE_TRIALS} trials run, 0 skipped" in again.stdout, again.stdout
+    with open(out / "processed.csv", newline="") as stream:
+        assert [row["trial"] for row in csv.DictReader(stream)] == SAMPLE_KEYS
 
 
 def test_bad_folder_is_one_line_error(tmp_path):
