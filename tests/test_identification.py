@@ -267,14 +267,16 @@ def test_the_thesis_method_gives_the_model_subject_m_g_h_not_their_gains(subject
 def test_identified_gains_predict_a_held_out_trial_better_than_the_thesis_gains(sample):
     """Off-model subject (delay, motor noise, intrinsic damping; acceleration-vector reference): fitted on
     two trials (equation error, then output error), simulated on the third's recorded ship motion; the RMS
-    CoM-angle error against the recording is below the thesis gains' by a third at least."""
+    CoM-angle error against the recording is below the thesis gains' by a third at least. The output-error search
+    gets six evaluations, the count of the pipeline's own fallback (``sysid.pipeline.FALLBACK_EVALUATIONS``):
+    more move the held-out error no further (the ratios measured are in the README, the suite's time)."""
     study, processed = sample
     trials = [p for _, p in processed["subject02"]]
     params = personal_parameters(trials, subject_mass(trials).mass)
     responses = [trial_response(p, params) for p in trials]
     fit = identify_gains(responses[:2], bootstrap=0)
     assert fit.error_reference == study.subject_truth("subject02")["balance"]["error_reference"]
-    refined = refine_by_simulation(responses[:2], fit, max_evaluations=20)
+    refined = refine_by_simulation(responses[:2], fit, max_evaluations=6)
     roll, pitch = thesis_gains(responses[:2])
     thesis = fit.controller().replace(roll_gain=roll.gain, pitch_gain=pitch.gain)
     result, ours = predict_response(responses[2], refined)
