@@ -71,7 +71,7 @@ def test_c3d_trial_through_the_pipeline_to_the_true_gains(c3d_study, tmp_path):
     0.48 for 0.28 and the gains 4 % low (issue 26, open: the delay of a ship-vertical person is not
     determined by these trials)."""
     pipeline.run_pipeline(c3d_study.folder, tmp_path / "out", stage="identify", bootstrap=0, workers=1,
-                          delays=np.arange(0.0, 0.26, 0.05))
+                          delays=np.arange(0.0, 0.26, 0.05), calibrate=0, draws=0)  # the gains, not their bands
     got = json.loads((tmp_path / "out" / "subjects" / "subject01.json").read_text())
     truth = json.loads((c3d_study.folder / "truth" / "subject01.json").read_text())
     assert got["error_reference"] == truth["balance"]["error_reference"]

@@ -27,7 +27,8 @@ def exported(tmp_path_factory):
                                       + "\n")
     out = folder / "out"
     run = subprocess.run([sys.executable, "-m", "sysid.cli", "simulate", str(study), str(out), "--osim", "--html",
-                          "--bootstrap", "0", "--delay-step", "0.05", "--workers", "1", "--no-progress"],
+                          "--bootstrap", "0", "--calibrate", "0", "--draws", "0", "--delay-step", "0.05",
+                          "--workers", "1", "--no-progress"],
                          capture_output=True, text=True, env={**__import__("os").environ, "PYTHONPATH": str(ROOT)})
     assert run.returncode == 0, run.stderr[-3000:]
     return out

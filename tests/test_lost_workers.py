@@ -161,7 +161,7 @@ def test_a_subject_whose_identification_raises_is_a_failure_row_and_the_others_g
 
     monkeypatch.setattr(pipeline, "_identify_one", failing)
     outcome = pipeline.run_pipeline(study, tmp_path / "out", stage="simulate", workers=1, bootstrap=0,
-                                    delays=[0.0])
+                                    delays=[0.0], calibrate=0, draws=0)  # a failure row, not the gains' bands
     assert outcome["trials"] == ["subject01_trial1"]
     assert [(f.key, f.lost) for f in outcome["failed"]] == [("subject02_trial1", False)]
     assert "LinAlgError: singular instruments" in outcome["failed"][0].message
