@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from sysid import pipeline
-from tests.sample_cache import subject_trials
+from tests.sample_cache import quickly_identified, subject_trials
 
 SHORT = ["--bootstrap", "20", "--delay-step", "0.05", "--calibrate", "2", "--draws", "8", "--stability-interval", "2",
          "--no-progress"]
@@ -181,8 +181,8 @@ def test_every_subcommand_has_help(capsys):
 
 @pytest.mark.slow
 def test_parallel_run_equals_serial_run():
-    processed = subject_trials("subject01")  # the sample as processed once for the run (tests/sample_cache.py)
-    models = pipeline.identify_study(processed, bootstrap=0, delays=[0.0, 0.1], workers=1)
+    # the sample as processed and subject01 identified once for the run (tests/sample_cache.py)
+    processed, models = subject_trials("subject01"), quickly_identified("subject01")
     parallel = pipeline.simulate_trials(models, processed, stability_interval=10.0, workers=2)
     serial = pipeline.simulate_trials(models, processed, stability_interval=10.0, workers=1)
     for k in processed:

@@ -17,7 +17,7 @@ from diagrams.parameters import DOF_NAMES, JOINT_NAMES
 from diagrams.studies import summary_figures
 from diagrams.studies.appendix_c import page_series
 from sysid import pipeline
-from tests.sample_cache import subject_trials
+from tests.sample_cache import quickly_identified, subject_trials
 
 SUBJECT = "subject01"
 
@@ -27,14 +27,16 @@ def pipeline_output(tmp_path_factory):
     sample = pipeline.open_study("sample")
     study = dataclasses.replace(sample, trials=tuple(t for t in sample.trials if t.subject == SUBJECT))
     out = tmp_path_factory.mktemp("pipeline") / "results"
-    pipeline.run_pipeline(study, out, stage="simulate", workers=2, bootstrap=0, delays=[0.0, 0.1])
+    # no calibration and no draws: the figures draw the trials, not the bands of the gains' uncertainty
+    pipeline.run_pipeline(study, out, stage="simulate", workers=2, bootstrap=0, delays=[0.0, 0.1], calibrate=0,
+                          draws=0)
     return out
 
 
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
-    processed = subject_trials(SUBJECT)  # the sample as processed once for the run (tests/sample_cache.py)
-    models = pipeline.identify_study(processed, bootstrap=0, delays=[0.0, 0.1], workers=1)
+    # the sample as processed and the subject identified once for the run (tests/sample_cache.py)
+    processed, models = subject_trials(SUBJECT), quickly_identified(SUBJECT)
     sims = pipeline.simulate_trials(models, processed, stability_interval=None, workers=2)
     out = tmp_path_factory.mktemp("summary") / "results"
     for key, sim in sims.items():  # the trial files of run_pipeline's simulate stage
