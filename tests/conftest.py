@@ -13,7 +13,9 @@ on one worker finishing a long file while the other idles. For debugging, ``pyth
 and ignores them) runs the suite in one process, as does a machine without pytest-xdist.
 
 What several files share is computed once per run (``tests/shared.py``): the workers of one run exchange it
-through the run's common temporary folder, which the session fixture below hands to ``tests.shared``.
+through the run's common temporary folder, which the session fixture below hands to ``tests.shared``. So are
+the package's numba kernels (:func:`_kernels_compiled_once`): on a fresh clone every worker, and every
+``shipbalance`` subprocess a test starts, would otherwise compile the same kernels at the same time.
 """
 
 from __future__ import annotations
@@ -53,6 +55,27 @@ def _shared_folder(tmp_path_factory, request):
         shared.FOLDER[0] = tmp_path_factory.getbasetemp().parent
     yield
     shared.FOLDER[0] = None
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _kernels_compiled_once(_shared_folder, request):
+    """On xdist workers, the kernels of ``diagrams.studies.kernels.compile_kernels`` compiled into numba's cache
+    once per run (``tests.shared.once_per_run``), each part by the first worker to ask, the workers starting
+    at different parts so that they compile side by side; a worker loads from the cache what another compiled
+    when a test first calls it. With a warm cache this is a load of each part. In one process (``-n 0``) the
+    kernels are compiled where a test first needs them, as before."""
+    if shared.FOLDER[0] is None:
+        yield
+        return
+    # imported here, not at the top: the controlling process (which runs no test) need not load Drake
+    from diagrams.studies.kernels import PARTS, compile_kernels
+
+    worker = request.config.workerinput.get("workerid", "gw0")[2:]
+    long = [part for part in PARTS if part != "processing"]  # the one-second part last, by whoever comes first
+    start = int(worker) % len(long) if worker.isdigit() else 0
+    for part in long[start:] + long[:start] + ["processing"]:
+        shared.once_per_run(f"kernels_{part}", lambda part=part: compile_kernels((part,)))
+    yield
 
 
 def _module_fixtures(item) -> set:

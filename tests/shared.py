@@ -3,7 +3,8 @@
 Under pytest-xdist each worker is its own process: a ``functools.lru_cache`` alone would compute the value
 once per worker. :func:`shared_result` computes it in the first worker to ask, under an exclusive lock in the
 run's common temporary folder, and the other workers read that worker's pickle; in a single process it just
-computes (the caller memoizes).
+computes (the caller memoizes). :func:`once_per_run` is the same for an action whose result is outside the
+process (numba's cache of compiled kernels on disk): the first worker runs it, the others wait for it to end.
 """
 
 from __future__ import annotations
@@ -39,5 +40,27 @@ def shared_result(name: str, compute):
                 pickle.dump(value, stream, protocol=pickle.HIGHEST_PROTOCOL)
             os.replace(partial, path)
             return value
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def once_per_run(name: str, action) -> bool:
+    """``action()`` run once per test run, by the first of its workers to ask, under the lock
+    :func:`shared_result` uses; a worker asking while it runs waits for its end. Returns whether this call ran
+    it (always, in a single process). A marker file says it ended; an action that raised leaves none, so the
+    next worker to ask runs it again (and sees its error)."""
+    folder = FOLDER[0]
+    if folder is None:
+        action()
+        return True
+    marker = folder / f"{name}.done"
+    with open(folder / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            if marker.is_file():
+                return False
+            action()
+            marker.touch()
+            return True
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
