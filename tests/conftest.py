@@ -26,10 +26,11 @@ from tests import shared
 
 #: the test files that take longest (``--durations``, README's suite measurement), handed out first; the
 #: other files follow in collection order. A stale list costs balance between the workers, not correctness.
-LONGEST_FIRST = ("test_pipeline.py", "test_identification.py", "test_notebooks.py", "test_synthetic_reproducible.py",
-                 "test_summary_figures.py", "test_crash_safety.py", "test_sea_trial.py", "test_planning.py",
-                 "test_validation.py", "test_atlas.py", "test_lost_workers.py", "test_synthetic_sample_trial.py",
-                 "test_sweep.py", "test_short_crested.py", "test_prediction.py", "test_coverage.py")
+LONGEST_FIRST = ("test_pipeline.py", "test_notebooks.py", "test_crash_safety.py", "test_synthetic_reproducible.py",
+                 "test_identification.py", "test_lost_workers.py", "test_summary_figures.py", "test_coverage.py",
+                 "test_sea_trial.py", "test_planning.py", "test_validation.py", "test_batch.py", "test_sweep.py",
+                 "test_prediction.py", "test_lab_exports_cli.py", "test_hull_rao.py", "test_short_crested.py",
+                 "test_synthetic_sample_trial.py", "test_atlas.py")
 
 
 def pytest_addoption(parser, pluginmanager):
