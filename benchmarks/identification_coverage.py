@@ -13,8 +13,12 @@ Table 5.2's kinematics, the AHRS's noise and Table 3.1's filters).
 Per subject, ``sysid.coverage.calibrated_gains`` (the parametric bootstrap by
 simulation, ``--replicates`` resimulations) and, for comparison, the block
 bootstrap's intervals of ``identify_gains``. Then the delay on
-``--delayed`` motor-noise-free subjects with delays of 40-150 ms (through the
-same measurement chain). Every ``--plan-every``-th member's trials are also
+``--delayed`` motor-noise-free subjects with delays of 40-150 ms (seed
+``--seed`` + 1, through the same measurement chain): the equation-error fit
+(``identify_gains``), then the delay by output error
+(``sysid.delay.identify_delay``: the delayed law simulated on the recorded
+ship motion, its 95 % interval and whether the recordings determine it),
+each subject's line with both; ``--only-delay`` runs that part alone. Every ``--plan-every``-th member's trials are also
 planned (sysid.planning.plan_trials, their true person as the prior, on their
 sea) and the plan's half-widths printed beside the achieved ones. Prints a
 line per subject and last::
@@ -26,8 +30,10 @@ calibrated (block-bootstrap) 95 % interval holds the true gain (a subject who
 stood but whose identified law fell in its resimulations counts as a miss); P: the same
 for the pooled intervals (sysid.pooling, empirical Bayes over the crew); E: the median |corrected - true| / true
 over subjects and both gains; D: the largest |delay - true| (ms) over the
-noise-free delayed subjects; S: wall time of everything, generation included,
-on ``--jobs`` processes.
+noise-free delayed subjects, the delay by output error (the equation error's
+alone, the largest gain and rate-factor errors with it, and D over the
+subjects whose delay is determined are printed on the lines before); S: wall
+time of everything, generation included, on ``--jobs`` processes.
 """
 
 from __future__ import annotations
@@ -43,6 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from sysid.coverage import CrewRanges, calibrated_gains, crew_responses, draw_crew
+from sysid.delay import identify_delay
 from sysid.identification import identify_gains
 from sysid.planning import plan_trials
 from sysid.pooling import pool_gains
@@ -77,8 +84,10 @@ def _plan(member, replicates: int) -> dict:
 
 
 def _delay_only(member) -> dict:
+    """A noise-free delayed member: the equation-error fit, then the delay by output error (sysid.delay)."""
     member, responses = crew_responses(member)
-    return {"member": member, "fit": identify_gains(responses, bootstrap=0)}
+    fit = identify_gains(responses, bootstrap=0)
+    return {"member": member, "equation_error": fit, "fit": identify_delay(responses, fit)}
 
 
 def _pool_again(path: Path) -> int:
@@ -101,6 +110,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--subjects", type=int, default=20)
     parser.add_argument("--delayed", type=int, default=6, help="noise-free delayed subjects for the delay's bar")
+    parser.add_argument("--only-delay", action="store_true",
+                        help="only the noise-free delayed subjects (the delay's bar; --subjects and plans skipped)")
     parser.add_argument("--replicates", type=int, default=4)
     parser.add_argument("--seed", type=int, default=260)
     parser.add_argument("--jobs", type=int, default=2)
@@ -115,7 +126,7 @@ def main() -> int:
     if args.pool_from is not None:
         return _pool_again(args.pool_from)
     start = time.perf_counter()
-    crew = draw_crew(args.subjects, args.seed)
+    crew = [] if args.only_delay else draw_crew(args.subjects, args.seed)
     quiet = draw_crew(args.delayed, args.seed + 1, CrewRanges(neural_delay=(0.04, 0.15), motor_noise=(0.0, 0.0)))
     with concurrent.futures.ProcessPoolExecutor(args.jobs) as pool:
         jobs = [pool.submit(_identify, m, args.replicates) for m in crew]
@@ -156,25 +167,40 @@ def main() -> int:
             p = member.person.params
             rows.append((member, c, truth, p.total_mass * p.gravity * p.upright_com_height()))
             print(" ".join(line), flush=True)
-        delay_errors, by_reference, ridge_errors = [], {}, []
+        delay_errors, by_reference, ridge_errors, equation_errors, determined_errors = [], {}, [], [], []
+        gain_errors, rate_errors, undetermined = [], [], []
         for member, job in zip(quiet, delay_jobs):
             try:
                 out = job.result()
-                fit, member = out["fit"], out["member"]
+                delay_fit, member, ee = out["fit"], out["member"], out["equation_error"]
             except Exception as error:
                 print(f"{member.name} (noise-free): left out ({type(error).__name__}: {error})")
                 continue
+            fit = delay_fit.identification
             truth = _truth(member)
-            delay_errors.append(abs(fit.delay - truth["delay"]))
+            error_ = abs(fit.delay - truth["delay"])
+            delay_errors.append(error_)
+            equation_errors.append(abs(ee.delay - truth["delay"]))
             reference = member.person.controller.error_reference
-            by_reference.setdefault(reference, []).append(abs(fit.delay - truth["delay"]))
+            by_reference.setdefault(reference, []).append(error_)
+            if fit.delay_determined:
+                determined_errors.append(error_)
+            else:
+                undetermined.append(member.name)
+            gain_errors += [abs(fit.roll_gain / truth["roll_gain"] - 1), abs(fit.pitch_gain / truth["pitch_gain"] - 1)]
+            rate_errors.append(abs(fit.rate_factor / truth["rate_factor"] - 1))
             if reference == "ship_vertical":  # what the ship's band determines: rf - delay (README, issue 26)
                 ridge_errors.append(abs((fit.rate_factor - fit.delay) - (truth["rate_factor"] - truth["delay"])))
-            print(f"{member.name} (noise-free, {member.person.controller.error_reference}): delay "
-                  f"{1e3 * fit.delay:.0f} ms for {1e3 * truth['delay']:.0f}; gains "
-                  f"{100 * (fit.roll_gain / truth['roll_gain'] - 1):+.1f} %, "
+            low, high = fit.delay_interval
+            print(f"{member.name} (noise-free, {reference}): delay {1e3 * fit.delay:.0f} ms "
+                  f"(95 % {1e3 * low:.0f}-{1e3 * high:.0f}, {'determined' if fit.delay_determined else 'NOT DETERMINED'}) "
+                  f"for {1e3 * truth['delay']:.0f}; gains {100 * (fit.roll_gain / truth['roll_gain'] - 1):+.1f} %, "
                   f"{100 * (fit.pitch_gain / truth['pitch_gain'] - 1):+.1f} %; rate factor "
-                  f"{100 * (fit.rate_factor / truth['rate_factor'] - 1):+.1f} %", flush=True)
+                  f"{100 * (fit.rate_factor / truth['rate_factor'] - 1):+.1f} %; equation error alone: delay "
+                  f"{1e3 * ee.delay:.0f} ms, gains {100 * (ee.roll_gain / truth['roll_gain'] - 1):+.1f} %, "
+                  f"{100 * (ee.pitch_gain / truth['pitch_gain'] - 1):+.1f} %, rate factor "
+                  f"{100 * (ee.rate_factor / truth['rate_factor'] - 1):+.1f} %; {delay_fit.simulations} simulations",
+                  flush=True)
         if args.save is not None:
             args.save.write_text(json.dumps([
                 {"name": m.name, "reference": m.person.controller.error_reference, "mgh": mgh, "truth": t,
@@ -210,9 +236,17 @@ def main() -> int:
     seconds = time.perf_counter() - start
     coverage = min(np.mean(hits[g]) for g in GAINS) if used else float("nan")
     block = min(np.mean(block_hits[g]) for g in GAINS) if used else float("nan")
+    errors = errors or [float("nan")]
     pooled = min(np.mean(pooled_hits[g]) for g in GAINS) if pooled_hits["roll_gain"] else float("nan")
     print(f"plan_to_achieved_width_median={np.median(ratios) if ratios else float('nan'):.2f} "
           f"over {len(ratios)} gains")
+    if delay_errors:
+        print(f"delay by output error over {len(delay_errors)} noise-free subjects: gain_error_max="
+              f"{max(gain_errors):.3f} rate_factor_error_max={max(rate_errors):.3f}; the equation error's delay alone: "
+              f"delay_error_ms_max={1e3 * max(equation_errors):.1f}")
+        print(f"delay_error_ms_max_determined={1e3 * max(determined_errors, default=np.nan):.1f} over "
+              f"{len(determined_errors)} subjects whose delay the recordings determine; not determined: "
+              f"{', '.join(undetermined) or 'none'}")
     for reference, errors_ in sorted(by_reference.items()):
         print(f"delay_error_ms_max_{reference}={1e3 * max(errors_):.1f} over {len(errors_)} noise-free subjects")
     if ridge_errors:

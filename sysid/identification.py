@@ -363,6 +363,12 @@ class GainIdentification:
     #: the acceleration vector's weight w in e = theta - w phi per axis (roll, pitch), dimensionless, when the
     #: error reference is ``"weighted"`` (NaN otherwise: the reference's own 0 or 1)
     axis_weights: tuple = (np.nan, np.nan)
+    #: s, the delay's 95 % interval where it was assessed (``sysid.delay.identify_delay``, by output error);
+    #: (NaN, NaN) where not: the equation error's delay alone, which the data may not determine
+    delay_interval: tuple = (np.nan, np.nan)
+    #: whether the recordings determine the delay (``sysid.delay.identify_delay``: its interval within +/- 20 ms
+    #: and off the search's bounds); None where not assessed
+    delay_determined: bool | None = None
 
     @property
     def rate_factor(self) -> float:
