@@ -26,9 +26,12 @@ recorded ship motion from its recorded state
 (:func:`sysid.identification.prediction_inputs`), and the simulated CoM
 angles, seen as the recording sees them (the simulated link CoMs through
 Table 5.2's filters and the section 5.2 kinematics, as the motion capture's
-went), are compared with the recorded ones frame by frame (each trial's
-mean removed, :data:`SETTLE` s at either end left out: the recorded state
-is not the history a delay line needs, and the filters' ends). The CoM angles are the motion
+went), are compared with the recorded ones frame by frame below
+:data:`COMPARISON_CUTOFF` (the AHRS's processed ship motion, Table 3.1's
+filters, is the ship's only there; the person answers the rest too), each
+trial's mean removed, :data:`SETTLE` s at either end and about gaps left
+out (the recorded state is not the history a delay line needs; the filters'
+ends). The CoM angles are the motion
 capture's positions themselves, not their second differences, so the
 jitter that swamps the moment is a small part of them. The search:
 
@@ -76,6 +79,7 @@ from scipy import stats
 from scipy.optimize import least_squares
 
 from data_io.errors import ParameterError
+from data_io.filtering import SHIP_IMU_CUTOFFS, lowpass
 from data_io.ship_motion import ShipMotion
 from diagrams.parameters import PendulumParameters
 from diagrams.sea_trial import make_ship_motion_source
@@ -103,9 +107,14 @@ PROFILE_DELAYS = np.round(np.arange(0.0, 0.2501, 0.025), 10)
 STARTS = 2
 #: s, the 95 % half-width of the delay below which it is called determined (the issue's resolution, 20 ms)
 DETERMINED_HALF_WIDTH = 0.02
-#: s at either end of every trial left out of the residuals (the delay line starts from the recorded state;
-#: the zero-phase filters' ends)
-SETTLE = 2.0
+#: s at either end of every trial, and about every invalid frame, left out of the residuals (the delay line
+#: starts from the recorded state; the comparison's zero-phase filter spreads an end or a gap this far)
+SETTLE = 5.0
+#: Hz, the CoM angles are compared below it: three quarters of Table 3.1's lowest cutoff (0.4 Hz), where the
+#: AHRS's processed ship motion is the ship's within 1 %; above, the person answers ship motion the processed
+#: recording no longer holds (a head sea at speed: 0.11 deg of misfit at the true delay, a delay 45 ms long
+#: fitting better, against 0.011 deg below it)
+COMPARISON_CUTOFF = 0.75 * min(dataclasses.astuple(SHIP_IMU_CUTOFFS))
 #: rad, the CoM-angle error RMS a law that fits is expected to leave (the motion capture's jitter seen on the
 #: CoM angle, about 0.3 mm over 1 m, with the filters); a residual three times larger is said in the warnings
 #: (the person sways by more than the law explains: motor noise, or a law that is not theirs)
@@ -358,9 +367,10 @@ def _seen(response: TrialResponse, result, pivot) -> tuple[np.ndarray, np.ndarra
 
 
 def _residuals(inputs, law: SensoryControllerParameters, delay: float, pivot):
-    """Simulated (as the recording sees them, :func:`_seen`) minus recorded CoM angles (rad; roll, pitch; each
-    trial's mean removed) at every trial's valid frames more than SETTLE s from its simulated span's ends,
-    concatenated (K, 2), with each frame's time (K,, s; trials 10^6 s apart); None when a simulation fell."""
+    """Simulated (as the recording sees them, :func:`_seen`) minus recorded CoM angles (rad; roll, pitch), both
+    low-passed at :data:`COMPARISON_CUTOFF` (module docstring), each trial's mean removed, at every trial's valid
+    frames more than SETTLE s from an invalid frame and from its simulated span's ends; concatenated (K, 2), with
+    each frame's time (K,, s; trials 10^6 s apart); None when a simulation fell."""
     parts, times = [], []
     for response, ship, params, initial in inputs:
         result = simulate_delayed(ship, params, law, delay, initial_state=initial)
@@ -368,9 +378,16 @@ def _residuals(inputs, law: SensoryControllerParameters, delay: float, pivot):
             return None
         frames, sim = _seen(response, result, pivot)
         t = response.time[frames] - response.time[frames[0]]
-        keep = response.valid[frames] & (t >= SETTLE) & (t <= t[-1] - SETTLE)
-        d = sim[keep] - response.com_angles[frames[keep]]
-        parts.append(d - d.mean(axis=0))
+        rate = 1.0 / float(np.median(np.diff(t)))
+        cut = np.full(2, COMPARISON_CUTOFF)
+        d = lowpass(sim, rate, cut) - lowpass(response.com_angles[frames], rate, cut)
+        margin = int(np.ceil(SETTLE * rate))
+        invalid = np.convolve((~response.valid[frames]).astype(float), np.ones(2 * margin + 1), mode="same") > 0
+        keep = ~invalid & (t >= SETTLE) & (t <= t[-1] - SETTLE)
+        if not keep.any():
+            raise ParameterError(f"{response.name}: no valid frame {SETTLE:g} s from the trial's ends and gaps",
+                                 name="responses", expected=f"a trial of more than {2 * SETTLE:g} s of valid frames")
+        parts.append(d[keep] - d[keep].mean(axis=0))
         times.append(t[keep] + 1e6 * len(times))
     return np.concatenate(parts), np.concatenate(times)
 

@@ -87,7 +87,11 @@ Choices in it, each forced by something the data do:
 - per-trial demeaning (a habitual lean, the ankle placed at the ankles'
   midpoint rather than the person's pivot);
 - a neural delay on the ankle loop: the regressors delayed by ``tau``,
-  scanned over :data:`DELAYS`, the least misfit choosing;
+  scanned over :data:`DELAYS`, the least misfit choosing, then refined
+  (:func:`_refine_delay`); consistent, but scattered by the motion
+  capture's jitter on the moment, and on the ship-vertical ridge: the
+  delay by output error, with its interval and whether the recordings
+  determine it, is :func:`sysid.delay.identify_delay`'s;
 - the weighted vertical between the two references (``error_reference="weighted"``: e = theta - w phi,
   `diagrams.systems.controllers`): one more regressor per axis, the acceleration vector's part of the
   law, whose coefficient is k w, so w is estimated with the gains and has its bootstrap interval; where
