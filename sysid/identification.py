@@ -87,7 +87,11 @@ Choices in it, each forced by something the data do:
 - per-trial demeaning (a habitual lean, the ankle placed at the ankles'
   midpoint rather than the person's pivot);
 - a neural delay on the ankle loop: the regressors delayed by ``tau``,
-  scanned over :data:`DELAYS`, the least misfit choosing;
+  scanned over :data:`DELAYS`, the least misfit choosing, then refined
+  (:func:`_refine_delay`); consistent, but scattered by the motion
+  capture's jitter on the moment, and on the ship-vertical ridge: the
+  delay by output error, with its interval and whether the recordings
+  determine it, is :func:`sysid.delay.identify_delay`'s;
 - the weighted vertical between the two references (``error_reference="weighted"``: e = theta - w phi,
   `diagrams.systems.controllers`): one more regressor per axis, the acceleration vector's part of the
   law, whose coefficient is k w, so w is estimated with the gains and has its bootstrap interval; where
@@ -363,6 +367,12 @@ class GainIdentification:
     #: the acceleration vector's weight w in e = theta - w phi per axis (roll, pitch), dimensionless, when the
     #: error reference is ``"weighted"`` (NaN otherwise: the reference's own 0 or 1)
     axis_weights: tuple = (np.nan, np.nan)
+    #: s, the delay's 95 % interval where it was assessed (``sysid.delay.identify_delay``, by output error);
+    #: (NaN, NaN) where not: the equation error's delay alone, which the data may not determine
+    delay_interval: tuple = (np.nan, np.nan)
+    #: whether the recordings determine the delay (``sysid.delay.identify_delay``: its interval within +/- 20 ms
+    #: and off the search's bounds); None where not assessed
+    delay_determined: bool | None = None
 
     @property
     def rate_factor(self) -> float:
