@@ -146,7 +146,7 @@ from data_io.ship_motion import (SHIP_ANGLES, SHIP_ANGULAR_ACCELERATION, SHIP_AN
                                  ShipMotion)
 from data_io.trial_processing import EDGE, ProcessedTrial
 from diagrams.parameters import PendulumParameters
-from diagrams.sea_trial import simulate_trial
+from diagrams.sea_trial import TrialSpec, simulate_batch, simulate_trial
 from diagrams.systems.controller_kernels import sensory_output_slices
 from diagrams.systems.controllers import SensoryController, SensoryControllerParameters
 from diagrams.systems.kane_plant import inverse_dynamics
@@ -866,54 +866,159 @@ def prediction_error(responses: Sequence[TrialResponse], controller: SensoryCont
 REFINE_GAIN_RANGE = (1.05, 30000.0)
 #: (low, high) s of its rate factor
 REFINE_RATE_FACTOR_RANGE = (0.0, 2.0)
+#: the gains of :func:`refine_by_simulation`'s starting grid, multiples of m g h (those above its upper bound
+#: left out): from near the statics ridge to the rigid block's limit
+REFINE_START_GAINS = (1.5, 2.5, 4.5, 8.0)
+#: the acceleration vector's weights w of its starting grid (``fit_weight``; otherwise the start's own w)
+REFINE_START_WEIGHTS = (0.0, 0.2, 0.35, 0.5, 0.7, 0.85, 1.0)
+#: s, the rate factors of its starting grid (the equation-error start's, on the statics ridge, says nothing of
+#: the damping the sway needs)
+REFINE_START_RATE_FACTORS = (0.1, 0.3)
+#: the forward-difference steps of its Jacobian: log-gains, rate factor (s), weight
+REFINE_STEPS = (0.01, 0.01, 0.01)
+#: valid frames at a trial's end that a simulation of it may stop short of without having stopped early (its last
+#: output time falls a rounding short of the last frame's)
+LAST_FRAMES = 2
+
+
+def _sway_residuals(responses, pivot):
+    """The per-frame sway residual of laws simulated on ``responses``: a function of a list of
+    ``SensoryControllerParameters`` returning, per law, the concatenation over trials of each trial's
+    simulated minus recorded CoM angles (person frame, from A; each series' mean removed; roll frames then
+    pitch frames) divided by the square root of the frames compared, so that its sum of squares over one
+    trial and axis is that trial's sway RMS squared (:func:`predict_response`; the last valid frame or so,
+    past the simulation's last output time by rounding, padded with zeros: :data:`LAST_FRAMES`). A fall, or
+    a simulation that stops short of that, gives :data:`FALL_RMS` / sqrt(frames) on every frame. All
+    the laws' simulations of all the trials run in one ``diagrams.sea_trial.simulate_batch``."""
+    inputs = [prediction_inputs(r, pivot=pivot) for r in responses]
+    counts = [int(np.count_nonzero(r.valid)) for r in responses]
+
+    def evaluate(laws):
+        specs = [TrialSpec(ship_motion=ship, params=params, controller=law, initial_state=initial, output_rate=rate)
+                 for law in laws for ship, params, initial, rate in inputs]
+        results = simulate_batch(specs)
+        out = []
+        for i in range(len(laws)):
+            parts = []
+            for j, (r, n) in enumerate(zip(responses, counts)):
+                result = results[i * len(responses) + j]
+                inside, sim = simulated_com_angles(r, result, pivot)
+                if result.fell or len(inside) < n - LAST_FRAMES:
+                    parts.append(np.full(2 * n, FALL_RMS / np.sqrt(n)))
+                    continue
+                rec = r.com_angles[inside]
+                sway = ((sim - sim.mean(axis=0)) - (rec - rec.mean(axis=0))) / np.sqrt(len(inside))
+                parts.append(np.vstack((sway, np.zeros((n - len(inside), 2)))).T.ravel())
+            out.append(np.concatenate(parts))
+        return out
+
+    return evaluate, counts
 
 
 def refine_by_simulation(responses: Sequence[TrialResponse], start: GainIdentification, *,
                          max_evaluations: int = 40, pivot=(0.0, 0.0),
                          tolerance: float = 1e-8, max_gain: float = REFINE_GAIN_RANGE[1],
                          fit_weight: bool = False) -> SensoryControllerParameters:
-    """Output error: the gains and rate factor whose simulations best reproduce the recorded CoM angles.
+    """Output error: the gains and rate factor whose simulations best reproduce the recorded CoM-angle sway.
 
-    Starts from the equation-error fit ``start`` (its error reference) and
-    minimises the RMS CoM-angle error of :func:`predict_response` over
-    ``responses`` (scipy's trust-region least squares, finite differences).
-    Gains are searched between ``REFINE_GAIN_RANGE[0]`` m g h (below it no
-    gain holds a person up) and ``REFINE_GAIN_RANGE[1]``. Where the
-    equation error cannot see the gains (an acceleration-vector subject
-    above m g h: module docstring) this is the estimate that predicts: it
-    fits what the gains do to the sway, which is what a prediction needs.
-    ``pivot``: the model's ankle from A (:func:`predict_response`); ``tolerance``: scipy's ``ftol`` and
-    ``xtol`` (relative changes of the misfit and of the log-gains that end the search; ``max_evaluations``
-    bounds it in any case: a count, not a time); ``max_gain``: N m/rad, the search's upper bound;
-    ``fit_weight``: the acceleration vector's weight w of e = theta - w phi searched too, within [0, 1],
-    from ``start``'s (:attr:`GainIdentification.sensory_weight`, clipped): what leans the person's
-    sway towards the acceleration vector or the deck's normal.
+    Minimises the sum over ``responses`` and axes of the sway RMS squared of :func:`predict_response`
+    (simulated minus recorded CoM angles, means removed) over the roll and pitch gains, the rate factor
+    and, with ``fit_weight``, the acceleration vector's weight w of e = theta - w phi (within [0, 1]):
+    what leans the person's sway towards the acceleration vector or the deck's normal.
+
+    Where this is needed the equation-error fit ``start`` lies on the statics ridge (a law with k w near
+    m g h and k near m g h fits anyone's moments: module docstring), and the sway is a steep, folded
+    function of the law there: linearized, the quasi-static sway about the deck is
+    ``theta = phi (k w - m g h) / (k - m g h)``, so near k = m g h a small change of k or w swings the
+    predicted sway through zero to many times the recorded. The search therefore starts from the best of
+    ``start`` and a grid of laws from near m g h to stiff ones near the rigid block's limit
+    (:data:`REFINE_START_GAINS` x :data:`REFINE_START_WEIGHTS` x :data:`REFINE_START_RATE_FACTORS`, each
+    axis' gain taken from the grid at each weight and rate factor: the axes' sways hardly couple), all simulated in one batch, and refines it by scipy's
+    trust-region least squares on the per-frame residuals (each trial's sway difference frame by frame,
+    weighted by one over the square root of its frames, :func:`_sway_residuals`: the same objective as the
+    trials' RMS, but a Jacobian of thousands of rows where the RMS gave two per trial), its Jacobian by
+    forward differences (:data:`REFINE_STEPS`), also one batch per evaluation. Sway the ship does not
+    drive (motor noise, drift) is not correlated with any law's simulation; it adds to the objective
+    without moving its minimum, so the law found is the deterministic prediction of least expected error,
+    not the person's gains. ``tests/test_identification.py`` recovers a stiff person from a ridge start.
+
+    Gains are searched between ``REFINE_GAIN_RANGE[0]`` m g h (below it no gain holds a person up) and
+    ``max_gain`` (N m/rad, default ``REFINE_GAIN_RANGE[1]``); the rate factor within
+    :data:`REFINE_RATE_FACTOR_RANGE`. ``pivot``: the model's ankle from A (:func:`predict_response`);
+    ``tolerance``: scipy's ``ftol`` and ``xtol``; ``max_evaluations``: a bound on the least squares'
+    evaluations of the residual (a count, not a time; each simulates every trial, and each Jacobian the
+    three or four laws beside it), after the grid's one batch. Returns the law of the least objective
+    found (the start's own when nothing beat it).
     """
     mgh = min(r.params.total_mass * r.params.gravity * r.params.upright_com_height() for r in responses)
     low, high = REFINE_GAIN_RANGE[0] * mgh, min(REFINE_GAIN_RANGE[1], max_gain)
+    if not high > low * 1.02:
+        raise ParameterError(f"refine_by_simulation's gain bounds {low:.0f} to {high:.0f} N m/rad leave nothing to "
+                             f"search", name="max_gain", expected=f"above {1.02 * low:.0f} N m/rad")
     base = start.controller()
+    evaluate, counts = _sway_residuals(responses, pivot)
 
     def law(x):
         weight = {"sensory_weight": float(np.clip(x[3], 0.0, 1.0))} if fit_weight else {}
         return base.replace(roll_gain=float(np.exp(x[0])), pitch_gain=float(np.exp(x[1])), rate_factor=float(x[2]),
                             **weight)
 
-    def residual(x):
-        out = []
-        for r in responses:
-            result, rms = predict_response(r, law(x), pivot=pivot)
-            out.append(rms if not result.fell else np.full(2, FALL_RMS))
-        return np.concatenate(out)
+    lower = [np.log(low), np.log(low), REFINE_RATE_FACTOR_RANGE[0]] + [0.0] * fit_weight
+    upper = [np.log(high), np.log(high), REFINE_RATE_FACTOR_RANGE[1]] + [1.0] * fit_weight
+    inner_low, inner_high = np.log(low * 1.01), np.log(high * 0.99)
+    rate = float(np.clip(start.rate_factor, *REFINE_RATE_FACTOR_RANGE))
+    x_start = np.array([np.clip(np.log(start.roll_gain), inner_low, inner_high) if start.roll_gain > 0 else inner_low,
+                        np.clip(np.log(start.pitch_gain), inner_low, inner_high) if start.pitch_gain > 0 else inner_low,
+                        rate] + ([float(np.clip(base.weight, 0.01, 0.99))] if fit_weight else []))
+    # the starting grid: every gain at every weight and rate factor, the same gain on both axes; each axis then
+    # takes its best gain at each weight and rate factor
+    gains = [np.log(g * mgh) for g in REFINE_START_GAINS if low * 1.01 <= g * mgh <= high * 0.99] or [x_start[0]]
+    weights = REFINE_START_WEIGHTS if fit_weight else (None,)
+    rates = REFINE_START_RATE_FACTORS
+    grid = [np.array([g, g, c] + ([w] if fit_weight else [])) for w in weights for c in rates for g in gains]
+    residuals = evaluate([law(x) for x in [x_start] + grid])
 
-    x0 = np.array([np.log(np.clip(start.roll_gain, low * 1.01, high * 0.99)),
-                   np.log(np.clip(start.pitch_gain, low * 1.01, high * 0.99)),
-                   np.clip(start.rate_factor, *REFINE_RATE_FACTOR_RANGE)])
-    lower, upper = [np.log(low), np.log(low), REFINE_RATE_FACTOR_RANGE[0]], [np.log(high), np.log(high),
-                                                                               REFINE_RATE_FACTOR_RANGE[1]]
-    scale = [0.1, 0.1, 0.05]
-    if fit_weight:
-        x0 = np.append(x0, np.clip(base.weight, 0.01, 0.99))
-        lower, upper, scale = lower + [0.0], upper + [1.0], scale + [0.05]
-    solution = least_squares(residual, x0, bounds=(lower, upper), diff_step=1e-3, x_scale=scale,
-                             max_nfev=max_evaluations, ftol=tolerance, xtol=tolerance)
-    return law(solution.x)
+    def per_axis(r):  # (trials, axes) of squared sway RMS
+        return np.array([[np.sum(r[o + a * n:o + (a + 1) * n] ** 2) for a in (0, 1)]
+                         for o, n in zip(np.cumsum([0] + [2 * n for n in counts[:-1]]), counts)])
+
+    best_x, best_cost = x_start, float(np.sum(residuals[0] ** 2))
+    squares = np.array([per_axis(r).sum(axis=0) for r in residuals[1:]]).reshape(len(weights), len(rates),
+                                                                                  len(gains), 2)
+    for i, w in enumerate(weights):
+        for j, c in enumerate(rates):
+            pick = np.argmin(squares[i, j], axis=0)  # each axis' best gain at this weight and rate factor
+            cost = float(squares[i, j, pick[0], 0] + squares[i, j, pick[1], 1])
+            if cost < best_cost:
+                best_cost = cost
+                best_x = np.array([gains[pick[0]], gains[pick[1]], c] + ([w] if fit_weight else []))
+    memo = {}
+
+    def residual(x):
+        key = tuple(np.round(x, 12))
+        if key not in memo:
+            memo.clear()
+            memo[key] = evaluate([law(x)])[0]
+        return memo[key]
+
+    steps = np.array([REFINE_STEPS[0]] * 2 + [REFINE_STEPS[1]] + [REFINE_STEPS[2]] * fit_weight)
+
+    def jacobian(x):
+        f = residual(x)
+        shifted, signs = [], []
+        for k in range(len(x)):
+            sign = 1.0 if x[k] + steps[k] <= upper[k] else -1.0
+            y = x.copy()
+            y[k] += sign * steps[k]
+            shifted.append(y)
+            signs.append(sign)
+        columns = evaluate([law(y) for y in shifted])
+        return np.column_stack([(c - f) / (s * h) for c, s, h in zip(columns, signs, steps)])
+
+    scale = [0.1, 0.1, 0.05] + [0.05] * fit_weight
+    x0 = np.clip(best_x, lower, upper)
+    solution = least_squares(residual, x0, jac=jacobian, bounds=(lower, upper), x_scale=scale,
+                             max_nfev=max(1, int(max_evaluations)), ftol=tolerance, xtol=tolerance)
+    if 2.0 * float(solution.cost) <= best_cost:
+        return law(solution.x)
+    return law(best_x)

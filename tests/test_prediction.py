@@ -3,15 +3,18 @@ the pooling and its verdict, and (slow) the sample's off-model subject predicted
 
 from __future__ import annotations
 
+import dataclasses
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
+from data_io.sea_state import SeaState, SmallShipParticulars, generate_ship_motion
 from data_io.ship_motion import load_sample_ship_motion
 from diagrams import SensoryControllerParameters, human_like, simulate_trial
 from diagrams.studies.mii_criteria import BaseOfSupportRectangle
-from sysid.identification import response_from_simulation, trial_response
+from sysid.identification import (WEIGHTED, GainIdentification, predict_response, refine_by_simulation,
+                                  response_from_simulation, trial_response)
 from sysid.personal import personal_parameters, subject_mass
 from sysid.prediction import Prediction, leave_one_trial_out, person_scores, rigid_block_prediction, score_prediction
 from tests.sample_cache import subject_trials
@@ -77,6 +80,61 @@ def test_the_identified_model_beats_a_baseline_only_on_both_sway_and_miis():
                                _prediction("graham", 0.01)))
     assert np.isnan(quiet["identified"]["hit_rate"]) and not quiet["beats_thesis"]  # a tie on sway is no win
     assert quiet["identified"]["posture_error_deg"] == pytest.approx(np.degrees(0.001))
+
+
+def _ridge_start(mgh):
+    """An equation-error fit on the statics ridge (k near m g h, w near 1: what fits anyone's moments in the
+    ship's narrow band, ``sysid.identification``'s docstring), as the pipeline's fallback starts from."""
+    return GainIdentification(roll_gain=1.1 * mgh, pitch_gain=1.1 * mgh, roll_rate_factor=0.03,
+                              pitch_rate_factor=0.03, delay=0.0, error_reference=WEIGHTED, intervals={},
+                              residual_rms=np.zeros(2), misfit=0.0, samples=0, misfits={}, predictions={},
+                              axis_weights=(0.95, 0.95))
+
+
+@pytest.mark.parametrize("stiffness, weight, rate_factor, sea", [
+    (3.0, 0.45, 0.12, (0.9, 7.5, 11)),  # a stiff person leaning part way to the acceleration vector
+    pytest.param(6.0, 0.25, 0.25, (2.0, 9.0, 12), marks=pytest.mark.slow),  # stiffer, nearer the deck's normal
+])
+def test_output_error_from_the_statics_ridge_finds_a_stiff_person_and_predicts_better_than_the_block(
+        stiffness, weight, rate_factor, sea):
+    """A stiff person (k of 3 to 6 m g h, e = theta - w phi with w k a little above m g h: the quasi-static
+    sway about the deck, phi (k w - m g h) / (k - m g h), a fifth to a third of the acceleration vector's, as
+    the sample's independent subject03 sways), recorded with coloured sway of their own that the ship does
+    not drive (30 % of the driven sway's RMS) on two standing directions, refined from a start on the statics
+    ridge (k = 1.1 m g h, w = 0.95, where the sway is a folded function of the law). The fit must find the
+    stiff law: the held-out third direction, which it has not seen, predicted with a sway error below a
+    quarter of its recorded sway (Graham's rigid block, which moves with the deck, errs by all of it), and
+    the quasi-static sway ratio of each axis within 0.05 of the person's."""
+    height, period, seed = sea
+    ship = generate_ship_motion(SeaState(significant_wave_height=height, peak_period=period, peak_enhancement=3.3),
+                                SmallShipParticulars(), 30.0, 20.0, speed=3.0, heading=np.radians(100.0), seed=seed)
+    params = human_like()
+    mgh = params.total_mass * params.gravity * params.upright_com_height()
+    person = SensoryControllerParameters(roll_gain=stiffness * mgh, pitch_gain=1.1 * stiffness * mgh,
+                                         rate_factor=rate_factor, error_reference="acceleration_vector",
+                                         sensory_weight=weight)
+    rng = np.random.default_rng(seed)
+    responses = []
+    for direction in np.radians([0.0, 60.0, 30.0]):
+        result = simulate_trial(ship, params.with_direction(direction), person, duration=29.0,
+                                output_rate=16.0)  # 1/16 s: exact in binary, so no resimulation overshoots the span
+        response = response_from_simulation(result, f"direction {np.degrees(direction):.0f}")
+        assert not result.fell and np.all(np.degrees(response.com_angles.std(axis=0)) > 0.02)
+        responses.append(response)
+    fitted = []
+    for r in responses[:2]:  # the person's own sway (motor noise, drift): smoothed noise, 30 % of the driven sway
+        noise = np.cumsum(rng.standard_normal(r.com_angles.shape), axis=0)
+        noise = np.apply_along_axis(lambda x: np.convolve(x - x.mean(), np.ones(15) / 15, mode="same"), 0, noise)
+        noise *= 0.3 * r.com_angles.std(axis=0) / noise.std(axis=0)
+        fitted.append(dataclasses.replace(r, com_angles=r.com_angles + noise))
+    law = refine_by_simulation(fitted, _ridge_start(mgh), max_evaluations=6, tolerance=1e-2,
+                               max_gain=10.0 * mgh, fit_weight=True)
+    result, error = predict_response(responses[2], law)
+    recorded = responses[2].com_angles.std(axis=0)
+    assert not result.fell and np.all(error < 0.25 * recorded), (np.degrees(error), np.degrees(recorded))
+    for k_fit, k_true in ((law.roll_gain, person.roll_gain), (law.pitch_gain, person.pitch_gain)):
+        ratio = lambda k, w: (k * w - mgh) / (k - mgh)  # noqa: E731 the quasi-static sway per phi
+        assert abs(ratio(k_fit, law.weight) - ratio(k_true, weight)) < 0.05
 
 
 @pytest.mark.slow
