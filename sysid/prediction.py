@@ -26,7 +26,11 @@ Each prediction is scored on the held-out trial's valid frames (:func:`score_pre
 - MII steps: the predicted events (the model's centre of force at the sole leaving the base of
   support measured from the motion capture, moved by the pivot, never by the held-out trial's own
   mean; Graham's events for the block) against the motion capture's MII-candidate steps, within
-  :data:`diagrams.studies.mii_criteria.MII_WINDOW`: hits, misses, false alarms.
+  :data:`diagrams.studies.mii_criteria.MII_WINDOW`: hits, misses, false alarms; both from
+  :data:`sysid.pipeline.SETTLING` after the prediction's first frame, for every model (a simulation
+  started from the recorded state, which is not on its law's trajectory, jolts its centre of force for
+  a few frames, the stiffer the law the harder: a start transient, not a predicted interruption; the
+  pipeline's comparisons skip the same settling).
 
 :func:`person_scores` pools a person's held-out trials and says whether the identified model beats a
 baseline: a smaller pooled sway RMS and no more MII errors (misses plus false alarms).
@@ -45,7 +49,7 @@ from diagrams.studies.mii_criteria import (MII_REFRACTORY, MII_WINDOW, GrahamCri
                                            predicted_mii_events, sole_centre_of_force)
 from sysid.identification import posture_error, predict_response, trial_response
 from sysid.diagnostics import checked_response
-from sysid.pipeline import identify_subject
+from sysid.pipeline import SETTLING, identify_subject
 from sysid.posture import moment_about_deck_point
 
 __all__ = ["MODELS", "Prediction", "leave_one_trial_out", "person_scores", "rigid_block_prediction",
@@ -127,8 +131,9 @@ def score_prediction(model: str, processed, response, result, pivot=(0.0, 0.0), 
     recorded = _cof_recorded(response, inside, support.ankle_height)
     excursion, recorded_excursion, cof_error = _excursions(predicted, recorded)
     events = predicted_mii_events(result, support, start=t0, offset=np.asarray(pivot, float)) if pushing else []
-    hits, misses, false_alarms = _mii_counts([e.start for e in events], processed,
-                                             (t0, t0 + float(result.time[-1])), window)
+    settled = t0 + SETTLING  # the start transient left out (module docstring)
+    hits, misses, false_alarms = _mii_counts([e.start for e in events if e.start >= settled], processed,
+                                             (settled, t0 + float(result.time[-1])), window)
     rec_sway = posture["recorded_sway"]
     return Prediction(model=model, trial=response.name, fell=bool(result.fell), sway_rms=posture["sway_rms"],
                       correlation=np.nan_to_num(posture["correlation"], nan=0.0), mean_error=posture["mean_error"],
@@ -162,8 +167,9 @@ def rigid_block_prediction(processed, response, mean_posture, *, support=None, w
     recorded = _cof_recorded(response, frames, support.ankle_height)
     excursion, recorded_excursion, cof_error = _excursions(predicted, recorded)
     events = graham_events(estimators, min_separation=MII_REFRACTORY)
-    starts = sorted(e.start for kind in ("tipping", "sliding") for e in events[kind])
-    hits, misses, false_alarms = _mii_counts(starts, processed, (float(time[0]), float(time[-1])), window)
+    settled = float(time[0]) + SETTLING  # as the models' (score_prediction)
+    starts = sorted(e.start for kind in ("tipping", "sliding") for e in events[kind] if e.start >= settled)
+    hits, misses, false_alarms = _mii_counts(starts, processed, (settled, float(time[-1])), window)
     rec_sway = rec.std(axis=0)
     return Prediction(model="graham", trial=response.name, fell=False, sway_rms=np.sqrt(np.mean(sway ** 2, axis=0)),
                       correlation=np.zeros(2), mean_error=mean_posture - rec.mean(axis=0), recorded_sway=rec_sway,

@@ -12,10 +12,11 @@ import pytest
 from data_io.sea_state import SeaState, SmallShipParticulars, generate_ship_motion
 from data_io.ship_motion import load_sample_ship_motion
 from diagrams import SensoryControllerParameters, human_like, simulate_trial
-from diagrams.studies.mii_criteria import BaseOfSupportRectangle
+from diagrams.studies.mii_criteria import BaseOfSupportRectangle, predicted_mii_events
 from sysid.identification import (WEIGHTED, GainIdentification, predict_response, refine_by_simulation,
                                   response_from_simulation, trial_response)
 from sysid.personal import personal_parameters, subject_mass
+from sysid.pipeline import SETTLING
 from sysid.prediction import Prediction, leave_one_trial_out, person_scores, rigid_block_prediction, score_prediction
 from tests.sample_cache import subject_trials
 
@@ -39,6 +40,25 @@ def test_a_model_scored_against_its_own_motion_predicts_it_exactly(exact):
     # the centre of force at the sole: the simulation's against the inverse dynamics of its own motion
     assert np.all(p.cof_error < 2e-4) and np.all(p.recorded_cof_excursion > 1e-3)
     assert (p.hits, p.misses) == (0, 0) and not p.fell
+
+
+def test_a_start_off_the_law_s_trajectory_jolts_the_centre_of_force_and_is_no_predicted_interruption(exact):
+    """A stiff law (6 m g h) started from a state off its trajectory (the ankle 1 deg back, as a recorded
+    person's state is off the fitted law's): its centre of force at the sole leaves the base of support
+    in the first frames, within the pipeline's settling time (sysid.pipeline.SETTLING); the MII scoring
+    starts after it, so the jolt is no false alarm."""
+    _, response = exact
+    params = response.params
+    mgh = params.total_mass * params.gravity * params.upright_com_height()
+    stiff = SensoryControllerParameters(roll_gain=6 * mgh, pitch_gain=6 * mgh, error_reference="acceleration_vector")
+    positions = response.positions.copy()
+    positions[0, 1] -= np.radians(1.0)  # the ankle's pitch at the first frame
+    kicked = dataclasses.replace(response, positions=positions)
+    result, _ = predict_response(kicked, stiff)
+    events = predicted_mii_events(result, SUPPORT, start=float(kicked.time[0]))
+    assert events and all(e.start - kicked.time[0] < SETTLING for e in events)
+    p = score_prediction("stiff", SimpleNamespace(steps=()), kicked, result, support=SUPPORT)
+    assert p.false_alarms == 0 and not p.fell
 
 
 def test_graham_s_block_predicts_none_of_the_sway_and_only_its_mean():
