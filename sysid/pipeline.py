@@ -527,11 +527,10 @@ def _subject_seed(subject: str) -> int:
 
 
 #: the output-error fallback of a subject whose equation-error gains the recordings do not carry
-#: (:func:`identify_subject`): evaluations of :func:`sysid.identification.refine_by_simulation` (a count: each
-#: simulates every fitted trial; the sample's off-model subject's held-out sway is predicted as well after 6 as
-#: after 40), its tolerance, and its upper gain bound as a multiple of m g h (a person's ankle stiffness is of
-#: the order of m g h; a stiffer law only tracks its reference more closely, and its stiff simulations cost
-#: more steps)
+#: (:func:`identify_subject`): evaluations of :func:`sysid.identification.refine_by_simulation`'s least squares
+#: after its starting grid (a count: each simulates every fitted trial, each Jacobian the laws beside it), its
+#: tolerance, and its upper gain bound as a multiple of m g h (a person's ankle stiffness is of the order of
+#: m g h; a stiffer law only tracks its reference more closely, and its stiff simulations cost more steps)
 FALLBACK_EVALUATIONS = 6
 #: resimulations of each subject's calibrated intervals the study makes by default (sysid.coverage.calibrated_gains;
 #: a count: each simulates every trial of the subject once with the identified person's delay and noise)
