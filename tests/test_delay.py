@@ -109,10 +109,11 @@ def test_the_delay_is_found_across_the_range_where_it_is_determined():
     factors and seas of sysid.coverage.CrewRanges; one or two trials of 60-80 s through the noisy
     measurement chain): every delay the output error calls determined is within 20 ms of the truth, with
     gains within 10 % and the rate factor within 15 %, and every interval, determined or not, holds the
-    truth; at least one is determined (the benchmark's subjects, with 3-6 trials of 60-120 s, are the
-    figure: benchmarks/RESULTS.md)."""
+    truth; at least one is determined. Two persons, one of each reference (draw_crew alternates them), keep
+    the suite's time; the benchmark's six subjects, with 3-6 trials of 60-120 s, are the figure
+    (benchmarks/RESULTS.md)."""
     ranges = CrewRanges(neural_delay=(0.04, 0.15), motor_noise=(0.0, 0.0), trials=(1, 2), duration=(60.0, 80.0))
-    crew = draw_crew(4, 263, ranges)
+    crew = draw_crew(2, 263, ranges)
     determined = 0
     for member in crew:
         member, responses = crew_responses(member)
