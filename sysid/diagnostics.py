@@ -94,7 +94,7 @@ class DataWarning:
     """One finding the model cannot explain, where, how large, against what, and what was done."""
 
     code: str  # frequent_steps | foot_pulling | cof_outside_feet | mass_scatter | large_residual | gains_undetermined
-    #           | pivot_outside_feet | calibrated_gains_undetermined | calibration_failed (sysid.pipeline)
+    #           | pivot_outside_feet | calibrated_gains_undetermined | calibration_failed | fitted_laws_fall (sysid.pipeline)
     subject: str
     trial: str  # the trial's key, or "" for the subject's
     value: float  # the measured fraction (or ratio)

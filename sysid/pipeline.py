@@ -460,15 +460,19 @@ def identify_subject(processed: Mapping, subject: str | None = None, *, error_re
                                     "every trial is left out of the fit: fitted on all of them for display"))
         listed = list(responses.values())
     forced = None if error_reference == "identified" else error_reference
+    falls = []
     delays = DELAYS if delays is None else np.asarray(delays, float)
     # the weighted vertical (e = theta - w phi) is a third candidate, kept when its simulation reproduces the
     # recorded sway best (identify_gains' choice)
     fit = identify_gains(listed, error_reference=forced, fit_weight=True, bootstrap=bootstrap, delays=delays)
     if forced:
         note = f"forced: {forced}"
-    elif fit.predictions and all(v >= FALL_RMS for v in fit.predictions.values()):  # every trial fell, both laws
-        fit = identify_gains(listed, error_reference="acceleration_vector", bootstrap=bootstrap, delays=delays)
-        note = "both fitted laws fall on the recorded motion: the default acceleration_vector"
+    elif fit.predictions and all(v >= FALL_RMS for v in fit.predictions.values()):  # every trial fell, every law
+        # the equation-error gains are not these recordings' (statics: module docstring): output error below
+        falls.append(DataWarning("fitted_laws_fall", subject, "", float(len(fit.predictions)), 0.0,
+                                 "subject not identified", "every fitted law falls on the recorded ship motion: "
+                                 "its trials are simulated with the law fitted by output error"))
+        note = "every fitted law falls on the recorded motion: output error"
     else:
         weighted = (f", w = {fit.sensory_weight:.3f} (95 % {fit.intervals['sensory_weight'][0]:.3f} to "
                     f"{fit.intervals['sensory_weight'][1]:.3f})" if fit.error_reference == "weighted" and
@@ -478,7 +482,7 @@ def identify_subject(processed: Mapping, subject: str | None = None, *, error_re
     roll, pitch = thesis_gains(listed)
     controller = fit.controller()
     mgh = params.total_mass * params.gravity * params.upright_com_height()
-    unfit = fit_warnings(fit, subject, mgh)
+    unfit = fit_warnings(fit, subject, mgh) + falls
     warnings += unfit
     source = "equation_error"
     # a pivot outside the feet (a law that does not stand this person: pivot_outside_feet above) is not
@@ -718,6 +722,10 @@ def compare_trial(processed, response, result, pivot=(0.0, 0.0)) -> TrialCompari
     t0 = response.time[frames[0]]
     since = response.time[frames] - t0
     frames = frames[(since >= SETTLING) & (since <= result.time[-1] + 1e-9)]
+    if frames.size < 2:  # the model fell within the settling time: nothing of the recording to compare with
+        raise ParameterError(f"the simulated person fell {float(result.time[-1] - result.time[0]):.2f} s into "
+                             f"{response.name}", name="controller",
+                             expected=f"a law that stands past the first {SETTLING} s (the compared frames)")
     t = response.time[frames] - t0
 
     def sim(series):

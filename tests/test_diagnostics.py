@@ -196,9 +196,11 @@ def test_a_pulling_foot_reaches_the_summary_and_its_frames_leave_the_fit(subject
     assert diagnostics.PULL_FRACTION * model.mass * 9.81 < 120.0
 
 
-def test_when_every_candidate_law_falls_the_subject_gets_the_default_reference_said(subject01, monkeypatch):
+def test_when_every_candidate_law_falls_the_subject_is_not_identified_and_simulated_by_output_error(
+        subject01, monkeypatch):
     """identify_subject: a fitted law that falls on every recorded trial scores FALL_RMS (a law no controller
-    can have, inf); when all candidates do, the acceleration-vector fit is kept and the note says why."""
+    can have, inf); when all candidates do, the equation-error gains are not the recordings': the subject is
+    not identified, said, and its trials are simulated with the output-error law, which stands."""
     from sysid import pipeline
     from sysid.identification import FALL_RMS
     real = pipeline.identify_gains
@@ -212,5 +214,8 @@ def test_when_every_candidate_law_falls_the_subject_gets_the_default_reference_s
 
     monkeypatch.setattr(pipeline, "identify_gains", every_law_falls)
     model = identify_subject(subject01, "subject01", bootstrap=0, delays=np.arange(0.0, 0.2501, 0.05))
-    assert model.reference_note.startswith("both fitted laws fall")
-    assert model.identification.error_reference == "acceleration_vector"
+    assert model.reference_note.startswith("every fitted law falls")
+    assert "fitted_laws_fall" in {w.code for w in model.warnings} and not model.identified
+    assert model.controller_source == "output_error"
+    assert min(model.controller.roll_gain, model.controller.pitch_gain) > model.params.total_mass * 9.0 * \
+        model.params.upright_com_height()  # above m g h: a law that holds a person up
