@@ -192,7 +192,7 @@ def leave_one_trial_out(processed: Mapping, subject: str, *, bootstrap: int = 50
     out = []
     for held in keys:
         training = {k: processed[k] for k in keys if k != held}
-        model = identify_subject(training, subject, bootstrap=bootstrap, delays=delays)
+        model = identify_subject(training, subject, bootstrap=bootstrap, delays=delays, draws=0)  # no bands here
         p = processed[held]
         response, _, _ = checked_response(p, trial_response(p, model.params), subject, held)
         support = capture_support(p)
