@@ -880,7 +880,7 @@ REFINE_RATE_FACTOR_RANGE = (0.0, 2.0)
 #: left out): from near the statics ridge to the rigid block's limit
 REFINE_START_GAINS = (1.5, 2.5, 4.5, 8.0)
 #: the acceleration vector's weights w of its starting grid (``fit_weight``; otherwise the start's own w)
-REFINE_START_WEIGHTS = (0.0, 0.2, 0.35, 0.5, 0.7, 0.85, 1.0)
+REFINE_START_WEIGHTS = (0.0, 0.3, 0.6, 1.0)
 #: s, the rate factors of its starting grid (the equation-error start's, on the statics ridge, says nothing of
 #: the damping the sway needs)
 REFINE_START_RATE_FACTORS = (0.1, 0.3)
