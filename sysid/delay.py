@@ -122,13 +122,6 @@ FLOOR = 3e-4
 
 
 @numba.njit(cache=True)
-def _workspace(n):
-    z = np.empty(2 * n + 24)
-    return (z, np.zeros(1, np.int64), kk.kinematics_workspace(z), ck.workspace(z), kk.workspace(z, n),
-            np.empty(ck.SENSORY_OUTPUTS), np.zeros(max(n, 1)), np.empty(kk.num_outputs(n)))
-
-
-@numba.njit(cache=True)
 def _law(t, x, coefficients, knots, n, mass, com, qvec, gravity, R12, free, mode, translational, direction,
          cf, ci, work):
     """The sensory law's 12 moments at (t, x) into z[2n + 12:] of ``work``; False outside the ship motion."""
@@ -155,7 +148,7 @@ def _derivatives(t, x, coefficients, knots, n, mass, com, qvec, inertia, gravity
     if not _law(t, x, coefficients, knots, n, mass, com, qvec, gravity, R12, free, mode, translational, direction,
                 cf, ci, work):
         return False
-    z, index, kinematics, control_work, plant_work, buffer, vdot0, out = work
+    z = work[0]
     m = 2 * n
     s = (t - delay) / period  # the sample time the ankle's moment is of, in periods
     t_latest = latest * period
@@ -172,10 +165,7 @@ def _derivatives(t, x, coefficients, knots, n, mass, com, qvec, inertia, gravity
         f = (t - delay - t_latest) / span if span > 0 else 1.0
         for a in range(3):
             z[m + 12 + a] = ankle[latest, a] + f * (z[m + 12 + a] - ankle[latest, a])
-    kk.evaluate_into(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational, 0, vdot0, kinematics,
-                     plant_work, False, out)
-    for i in range(m):
-        xdot[i] = out[i]
+    clk.plant_rates_into(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational, work, xdot)
     return True
 
 
@@ -186,7 +176,7 @@ def _integrate(coefficients, knots, n, mass, com, qvec, inertia, gravity, R12, f
     number of samples written (fewer than num_samples: a fall, a non-finite state or the motion's end)."""
     m = 2 * n
     ankle = np.empty((num_samples, 3))
-    work = _workspace(n)
+    work = clk._workspace(n)
     x = x0.copy()
     slopes = np.empty((4, m))
     y = np.empty(m)
@@ -303,7 +293,7 @@ def _stable_substeps(args, x0, period) -> int:
     """
     m = 2 * args[2]
     ankle = np.zeros((1, 3))
-    work = _workspace(args[2])
+    work = clk._workspace(args[2])
     J = np.empty((m, m))
     plus, minus = np.empty(m), np.empty(m)
     for j in range(m):

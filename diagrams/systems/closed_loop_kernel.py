@@ -148,11 +148,20 @@ def _derivatives(t, x, coefficients, knots, n, mass, com, qvec, inertia, gravity
     kk.state_kinematics(z, n, free, mode, kinematics)
     _controller(kind, z, n, mass, com, qvec, gravity, R12, free, direction, translational, cf, ci, False,
                 kinematics, control_work, buffer, m + 12)
+    plant_rates_into(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational, work, xdot)
+    return True
+
+
+@numba.njit(cache=True)
+def plant_rates_into(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational, work, xdot):
+    """The plant's state derivative (2n) at ``z`` into ``xdot``; ``z`` = [x, ship, moments] as the plant
+    reads it, the state's rotations already in ``work`` (`_workspace`), where the plant's outputs stay (the
+    fall monitor reads the CoM of the last evaluation). Shared by the delayed loop of `sysid.delay`."""
+    kinematics, plant_work, vdot0, out = work[2], work[4], work[6], work[7]
     kk.evaluate_into(z, n, mass, com, qvec, inertia, gravity, R12, free, mode, translational, 0, vdot0, kinematics,
                      plant_work, False, out)
-    for i in range(m):
+    for i in range(2 * n):
         xdot[i] = out[i]
-    return True
 
 
 @numba.njit(cache=True)
