@@ -1,6 +1,6 @@
 """The test session: the suite spread over the machine's cores, and the work its files share.
 
-``pyproject.toml``'s ``addopts`` run the suite on pytest-xdist's workers (``-n auto --maxprocesses 4 --dist
+``pyproject.toml``'s ``addopts`` leave out the tests marked slow (``-m slow`` runs them, ``-m ""`` all) and run the suite on pytest-xdist's workers (``-n auto --maxprocesses 4 --dist
 loadgroup --no-loadscope-reorder``: one worker per core, at most four). ``--dist loadgroup`` sends the tests
 of one ``xdist_group`` to one worker, in their order, and every test file is one group
 (:func:`pytest_collection_modifyitems`): its module fixtures are computed once, not once per worker, and
@@ -27,10 +27,10 @@ from tests import shared
 #: the test files that take longest (``--durations``, README's suite measurement), handed out first; the
 #: other files follow in collection order. A stale list costs balance between the workers, not correctness.
 LONGEST_FIRST = ("test_pipeline.py", "test_notebooks.py", "test_crash_safety.py", "test_synthetic_reproducible.py",
-                 "test_identification.py", "test_lost_workers.py", "test_summary_figures.py", "test_coverage.py",
-                 "test_sea_trial.py", "test_planning.py", "test_validation.py", "test_batch.py", "test_sweep.py",
-                 "test_prediction.py", "test_lab_exports_cli.py", "test_hull_rao.py", "test_short_crested.py",
-                 "test_synthetic_sample_trial.py", "test_atlas.py")
+                 "test_identification.py", "test_diagnostics.py", "test_delay.py", "test_lost_workers.py",
+                 "test_summary_figures.py", "test_coverage.py", "test_sea_trial.py", "test_planning.py",
+                 "test_validation.py", "test_batch.py", "test_sweep.py", "test_prediction.py", "test_lab_exports_cli.py",
+                 "test_hull_rao.py", "test_short_crested.py", "test_synthetic_sample_trial.py", "test_atlas.py")
 
 
 def pytest_addoption(parser, pluginmanager):
