@@ -1,7 +1,9 @@
 """The test session: the suite spread over the machine's cores, and the work its files share.
 
-``pyproject.toml``'s ``addopts`` leave out the tests marked slow (``-m slow`` runs them, ``-m ""`` all) and run the suite on pytest-xdist's workers (``-n auto --maxprocesses 4 --dist
-loadgroup --no-loadscope-reorder``: one worker per core, at most four). ``--dist loadgroup`` sends the tests
+``pyproject.toml``'s ``addopts`` leave out the tests marked slow (``-m slow`` runs them alone, ``-m ""``
+all; ``.ci/run`` runs the default suite, then the slow tests) and run the suite on pytest-xdist's workers
+(``-n auto --maxprocesses 4 --dist loadgroup --no-loadscope-reorder``: one worker per core, at most four).
+``--dist loadgroup`` sends the tests
 of one ``xdist_group`` to one worker, in their order, and every test file is one group
 (:func:`pytest_collection_modifyitems`): its module fixtures are computed once, not once per worker, and
 the draws of a module-level random generator fall to the same tests as in one process. A file with

@@ -110,6 +110,21 @@ def test_outside_the_span_is_an_error_naming_time_and_span(recorded, t):
     assert repr(t) in message and "[0.0, 60.0]" in message
 
 
+def test_a_time_a_round_off_past_the_span_is_its_end_and_further_is_an_error(recorded):
+    """A time summed to the span's end that lands 5e-13 s past the last sample is the span's end; a microsecond
+    past it is extrapolation and still refused, by the calc and by the vectorised sample alike."""
+    source = ShipMotionSource(recorded)
+    summed = 60.0 + 5e-13
+    np.testing.assert_array_equal(evaluate(source, summed), evaluate(source, 60.0))
+    np.testing.assert_array_equal(evaluate(source, -5e-13), evaluate(source, 0.0))
+    np.testing.assert_array_equal(source.sample(np.array([summed, 60.0])), source.sample(np.array([60.0, 60.0])))
+    for t in (60.0 + 1e-6, -1e-6):
+        with pytest.raises(OutsideTimeSpanError, match="outside the recorded span"):
+            evaluate(source, t)
+        with pytest.raises(OutsideTimeSpanError, match="outside the recorded span"):
+            source.sample(np.array([30.0, t]))
+
+
 def test_simulating_past_the_span_raises(recorded):
     builder = DiagramBuilder()
     source = builder.AddNamedSystem("ship_motion", ShipMotionSource(recorded))

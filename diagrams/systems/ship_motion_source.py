@@ -46,7 +46,8 @@ vectorised (what `diagrams.sea_trial` logs). Two ways to build it:
   from the angles: the recorded angular velocity, angular acceleration and
   acceleration are interpolated as they are. Outside the recorded span
   ``[time[0], time[-1]]`` the calc raises :class:`OutsideTimeSpanError`
-  naming the time and the span; nothing is extrapolated.
+  naming the time and the span; nothing is extrapolated (a time within
+  :data:`ROUND_OFF`, 1 ns, of the span is its end: a summed time's round-off).
 - From a :class:`data_io.sea_state.HarmonicMotion`: exact analytic values at
   every time (defined for all t).
 
@@ -104,6 +105,12 @@ class OutsideTimeSpanError(ValueError):
     """The source was evaluated at a time outside the span of its samples."""
 
 
+#: s: a time this close outside the recorded span is the span's end, not extrapolation: the round-off of a time
+#: that an integrator or a caller summed to the span's end (a minute summed in steps of 1 ms lands 5e-13 s past
+#: it); further out is an error. A nanosecond is far below any sample interval of a ship motion.
+ROUND_OFF = 1e-9
+
+
 class _CubicSplineMotion:
     """Piecewise-cubic coefficients of the 12 channels, evaluated by hand."""
 
@@ -123,6 +130,8 @@ class _CubicSplineMotion:
 
     def _interval(self, t: float) -> tuple[int, float]:
         if not self.start <= t <= self.end:
+            if self.start - ROUND_OFF <= t <= self.end + ROUND_OFF:
+                return self._interval(min(max(t, self.start), self.end))
             raise OutsideTimeSpanError(
                 f"ShipMotionSource evaluated at t = {t!r} s, outside the recorded span "
                 f"[{self.start!r}, {self.end!r}] s; ship motion is not extrapolated"
@@ -144,9 +153,10 @@ class _CubicSplineMotion:
 
     def sample(self, times: np.ndarray) -> np.ndarray:
         """The 12 channels at each of ``times`` (N,), shape (N, 12), vectorised."""
-        outside = np.flatnonzero((times < self.start) | (times > self.end))
+        outside = np.flatnonzero((times < self.start - ROUND_OFF) | (times > self.end + ROUND_OFF))
         if outside.size:
             self._interval(float(times[outside[0]]))  # raises, naming the time and the span
+        times = np.clip(times, self.start, self.end)
         knots = np.asarray(self.knots)
         i = np.minimum(np.searchsorted(knots, times, side="right") - 1, self.last)
         dt = times - knots[i]
