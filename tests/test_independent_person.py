@@ -308,3 +308,37 @@ def test_a_stepping_rule_or_a_push_out_of_range_is_refused():
     with pytest.raises(ParameterError, match="push"):
         simulate_person(person, _STILL, direction=0.0, deck_point=_DECK, start=0.0, duration=0.1,
                         rng=np.random.default_rng(0), push=(0.0, 0.1, [np.nan, 0.0, 0.0]))
+
+
+def test_a_study_lets_its_independent_persons_step_only_when_its_recipe_says_so(monkeypatch):
+    """``StudyRecipe.independent_stepping``: the generator passes the person's own stepping rule to the simulation
+    when the recipe asks for it and none otherwise (the sample's persons, whose recipe does not, keep their
+    files); anything but True or False is refused, naming the field."""
+    pytest.importorskip("pydrake")
+    import dataclasses
+
+    from data_io.errors import ParameterError
+    from data_io.synthetic.recipe import StudyRecipe, plan_session
+    from data_io.synthetic.sample import SAMPLE_RECIPE
+    from diagrams.studies.synthetic.independent import recordings
+    from diagrams.studies.synthetic.independent.stepping import SteppingRule
+
+    with pytest.raises(ParameterError, match="independent_stepping"):
+        StudyRecipe(independent_stepping="yes")
+    assert SAMPLE_RECIPE.independent_stepping is False
+
+    class Stop(Exception):
+        pass
+
+    passed = []
+
+    def simulate(*args, stepping=None, **kwargs):
+        passed.append(stepping)
+        raise Stop
+
+    monkeypatch.setattr(recordings, "simulate_person", simulate)
+    for flag in (False, True):
+        plan = plan_session(dataclasses.replace(SAMPLE_RECIPE, independent_stepping=flag), 3)
+        with pytest.raises(Stop):
+            recordings.generate_independent_trial(plan, plan.trials[0])
+    assert passed[0] is None and passed[1] == SteppingRule()

@@ -173,9 +173,14 @@ class StudyRecipe:
     # subjects (1-based) who are independent virtual persons instead (data_io.synthetic.independent_body: their
     # own bodies, contact and controller, simulated by diagrams.studies.synthetic.independent)
     independent_subjects: tuple[int, ...] = ()
-    # m, uniform: the significant wave height of an independent person's session. The independent persons do
-    # not step (diagrams.studies.synthetic.independent.simulation): in near-beam seas of 1.2-2.2 m (ship roll
-    # 2-4 deg RMS, 9 deg peaks) they fall within seconds, as a person who could not step would
+    # whether the independent persons step by their own rule (diagrams.studies.synthetic.independent.stepping:
+    # Hof's XcoM outside the feet for a dwell, a step in the dynamics, the other foot's closing step); False:
+    # they never step. Not for the sample yet: the persons do not recover after a step (the stepping module's
+    # status), so a session that asks for a step ends in a fall and the person is drawn again
+    independent_stepping: bool = False
+    # m, uniform: the significant wave height of an independent person's session. A person who does not step
+    # falls within seconds in near-beam seas of 1.2-2.2 m (ship roll 2-4 deg RMS, 9 deg peaks), as a person who
+    # could not step would
     independent_wave_height: tuple[float, float] = (0.5, 0.9)
     # cycled over on-model subjects. A "ship_vertical" person needs a centre of pressure at least h tan(roll) off
     # centre (10 cm at 6 deg): in these seas it leaves the feet in 10-20 % of samples (the truth counts them; the
@@ -215,6 +220,8 @@ class StudyRecipe:
                 raise ParameterError(f"{value!r}", name=name,
                                      expected=f"a whole number from {0 if name == 'seed' else 1} to {limit}")
         check_parameter(self.duration, "duration", 0.0, MAX_DURATION, "s", low_open=True)
+        if not isinstance(self.independent_stepping, (bool, np.bool_)):
+            raise ParameterError(f"{self.independent_stepping!r}", name="independent_stepping", expected="True or False")
         for index in self.independent_subjects:
             if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 1 <= index <= self.subjects:
                 raise ParameterError(f"{index!r}", name="independent_subjects",

@@ -33,8 +33,8 @@ The truth (``truth/<subject>_<trial>.json`` and ``.npz``) keeps the
 person's own parameters (``balance.kind == "independent"``), the samples
 where a foot was unloaded or Hof's extrapolated CoM left the base of
 support, the person's steps over the recordings (``PersonTrial.steps``;
-empty, as the generator runs the person without its stepping rule), and
-the time series of :data:`INDEPENDENT_TRUTH_SERIES`.
+empty unless ``StudyRecipe.independent_stepping`` lets the person step by
+its own rule), and the time series of :data:`INDEPENDENT_TRUTH_SERIES`.
 """
 
 from __future__ import annotations
@@ -63,6 +63,7 @@ from data_io.synthetic.recipe import SessionPlan, TrialPlan, stream_rng, trial_n
 from data_io.synthetic.study import TrialData, jsonable
 from diagrams.studies.synthetic.independent.person import sole_points
 from diagrams.studies.synthetic.independent.simulation import PersonTrial, simulate_person
+from diagrams.studies.synthetic.independent.stepping import SteppingRule
 from diagrams.studies.synthetic.fall import SubjectFell
 
 __all__ = ["INDEPENDENT_TRUTH_SERIES", "IPI_NODES", "NODE_BODY", "RAMP", "WARM_UP", "generate_independent_trial",
@@ -287,7 +288,8 @@ def generate_independent_trial(plan: SessionPlan, trial: TrialPlan) -> TrialData
     span = trial.last_start + recipe.duration + _TAIL - first
     run = simulate_person(person, plan.sea.harmonics(), direction=direction, deck_point=D, start=first,
                           duration=span, output_rate=_RATE, ramp_duration=RAMP,
-                          rng=stream_rng(seed, s, k, "simulation"))
+                          rng=stream_rng(seed, s, k, "simulation"),
+                          stepping=SteppingRule() if recipe.independent_stepping else None)
     if run.fell:
         raise SubjectFell(f"{plan.name} {trial_name(k)} (attempt {plan.attempt}): independent person fell at "
                           f"{run.fall['time']:.2f} s ({run.fall['reason']})")
@@ -394,7 +396,7 @@ def _truth(plan, trial, run, D, direction, offsets, ankle, mount):
         "samples_foot_unloaded": unloaded, "samples_recorded": int(inside.size),
         "samples_xcom_outside": int(np.count_nonzero(run.xcom_outside[inside])),
         # the person's own steps in the dynamics (PersonTrial.steps, true clock, displacements in S); none
-        # unless the simulation steps (the generator does not pass a stepping rule: simulation's docstring)
+        # unless the recipe lets the person step (StudyRecipe.independent_stepping)
         "steps": [dict(step) for step in run.steps
                   if min(trial.recording_starts.values()) <= step["start"] <= trial.last_start + recipe.duration],
         "fall": run.fall,
