@@ -440,9 +440,15 @@ def process_trial(trial, platform: Mapping, *, nav: ShipMotion | None = None,
     stepping = stepping_mask(capture_time, steps, margin=STEP_MARGIN)
     keep &= np.interp(t, capture_time, stepping.astype(float)) == 0.0
     if np.count_nonzero(keep) < 10 * ahrs.sample_rate:
-        raise DataFormatError(f"{label}: only {np.count_nonzero(keep)} AHRS samples overlap every recording "
-                              "away from the stomp and the ends", field="time",
-                              expected="recordings overlapping for at least 10 s")
+        rate = ahrs.sample_rate
+        stepped = np.count_nonzero(inside & (np.interp(t, capture_time, stepping.astype(float)) != 0.0))
+        raise DataFormatError(
+            f"{label}: only {np.count_nonzero(keep) / rate:.1f} s of the AHRS's samples have every recording, "
+            f"the person standing on both feet, away from the stomp and the ends ({np.count_nonzero(inside) / rate:.1f} "
+            f"s overlap; of those, {np.count_nonzero(inside & fault) / rate:.1f} s are the AHRS's faulty stretch "
+            f"and {stepped / rate:.1f} s within {STEP_MARGIN} s of the {len(steps)} steps in the motion capture): "
+            "too little to estimate the mass and calibrate the insoles", field="time",
+            expected="at least 10 s of standing on both feet with every recording running")
 
     def at(series, times=own_bvh[keep]):
         return CubicSpline(capture_own_time, series, axis=0)(times)

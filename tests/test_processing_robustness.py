@@ -115,3 +115,20 @@ def test_an_insole_that_never_read_a_load_names_its_file(plain, monkeypatch):
     with pytest.raises(DataFormatError, match=r"empty insole mask.*an insole loaded in some frame") as error:
         process_trial(trial, plain.platform, nav=nav)
     assert error.value.file == blank_path and error.value.field == "values"
+
+
+def test_a_trial_with_too_little_standing_says_what_took_the_time(plain, monkeypatch):
+    """A trial whose steps leave under 10 s of standing on both feet (a seed's rough sea: 16 steps in a minute
+    on top of the AHRS's 15-s faulty stretch) cannot give the mass or the insoles' calibration; the error says
+    how much the faulty stretch and the steps took, not only that too little was left. Here the bundled trial
+    with the AHRS fault and a step, its steps' margin widened to 40 s so that the steps take the rest of the trial."""
+    import data_io.trial_processing as processing
+
+    trial = next(t for t in plain.trials if t.subject == "subject01" and t.trial == 2)
+    nav = nav_motion(plain.nav_logs(trial.subject), plain.platform["nav"])
+    monkeypatch.setattr(processing, "STEP_MARGIN", 40.0)
+    with pytest.raises(DataFormatError, match=r"faulty stretch and [\d.]+ s within 40.0 s of the \d+ steps") as error:
+        process_trial(trial, plain.platform, nav=nav)
+    assert error.value.field == "time" and "at least 10 s of standing on both feet" in str(error.value)
+    faulty = float(str(error.value).split("of those, ")[1].split(" s")[0])
+    assert 12.0 < faulty < 16.0  # the truth's faulty stretch, 13.5 s of its own clock
