@@ -234,6 +234,15 @@ def test_a_large_sideways_sea_asks_for_a_step_and_a_fall_is_recorded(simulate):
 # ---------------------------------------------------------------------------
 
 
+#: The capture stance's cases: (seed, None for the reference body; facing, rad; push, N per kg of the body,
+#: positive forward). Seeds 46 and 47 were not used in the law's development; of the six cases planned for
+#: it, two fall (marked: not achieved, the README's findings on independent persons say how).
+_FALLS = pytest.mark.xfail(strict=True, reason="falls on the step stance (README: the step stance's own law)")
+STANCE_CASES = [(None, 0.0, 1.333), (None, 2.1, -1.067),
+                pytest.param(46, 0.0, 1.333, marks=_FALLS), (46, 2.1, -1.067),
+                pytest.param(47, 2.1, 1.333, marks=_FALLS), (47, 0.0, -1.067)]
+
+
 @pytest.mark.parametrize("seed", [21, 22])
 def test_a_person_whose_xcom_stays_inside_never_steps_and_records_as_without_the_rule(simulate, seed):
     """Quiet stance on a still deck: the rule is evaluated at every update but never fires, and every record is
@@ -292,6 +301,80 @@ def test_a_push_makes_the_person_lift_move_and_place_a_foot_and_close_with_the_o
     assert step["closing_end"] - step["closing_start"] == pytest.approx(rule.swing_time, abs=0.011)
     closing = np.asarray(step["closing_displacement"])
     assert abs(closing[:2] @ along - d[:2] @ along) < 0.5 * (d[:2] @ along)
+
+
+def test_the_step_stances_centre_of_pressure_is_shared_between_the_feet_as_the_target_asks():
+    """The step stance's CoP law (``controller.distribute_centre_of_pressure``): two soles 0.3 m apart fore-aft
+    and 0.17 m across; a target between them is met to 2 mm by the feet's shares and their centres (the
+    centres' offsets from their soles' middles carry a hundredth of the miss's cost), each
+    centre inside its sole's reach, each share within [min_load, 1 - min_load]; a target near one foot puts
+    most of the weight on it; a target beyond the soles is met at the nearest reachable point, not beyond (a foot
+    carrying less than ``LOADED_SHARE`` reaching proportionally less far from its sole's middle)."""
+    pytest.importorskip("pydrake")
+    from diagrams.studies.synthetic.independent.controller import (
+        COP_REACH,
+        LOADED_SHARE,
+        distribute_centre_of_pressure,
+    )
+
+    sole = np.array([[-0.05, -0.045], [-0.05, 0.045], [0.08, -0.05], [0.08, 0.05], [0.17, -0.04], [0.17, 0.04]])
+    feet = {"left": (np.array([0.15, 0.085]), np.eye(2), sole), "right": (np.array([-0.15, -0.085]), np.eye(2), sole)}
+    middle = 0.5 * (sole.min(axis=0) + sole.max(axis=0))
+    half = COP_REACH * 0.5 * (sole.max(axis=0) - sole.min(axis=0))
+    for target in (np.array([0.06, 0.0]), np.array([0.0, 0.03]), np.array([0.2, 0.07])):
+        shares, cops = distribute_centre_of_pressure(target, feet, 0.1)
+        combined = shares["left"] * cops["left"] + shares["right"] * cops["right"]
+        assert np.linalg.norm(combined - target) < 2e-3, target
+        assert shares["left"] + shares["right"] == pytest.approx(1.0)
+        for side in ("left", "right"):
+            assert 0.1 - 1e-12 <= shares[side] <= 0.9 + 1e-12
+            local = cops[side] - feet[side][0] - middle
+            assert np.all(np.abs(local) <= half + 1e-9), side
+    shares, _ = distribute_centre_of_pressure(np.array([0.2, 0.07]), feet, 0.1)
+    assert shares["left"] > 0.8
+    far = np.array([0.8, 0.0])
+    shares, cops = distribute_centre_of_pressure(far, feet, 0.1)
+    combined = shares["left"] * cops["left"] + shares["right"] * cops["right"]
+    assert shares["left"] == pytest.approx(0.9)
+    # both centres at their toes' reach, the lightly loaded foot's reach scaled by its load
+    assert combined[0] == pytest.approx(0.9 * (0.15 + middle[0] + half[0])
+                                        + 0.1 * (-0.15 + middle[0] + half[0] * 0.1 / LOADED_SHARE), abs=1e-3)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed, direction, force", STANCE_CASES)
+def test_after_a_step_the_capture_stance_stands(simulate, seed, direction, force):
+    """``SteppingRule(stance="capture")``: a push on the trunk for 0.2 s, forward (1.33 N/kg: 20 N s on 75 kg)
+    or backward (1.07 N/kg), makes the person step, and at the end of the 10 s trial it stands on its step
+    stance: no fall recorded, each foot carrying at least 10 % of the weight at every sample of the last
+    second, and the CoM's angle to the deck normal from the ankles' midpoint within quiet stance's band over
+    the last 2 s: below 6 deg (the habitual lean and the step stance's), its pitch and roll each varying by
+    less than 1 deg (quiet stance's sway: a few tenths of a degree). Three persons (the reference body and
+    two drawn), forward and backward, facing two ways on the ship; not every case stands (``STANCE_CASES``).
+    """
+    from diagrams.studies.synthetic.independent.stepping import SteppingRule
+
+    person = (IndependentPerson("x", IndependentBody(stature=1.75, mass=75.0), IndependentBalance()) if seed is None
+              else draw_independent_person(np.random.default_rng(seed), "x"))
+    forward = np.array([np.cos(direction), np.sin(direction), 0.0])
+    left = np.array([-forward[1], forward[0], 0.0])
+    run = simulate(person, _STILL, direction=direction, deck_point=_DECK, start=0.0, duration=10.0,
+                   output_rate=100.0, rng=np.random.default_rng(4), stepping=SteppingRule(stance="capture"),
+                   push=(1.0, 0.2, force * person.body.mass * forward))
+    assert run.fall is None
+    assert len(run.steps) >= 1 and run.steps[0]["end"] is not None
+    assert np.asarray(run.steps[0]["displacement"])[:2] @ (np.sign(force) * forward[:2]) > 0.1  # along the push
+    last = run.time > run.time[-1] - 1.0
+    for side in ("left", "right"):
+        assert run.foot_force[side][last, 2].min() > 0.1 * run.mass * GRAVITY, side
+    settled = run.time > run.time[-1] - 2.0
+    r = run.com - 0.5 * (run.body_origins[:, run.body_names.index("left_foot")]
+                         + run.body_origins[:, run.body_names.index("right_foot")])
+    lean = np.degrees(np.arccos(r[:, 2] / np.linalg.norm(r, axis=1)))[settled]
+    pitch = np.degrees(np.arctan2(r @ forward, r[:, 2]))[settled]
+    roll = np.degrees(np.arctan2(-(r @ left), r[:, 2]))[settled]
+    assert lean.max() < 6.0
+    assert np.ptp(pitch) < 1.0 and np.ptp(roll) < 1.0
 
 
 def test_a_stepping_rule_or_a_push_out_of_range_is_refused():

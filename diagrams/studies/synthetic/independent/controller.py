@@ -63,7 +63,10 @@ eqs. 1-3):
 Stepping (:mod:`~diagrams.studies.synthetic.independent.stepping`, opt-in): the
 neural controller carries the person's stepping rule and its state machine
 (:data:`STEP_STATE`); :class:`SwingServo` applies the swing's motor command at the
-plant's rate.
+plant's rate. On the step stance of the rule's ``stance="capture"`` the legs' torques
+are the step stance's CoP law's (:func:`distribute_centre_of_pressure`,
+:func:`stance_torques`; the stepping module's docstring) in place of the ankles' law,
+the legs' tonic torques and the frontal channel.
 
 Not a ``TemplateSystem``: the person's plant is discrete with contact and is
 never linearized; these systems exist only to be simulated.
@@ -73,6 +76,7 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
+from scipy.optimize import lsq_linear
 
 from data_io.frames import GRAVITY
 from data_io.synthetic.independent_body import IndependentBalance
@@ -80,6 +84,7 @@ from diagrams.studies.synthetic.independent.person import JOINTS, PersonModel
 from diagrams.studies.synthetic.independent.stepping import (
     LEG_JOINTS,
     SteppingRule,
+    extrapolated_com,
     plan_step,
     step_wanted,
     swing_leg_angles,
@@ -87,7 +92,7 @@ from diagrams.studies.synthetic.independent.stepping import (
 )
 
 __all__ = ["CHANNELS", "STEP_PHASES", "STEP_STATE", "UPDATE_PERIOD", "NeuralController", "SensoryChannels",
-           "SwingServo", "sway_angles", "tonic_torques"]
+           "SwingServo", "distribute_centre_of_pressure", "stance_torques", "sway_angles", "tonic_torques"]
 
 UPDATE_PERIOD = 0.01  # s, the controller's sample period h (and the delay line's)
 #: s, the time constant with which the intrinsic set-points of the ankles
@@ -100,6 +105,16 @@ SET_POINT_TIME = 2.0
 HIP_SHARE = 0.9
 #: The joints whose intrinsic set-points adapt (the others hold the habitual posture: knees, hips' pitch, neck).
 ADAPTING = ("ankle_pitch", "ankle_roll")
+#: Of a sole's half length and half width from its middle: how far the step stance's law moves a foot's
+#: centre of pressure (short of the edges, where the foot would roll over).
+COP_REACH = 0.8
+#: Of the weight: a foot carrying less has its centre of pressure's reach in the step stance's law scaled down
+#: in proportion (an unloaded foot's ankle torque would turn the foot on the deck instead of loading it).
+LOADED_SHARE = 0.3
+#: s, the time constant with which the legs' intrinsic set-points follow their angles on the step stance of the
+#: "capture" law (the stepping module's docstring): the stance held by the law's loads, the legs' intrinsic
+#: stiffness about the posture of the last half second.
+STANCE_SET_POINT_TIME = 0.0
 #: The sensed channels, in order (rad).
 CHANNELS = ("pitch_deck", "pitch_gravitoinertial", "pitch_visual", "roll_deck", "roll_gravitoinertial",
             "roll_visual", "trunk_pitch_gravitoinertial")
@@ -186,6 +201,72 @@ def tonic_torques(model: PersonModel, context, shares: dict | None = None) -> np
         else:
             u[i] = -gravity[joint.velocity_start()]
     return u
+
+
+def stance_torques(model: PersonModel, context, reactions: dict) -> np.ndarray:
+    """N m, the legs' efforts (JOINTS' order, zero for the other joints) that hold the configuration in
+    ``context`` against gravity with each foot's reaction ``reactions[side]`` = (point (3,) m, force (3,) N),
+    both in W: the statics of the legs' chains, every leg joint holding what is below it (its segments' weight
+    and the foot's reaction), as :func:`tonic_torques` does for a vertical reaction; the joint torques that
+    make the deck push on each sole with that force at that point when the body moves slowly (the
+    contact-force distribution of a balance controller, Hyon, Hale & Cheng 2007, "Full-body compliant
+    human-humanoid interaction: balancing in the presence of unknown external forces", IEEE Trans. Robotics
+    23:884-898: ``tau = -J^T f``)."""
+    plant = model.plant
+    u = np.zeros(len(JOINTS))
+    for i, (name, joint) in enumerate(model.joints.items()):
+        if not name.startswith(("left_", "right_")) or name.endswith("shoulder"):
+            continue
+        side, part = name.split("_")[:2]
+        below = {"hip": ("thigh", "shank", "foot"), "knee": ("shank", "foot"), "ankle": ("foot",)}[part]
+        X_WJ = joint.frame_on_child().CalcPoseInWorld(context)
+        axis = X_WJ.rotation().matrix() @ joint.revolute_axis()
+        moment = np.zeros(3)
+        for segment in below:
+            b = model.bodies[f"{side}_{segment}"]
+            p = plant.EvalBodyPoseInWorld(context, b).multiply(b.default_com())
+            moment += np.cross(p - X_WJ.translation(), [0.0, 0.0, -b.default_mass() * GRAVITY])
+        point, force = reactions[side]
+        moment += np.cross(np.asarray(point) - X_WJ.translation(), np.asarray(force))
+        u[i] = -(moment @ axis)
+    return u
+
+
+def distribute_centre_of_pressure(target: np.ndarray, feet: dict, min_load: float,
+                                  alphas: int = 21) -> tuple[dict, dict]:
+    """The feet's shares of the weight and their centres of pressure (2,) m whose weighted mean is nearest to
+    ``target`` (2,) m, all on the deck's plane: ``feet[side]`` = (ankle (2,), R (2, 2) the foot's axes, sole
+    (6, 2) its contact points in the foot's frame); each foot's centre within :data:`COP_REACH` of its sole's
+    rectangle, its share within ``[min_load, 1 - min_load]``. For each left share on a grid of ``alphas`` the
+    centres are a bounded least squares (the centres' offsets from their soles' middles a hundredth as
+    costly); the share of least residual is kept, the lever rule's (the target's projection on the line
+    between the soles' middles) among equals."""
+    middles, boxes, axes = {}, {}, {}
+    for side in _SIDES:
+        ankle, R, sole = feet[side]
+        low, high = sole.min(axis=0), sole.max(axis=0)
+        mid = 0.5 * (low + high)
+        middles[side], axes[side] = np.asarray(ankle) + R @ mid, R
+        boxes[side] = COP_REACH * 0.5 * (high - low)
+    span = middles["left"] - middles["right"]
+    lever = float(np.clip((target - middles["right"]) @ span / max(span @ span, 1e-12), min_load, 1.0 - min_load))
+    best = None
+    for a in np.unique(np.append(np.linspace(min_load, 1.0 - min_load, alphas), lever)):
+        # a lightly loaded foot's centre kept near its sole's middle (its ankle's torque within what its load holds)
+        lower = -np.concatenate([boxes["left"] * min(1.0, a / LOADED_SHARE),
+                                 boxes["right"] * min(1.0, (1.0 - a) / LOADED_SHARE)])
+        rhs = target - a * middles["left"] - (1.0 - a) * middles["right"]
+        A = np.vstack([np.hstack([a * axes["left"], (1.0 - a) * axes["right"]]), 0.1 * np.eye(4)])
+        b = np.concatenate([rhs, np.zeros(4)])
+        d = lsq_linear(A, b, bounds=(lower, -lower)).x
+        miss = float(np.linalg.norm(A[:2] @ d - rhs))
+        cost = (round(miss, 4), abs(a - lever))  # to 0.1 mm, then the lever rule's share
+        if best is None or cost < best[0]:
+            best = (cost, a, d)
+    _, a, d = best
+    shares = {"left": float(a), "right": float(1.0 - a)}
+    cops = {"left": middles["left"] + axes["left"] @ d[:2], "right": middles["right"] + axes["right"] @ d[2:]}
+    return shares, cops
 
 
 class SensoryChannels(LeafSystem):
@@ -365,7 +446,14 @@ class NeuralController(LeafSystem):
             ankle = 0.0
         hip = self._tmgh * (b.hip_gain * e_trunk + b.hip_damping * rates[2])
         frontal = self._mgh * (b.frontal_gain * e_roll + b.frontal_damping * rates[1])
-        for side in ("left", "right"):
+        capture = step is not None and int(step[0]) == _PLACED and self._rule.stance == "capture"
+        if capture:  # the step stance's CoP law: the legs' loads and the soles' centres of pressure
+            u = self._capture_torques(x)
+            memory[3] -= h * e_pitch  # the ankles' law and its integral wait
+            memory[4] -= h * e_roll
+            for side in ("left", "right"):
+                u[self._index[f"{side}_hip_pitch"]] += 0.5 * hip
+        for side in (() if capture else ("left", "right")):
             share = shares[side]
             u[self._index[f"{side}_ankle_pitch"]] += share * ankle
             u[self._index[f"{side}_hip_pitch"]] += (0.5 if phase == _STANDING else share) * hip
@@ -387,6 +475,9 @@ class NeuralController(LeafSystem):
             adapting = adapting.copy()
             adapting[self._legs[_SIDES[int(step[38])]]] = False
         desired[:len(JOINTS)] += np.where(adapting, rate * (q - desired[:len(JOINTS)]), 0.0)
+        if capture and STANCE_SET_POINT_TIME > 0:  # the step stance: the legs' set-points follow their angles
+            legs = self._legs["left"] + self._legs["right"]
+            desired[legs] += (h / STANCE_SET_POINT_TIME) * (q[legs] - desired[legs])
         discrete_state.get_mutable_vector(self._desired).SetFromVector(desired)
         discrete_state.get_mutable_vector(self._memory).SetFromVector(memory)
         if step is not None:
@@ -447,7 +538,7 @@ class NeuralController(LeafSystem):
             # the other leg's habitual posture for the new placement: its angles at the landing
             other = [i for i in self._legs[_other(side)] if not self._adapting[i]]
             desired[other] = x[self._positions][other]
-        elif phase == _PLACED and t >= step[S["landing"]][0] + rule.stand_time - 1e-9:
+        elif phase == _PLACED and rule.stance == "closing" and t >= step[S["landing"]][0] + rule.stand_time - 1e-9:
             # the closing step: the other foot follows by the step's displacement
             side = _other(side)
             legs = self._legs[side]
@@ -480,9 +571,47 @@ class NeuralController(LeafSystem):
             desired[legs] = q_new
             desired[[len(JOINTS) + i for i in legs]] = (q_new - step[S["q_target"]]) / UPDATE_PERIOD
             step[S["q_target"]] = q_new
-        elif int(step[0]) == _PLACED:
+        elif int(step[0]) == _PLACED and (rule.stance == "closing" or STANCE_SET_POINT_TIME <= 0):
             desired[[i for i in legs if not self._adapting[i]]] = step[S["q_hold"]][
                 [k for k, i in enumerate(legs) if not self._adapting[i]]]
+
+    def _capture_torques(self, x) -> np.ndarray:
+        """(16,) N m on the step stance of the "capture" law (the stepping module's docstring): the upper body's
+        tonic torques and the legs' :func:`stance_torques` for the feet's reactions that put the combined centre
+        of pressure at ``XcoM + k (XcoM - c)`` (Hof's XcoM of the plant state ``x``, as the stepping rule judges
+        it; ``c`` the ankles' midpoint moved by the habitual lean; ``k`` the rule's ``capture_gain``), as near as
+        the soles allow (:func:`distribute_centre_of_pressure`), each foot's reaction along the line from its
+        centre of pressure to the CoM (the inverted pendulum's: no moment about the CoM)."""
+        model, plant, rule = self._model, self._model.plant, self._rule
+        X_WD, V_WD = self._deck(x)
+        X_DW = X_WD.inverse()
+        xcom, _, _ = extrapolated_com(model, self._scratch, X_WD, V_WD)
+        mass = plant.CalcTotalMass(self._scratch, [model.person])
+        poses = {side: X_DW @ plant.EvalBodyPoseInWorld(self._scratch, model.bodies[f"{side}_foot"]) for side in _SIDES}
+        centre = 0.5 * (poses["left"].translation()[:2] + poses["right"].translation()[:2]) + self._lean_offset(mass)
+        target = xcom + rule.capture_gain * (xcom - centre)
+        shares, cops = distribute_centre_of_pressure(
+            target, {side: (poses[side].translation()[:2], poses[side].rotation().matrix()[:2, :2],
+                            model.contact_points[side][:, :2]) for side in _SIDES}, rule.min_load)
+        com_W = plant.CalcCenterOfMassPositionInWorld(self._scratch, [model.person])
+        reactions = {}
+        for side in _SIDES:
+            sole = poses[side].multiply(model.contact_points[side].T).T
+            cop_W = X_WD @ np.append(cops[side], sole[:, 2].min())
+            r = com_W - cop_W
+            reactions[side] = (cop_W, shares[side] * mass * GRAVITY * r / r[2])
+        legs = stance_torques(model, self._scratch, reactions)
+        u = self._tonic.copy()
+        for side in _SIDES:
+            u[self._legs[side]] = legs[self._legs[side]]
+        return u
+
+    def _lean_offset(self, mass) -> np.ndarray:
+        """(2,) m in D: the CoM's place ahead of and beside the ankles' midpoint in the habitual lean (the
+        references' pitch and roll to the deck's normal at the CoM's height above the ankles)."""
+        c, s = np.cos(self._direction), np.sin(self._direction)
+        l = self._mgh / (mass * GRAVITY)
+        return l * np.sin(self._ref[0]) * np.array([c, s]) - l * np.sin(self._ref[3]) * np.array([-s, c])
 
     def _load_shares(self, x) -> dict:
         """{side: fraction}: the CoM's projection between the ankles (the lever rule; 1/2 each when centred)."""

@@ -60,6 +60,27 @@ person has moved by the step; it does not walk back. The rule is not
 evaluated during a step, the stand or the closing step, nor for
 ``refractory`` s after the closing step's landing.
 
+After a step, ``stance="capture"`` (opt-in; the choice of this module, the step stance's own balance): from
+the landing (the swing's end, as above) the person stands on the step stance, its feet apart fore-aft,
+with no closing step. On that stance the combined centre of pressure (between the feet) is placed at
+
+    p = XcoM + k (XcoM - c),
+
+``c`` the ankles' midpoint moved by the habitual lean, ``k`` the rule's ``capture_gain``: the CoP placed
+relative to the XcoM (Hof 2008, "The 'extrapolated center of mass' concept suggests a simple control of
+balance in walking", Hum. Mov. Sci. 27:112-125), which turns the inverted pendulum's divergence
+``dXcoM/dt = w0 (XcoM - p)`` into the return ``dXcoM/dt = -k w0 (XcoM - c)`` while ``p`` lies within the
+soles. The CoP is realised by the feet's shares of the weight and each foot's own centre within its sole
+(``controller.distribute_centre_of_pressure``: each foot carrying at least ``min_load``), the legs' joint
+torques those of the statics for those reactions (``controller.stance_torques``): the legs' loading and
+unloading of the feet, which is how a tandem or step stance is balanced fore-aft (Winter et al. 1996,
+"Unified theory regarding A/P and M/L balance in quiet stance", J. Neurophysiol. 75:2334-2343). The
+ankles' Peterka law and its integral and the frontal channel wait; the trunk's hip channel acts as
+standing. The law acts on the XcoM of the plant's state, undelayed, as the rule's trigger does: the
+person is taken to predict its XcoM over its neural delay (an internal model, van der Kooij et al. 1999,
+"A multisensory integration model of human stance control", Biol. Cybern. 80:299-308); with the sensed
+XcoM, 0.1-0.2 s old, the law does not hold the step stance (the README's findings on independent persons).
+
 While a foot swings, the standing foot's ankle holds its own load (the
 tonic torque of the configuration with the whole weight on that foot, its
 centre of pressure held within the sole) and the ankles' balance law and its
@@ -70,13 +91,17 @@ the feet by where the CoM stands between the ankles (the lever rule), the
 hips' frontal channel half each.
 
 Status: opt-in (``simulate_person(..., stepping=SteppingRule())``; the
-study's generator does not pass it, so the bundled trials are unchanged).
+study's generator does not pass it, so the bundled trials are unchanged);
+``stance="closing"`` is the default (the rule as it was), ``"capture"`` the step stance's law above.
 What is shown (``tests/test_independent_person.py``): a trial in which the
 rule never fires records bit for bit what it records without the rule; a
 push forward or backward makes the person lift a foot, swing it, place it
 along the push by a step's length, its contact force going to nothing and
-back, and close with the other foot, the run's truth recording both. What
-is not achieved: the person does not yet recover after its steps, and a
+back, and close with the other foot, the run's truth recording both; with
+``stance="capture"``, a push forward or backward that makes the person step
+ends with the person standing on its step stance, both feet loaded. What is
+not achieved: with the closing step the person does not recover after its
+steps; the capture stance does not step back to the original stance; a
 side step of the foot that carries the weight would need an anticipatory
 weight shift, which is not modelled (the README's findings on independent
 persons say how it fails). The thresholds (dwell, swing time, clearance,
@@ -96,6 +121,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from scipy.spatial import ConvexHull, QhullError
 
 from data_io.checks import check_parameter
+from data_io.errors import ParameterError
 from data_io.frames import GRAVITY
 
 __all__ = ["LEG_JOINTS", "LEG_RANGE", "LEG_TARGET_STEP", "STANCE_HEIGHT", "SteppingRule", "base_of_support",
@@ -130,6 +156,9 @@ class SteppingRule:
     landing_lag: float = 0.15  # s, the foot's load taken this long after the swing's end (the XcoM's growth then)
     swing_frequency: float = 4.0  # Hz, the swing's motor command: a PD of this natural frequency on the leg
     swing_damping_ratio: float = 0.7
+    stance: str = "closing"  # after the step: "closing" (the other foot follows) or "capture" (module docstring)
+    capture_gain: float = 0.5  # k of the step stance's CoP law, CoP = XcoM + k (XcoM - the stance's centre)
+    min_load: float = 0.1  # of the weight, the least each foot carries in the step stance's law
 
     def __post_init__(self):
         check_parameter(self.dwell, "dwell", 0.0, 2.0, "s")
@@ -142,6 +171,10 @@ class SteppingRule:
         check_parameter(self.refractory, "refractory", 0.0, 60.0, "s")
         check_parameter(self.swing_frequency, "swing_frequency", 0.1, 20.0, "Hz")
         check_parameter(self.swing_damping_ratio, "swing_damping_ratio", 0.0, 5.0, "")
+        if self.stance not in ("closing", "capture"):
+            raise ParameterError(f"{self.stance!r}", name="stance", expected="'closing' or 'capture'")
+        check_parameter(self.capture_gain, "capture_gain", 0.0, 5.0, "")
+        check_parameter(self.min_load, "min_load", 0.0, 0.5, "of the weight")
 
 
 def _sole_in_deck(model, context, side, X_DW):
