@@ -111,10 +111,6 @@ COP_REACH = 0.8
 #: Of the weight: a foot carrying less has its centre of pressure's reach in the step stance's law scaled down
 #: in proportion (an unloaded foot's ankle torque would turn the foot on the deck instead of loading it).
 LOADED_SHARE = 0.3
-#: s, the time constant with which the legs' intrinsic set-points follow their angles on the step stance of the
-#: "capture" law (the stepping module's docstring): the stance held by the law's loads, the legs' intrinsic
-#: stiffness about the posture of the last half second.
-STANCE_SET_POINT_TIME = 0.0
 #: The sensed channels, in order (rad).
 CHANNELS = ("pitch_deck", "pitch_gravitoinertial", "pitch_visual", "roll_deck", "roll_gravitoinertial",
             "roll_visual", "trunk_pitch_gravitoinertial")
@@ -475,9 +471,6 @@ class NeuralController(LeafSystem):
             adapting = adapting.copy()
             adapting[self._legs[_SIDES[int(step[38])]]] = False
         desired[:len(JOINTS)] += np.where(adapting, rate * (q - desired[:len(JOINTS)]), 0.0)
-        if capture and STANCE_SET_POINT_TIME > 0:  # the step stance: the legs' set-points follow their angles
-            legs = self._legs["left"] + self._legs["right"]
-            desired[legs] += (h / STANCE_SET_POINT_TIME) * (q[legs] - desired[legs])
         discrete_state.get_mutable_vector(self._desired).SetFromVector(desired)
         discrete_state.get_mutable_vector(self._memory).SetFromVector(memory)
         if step is not None:
@@ -571,7 +564,7 @@ class NeuralController(LeafSystem):
             desired[legs] = q_new
             desired[[len(JOINTS) + i for i in legs]] = (q_new - step[S["q_target"]]) / UPDATE_PERIOD
             step[S["q_target"]] = q_new
-        elif int(step[0]) == _PLACED and (rule.stance == "closing" or STANCE_SET_POINT_TIME <= 0):
+        elif int(step[0]) == _PLACED:
             desired[[i for i in legs if not self._adapting[i]]] = step[S["q_hold"]][
                 [k for k, i in enumerate(legs) if not self._adapting[i]]]
 
