@@ -62,8 +62,9 @@ evaluated during a step, the stand or the closing step, nor for
 
 After a step, ``stance="capture"`` (opt-in; the choice of this module, the step stance's own balance): from
 the landing (the swing's end, as above) the person stands on the step stance, its feet apart fore-aft,
-with no closing step and no further step (the rule is not evaluated again), the hips' and knees' set-points held at
-their angles at the landing. On that stance the combined centre of pressure (between the feet) is placed at
+with no closing step and no further step (the rule is not evaluated again), the hips' and knees'
+set-points held at their angles at the landing (the ankles' following their angles as standing). On that
+stance the combined centre of pressure (between the feet) is placed at
 
     p = XcoM + k (XcoM - c),
 
