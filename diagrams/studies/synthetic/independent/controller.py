@@ -147,6 +147,21 @@ def sway_angles(model: PersonModel, context, direction: float, gravitoinertial_u
     return np.array([p_d, p_g, p_v, r_d, r_g, r_v, t_g])
 
 
+def _leg_weight_moment(model: PersonModel, context, side: str, part: str, joint):
+    """(pose of the leg joint's child frame in W, its axis in W, the moment (3,) N m about it in W of the
+    weights of the leg's segments below it): what a leg joint holds besides its foot's reaction."""
+    plant = model.plant
+    below = {"hip": ("thigh", "shank", "foot"), "knee": ("shank", "foot"), "ankle": ("foot",)}[part]
+    X_WJ = joint.frame_on_child().CalcPoseInWorld(context)
+    axis = X_WJ.rotation().matrix() @ joint.revolute_axis()
+    moment = np.zeros(3)
+    for segment in below:
+        b = model.bodies[f"{side}_{segment}"]
+        p = plant.EvalBodyPoseInWorld(context, b).multiply(b.default_com())
+        moment += np.cross(p - X_WJ.translation(), [0.0, 0.0, -b.default_mass() * GRAVITY])
+    return X_WJ, axis, moment
+
+
 def tonic_torques(model: PersonModel, context, shares: dict | None = None) -> np.ndarray:
     """N m, the actuators' efforts that hold the configuration in ``context`` still against gravity (JOINTS'
     order; ``person``'s module docstring for signs), each foot's reaction its share of the weight (``shares``
@@ -166,14 +181,7 @@ def tonic_torques(model: PersonModel, context, shares: dict | None = None) -> np
     for i, (name, joint) in enumerate(model.joints.items()):
         if name.startswith(("left_", "right_")) and not name.endswith("shoulder"):
             side, part = name.split("_")[:2]
-            below = {"hip": ("thigh", "shank", "foot"), "knee": ("shank", "foot"), "ankle": ("foot",)}[part]
-            X_WJ = joint.frame_on_child().CalcPoseInWorld(context)
-            axis = X_WJ.rotation().matrix() @ joint.revolute_axis()
-            moment = np.zeros(3)
-            for segment in below:
-                b = model.bodies[f"{side}_{segment}"]
-                p = plant.EvalBodyPoseInWorld(context, b).multiply(b.default_com())
-                moment += np.cross(p - X_WJ.translation(), [0.0, 0.0, -b.default_mass() * GRAVITY])
+            X_WJ, axis, moment = _leg_weight_moment(model, context, side, part, joint)
             X_WF = plant.EvalBodyPoseInWorld(context, model.bodies[f"{side}_foot"])
             forward, normal = X_WF.rotation().matrix()[:, 0], X_WF.rotation().matrix()[:, 2]
             ankle = X_WF.translation()
@@ -208,20 +216,12 @@ def stance_torques(model: PersonModel, context, reactions: dict) -> np.ndarray:
     contact-force distribution of a balance controller, Hyon, Hale & Cheng 2007, "Full-body compliant
     human-humanoid interaction: balancing in the presence of unknown external forces", IEEE Trans. Robotics
     23:884-898: ``tau = -J^T f``)."""
-    plant = model.plant
     u = np.zeros(len(JOINTS))
     for i, (name, joint) in enumerate(model.joints.items()):
         if not name.startswith(("left_", "right_")) or name.endswith("shoulder"):
             continue
         side, part = name.split("_")[:2]
-        below = {"hip": ("thigh", "shank", "foot"), "knee": ("shank", "foot"), "ankle": ("foot",)}[part]
-        X_WJ = joint.frame_on_child().CalcPoseInWorld(context)
-        axis = X_WJ.rotation().matrix() @ joint.revolute_axis()
-        moment = np.zeros(3)
-        for segment in below:
-            b = model.bodies[f"{side}_{segment}"]
-            p = plant.EvalBodyPoseInWorld(context, b).multiply(b.default_com())
-            moment += np.cross(p - X_WJ.translation(), [0.0, 0.0, -b.default_mass() * GRAVITY])
+        X_WJ, axis, moment = _leg_weight_moment(model, context, side, part, joint)
         point, force = reactions[side]
         moment += np.cross(np.asarray(point) - X_WJ.translation(), np.asarray(force))
         u[i] = -(moment @ axis)
