@@ -252,7 +252,8 @@ def simulate_delayed(ship: ShipMotion, params: PendulumParameters, controller: S
     if x0.shape != (2 * n,) or not np.all(np.isfinite(x0)):
         raise ParameterError(f"shape {x0.shape}", name="initial_state", expected=f"{2 * n} finite values")
     kind, cf, ci = SensoryController(params, controller).closed_loop_parameters()
-    knots, coefficients = make_ship_motion_source(ship, params, "acceleration").spline_coefficients()
+    source = make_ship_motion_source(ship, params, "acceleration")
+    knots, coefficients = source.spline_coefficients()
     args = (np.ascontiguousarray(coefficients, float), np.ascontiguousarray(knots, float), n, model.mass, model.com,
             model.qvec, model.inertia, params.gravity, model.R12, model.free, model.mode, model.translational,
             params.direction, np.asarray(cf, float), np.asarray(ci, np.int64))
@@ -263,7 +264,7 @@ def simulate_delayed(ship: ShipMotion, params: PendulumParameters, controller: S
                          states)
     states = states[:written]
     time = np.arange(written) * update_period
-    ships = np.asarray(make_ship_motion_source(ship, params, "acceleration").sample(time), float)
+    ships = np.asarray(source.sample(time), float)
     tau, out, angles = np.empty((written, 12)), np.empty((written, model.num_outputs)), np.empty((written, 8))
     clk.evaluate_samples(np.ascontiguousarray(states), np.ascontiguousarray(ships), n, model.mass, model.com,
                          model.qvec, model.inertia, params.gravity, model.R12, model.free, model.mode,

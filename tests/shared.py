@@ -44,23 +44,9 @@ def shared_result(name: str, compute):
             fcntl.flock(lock, fcntl.LOCK_UN)
 
 
-def once_per_run(name: str, action) -> bool:
-    """``action()`` run once per test run, by the first of its workers to ask, under the lock
-    :func:`shared_result` uses; a worker asking while it runs waits for its end. Returns whether this call ran
-    it (always, in a single process). A marker file says it ended; an action that raised leaves none, so the
-    next worker to ask runs it again (and sees its error)."""
-    folder = FOLDER[0]
-    if folder is None:
-        action()
-        return True
-    marker = folder / f"{name}.done"
-    with open(folder / f"{name}.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        try:
-            if marker.is_file():
-                return False
-            action()
-            marker.touch()
-            return True
-        finally:
-            fcntl.flock(lock, fcntl.LOCK_UN)
+def once_per_run(name: str, action) -> None:
+    """``action()`` run once per test run, by the first of its workers to ask (:func:`shared_result` of
+    nothing: its lock, and its pickle as the mark that the action ended); a worker asking while it runs waits
+    for its end. An action that raised leaves no mark, so the next worker to ask runs it again (and sees its
+    error)."""
+    shared_result(name, lambda: (action(), None)[1])
