@@ -159,7 +159,7 @@ from sysid.inverse_kinematics import pendulum_kinematics
 from sysid.personal import ankle_midpoint
 from sysid.posture import PIVOT_LIMIT, com_angles_from_deck_point, pivot_in_ship, state_about_pivot
 
-__all__ = ["at_response_frames", "BOOTSTRAP_BLOCK", "DELAYS", "FALL_RMS", "MAX_DELAYS", "FOLDS", "GainIdentification", "INSTRUMENT_LAGS", "TrialResponse",
+__all__ = ["at_response_frames", "AXIS_WEIGHT_FLOOR", "BOOTSTRAP_BLOCK", "DELAYS", "FALL_RMS", "MAX_DELAYS", "FOLDS", "GainIdentification", "INSTRUMENT_LAGS", "TrialResponse",
            "identify_gains", "identify_mean_posture", "measured_reaction", "posture_error", "predict_response", "prediction_error", "prediction_inputs", "refine_by_simulation", "response_from_simulation",
            "simulated_com_angles", "thesis_gains", "trial_response"]
 
@@ -891,17 +891,42 @@ REFINE_STEPS = (0.01, 0.01, 0.01)
 LAST_FRAMES = 2
 
 
+#: the smallest recorded sway RMS a trial and axis is weighed by in :func:`refine_by_simulation`, as a fraction
+#: of the pooled sway RMS (:func:`_axis_weights`: an axis swaying less weighs at most one over this)
+AXIS_WEIGHT_FLOOR = 0.1
+
+
+def _axis_weights(responses) -> np.ndarray:
+    """(trials, 2) the weight of each trial's roll and pitch sway residual in :func:`refine_by_simulation`: the
+    RMS over every trial and axis of the recorded sway (valid frames, each series' mean removed) over this
+    trial and axis' own, that own RMS floored at :data:`AXIS_WEIGHT_FLOOR` of the pooled one (an axis that
+    hardly sways is mostly noise).
+
+    Why: a person's law must hold at every standing direction, and a trial's small axis still says how that
+    axis answers the ship (its response ratio, its sign); weighed by degrees, the trials' dominant axis sets
+    the shared sensory weight and rate factor alone, and a held-out trial at another direction, whose
+    large axis the fit saw only small, is predicted with the wrong sign (``tests/test_prediction.py``)."""
+    own = np.array([np.std(r.com_angles[r.valid], axis=0) for r in responses], float)
+    pooled = float(np.sqrt(np.mean(own ** 2)))
+    if not pooled > 0.0:
+        return np.ones_like(own)
+    return pooled / np.maximum(own, AXIS_WEIGHT_FLOOR * pooled)
+
+
 def _sway_residuals(responses, pivot):
     """The per-frame sway residual of laws simulated on ``responses``: a function of a list of
     ``SensoryControllerParameters`` returning, per law, the concatenation over trials of each trial's
     simulated minus recorded CoM angles (person frame, from A; each series' mean removed; roll frames then
-    pitch frames) divided by the square root of the frames compared, so that its sum of squares over one
-    trial and axis is that trial's sway RMS squared (:func:`predict_response`; the last valid frame or so,
-    past the simulation's last output time by rounding, padded with zeros: :data:`LAST_FRAMES`). A fall, or
-    a simulation that stops short of that, gives :data:`FALL_RMS` / sqrt(frames) on every frame. All
-    the laws' simulations of all the trials run in one ``diagrams.sea_trial.simulate_batch``."""
+    pitch frames) divided by the square root of the frames compared and multiplied by that trial and axis'
+    weight, so that its sum of squares over one trial and axis is that trial's sway RMS squared times the
+    weight squared (:func:`predict_response`; the last valid frame or so, past the simulation's last output
+    time by rounding, padded with zeros: :data:`LAST_FRAMES`). The weight (:func:`_axis_weights`) is the
+    pooled recorded sway RMS over that trial and axis' own: each trial and axis counts by its relative
+    error. A fall, or a simulation that stops short of that, gives :data:`FALL_RMS` / sqrt(frames) on every
+    frame. All the laws' simulations of all the trials run in one ``diagrams.sea_trial.simulate_batch``."""
     inputs = [prediction_inputs(r, pivot=pivot) for r in responses]
     counts = [int(np.count_nonzero(r.valid)) for r in responses]
+    weights = _axis_weights(responses)
 
     def evaluate(laws):
         specs = [TrialSpec(ship_motion=ship, params=params, controller=law, initial_state=initial, output_rate=rate)
@@ -917,7 +942,7 @@ def _sway_residuals(responses, pivot):
                     parts.append(np.full(2 * n, FALL_RMS / np.sqrt(n)))
                     continue
                 rec = r.com_angles[inside]
-                sway = ((sim - sim.mean(axis=0)) - (rec - rec.mean(axis=0))) / np.sqrt(len(inside))
+                sway = weights[j] * ((sim - sim.mean(axis=0)) - (rec - rec.mean(axis=0))) / np.sqrt(len(inside))
                 parts.append(np.vstack((sway, np.zeros((n - len(inside), 2)))).T.ravel())
             out.append(np.concatenate(parts))
         return out
@@ -932,7 +957,8 @@ def refine_by_simulation(responses: Sequence[TrialResponse], start: GainIdentifi
     """Output error: the gains and rate factor whose simulations best reproduce the recorded CoM-angle sway.
 
     Minimises the sum over ``responses`` and axes of the sway RMS squared of :func:`predict_response`
-    (simulated minus recorded CoM angles, means removed) over the roll and pitch gains, the rate factor
+    (simulated minus recorded CoM angles, means removed), each trial and axis weighed by the pooled recorded
+    sway over its own (:func:`_axis_weights`: its relative error), over the roll and pitch gains, the rate factor
     and, with ``fit_weight``, the acceleration vector's weight w of e = theta - w phi (within [0, 1]):
     what leans the person's sway towards the acceleration vector or the deck's normal.
 

@@ -13,8 +13,8 @@ from data_io.sea_state import SeaState, SmallShipParticulars, generate_ship_moti
 from data_io.ship_motion import load_sample_ship_motion
 from diagrams import SensoryControllerParameters, human_like, simulate_trial
 from diagrams.studies.mii_criteria import BaseOfSupportRectangle, predicted_mii_events
-from sysid.identification import (WEIGHTED, GainIdentification, predict_response, refine_by_simulation,
-                                  response_from_simulation, trial_response)
+from sysid.identification import (AXIS_WEIGHT_FLOOR, WEIGHTED, GainIdentification, _axis_weights, predict_response,
+                                  refine_by_simulation, response_from_simulation, trial_response)
 from sysid.personal import personal_parameters, subject_mass
 from sysid.pipeline import SETTLING
 from sysid.prediction import Prediction, leave_one_trial_out, person_scores, rigid_block_prediction, score_prediction
@@ -102,6 +102,28 @@ def test_the_identified_model_beats_a_baseline_only_on_both_sway_and_miis():
     assert quiet["identified"]["posture_error_deg"] == pytest.approx(np.degrees(0.001))
 
 
+def test_each_trial_and_axis_of_the_output_error_counts_by_its_relative_sway_error():
+    """refine_by_simulation's weights (sysid.identification._axis_weights): the pooled recorded sway RMS over
+    each trial and axis' own, so a weighted residual equal to the recorded sway counts the same on every
+    axis; an axis swaying less than AXIS_WEIGHT_FLOOR of the pooled RMS (mostly noise) weighs at most one
+    over it; each series' mean and the frames outside ``valid`` do not count."""
+    rng = np.random.default_rng(3)
+    sways = np.radians([[0.05, 0.4], [0.3, 0.3], [0.0001, 0.2]])
+    responses = []
+    for sway in sways:
+        angles = rng.standard_normal((4000, 2))
+        angles = (angles - angles.mean(axis=0)) / angles.std(axis=0) * sway + np.radians([2.0, -1.0])
+        valid = np.ones(4001, bool)
+        valid[-1] = False
+        responses.append(SimpleNamespace(com_angles=np.vstack((angles, [[1.0, 1.0]])), valid=valid))
+    weights = _axis_weights(responses)
+    pooled = np.sqrt(np.mean(sways ** 2))
+    above = sways > AXIS_WEIGHT_FLOOR * pooled
+    np.testing.assert_allclose((weights * sways)[above], pooled, rtol=1e-9)
+    np.testing.assert_allclose(weights[~above], 1.0 / AXIS_WEIGHT_FLOOR, rtol=1e-9)
+    assert np.count_nonzero(~above) == 1
+
+
 def _ridge_start(mgh):
     """An equation-error fit on the statics ridge (k near m g h, w near 1: what fits anyone's moments in the
     ship's narrow band, ``sysid.identification``'s docstring), as the pipeline's fallback starts from."""
@@ -155,6 +177,44 @@ def test_output_error_from_the_statics_ridge_finds_a_stiff_person_and_predicts_b
     for k_fit, k_true in ((law.roll_gain, person.roll_gain), (law.pitch_gain, person.pitch_gain)):
         ratio = lambda k, w: (k * w - mgh) / (k - mgh)  # noqa: E731 the quasi-static sway per phi
         assert abs(ratio(k_fit, law.weight) - ratio(k_true, weight)) < 0.05
+
+
+@pytest.mark.slow
+def test_a_person_whose_axes_answer_differently_has_its_small_axis_predicted_at_a_new_direction():
+    """A person whose two planes answer the ship differently, as the independent persons' (frontal balance by
+    the legs' loading, sagittal by the ankles): roll by e = theta - w phi (k 3 m g h, w 0.4: quasi-static
+    sway a tenth of the acceleration vector's), pitch an echo of the acceleration vector's pitch 2 s late
+    and of opposite sign, with sway of its own. Fitted on two directions whose roll sways a tenth to a
+    third of their pitch (sysid.identification._axis_weights gives that small axis its say), the held-out
+    direction, which rolls the most, is predicted: its roll error under a quarter of its recorded roll
+    sway, the fitted law's quasi-static roll ratio within 0.02 of the person's."""
+    ship = generate_ship_motion(SeaState(significant_wave_height=1.5, peak_period=8.5, peak_enhancement=3.3),
+                                SmallShipParticulars(), 30.0, 20.0, speed=3.0, heading=np.radians(100.0), seed=21)
+    params = human_like()
+    mgh = params.total_mass * params.gravity * params.upright_com_height()
+    person = SensoryControllerParameters(roll_gain=3.0 * mgh, pitch_gain=3.0 * mgh, rate_factor=0.12,
+                                         error_reference="acceleration_vector", sensory_weight=0.4)
+    rng = np.random.default_rng(21)
+    responses = [response_from_simulation(simulate_trial(ship, params.with_direction(d), person, duration=29.0,
+                                                         output_rate=16.0), f"direction {np.degrees(d):.0f}")
+                 for d in np.radians([70.0, 90.0, 0.0])]
+    fitted = []
+    for r in responses[:2]:
+        noise = np.convolve(np.cumsum(rng.standard_normal(len(r.time))), np.ones(15) / 15, mode="same")
+        noise = (noise - noise.mean()) / noise.std() * np.radians(0.06)
+        echo = np.interp(r.time - 2.0, r.time, r.acceleration_angles[:, 1])
+        com = r.com_angles.copy()
+        com[:, 1] = com[:, 1].mean() - 0.1 * (echo - echo.mean()) + noise
+        sway = com.std(axis=0)
+        assert 0.05 < sway[0] / sway[1] < 0.4
+        fitted.append(dataclasses.replace(r, com_angles=com))
+    law = refine_by_simulation(fitted, _ridge_start(mgh), max_evaluations=6, tolerance=1e-2,
+                               max_gain=10.0 * mgh, fit_weight=True)
+    result, error = predict_response(responses[2], law)
+    recorded = responses[2].com_angles.std(axis=0)
+    assert not result.fell and error[0] < 0.25 * recorded[0], (np.degrees(error), np.degrees(recorded))
+    ratio = lambda k, w: (k * w - mgh) / (k - mgh)  # noqa: E731 the quasi-static sway per phi
+    assert abs(ratio(law.roll_gain, law.weight) - ratio(person.roll_gain, 0.4)) < 0.02
 
 
 @pytest.mark.slow
