@@ -38,6 +38,24 @@ def dying_trial_writer(recipe, subject, attempt, trial, staging, compress):
             "beyond_feet": 0}
 
 
+def falling_trial_writer(recipe, subject, attempt, trial, staging, compress):
+    """A stand-in for ``write_one_trial`` without the physics: writes a marker file where the trial's
+    recordings go; subject 1's first attempt falls in its last trial (raises ``SubjectFell``), so that its
+    trials are drawn again while the other subject's are still running."""
+    from pathlib import Path
+
+    from diagrams.studies.synthetic.fall import SubjectFell
+
+    if (subject, attempt, trial) == (1, 0, 3):
+        raise SubjectFell("subject01 trial01 (attempt 0): fell (a stand-in)")
+    folder = Path(staging) / f"subject{subject:02d}" / f"trial{trial:02d}"
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "attempt.txt").write_text(f"{attempt}\n")
+    return {"subject": f"subject{subject:02d}", "trial": trial, "direction_deg": 0.0,
+            "folder": f"subject{subject:02d}/trial{trial:02d}", "seconds": 0.0, "outside_stance": 0,
+            "beyond_feet": 0}
+
+
 def small_study():
     """The bundled sample cut to subject01's first two trials: a study run of a few seconds."""
     import dataclasses

@@ -28,7 +28,7 @@ from diagrams.studies.sweep import SweepCase, run_sweep
 from diagrams.studies.synthetic.study import write_study
 from diagrams.studies.tasks import TaskCounts, TaskPool
 from sysid.cli import shipbalance_sweep
-from tests.crash_helpers import DYING_SEED, dying_engine, dying_trial_writer, square_or_die
+from tests.crash_helpers import DYING_SEED, dying_engine, dying_trial_writer, falling_trial_writer, square_or_die
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -114,6 +114,23 @@ def test_a_synthetic_trial_that_kills_its_worker_is_reported_and_no_study_is_wri
     assert all("BrokenProcessPool" in t["error"] for t in summary["lost"])
     tasks = summary["tasks"]
     assert (tasks.ok, tasks.failed, tasks.lost) == (4, 0, 2) and tasks.retried >= 2
+
+
+def test_a_subject_who_falls_is_drawn_again_while_the_other_subjects_trials_run(tmp_path):
+    """Two workers: subject01's first attempt falls in its last trial while subject02's trials are still
+    running; its three trials are drawn again (attempt 1) and the study is written whole, every trial from
+    its subject's last attempt. (Each retry's task had a key of its own only once the pool numbered its
+    submissions instead of counting the tasks still running: ``shipbalance synth --sample --seed 9202``
+    stopped on a KeyError.)"""
+    recipe = StudyRecipe(subjects=2, trials_per_subject=3, duration=30.0)
+    summary = write_study(tmp_path / "study", recipe, jobs=2, progress=False, trial_writer=falling_trial_writer)
+    assert summary["written"] and not summary["lost"]
+    assert {s["subject"]: s["attempt"] for s in summary["subjects"]} == {"subject01": 1, "subject02": 0}
+    for subject, attempt in (("subject01", 1), ("subject02", 0)):
+        for trial in (1, 2, 3):
+            marker = tmp_path / "study" / subject / f"trial{trial:02d}" / "attempt.txt"
+            assert marker.read_text() == f"{attempt}\n"
+    assert summary["tasks"].ok == 8  # every trial submitted runs: the fallen attempt's first two as well
 
 
 @pytest.mark.slow

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import itertools
 import json
 import os
 import shutil
@@ -347,11 +348,12 @@ def _run(recipe, root: Path, compress, jobs, progress, trial_writer) -> _Schedul
                 queue += scheduler.finished(task, result=result)
         else:
             with TaskPool(trial_writer, jobs) as pool:
-                tasks = {}
+                tasks, keys = {}, itertools.count()  # a key per submission (finished ones leave ``tasks``)
 
                 def submit(task):
-                    tasks[len(tasks)] = task
-                    pool.submit(len(tasks) - 1, *task)
+                    key = next(keys)
+                    tasks[key] = task
+                    pool.submit(key, *task)
 
                 for task in scheduler.all_tasks():
                     submit(task)
