@@ -67,6 +67,7 @@ from data_io.synthetic.study import COMPRESSIONS
 from diagrams.main import run_demo
 from diagrams.studies import atlas, sweep
 from diagrams.studies.sweep import BACKENDS, Sweep
+from diagrams.studies.synthetic.fall import SubjectFell
 from diagrams.studies.synthetic.study import write_study
 from diagrams.studies.validation import TABLES, run_all
 from diagrams.parameters import human_like
@@ -360,7 +361,8 @@ def build_parser(prog: str = PROG) -> Parser:
             "the thesis' chapter 3 in the instruments' formats, and the truth apart) to a folder, completely or "
             "not at all. By default the thesis' study (8 subjects x 6 trials x 6 minutes); --sample the bundled "
             "sample's recipe; options given change the recipe. Reproducible from the seed. Exit status 1 when a "
-            "trial was lost with its worker process (nothing is written then), 2 for bad input.")
+            "trial was lost with its worker process or a subject fell in every attempt (nothing is written then), "
+            "2 for bad input.")
     p.add_argument("output", metavar="OUTPUT", help="the study's folder (must not exist unless --overwrite)")
     p.add_argument("--sample", action="store_true",
                    help="start from the bundled sample's recipe (4 subjects x 3 trials x 60 s: one on-model, one "
@@ -650,8 +652,13 @@ def _synth(args) -> int:
                                       "complete")
     typed = args.program if args.program in ALIASES else f"{args.program} synth"
     command = f"{typed} " + " ".join(shlex.quote(a) for a in args.arguments)
-    summary = write_study(output, recipe, jobs=args.jobs, compress=compress, progress=not args.no_progress,
-                          overwrite=args.overwrite, command=command)
+    try:
+        summary = write_study(output, recipe, jobs=args.jobs, compress=compress, progress=not args.no_progress,
+                              overwrite=args.overwrite, command=command)
+    except SubjectFell as error:  # a subject who cannot stand in the drawn sea, every attempt: no study
+        print(f"{args.program}: {error}; nothing written to {args.output} (the seed's person cannot stand in its "
+              f"sea: another --seed draws other persons and seas)", file=sys.stderr)
+        return EXIT_FAILURE
     retried = [s["subject"] for s in summary["subjects"] if s["attempt"]]
     if not summary["written"]:
         for lost in summary["lost"]:

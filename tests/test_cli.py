@@ -96,3 +96,20 @@ def test_no_diagrams_module_imports_the_command():
     assert not offenders
     assert not (ROOT / "diagrams" / "cli.py").exists()
     assert not (ROOT / "diagrams" / "studies" / "synthetic" / "cli.py").exists()
+
+
+def test_synth_whose_subject_falls_in_every_attempt_says_so_and_exits_1(tmp_path, monkeypatch):
+    """A seed whose person cannot stand in its sea (``write_study`` gives up after the recipe's attempts, as
+    ``--sample --seed 9202`` did): one line naming the subject and the fall, nothing written, exit 1 (not
+    "unexpected")."""
+    from diagrams.studies.synthetic.fall import SubjectFell
+
+    def falls(*args, **kwargs):
+        raise SubjectFell("subject03 fell in all 4 attempts: subject03 trial01 (attempt 3): independent person fell "
+                          "at 57.85 s (lean)")
+
+    monkeypatch.setattr("sysid.cli.write_study", falls)
+    status, out, err = _run(main, ["synth", str(tmp_path / "out"), "--sample", "--no-progress"])
+    assert status == 1 and out == "" and len(err.splitlines()) == 1, err
+    assert "subject03 fell in all 4 attempts" in err and "nothing written" in err and "unexpected" not in err
+    assert not (tmp_path / "out").exists()
