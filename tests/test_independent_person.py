@@ -251,13 +251,15 @@ def test_a_person_whose_xcom_stays_inside_never_steps_and_records_as_without_the
 
     person = draw_independent_person(np.random.default_rng(seed), "x")
     runs = [simulate(person, _STILL, direction=0.4, deck_point=_DECK, start=0.0, duration=1.5, output_rate=50.0,
-                     rng=np.random.default_rng(seed), stepping=rule) for rule in (None, SteppingRule())]
-    assert runs[1].steps == () and runs[0].steps == ()
-    for name in ("joint_angles", "body_rotations", "body_origins", "com", "com_velocity", "xcom_outside",
-                 "actuation", "contact_force_world"):
-        np.testing.assert_array_equal(getattr(runs[0], name), getattr(runs[1], name), err_msg=name)
-    for side in ("left", "right"):
-        np.testing.assert_array_equal(runs[0].foot_force[side], runs[1].foot_force[side])
+                     rng=np.random.default_rng(seed), stepping=rule)
+            for rule in (None, SteppingRule(), SteppingRule(stance="recover"))]
+    assert all(run.steps == () for run in runs)
+    for run in runs[1:]:
+        for name in ("joint_angles", "body_rotations", "body_origins", "com", "com_velocity", "xcom_outside",
+                     "actuation", "contact_force_world"):
+            np.testing.assert_array_equal(getattr(runs[0], name), getattr(run, name), err_msg=name)
+        for side in ("left", "right"):
+            np.testing.assert_array_equal(runs[0].foot_force[side], run.foot_force[side])
 
 
 @pytest.mark.parametrize("seed, direction, force", [(None, 0.0, 100.0), (12, 1.0, 100.0), (None, 0.0, -70.0),
@@ -377,6 +379,33 @@ def test_after_a_step_the_capture_stance_stands(simulate, seed, direction, force
     assert np.ptp(pitch) < 1.0 and np.ptp(roll) < 1.0
 
 
+def test_the_gravito_inertial_xcom_lies_where_the_tilted_vertical_through_the_com_meets_the_deck():
+    """``extrapolated_com(..., up_W)`` (the "recover" stance's XcoM on a moving deck): a person at rest on a level
+    deck, the gravito-inertial vertical tilted by 5 deg towards the deck's +Y (a lateral acceleration of
+    g tan 5 deg towards -Y, or the deck rolled): the XcoM moves from the CoM's place by -l tan(5 deg) along Y, l the
+    CoM's height above the ankles (7-10 cm for an adult; the CoP that holds the CoM still is there), to 1e-9 m,
+    and not along X; with the deck's normal as the vertical it is the CoM's place (the body at rest)."""
+    pytest.importorskip("pydrake")
+    from pydrake.systems.framework import DiagramBuilder
+
+    from diagrams.studies.synthetic.independent.person import add_person_on_deck, place_person
+    from diagrams.studies.synthetic.independent.stepping import extrapolated_com
+
+    person = draw_independent_person(np.random.default_rng(5), "x")
+    model = add_person_on_deck(DiagramBuilder(), person.body, person.balance)
+    context = model.plant.CreateDefaultContext()
+    X_WD = model.plant.EvalBodyPoseInWorld(context, model.deck_body)
+    place_person(model, context, X_WD, 0.3)
+    V_WD = model.plant.EvalBodySpatialVelocityInWorld(context, model.deck_body)
+    tilt = np.radians(5.0)
+    level, com, _ = extrapolated_com(model, context, X_WD, V_WD)
+    tilted, _, _ = extrapolated_com(model, context, X_WD, V_WD, np.array([0.0, np.sin(tilt), np.cos(tilt)]))
+    l = com[2] - person.body.ankle_height
+    np.testing.assert_allclose(level, com[:2], atol=1e-9)
+    np.testing.assert_allclose(tilted - level, [0.0, -l * np.tan(tilt)], atol=1e-9)
+    assert 0.07 < l * np.tan(tilt) < 0.1
+
+
 def test_a_stepping_rule_or_a_push_out_of_range_is_refused():
     pytest.importorskip("pydrake")
     from data_io.errors import ParameterError
@@ -387,6 +416,10 @@ def test_a_stepping_rule_or_a_push_out_of_range_is_refused():
         SteppingRule(swing_time=5.0)
     with pytest.raises(ParameterError, match="max_length"):
         SteppingRule(min_length=0.4, max_length=0.3)
+    with pytest.raises(ParameterError, match="stance"):
+        SteppingRule(stance="walk")
+    with pytest.raises(ParameterError, match="brace_margin"):
+        SteppingRule(stance="recover", brace_margin=-0.01)
     person = IndependentPerson("x", IndependentBody(stature=1.75, mass=75.0), IndependentBalance())
     with pytest.raises(ParameterError, match="push"):
         simulate_person(person, _STILL, direction=0.0, deck_point=_DECK, start=0.0, duration=0.1,

@@ -83,6 +83,7 @@ from data_io.synthetic.independent_body import IndependentBalance
 from diagrams.studies.synthetic.independent.person import JOINTS, PersonModel
 from diagrams.studies.synthetic.independent.stepping import (
     LEG_JOINTS,
+    base_of_support,
     SteppingRule,
     extrapolated_com,
     plan_step,
@@ -290,8 +291,8 @@ class SensoryChannels(LeafSystem):
 
 
 #: The stepping state's phases (:class:`NeuralController`, :mod:`~diagrams.studies.synthetic.independent.stepping`).
-STEP_PHASES = ("standing", "swing", "placed", "closing")
-_STANDING, _SWING, _PLACED, _RETURN = range(4)
+STEP_PHASES = ("standing", "swing", "placed", "closing", "shift", "settle", "brace")
+_STANDING, _SWING, _PLACED, _RETURN, _SHIFT, _SETTLE, _BRACE = range(7)
 #: The stepping state's fields -> their slice (times s on the ship's clock, places m in D, angles rad).
 STEP_STATE = {"phase": slice(0, 1), "outside_time": slice(1, 2), "phase_start": slice(2, 3), "foot": slice(3, 4),
               "p_from": slice(4, 7), "p_to": slice(7, 10), "p_home": slice(10, 13), "exit_time": slice(13, 14),
@@ -299,12 +300,21 @@ STEP_STATE = {"phase": slice(0, 1), "outside_time": slice(1, 2), "phase_start": 
               "return_lift_off": slice(17, 18), "return_landing": slice(18, 19), "q_target": slice(19, 24),
               "q_hold": slice(24, 29), "inertia": slice(29, 34), "ready": slice(34, 35),
               "error_offset": slice(35, 37), "offset_start": slice(37, 38), "swing": slice(38, 39),
-              "p_home_other": slice(39, 42)}
-_STEP_SIZE = 42
+              "p_home_other": slice(39, 42), "inside_time": slice(42, 43), "offset_lr": slice(43, 46),
+              "next": slice(46, 47)}
+_STEP_SIZE = 47
 #: s, the time constant over which the balance errors' offset at a landing fades (the CoM moved over the new
 #: stance in about a second).
 TRANSFER_TIME = 0.5
 _SIDES = ("left", "right")
+#: s and m/s (``stance="recover"``): a swing foot still above the deck at the swing's end is lowered at this
+#: rate for at most this long before its landing is declared.
+_REACH_DOWN = 0.2
+_LOWERING = 0.3
+#: s (``stance="recover"``): the longest weight shift before a closing step (its lift-off then, shifted or not).
+_SHIFT_LIMIT = 1.0
+#: Of the swing time (``stance="recover"``): a foot touching the deck after this much of its swing has landed.
+_TOUCHDOWN = 0.8
 
 
 def _other(side: str) -> str:
@@ -326,6 +336,9 @@ class NeuralController(LeafSystem):
         stepping: the person's stepping rule (:mod:`~diagrams.studies.synthetic.independent.stepping`); None or
             ``enabled=False``: never steps (the rule is not evaluated).
         direction: rad, the standing direction (the person frame's forward axis from S's X about Z).
+        gravitoinertial_up: (K, 3) the gravito-inertial vertical at the deck in W at ``start + k h`` (as
+            :class:`SensoryChannels`'); the stepping rule's ``stance="recover"`` judges its XcoM by it (the
+            stepping module's docstring); None: the deck's normal.
 
     Stepping: while the rule's step, stand or return is under way (the discrete state ``step``,
     :data:`STEP_STATE`), the swinging leg's joints follow the step's inverse kinematics (their PD set-points
@@ -337,8 +350,9 @@ class NeuralController(LeafSystem):
     def __init__(self, model: PersonModel, balance: IndependentBalance, references: np.ndarray, tonic: np.ndarray,
                  mgh: float, trunk_mgh: float, noise: np.ndarray, start: float = 0.0,
                  set_points: np.ndarray | None = None, *, stepping: SteppingRule | None = None,
-                 direction: float = 0.0):
+                 direction: float = 0.0, gravitoinertial_up: np.ndarray | None = None):
         super().__init__()
+        self._up = None if gravitoinertial_up is None else np.asarray(gravitoinertial_up, dtype=float)
         self._start = float(start)
         self._model = model
         posture = np.array([model.posture[name] for name in JOINTS])
@@ -402,9 +416,13 @@ class NeuralController(LeafSystem):
         desired = context.get_discrete_state(self._desired).get_value().copy()
         x = self._state.Eval(context)
         step = None
+        handover = False
         if self._rule is not None:
             step = context.get_discrete_state(self._step).get_value().copy()
-            self._advance_step(context.get_time(), x, step, desired, (e_pitch, e_roll))
+            if self._rule.stance == "recover":
+                handover = self._advance_recover(context.get_time(), x, step, desired, (e_pitch, e_roll))
+            else:
+                self._advance_step(context.get_time(), x, step, desired, (e_pitch, e_roll))
             # after a landing the errors are measured from the new stance, what they were at the landing
             # fading out over TRANSFER_TIME (the CoM brought over the new stance, not thrown at it)
             since = context.get_time() - step[STEP_STATE["offset_start"]][0]
@@ -423,11 +441,16 @@ class NeuralController(LeafSystem):
         memory[3] += h * e_pitch
         memory[4] += h * e_roll
         phase = _STANDING if step is None else int(step[0])
-        if phase == _STANDING and step is not None and step[STEP_STATE["count"]][0] > 0:
+        recover = step is not None and self._rule.stance == "recover"
+        if handover:  # the standing controller resumes: its integral takes over the ankles' pitch torque held now
+            previous = context.get_discrete_state(self._u).get_value()
+            ankles = [self._index[f"{side}_ankle_pitch"] for side in _SIDES]
+            memory[3] = previous[ankles].sum() / (self._mgh * b.integral_gain)
+        if phase == _STANDING and step is not None and step[STEP_STATE["count"]][0] > 0 and not recover:
             phase = _PLACED  # standing after a step: the feet's loads as they are, not the habitual halves
         u = self._tonic.copy()
         shares = {"left": 0.5, "right": 0.5}
-        if phase != _STANDING:
+        if phase != _STANDING and (not recover or phase in (_SWING, _RETURN)):
             u = self._stepping_tonic(x, step, phase)
             if phase in (_SWING, _RETURN):
                 swing = _SIDES[int(step[38])]
@@ -442,9 +465,13 @@ class NeuralController(LeafSystem):
             ankle = 0.0
         hip = self._tmgh * (b.hip_gain * e_trunk + b.hip_damping * rates[2])
         frontal = self._mgh * (b.frontal_gain * e_roll + b.frontal_damping * rates[1])
-        capture = step is not None and int(step[0]) == _PLACED and self._rule.stance == "capture"
+        capture = step is not None and ((int(step[0]) == _PLACED and self._rule.stance == "capture")
+                                        or (recover and phase not in (_STANDING, _SWING, _RETURN)))
         if capture:  # the step stance's CoP law: the legs' loads and the soles' centres of pressure
-            u = self._capture_torques(x)
+            centre = None
+            if phase == _SHIFT:  # the weight shifted onto the foot that stays before the other's lift-off
+                centre = _other(_SIDES[int(step[STEP_STATE["swing"]][0])])
+            u = self._capture_torques(x, context.get_time(), centre=centre)
             memory[3] -= h * e_pitch  # the ankles' law and its integral wait
             memory[4] -= h * e_roll
             for side in ("left", "right"):
@@ -568,21 +595,162 @@ class NeuralController(LeafSystem):
             desired[[i for i in legs if not self._adapting[i]]] = step[S["q_hold"]][
                 [k for k, i in enumerate(legs) if not self._adapting[i]]]
 
-    def _capture_torques(self, x) -> np.ndarray:
+    def _advance_recover(self, t, x, step, desired, errors) -> bool:
+        """The stepping state machine of ``stance="recover"`` (the stepping module's docstring) at time ``t`` (s)
+        on the plant state ``x``: ``step`` and ``desired`` updated in place; ``errors`` (pitch, roll) rad, the
+        balance errors now. True at the update where the standing controller resumes."""
+        rule, S, h = self._rule, STEP_STATE, UPDATE_PERIOD
+        model = self._model
+        phase = int(step[0])
+        if phase == _STANDING and step[S["count"]][0] > 0:  # after a recovery: the legs' set-points relax home
+            fixed = [i for side_ in _SIDES for i in self._legs[side_] if not self._adapting[i]]
+            desired[fixed] += (h / SET_POINT_TIME) * (self._home[fixed] - desired[fixed])
+        if phase == _STANDING and t + 1e-9 < step[S["ready"]][0]:
+            return False
+        X_WD, V_WD = self._deck(x)
+        up = self._gravitoinertial_up(t)
+        if phase in (_STANDING, _PLACED, _SETTLE, _BRACE):
+            outside, xcom, nearest, com, w0 = step_wanted(model, self._scratch, X_WD, V_WD, up)
+            margin = -1.0 if outside else float(np.linalg.norm(np.asarray(xcom) - nearest))
+            since = {_STANDING: np.inf, _PLACED: t - step[S["landing"]][0],
+                     _SETTLE: t - step[S["return_landing"]][0], _BRACE: np.inf}[phase]
+            # a step from standing (or a brace); on a step's stances the CoP law, not a further step, recovers
+            step[1] = step[1] + h if (outside and phase in (_STANDING, _BRACE)) else 0.0
+            steady = margin >= (rule.brace_margin if phase in (_STANDING, _BRACE) else 0.0)
+            step[S["inside_time"]] = step[S["inside_time"]] + h if steady else 0.0
+            if phase == _STANDING and rule.brace_margin > 0 and 0.0 <= margin < rule.brace_margin:
+                # the XcoM near the edge: the feet-in-place response, the CoP law on the stance as it is
+                step[0], step[2], step[S["inside_time"]] = _BRACE, t, 0.0
+                step[S["error_offset"]] = 0.0
+                return False
+            if step[1] >= rule.dwell - 1e-9:  # a (further) step
+                if step[S["count"]][0] == 0:  # the habitual placement of the feet, left less right
+                    step[S["offset_lr"]] = self._ankle_in_deck(X_WD, "left") - self._ankle_in_deck(X_WD, "right")
+                self._begin_recovery_step(t, x, step, X_WD, up, xcom, nearest, com, w0)
+                return False
+            if phase == _PLACED:
+                if since >= rule.stand_time - 1e-9 and step[S["inside_time"]][0] >= rule.settle_time - 1e-9:
+                    # settled on the step stance: the closing step, the other foot placed beside the stepped one as they
+                    # stood before the steps; first the weight shift onto the stepped foot (its APA)
+                    stepped = _SIDES[int(step[S["swing"]][0])]
+                    closing = _other(stepped)
+                    sign = 1.0 if closing == "left" else -1.0
+                    step[0], step[2], step[S["swing"]], step[S["next"]] = _SHIFT, t, _SIDES.index(closing), 1
+                    step[S["p_from"]] = self._ankle_in_deck(X_WD, closing)
+                    target = self._ankle_in_deck(X_WD, stepped) + sign * step[S["offset_lr"]]
+                    step[S["p_to"]] = np.array([target[0], target[1], step[S["p_from"]][2]])
+                    step[S["inside_time"]] = 0.0
+                    return False
+            elif phase in (_SETTLE, _BRACE):
+                if min(since, t - step[2]) >= rule.stand_time - 1e-9 and step[S["inside_time"]][0] >= rule.settle_time - 1e-9:
+                    step[0], step[1] = _STANDING, 0.0
+                    step[S["ready"]] = t + rule.refractory
+                    step[S["error_offset"]], step[S["offset_start"]] = errors, t
+                    fixed = [i for side_ in _SIDES for i in self._legs[side_] if not self._adapting[i]]
+                    desired[fixed] = x[self._positions][fixed]
+                    return True
+            return False  # on a stance: the legs' set-points held as they landed
+        side = _SIDES[int(step[S["swing"]][0])]
+        legs = self._legs[side]
+        if phase == _SHIFT and int(step[S["next"]][0]) == 1 and t < step[2] + _SHIFT_LIMIT - 1e-9 and (
+                t < step[2] + rule.apa_time - 1e-9 or not self._over_foot(x, X_WD, _other(side), t)):
+            return False  # the weight shift goes on until the XcoM is over the stepped foot
+        if phase == _SHIFT and t >= step[2] + rule.apa_time - 1e-9:  # unloaded: the lift-off
+            closing = int(step[S["next"]][0]) == 1
+            step[0], step[2] = (_RETURN if closing else _SWING), t
+            step[S["return_lift_off"] if closing else S["lift_off"]] = t
+            step[S["q_target"]] = x[self._positions][legs]
+            M = model.plant.CalcMassMatrix(self._scratch)
+            step[S["inertia"]] = np.diag(M)[np.array(self._velocities)[legs]]
+            phase = int(step[0])
+        elif phase in (_SWING, _RETURN) and t >= step[2] + _TOUCHDOWN * rule.swing_time - 1e-9 and (
+                base_of_support(model, self._scratch, X_WD)[1][side]
+                or t >= step[2] + rule.swing_time + _REACH_DOWN - 1e-9):
+            # the landing: the foot's touchdown after _TOUCHDOWN of the swing (at the latest _REACH_DOWN after the
+            # swing's end: a foot still above the deck at the swing's end is lowered until it touches)
+            if phase == _SWING:
+                step[0], step[S["landing"]] = _PLACED, t
+                step[S["count"]] += 1
+            else:
+                step[0], step[S["return_landing"]] = _SETTLE, t
+            step[1], step[S["inside_time"]] = 0.0, 0.0
+            step[S["q_hold"]] = step[S["q_target"]]
+            desired[legs] = step[S["q_target"]]
+            desired[[len(JOINTS) + i for i in legs]] = 0.0
+            other = [i for i in self._legs[_other(side)] if not self._adapting[i]]
+            desired[other] = x[self._positions][other]
+            return False
+        if phase in (_SWING, _RETURN):  # the swing's next set-points
+            u = (t + h - step[2]) / rule.swing_time
+            target = swing_target(step[S["p_from"]], step[S["p_to"]], u, rule.clearance)
+            target[2] -= _LOWERING * max(t + h - step[2] - rule.swing_time, 0.0)
+            R_WD = X_WD.rotation().matrix()
+            q_new = swing_leg_angles(model, self._scratch, side, X_WD @ target, R_WD[:, 2], step[S["q_target"]])
+            if not np.all(np.isfinite(q_new)):
+                q_new = step[S["q_target"]]
+            model.plant.SetPositionsAndVelocities(self._scratch, x)
+            desired[legs] = q_new
+            desired[[len(JOINTS) + i for i in legs]] = (q_new - step[S["q_target"]]) / h
+            step[S["q_target"]] = q_new
+        return False
+
+    def _over_foot(self, x, X_WD, side, t) -> bool:
+        """Whether the (gravito-inertial) XcoM lies within the ``side`` foot's centre-of-pressure reach
+        (:data:`COP_REACH` of its sole)."""
+        model = self._model
+        _, V_WD = self._deck(x)
+        xcom, _, _ = extrapolated_com(model, self._scratch, X_WD, V_WD, self._gravitoinertial_up(t))
+        X_DF = X_WD.inverse() @ model.plant.EvalBodyPoseInWorld(self._scratch, model.bodies[f"{side}_foot"])
+        sole = model.contact_points[side][:, :2]
+        low, high = sole.min(axis=0), sole.max(axis=0)
+        local = X_DF.rotation().matrix()[:2, :2].T @ (xcom - X_DF.translation()[:2]) - 0.5 * (low + high)
+        return bool(np.all(np.abs(local) <= COP_REACH * 0.5 * (high - low)))
+
+    def _begin_recovery_step(self, t, x, step, X_WD, up, xcom, nearest, com, w0):
+        """A step of ``stance="recover"``: which foot and where (:func:`plan_step`, the gravito-inertial XcoM and
+        the CoM's gravito-inertial projection saying which foot is the less loaded), begun with the unloading of
+        that foot (the shift, :attr:`SteppingRule.apa_time`, its time in the placement's divergence)."""
+        rule, S = self._rule, STEP_STATE
+        model = self._model
+        support = np.asarray(com[:2], float)
+        if up is not None:
+            u = X_WD.rotation().inverse().matrix() @ up
+            support = support - (com[2] - model.body.ankle_height) * u[:2] / u[2]
+        foot, displacement = plan_step(rule, model, self._scratch, X_WD, xcom, nearest, support, w0, self._direction)
+        side = _SIDES.index(foot)
+        p_home = self._ankle_in_deck(X_WD, foot)
+        # the foot lifted at the next update (no APA), through the shift phase of no duration
+        step[0], step[2], step[3], step[S["swing"]], step[S["next"]] = _SHIFT, t - rule.apa_time, side, side, 0
+        step[S["p_from"]], step[S["p_to"]], step[S["p_home"]] = p_home, p_home + displacement, p_home
+        step[S["p_home_other"]] = self._ankle_in_deck(X_WD, _other(foot))
+        step[S["exit_time"]] = t - step[1]
+        step[S["lift_off"]] = step[S["landing"]] = step[S["return_lift_off"]] = step[S["return_landing"]] = np.nan
+        step[S["error_offset"]] = 0.0
+        step[1], step[S["inside_time"]] = 0.0, 0.0
+
+    def _capture_torques(self, x, t: float | None = None, centre: str | None = None) -> np.ndarray:
         """(16,) N m on the step stance of the "capture" law (the stepping module's docstring): the upper body's
         tonic torques and the legs' :func:`stance_torques` for the feet's reactions that put the combined centre
         of pressure at ``XcoM + k (XcoM - c)`` (Hof's XcoM of the plant state ``x``, as the stepping rule judges
         it; ``c`` the ankles' midpoint moved by the habitual lean; ``k`` the rule's ``capture_gain``), as near as
         the soles allow (:func:`distribute_centre_of_pressure`), each foot's reaction along the line from its
-        centre of pressure to the CoM (the inverted pendulum's: no moment about the CoM)."""
+        centre of pressure to the CoM (the inverted pendulum's: no moment about the CoM).
+
+        ``stance="recover"``: the XcoM is the gravito-inertial one at time ``t`` (s); ``centre`` a side: ``c`` that
+        foot's sole's middle moved by the habitual lean (the weight shift onto it before the other's lift-off)."""
         model, plant, rule = self._model, self._model.plant, self._rule
         X_WD, V_WD = self._deck(x)
         X_DW = X_WD.inverse()
-        xcom, _, _ = extrapolated_com(model, self._scratch, X_WD, V_WD)
+        up = self._gravitoinertial_up(t) if rule.stance == "recover" else None
+        xcom, _, _ = extrapolated_com(model, self._scratch, X_WD, V_WD, up)
         mass = plant.CalcTotalMass(self._scratch, [model.person])
         poses = {side: X_DW @ plant.EvalBodyPoseInWorld(self._scratch, model.bodies[f"{side}_foot"]) for side in _SIDES}
-        centre = 0.5 * (poses["left"].translation()[:2] + poses["right"].translation()[:2]) + self._lean_offset(mass)
-        target = xcom + rule.capture_gain * (xcom - centre)
+        if centre is None:
+            c = 0.5 * (poses["left"].translation()[:2] + poses["right"].translation()[:2])
+        else:
+            sole = model.contact_points[centre][:, :2]
+            c = poses[centre].multiply(np.append(0.5 * (sole.min(axis=0) + sole.max(axis=0)), 0.0))[:2]
+        target = xcom + rule.capture_gain * (xcom - (c + self._lean_offset(mass)))
         shares, cops = distribute_centre_of_pressure(
             target, {side: (poses[side].translation()[:2], poses[side].rotation().matrix()[:2, :2],
                             model.contact_points[side][:, :2]) for side in _SIDES}, rule.min_load)
@@ -598,6 +766,13 @@ class NeuralController(LeafSystem):
         for side in _SIDES:
             u[self._legs[side]] = legs[self._legs[side]]
         return u
+
+    def _gravitoinertial_up(self, t) -> np.ndarray | None:
+        """(3,) the gravito-inertial vertical in W at time ``t`` (s; the nearest update's), or None (not given)."""
+        if self._up is None or t is None:
+            return None
+        k = min(max(int(round((t - self._start) / UPDATE_PERIOD)), 0), len(self._up) - 1)
+        return self._up[k]
 
     def _lean_offset(self, mass) -> np.ndarray:
         """(2,) m in D: the CoM's place ahead of and beside the ankles' midpoint in the habitual lean (the
@@ -648,7 +823,8 @@ class NeuralController(LeafSystem):
         legs = self._legs[_SIDES[int(step[38])]]
         wn = 2 * np.pi * rule.swing_frequency
         inertia = step[STEP_STATE["inertia"]]
-        fade = np.clip(5.0 * (1.0 - (t - step[2]) / rule.swing_time), 0.0, 1.0)
+        # ("recover": a quarter kept until the touchdown, which lowers a foot still above the deck)
+        fade = np.clip(5.0 * (1.0 - (t - step[2]) / rule.swing_time), 0.25 if rule.stance == "recover" else 0.0, 1.0)
         out[legs] = fade * inertia * wn**2
         out[[len(JOINTS) + i for i in legs]] = fade * 2 * rule.swing_damping_ratio * wn * inertia
         return out

@@ -266,7 +266,7 @@ def simulate_person(person: IndependentPerson, harmonics: HarmonicMotion, *, dir
     neural = builder.AddSystem(NeuralController(model, balance, references, tonic, mgh, trunk_mgh,
                                                 rng.standard_normal((steps, 2)), start,
                                                 set_points=np.array([start_posture[n] for n in JOINTS]),
-                                                stepping=stepping, direction=direction))
+                                                stepping=stepping, direction=direction, gravitoinertial_up=up))
     builder.Connect(plant.get_state_output_port(), sensors.get_plant_state_input_port())
     builder.Connect(sensors.get_output_port(), delay.get_input_port())
     builder.Connect(delay.get_output_port(), neural.get_delayed_channels_input_port())
@@ -401,8 +401,11 @@ def _record(model, simulator, diagram, neural, harmonics, deck_point, direction,
     for k, t in enumerate(time):
         simulator.AdvanceTo(t)
         state = neural.step_state(neural_context)
-        if state["phase"] != 0 or state["count"] > 0:  # a step under way (its count at the landing) or done
-            steps[int(state["count"]) - (0 if state["phase"] == 1 else 1)] = state
+        if state["phase"] not in (0, 6) or state["count"] > 0:
+            # a step under way (its count at the landing) or done (not a brace without a step: phase 6)
+            # (before its landing: its swing, or the unloading before its lift-off)
+            before = state["phase"] == 1 or (state["phase"] == 4 and state["next"] == 0)
+            steps[int(state["count"]) - (0 if before else 1)] = state
         X_WD = plant.EvalBodyPoseInWorld(plant_context, model.deck_body)
         tracking = max(tracking, float(np.linalg.norm(X_WD.translation() - q_prescribed[k, :3])))
         # S from D: same axes, D at deck_point in S

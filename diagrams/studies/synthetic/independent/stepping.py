@@ -158,9 +158,14 @@ class SteppingRule:
     landing_lag: float = 0.15  # s, the foot's load taken this long after the swing's end (the XcoM's growth then)
     swing_frequency: float = 4.0  # Hz, the swing's motor command: a PD of this natural frequency on the leg
     swing_damping_ratio: float = 0.7
-    stance: str = "closing"  # after the step: "closing" (the other foot follows) or "capture" (module docstring)
+    stance: str = "closing"  # after the step: "closing", "capture" or "recover" (module docstring)
     capture_gain: float = 0.5  # k of the step stance's CoP law, CoP = XcoM + k (XcoM - the stance's centre)
     min_load: float = 0.1  # of the weight, the least each foot carries in the step stance's law
+    # "recover" only (module docstring): the unloading of a foot before its lift-off (an APA), the XcoM inside
+    # the base of support this long before the closing step and before the standing controller resumes
+    apa_time: float = 0.15  # s (APAs of compensatory steps: 0.1-0.2 s, McIlroy & Maki 1993; Rogers et al. 2001)
+    settle_time: float = 0.5  # s
+    brace_margin: float = 0.03  # m ("recover"): the XcoM this near the BoS's edge: the CoP law, feet in place
 
     def __post_init__(self):
         check_parameter(self.dwell, "dwell", 0.0, 2.0, "s")
@@ -173,10 +178,13 @@ class SteppingRule:
         check_parameter(self.refractory, "refractory", 0.0, 60.0, "s")
         check_parameter(self.swing_frequency, "swing_frequency", 0.1, 20.0, "Hz")
         check_parameter(self.swing_damping_ratio, "swing_damping_ratio", 0.0, 5.0, "")
-        if self.stance not in ("closing", "capture"):
-            raise ParameterError(f"{self.stance!r}", name="stance", expected="'closing' or 'capture'")
+        if self.stance not in ("closing", "capture", "recover"):
+            raise ParameterError(f"{self.stance!r}", name="stance", expected="'closing', 'capture' or 'recover'")
         check_parameter(self.capture_gain, "capture_gain", 0.0, 5.0, "")
         check_parameter(self.min_load, "min_load", 0.0, 0.5, "of the weight")
+        check_parameter(self.apa_time, "apa_time", 0.0, 1.0, "s")
+        check_parameter(self.settle_time, "settle_time", 0.0, 10.0, "s")
+        check_parameter(self.brace_margin, "brace_margin", 0.0, 0.2, "m")
 
 
 def _sole_in_deck(model, context, side, X_DW):
@@ -197,9 +205,12 @@ def base_of_support(model, context, X_WD) -> tuple[np.ndarray, dict]:
     return (np.concatenate(points) if points else np.zeros((0, 2))), standing
 
 
-def extrapolated_com(model, context, X_WD, V_WD) -> tuple[np.ndarray, np.ndarray, float]:
+def extrapolated_com(model, context, X_WD, V_WD, up_W=None) -> tuple[np.ndarray, np.ndarray, float]:
     """Hof's XcoM (2,) m and the CoM (3,) m in D, and ``w0`` rad/s (module docstring); ``V_WD`` the deck's
-    spatial velocity in W (the CoM's velocity is taken relative to the deck)."""
+    spatial velocity in W (the CoM's velocity is taken relative to the deck). ``up_W`` (3,) in W, the
+    gravito-inertial vertical at the deck (``-f/|f|``, f the specific force; the module docstring's moving
+    deck): the XcoM of the pendulum in the deck's frame, ``x - l u_xy / u_z + v / w0`` (u = ``up_W`` in D);
+    None: the deck's normal, ``x + v / w0``."""
     plant = model.plant
     com_W = plant.CalcCenterOfMassPositionInWorld(context, [model.person])
     v_W = plant.CalcCenterOfMassTranslationalVelocityInWorld(context, [model.person])
@@ -210,7 +221,11 @@ def extrapolated_com(model, context, X_WD, V_WD) -> tuple[np.ndarray, np.ndarray
     v_D = R_DW @ v_rel
     l = com_D[2] - model.body.ankle_height
     w0 = float(np.sqrt(GRAVITY / max(l, 0.1)))
-    return com_D[:2] + v_D[:2] / w0, com_D, w0
+    xcom = com_D[:2] + v_D[:2] / w0
+    if up_W is not None:
+        u = R_DW @ np.asarray(up_W, dtype=float)
+        xcom = xcom - l * u[:2] / u[2]
+    return xcom, com_D, w0
 
 
 def _nearest_on_hull(point, points):
@@ -232,19 +247,23 @@ def _nearest_on_hull(point, points):
     return inside, best
 
 
-def step_wanted(model, context, X_WD, V_WD) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray, float]:
+def step_wanted(model, context, X_WD, V_WD, up_W=None) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray, float]:
     """Whether the XcoM is outside the base of support now: (outside, XcoM (2,), the hull's nearest point
-    (2,), the CoM (3,) in D, w0)."""
+    (2,), the CoM (3,) in D, w0); ``up_W`` as :func:`extrapolated_com`'s."""
     points, _ = base_of_support(model, context, X_WD)
-    xcom, com, w0 = extrapolated_com(model, context, X_WD, V_WD)
+    xcom, com, w0 = extrapolated_com(model, context, X_WD, V_WD, up_W)
     if len(points) < 3:
         return True, xcom, xcom.copy(), com, w0
     inside, nearest = _nearest_on_hull(xcom, points)
     return (not inside), xcom, nearest, com, w0
 
 
-def plan_step(rule: SteppingRule, model, context, X_WD, xcom, nearest, com, w0, direction) -> tuple[str, np.ndarray]:
-    """The stepping foot and its displacement (3,) m in D (module docstring: which foot, where to)."""
+def plan_step(rule: SteppingRule, model, context, X_WD, xcom, nearest, com, w0, direction,
+              extra_time: float = 0.0) -> tuple[str, np.ndarray]:
+    """The stepping foot and its displacement (3,) m in D (module docstring: which foot, where to);
+    ``extra_time`` s before the lift-off (an APA) added to the XcoM's divergence until the landing; ``com``
+    (2 or 3,) m in D, the point whose distance across the person from each ankle says which foot is the
+    less loaded."""
     X_DW = X_WD.inverse()
     excess = np.asarray(xcom, float) - np.asarray(nearest, float)
     e0 = float(np.linalg.norm(excess))
@@ -259,7 +278,7 @@ def plan_step(rule: SteppingRule, model, context, X_WD, xcom, nearest, com, w0, 
         across = {side: abs((ankles[side][:2] - com[:2]) @ left) for side in ("left", "right")}
         foot = max(across, key=across.get)
     # the XcoM at the landing, diverging from the hull's edge; the foot's ankle placed b beyond it along n
-    landing = np.asarray(nearest, float) + excess * np.exp(w0 * (rule.swing_time + rule.landing_lag))
+    landing = np.asarray(nearest, float) + excess * np.exp(w0 * (rule.swing_time + rule.landing_lag + extra_time))
     length = float(np.clip((landing - ankles[foot][:2]) @ n + rule.margin, rule.min_length, rule.max_length))
     return foot, np.array([n[0] * length, n[1] * length, 0.0])
 
