@@ -66,7 +66,10 @@ neural controller carries the person's stepping rule and its state machine
 plant's rate. On the step stance of the rule's ``stance="capture"`` the legs' torques
 are the step stance's CoP law's (:func:`distribute_centre_of_pressure`,
 :func:`stance_torques`; the stepping module's docstring) in place of the ankles' law,
-the legs' tonic torques and the frontal channel.
+the legs' tonic torques and the frontal channel; with ``stance="recover"`` that law also acts in a brace
+(the feet in place), during the weight shift before a closing step and on the closed stance, until the standing
+controller resumes (the stepping module's docstring; the XcoM there the gravito-inertial one, from the
+``gravitoinertial_up`` the controller is given).
 
 Not a ``TemplateSystem``: the person's plant is discrete with contact and is
 never linearized; these systems exist only to be simulated.
@@ -311,7 +314,8 @@ _SIDES = ("left", "right")
 #: rate for at most this long before its landing is declared.
 _REACH_DOWN = 0.2
 _LOWERING = 0.3
-#: s (``stance="recover"``): the longest weight shift before a closing step (its lift-off then, shifted or not).
+#: s (``stance="recover"``): the longest weight shift before a closing step (not over the stepped foot by then:
+#: back on the step stance, the closing step tried again when it has settled again).
 _SHIFT_LIMIT = 1.0
 #: Of the swing time (``stance="recover"``): a foot touching the deck after this much of its swing has landed.
 _TOUCHDOWN = 0.8
@@ -652,8 +656,12 @@ class NeuralController(LeafSystem):
             return False  # on a stance: the legs' set-points held as they landed
         side = _SIDES[int(step[S["swing"]][0])]
         legs = self._legs[side]
-        if phase == _SHIFT and int(step[S["next"]][0]) == 1 and t < step[2] + _SHIFT_LIMIT - 1e-9 and (
+        if phase == _SHIFT and int(step[S["next"]][0]) == 1 and (
                 t < step[2] + rule.apa_time - 1e-9 or not self._over_foot(x, X_WD, _other(side), t)):
+            if t >= step[2] + _SHIFT_LIMIT - 1e-9:  # not over the stepped foot: no closing step yet (on the step
+                # stance again, its settling counted anew)
+                step[0], step[S["swing"]], step[1], step[S["inside_time"]] = _PLACED, _SIDES.index(_other(side)), 0.0, 0.0
+                step[S["landing"]] = t - rule.stand_time  # (the next attempt when settled again)
             return False  # the weight shift goes on until the XcoM is over the stepped foot
         if phase == _SHIFT and t >= step[2] + rule.apa_time - 1e-9:  # unloaded: the lift-off
             closing = int(step[S["next"]][0]) == 1

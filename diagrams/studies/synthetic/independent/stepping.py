@@ -83,6 +83,36 @@ person is taken to predict its XcoM over its neural delay (an internal model, va
 "A multisensory integration model of human stance control", Biol. Cybern. 80:299-308); with the sensed
 XcoM, 0.1-0.2 s old, the law does not hold the step stance (the README's findings on independent persons).
 
+``stance="recover"`` (opt-in; the choice of this module, a whole recovery on a moving deck): the capture
+stance's CoP law above, with the XcoM of the pendulum on an accelerating, tilted deck, a closing step back to
+the habitual stance, the standing controller's resumption and the rule armed again:
+
+- the XcoM (trigger, placement, law) is the gravito-inertial one,
+  ``XcoM = x - l u_xy / u_z + v / w0``, ``u`` the gravito-inertial vertical at the deck in D (the specific
+  force's direction, as the otoliths sense it): on a deck that accelerates or is tilted the inverted
+  pendulum's equilibrium CoP lies where the gravito-inertial vertical through the CoM meets the deck, not
+  below the CoM along the deck's normal (the pendulum in the deck's frame, with the effective gravity of an
+  accelerated frame; Hof 2008's XcoM on a moving support); the CoM's projection along it says which foot
+  carries the body;
+- a brace: the XcoM within ``brace_margin`` of the base of support's edge (inside) turns on the CoP law on
+  the feet in place (a fixed-support response: Maki & McIlroy 1997), until the XcoM has stayed farther in
+  for ``settle_time`` and at least ``stand_time`` has passed, when the standing controller resumes; the XcoM
+  outside the hull for ``dwell`` (from standing or a brace) starts a step;
+- the step: the foot and the place as above (the foot lifted at once: compensatory steps' APAs are mostly
+  absent, McIlroy & Maki 1999, "The control of lateral stability during rapid stepping reactions evoked by
+  antero-posterior perturbation: does anticipatory control play a role?", Gait Posture 9:190-198); its
+  landing is the foot's touchdown after 80 % of the swing (a foot still above the deck at the swing's end is
+  lowered for up to 0.2 s, the swing's command kept at a quarter until then);
+- on the step stance the CoP law, no further step; when the XcoM has stayed inside the base of support for
+  ``settle_time`` and ``stand_time`` has passed since the landing, the weight shift (an APA, ``apa_time``
+  at least and until the XcoM lies within the stepped foot's reach, at most 1 s): the CoP law with ``c``
+  the stepped foot's sole's middle, which brings the body over it with the CoP on the other foot; then the
+  closing step of the other foot to its place beside the stepped one as the feet stood before the first step;
+- on the closed stance the CoP law again until settled (as the brace), then the standing controller resumes:
+  the legs' set-points relax to the habitual posture as after a closing step, the balance errors measured with
+  their value at the resumption fading out (:data:`controller.TRANSFER_TIME`), the ankles' integral set to the
+  pitch torque the legs held (no jump in the ankles' torque); the rule may fire again after ``refractory`` s.
+
 While a foot swings, the standing foot's ankle holds its own load (the
 tonic torque of the configuration with the whole weight on that foot, its
 centre of pressure held within the sole) and the ankles' balance law and its
@@ -94,7 +124,9 @@ hips' frontal channel half each.
 
 Status: opt-in (``simulate_person(..., stepping=SteppingRule())``; the
 study's generator does not pass it, so the bundled trials are unchanged);
-``stance="closing"`` is the default (the rule as it was), ``"capture"`` the step stance's law above.
+``stance="closing"`` is the default (the rule as it was), ``"capture"`` the step stance's law above,
+``"recover"`` the recovery above (what it achieves on moving decks, and what not: the README's findings on
+independent persons).
 What is shown (``tests/test_independent_person.py``): a trial in which the
 rule never fires records bit for bit what it records without the rule; a
 push forward or backward makes the person lift a foot, swing it, place it
