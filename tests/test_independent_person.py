@@ -379,6 +379,52 @@ def test_after_a_step_the_capture_stance_stands(simulate, seed, direction, force
     assert np.ptp(pitch) < 1.0 and np.ptp(roll) < 1.0
 
 
+@pytest.mark.slow
+def test_the_recover_stance_steps_on_a_moving_deck_and_stands(simulate):
+    """``SteppingRule(stance="recover")`` on a moving deck (not a push): a person drawn as the study draws its
+    independent subjects (``plan_session`` of the sample's recipe with seed 102, subject 3: 1.68 m, 63 kg),
+    its own sea with a significant wave height of 1.0 m (above the sample's 0.5-0.9 m), facing 0.79 rad, the
+    trial's clock from its warm-up: the XcoM leaves its soles, it steps once (a foot's contact force falls to
+    nothing and comes back), and 15 s after the step it stands: no fall recorded, each foot carrying at least
+    10 % of the weight over the last second, the CoM within 6 deg of the deck's normal over the ankles'
+    midpoint (a fall is 20 deg). Without the rule the same person falls in this sea (asserted too), so the
+    step is the recovery."""
+    import dataclasses
+
+    from data_io.synthetic.recipe import plan_session, stream_rng
+    from data_io.synthetic.sample import SAMPLE_RECIPE
+    from diagrams.studies.synthetic.independent import recordings
+    from diagrams.studies.synthetic.independent.stepping import SteppingRule
+
+    recipe = dataclasses.replace(SAMPLE_RECIPE, seed=102)
+    plan = plan_session(recipe, 3)
+    trial = plan.trials[1]
+    sea = dataclasses.replace(plan.sea, significant_wave_height=1.0)
+    stand = plan.stand_point(trial.direction)
+    first = trial.start - recordings.WARM_UP
+    runs = {}
+    for name, rule in (("recover", SteppingRule(stance="recover")), ("none", None)):
+        runs[name] = simulate(plan.subject, sea.harmonics(), direction=trial.direction,
+                              deck_point=np.array([stand[0], stand[1], recipe.layout.deck_height]), start=first,
+                              duration=40.0, output_rate=100.0, ramp_duration=recordings.RAMP,
+                              rng=stream_rng(recipe.seed, 3, trial.index, "simulation"), stepping=rule)
+    assert runs["none"].fall is not None
+    run = runs["recover"]
+    assert run.fall is None
+    assert len(run.steps) == 1 and run.steps[0]["end"] is not None
+    step = run.steps[0]
+    assert step["start"] < run.time[-1] - 15.0
+    force_z = run.foot_force[step["foot"]][:, 2]
+    assert force_z[(run.time > step["start"] + 0.1) & (run.time < step["end"] - 0.05)].max() < 1.0
+    last = run.time > run.time[-1] - 1.0
+    for side in ("left", "right"):
+        assert run.foot_force[side][last, 2].min() > 0.1 * run.mass * GRAVITY, side
+    r = run.com - 0.5 * (run.body_origins[:, run.body_names.index("left_foot")]
+                         + run.body_origins[:, run.body_names.index("right_foot")])
+    lean = np.degrees(np.arccos(r[:, 2] / np.linalg.norm(r, axis=1)))
+    assert lean[last].max() < 6.0
+
+
 def test_the_gravito_inertial_xcom_lies_where_the_tilted_vertical_through_the_com_meets_the_deck():
     """``extrapolated_com(..., up_W)`` (the "recover" stance's XcoM on a moving deck): a person at rest on a level
     deck, the gravito-inertial vertical tilted by 5 deg towards the deck's +Y (a lateral acceleration of

@@ -304,8 +304,8 @@ STEP_STATE = {"phase": slice(0, 1), "outside_time": slice(1, 2), "phase_start": 
               "q_hold": slice(24, 29), "inertia": slice(29, 34), "ready": slice(34, 35),
               "error_offset": slice(35, 37), "offset_start": slice(37, 38), "swing": slice(38, 39),
               "p_home_other": slice(39, 42), "inside_time": slice(42, 43), "offset_lr": slice(43, 46),
-              "next": slice(46, 47)}
-_STEP_SIZE = 47
+              "next": slice(46, 47), "stance_since": slice(47, 48)}
+_STEP_SIZE = 48
 #: s, the time constant over which the balance errors' offset at a landing fades (the CoM moved over the new
 #: stance in about a second).
 TRANSFER_TIME = 0.5
@@ -616,7 +616,7 @@ class NeuralController(LeafSystem):
         if phase in (_STANDING, _PLACED, _SETTLE, _BRACE):
             outside, xcom, nearest, com, w0 = step_wanted(model, self._scratch, X_WD, V_WD, up)
             margin = -1.0 if outside else float(np.linalg.norm(np.asarray(xcom) - nearest))
-            since = {_STANDING: np.inf, _PLACED: t - step[S["landing"]][0],
+            since = {_STANDING: np.inf, _PLACED: t - step[S["stance_since"]][0],
                      _SETTLE: t - step[S["return_landing"]][0], _BRACE: np.inf}[phase]
             # a step from standing (or a brace); on a step's stances the CoP law, not a further step, recovers
             step[1] = step[1] + h if (outside and phase in (_STANDING, _BRACE)) else 0.0
@@ -634,8 +634,8 @@ class NeuralController(LeafSystem):
                 return False
             if phase == _PLACED:
                 if since >= rule.stand_time - 1e-9 and step[S["inside_time"]][0] >= rule.settle_time - 1e-9:
-                    # settled on the step stance: the closing step, the other foot placed beside the stepped one as they
-                    # stood before the steps; first the weight shift onto the stepped foot (its APA)
+                    # settled on the step stance: the closing step, the other foot placed beside the stepped one as
+                    # they stood before the steps; first the weight shift onto the stepped foot (its APA)
                     stepped = _SIDES[int(step[S["swing"]][0])]
                     closing = _other(stepped)
                     sign = 1.0 if closing == "left" else -1.0
@@ -646,7 +646,8 @@ class NeuralController(LeafSystem):
                     step[S["inside_time"]] = 0.0
                     return False
             elif phase in (_SETTLE, _BRACE):
-                if min(since, t - step[2]) >= rule.stand_time - 1e-9 and step[S["inside_time"]][0] >= rule.settle_time - 1e-9:
+                if (min(since, t - step[2]) >= rule.stand_time - 1e-9
+                        and step[S["inside_time"]][0] >= rule.settle_time - 1e-9):
                     step[0], step[1] = _STANDING, 0.0
                     step[S["ready"]] = t + rule.refractory
                     step[S["error_offset"]], step[S["offset_start"]] = errors, t
@@ -660,8 +661,9 @@ class NeuralController(LeafSystem):
                 t < step[2] + rule.apa_time - 1e-9 or not self._over_foot(x, X_WD, _other(side), t)):
             if t >= step[2] + _SHIFT_LIMIT - 1e-9:  # not over the stepped foot: no closing step yet (on the step
                 # stance again, its settling counted anew)
-                step[0], step[S["swing"]], step[1], step[S["inside_time"]] = _PLACED, _SIDES.index(_other(side)), 0.0, 0.0
-                step[S["landing"]] = t - rule.stand_time  # (the next attempt when settled again)
+                step[0], step[S["swing"]] = _PLACED, _SIDES.index(_other(side))
+                step[1], step[S["inside_time"]] = 0.0, 0.0
+                step[S["stance_since"]] = t - rule.stand_time  # (the next attempt when settled again)
             return False  # the weight shift goes on until the XcoM is over the stepped foot
         if phase == _SHIFT and t >= step[2] + rule.apa_time - 1e-9:  # unloaded: the lift-off
             closing = int(step[S["next"]][0]) == 1
@@ -677,7 +679,7 @@ class NeuralController(LeafSystem):
             # the landing: the foot's touchdown after _TOUCHDOWN of the swing (at the latest _REACH_DOWN after the
             # swing's end: a foot still above the deck at the swing's end is lowered until it touches)
             if phase == _SWING:
-                step[0], step[S["landing"]] = _PLACED, t
+                step[0], step[S["landing"]], step[S["stance_since"]] = _PLACED, t, t
                 step[S["count"]] += 1
             else:
                 step[0], step[S["return_landing"]] = _SETTLE, t
@@ -716,8 +718,8 @@ class NeuralController(LeafSystem):
 
     def _begin_recovery_step(self, t, x, step, X_WD, up, xcom, nearest, com, w0):
         """A step of ``stance="recover"``: which foot and where (:func:`plan_step`, the gravito-inertial XcoM and
-        the CoM's gravito-inertial projection saying which foot is the less loaded), begun with the unloading of
-        that foot (the shift, :attr:`SteppingRule.apa_time`, its time in the placement's divergence)."""
+        the CoM's gravito-inertial projection saying which foot is the less loaded), the foot lifted at the next
+        update (through a shift phase of no duration: no APA)."""
         rule, S = self._rule, STEP_STATE
         model = self._model
         support = np.asarray(com[:2], float)

@@ -107,7 +107,9 @@ the habitual stance, the standing controller's resumption and the rule armed aga
   ``settle_time`` and ``stand_time`` has passed since the landing, the weight shift (an APA, ``apa_time``
   at least and until the XcoM lies within the stepped foot's reach, at most 1 s): the CoP law with ``c``
   the stepped foot's sole's middle, which brings the body over it with the CoP on the other foot; then the
-  closing step of the other foot to its place beside the stepped one as the feet stood before the first step;
+  closing step of the other foot to its place beside the stepped one as the feet stood before the first step
+  (the XcoM not over the stepped foot after 1 s: no closing step; the person stays on its step stance
+  under the CoP law and tries again when it has settled again: a loaded foot is not lifted);
 - on the closed stance the CoP law again until settled (as the brace), then the standing controller resumes:
   the legs' set-points relax to the habitual posture as after a closing step, the balance errors measured with
   their value at the resumption fading out (:data:`controller.TRANSFER_TIME`), the ankles' integral set to the
