@@ -388,7 +388,8 @@ def test_the_recover_stance_steps_on_a_moving_deck_and_stands(simulate):
     nothing and comes back), and 15 s after the step it stands: no fall recorded, each foot carrying at least
     10 % of the weight over the last second, the CoM within 6 deg of the deck's normal over the ankles'
     midpoint (a fall is 20 deg). Without the rule the same person falls in this sea (asserted too), so the
-    step is the recovery."""
+    step is the recovery. A case of the law's development (most moving-deck cases still fall: the README's
+    findings on independent persons)."""
     import dataclasses
 
     from data_io.synthetic.recipe import plan_session, stream_rng
