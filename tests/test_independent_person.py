@@ -381,15 +381,17 @@ def test_after_a_step_the_capture_stance_stands(simulate, seed, direction, force
 
 @pytest.mark.slow
 def test_the_recover_stance_steps_on_a_moving_deck_and_stands(simulate):
-    """``SteppingRule(stance="recover")`` on a moving deck (not a push): a person drawn as the study draws its
-    independent subjects (``plan_session`` of the sample's recipe with seed 102, subject 3: 1.68 m, 63 kg),
+    """``SteppingRule(stance="recover", closing="beside")`` on a moving deck (not a push): a person drawn as the
+    study draws its independent subjects (``plan_session`` of the sample's recipe with seed 102, subject 3:
+    1.68 m, 63 kg),
     its own sea with a significant wave height of 1.0 m (above the sample's 0.5-0.9 m), facing 0.79 rad, the
     trial's clock from its warm-up: the XcoM leaves its soles, it steps once (a foot's contact force falls to
     nothing and comes back), and 15 s after the step it stands: no fall recorded, each foot carrying at least
     10 % of the weight over the last second, the CoM within 6 deg of the deck's normal over the ankles'
     midpoint (a fall is 20 deg). Without the rule the same person falls in this sea (asserted too), so the
-    step is the recovery. A case of the law's development (most moving-deck cases still fall: the README's
-    findings on independent persons)."""
+    step is the recovery. A case of the law's development (most moving-deck cases still fall, and with the
+    study's ``closing="return"`` this one falls 4.7 s after its step: the README's findings on independent
+    persons)."""
     import dataclasses
 
     from data_io.synthetic.recipe import plan_session, stream_rng
@@ -404,7 +406,7 @@ def test_the_recover_stance_steps_on_a_moving_deck_and_stands(simulate):
     stand = plan.stand_point(trial.direction)
     first = trial.start - recordings.WARM_UP
     runs = {}
-    for name, rule in (("recover", SteppingRule(stance="recover")), ("none", None)):
+    for name, rule in (("recover", SteppingRule(stance="recover", closing="beside")), ("none", None)):
         runs[name] = simulate(plan.subject, sea.harmonics(), direction=trial.direction,
                               deck_point=np.array([stand[0], stand[1], recipe.layout.deck_height]), start=first,
                               duration=40.0, output_rate=100.0, ramp_duration=recordings.RAMP,
@@ -474,8 +476,8 @@ def test_a_stepping_rule_or_a_push_out_of_range_is_refused():
 
 
 def test_a_study_lets_its_independent_persons_step_only_when_its_recipe_says_so(monkeypatch):
-    """``StudyRecipe.independent_stepping``: the generator passes the person's own stepping rule to the simulation
-    when the recipe asks for it and none otherwise (the sample's persons, whose recipe does not, keep their
+    """``StudyRecipe.independent_stepping``: the generator passes the person's own stepping rule (the recovery
+    that returns the stepped foot to its place) to the simulation when the recipe asks for it and none otherwise (the sample's persons, whose recipe does not, keep their
     files); anything but True or False is refused, naming the field."""
     pytest.importorskip("pydrake")
     import dataclasses
@@ -504,4 +506,4 @@ def test_a_study_lets_its_independent_persons_step_only_when_its_recipe_says_so(
         plan = plan_session(dataclasses.replace(SAMPLE_RECIPE, independent_stepping=flag), 3)
         with pytest.raises(Stop):
             recordings.generate_independent_trial(plan, plan.trials[0])
-    assert passed[0] is None and passed[1] == SteppingRule()
+    assert passed[0] is None and passed[1] == SteppingRule(stance="recover", closing="return")

@@ -304,8 +304,8 @@ STEP_STATE = {"phase": slice(0, 1), "outside_time": slice(1, 2), "phase_start": 
               "q_hold": slice(24, 29), "inertia": slice(29, 34), "ready": slice(34, 35),
               "error_offset": slice(35, 37), "offset_start": slice(37, 38), "swing": slice(38, 39),
               "p_home_other": slice(39, 42), "inside_time": slice(42, 43), "offset_lr": slice(43, 46),
-              "next": slice(46, 47), "stance_since": slice(47, 48)}
-_STEP_SIZE = 48
+              "next": slice(46, 47), "stance_since": slice(47, 48), "closing_side": slice(48, 49)}
+_STEP_SIZE = 49
 #: s, the time constant over which the balance errors' offset at a landing fades (the CoM moved over the new
 #: stance in about a second).
 TRANSFER_TIME = 0.5
@@ -634,14 +634,19 @@ class NeuralController(LeafSystem):
                 return False
             if phase == _PLACED:
                 if since >= rule.stand_time - 1e-9 and step[S["inside_time"]][0] >= rule.settle_time - 1e-9:
-                    # settled on the step stance: the closing step, the other foot placed beside the stepped one as
-                    # they stood before the steps; first the weight shift onto the stepped foot (its APA)
-                    stepped = _SIDES[int(step[S["swing"]][0])]
-                    closing = _other(stepped)
-                    sign = 1.0 if closing == "left" else -1.0
+                    # settled on the step stance: the closing step, the stepped foot back to its place (closing
+                    # "return") or the other foot placed beside the stepped one as they stood before the steps
+                    # ("beside"); first the weight shift onto the foot that stays (its APA)
+                    stepped = _SIDES[int(step[3])]
+                    if rule.closing == "return":
+                        closing, target = stepped, np.array(step[S["p_home"]])
+                    else:
+                        closing = _other(stepped)
+                        sign = 1.0 if closing == "left" else -1.0
+                        target = self._ankle_in_deck(X_WD, stepped) + sign * step[S["offset_lr"]]
                     step[0], step[2], step[S["swing"]], step[S["next"]] = _SHIFT, t, _SIDES.index(closing), 1
+                    step[S["closing_side"]] = _SIDES.index(closing) + 1  # (0: none)
                     step[S["p_from"]] = self._ankle_in_deck(X_WD, closing)
-                    target = self._ankle_in_deck(X_WD, stepped) + sign * step[S["offset_lr"]]
                     step[S["p_to"]] = np.array([target[0], target[1], step[S["p_from"]][2]])
                     step[S["inside_time"]] = 0.0
                     return False
@@ -661,7 +666,7 @@ class NeuralController(LeafSystem):
                 t < step[2] + rule.apa_time - 1e-9 or not self._over_foot(x, X_WD, _other(side), t)):
             if t >= step[2] + _SHIFT_LIMIT - 1e-9:  # not over the stepped foot: no closing step yet (on the step
                 # stance again, its settling counted anew)
-                step[0], step[S["swing"]] = _PLACED, _SIDES.index(_other(side))
+                step[0], step[S["swing"]] = _PLACED, step[3]
                 step[1], step[S["inside_time"]] = 0.0, 0.0
                 step[S["stance_since"]] = t - rule.stand_time  # (the next attempt when settled again)
             return False  # the weight shift goes on until the XcoM is over the stepped foot

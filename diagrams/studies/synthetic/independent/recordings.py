@@ -34,7 +34,7 @@ person's own parameters (``balance.kind == "independent"``), the samples
 where a foot was unloaded or Hof's extrapolated CoM left the base of
 support, the person's steps over the recordings (``PersonTrial.steps``;
 empty unless ``StudyRecipe.independent_stepping`` lets the person step by
-its own rule), and the time series of :data:`INDEPENDENT_TRUTH_SERIES`.
+its own rule, :data:`STUDY_STEPPING`), and the time series of :data:`INDEPENDENT_TRUTH_SERIES`.
 """
 
 from __future__ import annotations
@@ -66,9 +66,13 @@ from diagrams.studies.synthetic.independent.simulation import PersonTrial, simul
 from diagrams.studies.synthetic.independent.stepping import SteppingRule
 from diagrams.studies.synthetic.fall import SubjectFell
 
-__all__ = ["INDEPENDENT_TRUTH_SERIES", "IPI_NODES", "NODE_BODY", "RAMP", "WARM_UP", "generate_independent_trial",
-           "ipi_nodes"]
+__all__ = ["INDEPENDENT_TRUTH_SERIES", "IPI_NODES", "NODE_BODY", "RAMP", "STUDY_STEPPING", "WARM_UP",
+           "generate_independent_trial", "ipi_nodes"]
 
+#: The stepping rule a study's independent persons step by when its recipe lets them: the recovery that
+#: ends with the stepped foot back on its place (the stepping module's ``stance="recover"``, ``closing="return"``;
+#: the sea trials' processing assumes a person who steps away comes back to its stance places).
+STUDY_STEPPING = SteppingRule(stance="recover", closing="return")
 WARM_UP = 10.0  # s simulated before the trial
 RAMP = 8.0  # s over which the ship's motion grows from rest at the warm-up's start
 _RATE = 100.0  # Hz, the simulation's output
@@ -289,7 +293,7 @@ def generate_independent_trial(plan: SessionPlan, trial: TrialPlan) -> TrialData
     run = simulate_person(person, plan.sea.harmonics(), direction=direction, deck_point=D, start=first,
                           duration=span, output_rate=_RATE, ramp_duration=RAMP,
                           rng=stream_rng(seed, s, k, "simulation"),
-                          stepping=SteppingRule() if recipe.independent_stepping else None)
+                          stepping=STUDY_STEPPING if recipe.independent_stepping else None)
     if run.fell:
         raise SubjectFell(f"{plan.name} {trial_name(k)} (attempt {plan.attempt}): independent person fell at "
                           f"{run.fall['time']:.2f} s ({run.fall['reason']})")

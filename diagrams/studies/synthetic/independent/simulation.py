@@ -104,8 +104,8 @@ class PersonTrial:
         mass: kg; ``direction`` rad; ``deck_point`` (3,) m, D in S (the deck below the ankles' midpoint).
         steps: the person's steps, in order, each a dict: ``foot`` ("left"/"right"), ``exit_time`` s (the
             XcoM's exit that the rule answered), ``start`` and ``end`` s (lift-off and landing),
-            ``displacement`` (3,) m (the ankle's, landing less lift-off, in S), ``closing_foot`` (the other),
-            ``closing_start`` and ``closing_end`` s (its closing step's lift-off and landing; None if the run
+            ``displacement`` (3,) m (the ankle's, landing less lift-off, in S), ``closing_foot`` (the other; the
+            stepped foot itself when it returned to its place), ``closing_start`` and ``closing_end`` s (its closing step's lift-off and landing; None if the run
             ended before), ``closing_displacement`` (3,) m (None likewise).
     """
 
@@ -487,6 +487,8 @@ def _step_records(states, time, origins, names) -> tuple:
         s = states[key]
         foot = ("left", "right")[int(s["foot"])]
         other = "right" if foot == "left" else "left"
+        if s["closing_side"] > 0:  # the recover stance's closing foot (the stepped foot itself when it returned)
+            other = ("left", "right")[int(s["closing_side"]) - 1]
         landed, closed = known(s["landing"]), known(s["return_landing"])
         out.append({"foot": foot, "exit_time": s["exit_time"], "start": s["lift_off"],
                     "end": s["landing"] if landed else None,

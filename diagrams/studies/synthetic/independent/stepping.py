@@ -106,10 +106,14 @@ the habitual stance, the standing controller's resumption and the rule armed aga
 - on the step stance the CoP law, no further step; when the XcoM has stayed inside the base of support for
   ``settle_time`` and ``stand_time`` has passed since the landing, the weight shift (an APA, ``apa_time``
   at least and until the XcoM lies within the stepped foot's reach, at most 1 s): the CoP law with ``c``
-  the stepped foot's sole's middle, which brings the body over it with the CoP on the other foot; then the
-  closing step of the other foot to its place beside the stepped one as the feet stood before the first step
-  (the XcoM not over the stepped foot after 1 s: no closing step; the person stays on its step stance
-  under the CoP law and tries again when it has settled again: a loaded foot is not lifted);
+  the sole's middle of the foot that stays, which brings the body over it with the CoP on the other foot; then,
+  ``closing="return"`` (the default), the stepped foot's return step to the place it stood on before the
+  step (the weight shifted onto the unmoved foot: the person back on its original stance, as the thesis'
+  sea trials assume of an MII, a step away and back), or ``closing="beside"``, the other foot's closing step
+  to its place beside the stepped one as the feet stood before the step (the weight shifted onto the stepped
+  foot: the person relocated); the XcoM not over the foot that stays after 1 s: no closing step, the person
+  stays on its step stance under the CoP law and tries again when it has settled again (a loaded foot is
+  not lifted);
 - on the closed stance the CoP law again until settled (as the brace), then the standing controller resumes:
   the legs' set-points relax to the habitual posture as after a closing step, the balance errors measured with
   their value at the resumption fading out (:data:`controller.TRANSFER_TIME`), the ankles' integral set to the
@@ -200,6 +204,9 @@ class SteppingRule:
     apa_time: float = 0.15  # s (APAs of compensatory steps: 0.1-0.2 s, McIlroy & Maki 1993; Rogers et al. 2001)
     settle_time: float = 0.5  # s
     brace_margin: float = 0.03  # m ("recover"): the XcoM this near the BoS's edge: the CoP law, feet in place
+    # "recover": after the step stance, the stepped foot back to its place ("return") or the other foot's
+    # closing step beside the stepped one ("beside")
+    closing: str = "return"
 
     def __post_init__(self):
         check_parameter(self.dwell, "dwell", 0.0, 2.0, "s")
@@ -219,6 +226,8 @@ class SteppingRule:
         check_parameter(self.apa_time, "apa_time", 0.0, 1.0, "s")
         check_parameter(self.settle_time, "settle_time", 0.0, 10.0, "s")
         check_parameter(self.brace_margin, "brace_margin", 0.0, 0.2, "m")
+        if self.closing not in ("return", "beside"):
+            raise ParameterError(f"{self.closing!r}", name="closing", expected="'return' or 'beside'")
 
 
 def _sole_in_deck(model, context, side, X_DW):
