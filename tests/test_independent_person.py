@@ -251,13 +251,15 @@ def test_a_person_whose_xcom_stays_inside_never_steps_and_records_as_without_the
 
     person = draw_independent_person(np.random.default_rng(seed), "x")
     runs = [simulate(person, _STILL, direction=0.4, deck_point=_DECK, start=0.0, duration=1.5, output_rate=50.0,
-                     rng=np.random.default_rng(seed), stepping=rule) for rule in (None, SteppingRule())]
-    assert runs[1].steps == () and runs[0].steps == ()
-    for name in ("joint_angles", "body_rotations", "body_origins", "com", "com_velocity", "xcom_outside",
-                 "actuation", "contact_force_world"):
-        np.testing.assert_array_equal(getattr(runs[0], name), getattr(runs[1], name), err_msg=name)
-    for side in ("left", "right"):
-        np.testing.assert_array_equal(runs[0].foot_force[side], runs[1].foot_force[side])
+                     rng=np.random.default_rng(seed), stepping=rule)
+            for rule in (None, SteppingRule(), SteppingRule(stance="recover"))]
+    assert all(run.steps == () for run in runs)
+    for run in runs[1:]:
+        for name in ("joint_angles", "body_rotations", "body_origins", "com", "com_velocity", "xcom_outside",
+                     "actuation", "contact_force_world"):
+            np.testing.assert_array_equal(getattr(runs[0], name), getattr(run, name), err_msg=name)
+        for side in ("left", "right"):
+            np.testing.assert_array_equal(runs[0].foot_force[side], run.foot_force[side])
 
 
 @pytest.mark.parametrize("seed, direction, force", [(None, 0.0, 100.0), (12, 1.0, 100.0), (None, 0.0, -70.0),
@@ -377,6 +379,82 @@ def test_after_a_step_the_capture_stance_stands(simulate, seed, direction, force
     assert np.ptp(pitch) < 1.0 and np.ptp(roll) < 1.0
 
 
+@pytest.mark.slow
+def test_the_recover_stance_steps_on_a_moving_deck_and_stands(simulate):
+    """``SteppingRule(stance="recover", closing="beside")`` on a moving deck (not a push): a person drawn as the
+    study draws its independent subjects (``plan_session`` of the sample's recipe with seed 102, subject 3:
+    1.68 m, 63 kg),
+    its own sea with a significant wave height of 1.0 m (above the sample's 0.5-0.9 m), facing 0.79 rad, the
+    trial's clock from its warm-up: the XcoM leaves its soles, it steps once (a foot's contact force falls to
+    nothing and comes back), and 15 s after the step it stands: no fall recorded, each foot carrying at least
+    10 % of the weight over the last second, the CoM within 6 deg of the deck's normal over the ankles'
+    midpoint (a fall is 20 deg). Without the rule the same person falls in this sea (asserted too), so the
+    step is the recovery. A case of the law's development (most moving-deck cases still fall, and with the
+    study's ``closing="return"`` this one falls 4.7 s after its step: the README's findings on independent
+    persons)."""
+    import dataclasses
+
+    from data_io.synthetic.recipe import plan_session, stream_rng
+    from data_io.synthetic.sample import SAMPLE_RECIPE
+    from diagrams.studies.synthetic.independent import recordings
+    from diagrams.studies.synthetic.independent.stepping import SteppingRule
+
+    recipe = dataclasses.replace(SAMPLE_RECIPE, seed=102)
+    plan = plan_session(recipe, 3)
+    trial = plan.trials[1]
+    sea = dataclasses.replace(plan.sea, significant_wave_height=1.0)
+    stand = plan.stand_point(trial.direction)
+    first = trial.start - recordings.WARM_UP
+    runs = {}
+    for name, rule in (("recover", SteppingRule(stance="recover", closing="beside")), ("none", None)):
+        runs[name] = simulate(plan.subject, sea.harmonics(), direction=trial.direction,
+                              deck_point=np.array([stand[0], stand[1], recipe.layout.deck_height]), start=first,
+                              duration=40.0, output_rate=100.0, ramp_duration=recordings.RAMP,
+                              rng=stream_rng(recipe.seed, 3, trial.index, "simulation"), stepping=rule)
+    assert runs["none"].fall is not None
+    run = runs["recover"]
+    assert run.fall is None
+    assert len(run.steps) == 1 and run.steps[0]["end"] is not None
+    step = run.steps[0]
+    assert step["start"] < run.time[-1] - 15.0
+    force_z = run.foot_force[step["foot"]][:, 2]
+    assert force_z[(run.time > step["start"] + 0.1) & (run.time < step["end"] - 0.05)].max() < 1.0
+    last = run.time > run.time[-1] - 1.0
+    for side in ("left", "right"):
+        assert run.foot_force[side][last, 2].min() > 0.1 * run.mass * GRAVITY, side
+    r = run.com - 0.5 * (run.body_origins[:, run.body_names.index("left_foot")]
+                         + run.body_origins[:, run.body_names.index("right_foot")])
+    lean = np.degrees(np.arccos(r[:, 2] / np.linalg.norm(r, axis=1)))
+    assert lean[last].max() < 6.0
+
+
+def test_the_gravito_inertial_xcom_lies_where_the_tilted_vertical_through_the_com_meets_the_deck():
+    """``extrapolated_com(..., up_W)`` (the "recover" stance's XcoM on a moving deck): a person at rest on a level
+    deck, the gravito-inertial vertical tilted by 5 deg towards the deck's +Y (a lateral acceleration of
+    g tan 5 deg towards -Y, or the deck rolled): the XcoM moves from the CoM's place by -l tan(5 deg) along Y, l the
+    CoM's height above the ankles (7-10 cm for an adult; the CoP that holds the CoM still is there), to 1e-9 m,
+    and not along X; with the deck's normal as the vertical it is the CoM's place (the body at rest)."""
+    pytest.importorskip("pydrake")
+    from pydrake.systems.framework import DiagramBuilder
+
+    from diagrams.studies.synthetic.independent.person import add_person_on_deck, place_person
+    from diagrams.studies.synthetic.independent.stepping import extrapolated_com
+
+    person = draw_independent_person(np.random.default_rng(5), "x")
+    model = add_person_on_deck(DiagramBuilder(), person.body, person.balance)
+    context = model.plant.CreateDefaultContext()
+    X_WD = model.plant.EvalBodyPoseInWorld(context, model.deck_body)
+    place_person(model, context, X_WD, 0.3)
+    V_WD = model.plant.EvalBodySpatialVelocityInWorld(context, model.deck_body)
+    tilt = np.radians(5.0)
+    level, com, _ = extrapolated_com(model, context, X_WD, V_WD)
+    tilted, _, _ = extrapolated_com(model, context, X_WD, V_WD, np.array([0.0, np.sin(tilt), np.cos(tilt)]))
+    l = com[2] - person.body.ankle_height
+    np.testing.assert_allclose(level, com[:2], atol=1e-9)
+    np.testing.assert_allclose(tilted - level, [0.0, -l * np.tan(tilt)], atol=1e-9)
+    assert 0.07 < l * np.tan(tilt) < 0.1
+
+
 def test_a_stepping_rule_or_a_push_out_of_range_is_refused():
     pytest.importorskip("pydrake")
     from data_io.errors import ParameterError
@@ -387,6 +465,10 @@ def test_a_stepping_rule_or_a_push_out_of_range_is_refused():
         SteppingRule(swing_time=5.0)
     with pytest.raises(ParameterError, match="max_length"):
         SteppingRule(min_length=0.4, max_length=0.3)
+    with pytest.raises(ParameterError, match="stance"):
+        SteppingRule(stance="walk")
+    with pytest.raises(ParameterError, match="brace_margin"):
+        SteppingRule(stance="recover", brace_margin=-0.01)
     person = IndependentPerson("x", IndependentBody(stature=1.75, mass=75.0), IndependentBalance())
     with pytest.raises(ParameterError, match="push"):
         simulate_person(person, _STILL, direction=0.0, deck_point=_DECK, start=0.0, duration=0.1,
@@ -394,8 +476,8 @@ def test_a_stepping_rule_or_a_push_out_of_range_is_refused():
 
 
 def test_a_study_lets_its_independent_persons_step_only_when_its_recipe_says_so(monkeypatch):
-    """``StudyRecipe.independent_stepping``: the generator passes the person's own stepping rule to the simulation
-    when the recipe asks for it and none otherwise (the sample's persons, whose recipe does not, keep their
+    """``StudyRecipe.independent_stepping``: the generator passes the person's own stepping rule (the recovery
+    that returns the stepped foot to its place) to the simulation when the recipe asks for it and none otherwise (the sample's persons, whose recipe does not, keep their
     files); anything but True or False is refused, naming the field."""
     pytest.importorskip("pydrake")
     import dataclasses
@@ -424,4 +506,4 @@ def test_a_study_lets_its_independent_persons_step_only_when_its_recipe_says_so(
         plan = plan_session(dataclasses.replace(SAMPLE_RECIPE, independent_stepping=flag), 3)
         with pytest.raises(Stop):
             recordings.generate_independent_trial(plan, plan.trials[0])
-    assert passed[0] is None and passed[1] == SteppingRule()
+    assert passed[0] is None and passed[1] == SteppingRule(stance="recover", closing="return")

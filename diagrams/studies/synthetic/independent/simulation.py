@@ -104,8 +104,8 @@ class PersonTrial:
         mass: kg; ``direction`` rad; ``deck_point`` (3,) m, D in S (the deck below the ankles' midpoint).
         steps: the person's steps, in order, each a dict: ``foot`` ("left"/"right"), ``exit_time`` s (the
             XcoM's exit that the rule answered), ``start`` and ``end`` s (lift-off and landing),
-            ``displacement`` (3,) m (the ankle's, landing less lift-off, in S), ``closing_foot`` (the other),
-            ``closing_start`` and ``closing_end`` s (its closing step's lift-off and landing; None if the run
+            ``displacement`` (3,) m (the ankle's, landing less lift-off, in S), ``closing_foot`` (the other; the
+            stepped foot itself when it returned to its place), ``closing_start`` and ``closing_end`` s (its closing step's lift-off and landing; None if the run
             ended before), ``closing_displacement`` (3,) m (None likewise).
     """
 
@@ -266,7 +266,7 @@ def simulate_person(person: IndependentPerson, harmonics: HarmonicMotion, *, dir
     neural = builder.AddSystem(NeuralController(model, balance, references, tonic, mgh, trunk_mgh,
                                                 rng.standard_normal((steps, 2)), start,
                                                 set_points=np.array([start_posture[n] for n in JOINTS]),
-                                                stepping=stepping, direction=direction))
+                                                stepping=stepping, direction=direction, gravitoinertial_up=up))
     builder.Connect(plant.get_state_output_port(), sensors.get_plant_state_input_port())
     builder.Connect(sensors.get_output_port(), delay.get_input_port())
     builder.Connect(delay.get_output_port(), neural.get_delayed_channels_input_port())
@@ -401,8 +401,11 @@ def _record(model, simulator, diagram, neural, harmonics, deck_point, direction,
     for k, t in enumerate(time):
         simulator.AdvanceTo(t)
         state = neural.step_state(neural_context)
-        if state["phase"] != 0 or state["count"] > 0:  # a step under way (its count at the landing) or done
-            steps[int(state["count"]) - (0 if state["phase"] == 1 else 1)] = state
+        if state["phase"] not in (0, 6) or state["count"] > 0:
+            # a step under way (its count at the landing) or done (not a brace without a step: phase 6)
+            # (before its landing: its swing, or the unloading before its lift-off)
+            before = state["phase"] == 1 or (state["phase"] == 4 and state["next"] == 0)
+            steps[int(state["count"]) - (0 if before else 1)] = state
         X_WD = plant.EvalBodyPoseInWorld(plant_context, model.deck_body)
         tracking = max(tracking, float(np.linalg.norm(X_WD.translation() - q_prescribed[k, :3])))
         # S from D: same axes, D at deck_point in S
@@ -484,6 +487,8 @@ def _step_records(states, time, origins, names) -> tuple:
         s = states[key]
         foot = ("left", "right")[int(s["foot"])]
         other = "right" if foot == "left" else "left"
+        if s["closing_side"] > 0:  # the recover stance's closing foot (the stepped foot itself when it returned)
+            other = ("left", "right")[int(s["closing_side"]) - 1]
         landed, closed = known(s["landing"]), known(s["return_landing"])
         out.append({"foot": foot, "exit_time": s["exit_time"], "start": s["lift_off"],
                     "end": s["landing"] if landed else None,

@@ -83,6 +83,42 @@ person is taken to predict its XcoM over its neural delay (an internal model, va
 "A multisensory integration model of human stance control", Biol. Cybern. 80:299-308); with the sensed
 XcoM, 0.1-0.2 s old, the law does not hold the step stance (the README's findings on independent persons).
 
+``stance="recover"`` (opt-in; the choice of this module, a whole recovery on a moving deck): the capture
+stance's CoP law above, with the XcoM of the pendulum on an accelerating, tilted deck, a closing step back to
+the habitual stance, the standing controller's resumption and the rule armed again:
+
+- the XcoM (trigger, placement, law) is the gravito-inertial one,
+  ``XcoM = x - l u_xy / u_z + v / w0``, ``u`` the gravito-inertial vertical at the deck in D (the specific
+  force's direction, as the otoliths sense it): on a deck that accelerates or is tilted the inverted
+  pendulum's equilibrium CoP lies where the gravito-inertial vertical through the CoM meets the deck, not
+  below the CoM along the deck's normal (the pendulum in the deck's frame, with the effective gravity of an
+  accelerated frame; Hof 2008's XcoM on a moving support); the CoM's projection along it says which foot
+  carries the body;
+- a brace: the XcoM within ``brace_margin`` of the base of support's edge (inside) turns on the CoP law on
+  the feet in place (a fixed-support response: Maki & McIlroy 1997), until the XcoM has stayed farther in
+  for ``settle_time`` and at least ``stand_time`` has passed, when the standing controller resumes; the XcoM
+  outside the hull for ``dwell`` (from standing or a brace) starts a step;
+- the step: the foot and the place as above (the foot lifted at once: compensatory steps' APAs are mostly
+  absent, McIlroy & Maki 1999, "The control of lateral stability during rapid stepping reactions evoked by
+  antero-posterior perturbation: does anticipatory control play a role?", Gait Posture 9:190-198); its
+  landing is the foot's touchdown after 80 % of the swing (a foot still above the deck at the swing's end is
+  lowered for up to 0.2 s, the swing's command kept at a quarter until then);
+- on the step stance the CoP law, no further step; when the XcoM has stayed inside the base of support for
+  ``settle_time`` and ``stand_time`` has passed since the landing, the weight shift (an APA, ``apa_time``
+  at least and until the XcoM lies within the stepped foot's reach, at most 1 s): the CoP law with ``c``
+  the sole's middle of the foot that stays, which brings the body over it with the CoP on the other foot; then,
+  ``closing="return"`` (the default), the stepped foot's return step to the place it stood on before the
+  step (the weight shifted onto the unmoved foot: the person back on its original stance, as the thesis'
+  sea trials assume of an MII, a step away and back), or ``closing="beside"``, the other foot's closing step
+  to its place beside the stepped one as the feet stood before the step (the weight shifted onto the stepped
+  foot: the person relocated); the XcoM not over the foot that stays after 1 s: no closing step, the person
+  stays on its step stance under the CoP law and tries again when it has settled again (a loaded foot is
+  not lifted);
+- on the closed stance the CoP law again until settled (as the brace), then the standing controller resumes:
+  the legs' set-points relax to the habitual posture as after a closing step, the balance errors measured with
+  their value at the resumption fading out (:data:`controller.TRANSFER_TIME`), the ankles' integral set to the
+  pitch torque the legs held (no jump in the ankles' torque); the rule may fire again after ``refractory`` s.
+
 While a foot swings, the standing foot's ankle holds its own load (the
 tonic torque of the configuration with the whole weight on that foot, its
 centre of pressure held within the sole) and the ankles' balance law and its
@@ -94,7 +130,9 @@ hips' frontal channel half each.
 
 Status: opt-in (``simulate_person(..., stepping=SteppingRule())``; the
 study's generator does not pass it, so the bundled trials are unchanged);
-``stance="closing"`` is the default (the rule as it was), ``"capture"`` the step stance's law above.
+``stance="closing"`` is the default (the rule as it was), ``"capture"`` the step stance's law above,
+``"recover"`` the recovery above (what it achieves on moving decks, and what not: the README's findings on
+independent persons).
 What is shown (``tests/test_independent_person.py``): a trial in which the
 rule never fires records bit for bit what it records without the rule; a
 push forward or backward makes the person lift a foot, swing it, place it
@@ -158,9 +196,17 @@ class SteppingRule:
     landing_lag: float = 0.15  # s, the foot's load taken this long after the swing's end (the XcoM's growth then)
     swing_frequency: float = 4.0  # Hz, the swing's motor command: a PD of this natural frequency on the leg
     swing_damping_ratio: float = 0.7
-    stance: str = "closing"  # after the step: "closing" (the other foot follows) or "capture" (module docstring)
+    stance: str = "closing"  # after the step: "closing", "capture" or "recover" (module docstring)
     capture_gain: float = 0.5  # k of the step stance's CoP law, CoP = XcoM + k (XcoM - the stance's centre)
     min_load: float = 0.1  # of the weight, the least each foot carries in the step stance's law
+    # "recover" only (module docstring): the unloading of a foot before its lift-off (an APA), the XcoM inside
+    # the base of support this long before the closing step and before the standing controller resumes
+    apa_time: float = 0.15  # s (APAs of compensatory steps: 0.1-0.2 s, McIlroy & Maki 1993; Rogers et al. 2001)
+    settle_time: float = 0.5  # s
+    brace_margin: float = 0.03  # m ("recover"): the XcoM this near the BoS's edge: the CoP law, feet in place
+    # "recover": after the step stance, the stepped foot back to its place ("return") or the other foot's
+    # closing step beside the stepped one ("beside")
+    closing: str = "return"
 
     def __post_init__(self):
         check_parameter(self.dwell, "dwell", 0.0, 2.0, "s")
@@ -173,10 +219,15 @@ class SteppingRule:
         check_parameter(self.refractory, "refractory", 0.0, 60.0, "s")
         check_parameter(self.swing_frequency, "swing_frequency", 0.1, 20.0, "Hz")
         check_parameter(self.swing_damping_ratio, "swing_damping_ratio", 0.0, 5.0, "")
-        if self.stance not in ("closing", "capture"):
-            raise ParameterError(f"{self.stance!r}", name="stance", expected="'closing' or 'capture'")
+        if self.stance not in ("closing", "capture", "recover"):
+            raise ParameterError(f"{self.stance!r}", name="stance", expected="'closing', 'capture' or 'recover'")
         check_parameter(self.capture_gain, "capture_gain", 0.0, 5.0, "")
         check_parameter(self.min_load, "min_load", 0.0, 0.5, "of the weight")
+        check_parameter(self.apa_time, "apa_time", 0.0, 1.0, "s")
+        check_parameter(self.settle_time, "settle_time", 0.0, 10.0, "s")
+        check_parameter(self.brace_margin, "brace_margin", 0.0, 0.2, "m")
+        if self.closing not in ("return", "beside"):
+            raise ParameterError(f"{self.closing!r}", name="closing", expected="'return' or 'beside'")
 
 
 def _sole_in_deck(model, context, side, X_DW):
@@ -197,9 +248,12 @@ def base_of_support(model, context, X_WD) -> tuple[np.ndarray, dict]:
     return (np.concatenate(points) if points else np.zeros((0, 2))), standing
 
 
-def extrapolated_com(model, context, X_WD, V_WD) -> tuple[np.ndarray, np.ndarray, float]:
+def extrapolated_com(model, context, X_WD, V_WD, up_W=None) -> tuple[np.ndarray, np.ndarray, float]:
     """Hof's XcoM (2,) m and the CoM (3,) m in D, and ``w0`` rad/s (module docstring); ``V_WD`` the deck's
-    spatial velocity in W (the CoM's velocity is taken relative to the deck)."""
+    spatial velocity in W (the CoM's velocity is taken relative to the deck). ``up_W`` (3,) in W, the
+    gravito-inertial vertical at the deck (``-f/|f|``, f the specific force; the module docstring's moving
+    deck): the XcoM of the pendulum in the deck's frame, ``x - l u_xy / u_z + v / w0`` (u = ``up_W`` in D);
+    None: the deck's normal, ``x + v / w0``."""
     plant = model.plant
     com_W = plant.CalcCenterOfMassPositionInWorld(context, [model.person])
     v_W = plant.CalcCenterOfMassTranslationalVelocityInWorld(context, [model.person])
@@ -210,7 +264,11 @@ def extrapolated_com(model, context, X_WD, V_WD) -> tuple[np.ndarray, np.ndarray
     v_D = R_DW @ v_rel
     l = com_D[2] - model.body.ankle_height
     w0 = float(np.sqrt(GRAVITY / max(l, 0.1)))
-    return com_D[:2] + v_D[:2] / w0, com_D, w0
+    xcom = com_D[:2] + v_D[:2] / w0
+    if up_W is not None:
+        u = R_DW @ np.asarray(up_W, dtype=float)
+        xcom = xcom - l * u[:2] / u[2]
+    return xcom, com_D, w0
 
 
 def _nearest_on_hull(point, points):
@@ -232,19 +290,23 @@ def _nearest_on_hull(point, points):
     return inside, best
 
 
-def step_wanted(model, context, X_WD, V_WD) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray, float]:
+def step_wanted(model, context, X_WD, V_WD, up_W=None) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray, float]:
     """Whether the XcoM is outside the base of support now: (outside, XcoM (2,), the hull's nearest point
-    (2,), the CoM (3,) in D, w0)."""
+    (2,), the CoM (3,) in D, w0); ``up_W`` as :func:`extrapolated_com`'s."""
     points, _ = base_of_support(model, context, X_WD)
-    xcom, com, w0 = extrapolated_com(model, context, X_WD, V_WD)
+    xcom, com, w0 = extrapolated_com(model, context, X_WD, V_WD, up_W)
     if len(points) < 3:
         return True, xcom, xcom.copy(), com, w0
     inside, nearest = _nearest_on_hull(xcom, points)
     return (not inside), xcom, nearest, com, w0
 
 
-def plan_step(rule: SteppingRule, model, context, X_WD, xcom, nearest, com, w0, direction) -> tuple[str, np.ndarray]:
-    """The stepping foot and its displacement (3,) m in D (module docstring: which foot, where to)."""
+def plan_step(rule: SteppingRule, model, context, X_WD, xcom, nearest, com, w0, direction,
+              extra_time: float = 0.0) -> tuple[str, np.ndarray]:
+    """The stepping foot and its displacement (3,) m in D (module docstring: which foot, where to);
+    ``extra_time`` s before the lift-off (an APA) added to the XcoM's divergence until the landing; ``com``
+    (2 or 3,) m in D, the point whose distance across the person from each ankle says which foot is the
+    less loaded."""
     X_DW = X_WD.inverse()
     excess = np.asarray(xcom, float) - np.asarray(nearest, float)
     e0 = float(np.linalg.norm(excess))
@@ -259,7 +321,7 @@ def plan_step(rule: SteppingRule, model, context, X_WD, xcom, nearest, com, w0, 
         across = {side: abs((ankles[side][:2] - com[:2]) @ left) for side in ("left", "right")}
         foot = max(across, key=across.get)
     # the XcoM at the landing, diverging from the hull's edge; the foot's ankle placed b beyond it along n
-    landing = np.asarray(nearest, float) + excess * np.exp(w0 * (rule.swing_time + rule.landing_lag))
+    landing = np.asarray(nearest, float) + excess * np.exp(w0 * (rule.swing_time + rule.landing_lag + extra_time))
     length = float(np.clip((landing - ankles[foot][:2]) @ n + rule.margin, rule.min_length, rule.max_length))
     return foot, np.array([n[0] * length, n[1] * length, 0.0])
 
