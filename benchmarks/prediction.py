@@ -26,7 +26,7 @@ import time
 
 import numpy as np
 
-from sysid.prediction import MODELS, leave_one_trial_out, person_scores
+from sysid.prediction import MODELS, leave_one_trial_out_study, person_scores
 from sysid.pipeline import open_study, process_study
 
 import record  # benchmarks/record.py: the results document
@@ -44,7 +44,8 @@ def _kinds(study) -> dict:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--study", default="sample", help="a study folder (default: the bundled sample)")
-    parser.add_argument("--workers", type=int, default=2, help="worker processes for the processing (default 2)")
+    parser.add_argument("--workers", type=int, default=2,
+                        help="worker processes for the processing and the held-out folds (default 2)")
     parser.add_argument("--bootstrap", type=int, default=50, help="bootstrap resamples of each fit (default 50)")
     parser.add_argument("--include-model", action="store_true",
                         help="also the on-model subjects (printed, not counted in the last line)")
@@ -58,13 +59,15 @@ def main(argv=None) -> int:
     for failure in failures:  # recordings the processing cannot place or read: said, and left out
         print(f"left out: {failure.key}: {failure.message}", flush=True)
     counted, lines = [], []
+    # every person's folds on one pool of the workers (each fold identifies its person on the other trials)
+    folds = leave_one_trial_out_study(processed, chosen, bootstrap=args.bootstrap, workers=args.workers)
     for subject in chosen:
-        trials = {k: p for k, p in processed.items() if k.rsplit("_trial", 1)[0] == subject}
-        if len(trials) < 2:
+        held_out = folds[subject]
+        if not held_out:
+            trials = [k for k in processed if k.rsplit("_trial", 1)[0] == subject]
             print(f"{subject} ({kinds[subject]}): {len(trials)} trial(s) processed, none to hold out: not judged",
                   flush=True)
             continue
-        held_out = leave_one_trial_out(trials, subject, bootstrap=args.bootstrap)
         for h in held_out:
             model = h["model"]
             notes = ",".join(sorted({w.code for w in model.warnings})) or "none"

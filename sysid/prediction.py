@@ -49,10 +49,10 @@ from diagrams.studies.mii_criteria import (MII_REFRACTORY, MII_WINDOW, GrahamCri
                                            predicted_mii_events, sole_centre_of_force)
 from sysid.identification import posture_error, predict_response, trial_response
 from sysid.diagnostics import checked_response
-from sysid.pipeline import SETTLING, identify_subject
+from sysid.pipeline import SETTLING, identify_subject, run_tasks
 from sysid.posture import moment_about_deck_point
 
-__all__ = ["MODELS", "Prediction", "leave_one_trial_out", "person_scores", "rigid_block_prediction",
+__all__ = ["MODELS", "Prediction", "leave_one_trial_out", "leave_one_trial_out_study", "person_scores", "rigid_block_prediction",
            "score_prediction"]
 
 #: the predictions compared, the identified model first
@@ -185,25 +185,52 @@ def _training_mean_posture(model) -> np.ndarray:
     return angles.mean(axis=0)
 
 
-def leave_one_trial_out(processed: Mapping, subject: str, *, bootstrap: int = 50, delays=None) -> list[dict]:
+def _held_out_fold(trials: Mapping, subject: str, held: str, bootstrap: int, delays) -> dict:
+    """One fold of :func:`leave_one_trial_out`: ``subject`` identified on ``trials`` less ``held``, and
+    ``held`` predicted by the three models (module docstring)."""
+    training = {k: p for k, p in trials.items() if k != held}
+    model = identify_subject(training, subject, bootstrap=bootstrap, delays=delays, draws=0)  # no bands here
+    p = trials[held]
+    response, _, _ = checked_response(p, trial_response(p, model.params), subject, held)
+    support = capture_support(p)
+    predictions = {}
+    result, _ = predict_response(response, model.controller, pivot=model.pivot)
+    predictions["identified"] = score_prediction("identified", p, response, result, model.pivot, support=support)
+    thesis = model.controller.replace(roll_gain=model.thesis_gains[0], pitch_gain=model.thesis_gains[1])
+    result, _ = predict_response(response, thesis, pivot=model.pivot)
+    predictions["thesis"] = score_prediction("thesis", p, response, result, model.pivot, support=support)
+    predictions["graham"] = rigid_block_prediction(p, response, _training_mean_posture(model), support=support)
+    return {"trial": held, "model": model, "predictions": predictions}
+
+
+def _subject_of(key: str) -> str:
+    return key.rsplit("_trial", 1)[0]
+
+
+def leave_one_trial_out(processed: Mapping, subject: str, *, bootstrap: int = 50, delays=None,
+                        workers: int = 1) -> list[dict]:
     """Per held-out trial of ``subject`` (``processed``: their ``{key: ProcessedTrial}``, two or more):
-    ``{"trial", "model" (the SubjectModel fitted on the others), "predictions": {name: Prediction}}``."""
-    keys = [k for k in processed if k.rsplit("_trial", 1)[0] == subject]
-    out = []
-    for held in keys:
-        training = {k: processed[k] for k in keys if k != held}
-        model = identify_subject(training, subject, bootstrap=bootstrap, delays=delays, draws=0)  # no bands here
-        p = processed[held]
-        response, _, _ = checked_response(p, trial_response(p, model.params), subject, held)
-        support = capture_support(p)
-        predictions = {}
-        result, _ = predict_response(response, model.controller, pivot=model.pivot)
-        predictions["identified"] = score_prediction("identified", p, response, result, model.pivot, support=support)
-        thesis = model.controller.replace(roll_gain=model.thesis_gains[0], pitch_gain=model.thesis_gains[1])
-        result, _ = predict_response(response, thesis, pivot=model.pivot)
-        predictions["thesis"] = score_prediction("thesis", p, response, result, model.pivot, support=support)
-        predictions["graham"] = rigid_block_prediction(p, response, _training_mean_posture(model), support=support)
-        out.append({"trial": held, "model": model, "predictions": predictions})
+    ``{"trial", "model" (the SubjectModel fitted on the others), "predictions": {name: Prediction}}``; the
+    folds on ``workers`` processes (:func:`sysid.pipeline.run_tasks`; the same results in any number)."""
+    return leave_one_trial_out_study(processed, [subject], bootstrap=bootstrap, delays=delays,
+                                     workers=workers)[subject]
+
+
+def leave_one_trial_out_study(processed: Mapping, subjects, *, bootstrap: int = 50, delays=None,
+                              workers: int = 1) -> dict:
+    """``{subject: leave_one_trial_out(...)}`` for each of ``subjects`` with two or more trials in
+    ``processed``, every subject's folds one pool of ``workers`` processes (the folds are independent: a
+    subject identified on its other trials)."""
+    tasks, owners = [], []
+    for subject in subjects:
+        trials = {k: p for k, p in processed.items() if _subject_of(k) == subject}
+        for held in trials if len(trials) >= 2 else ():
+            tasks.append((trials, subject, held, bootstrap, delays))
+            owners.append(subject)
+    folds = run_tasks(_held_out_fold, tasks, workers=workers, labels=[t[2] for t in tasks])
+    out = {subject: [] for subject in subjects}
+    for subject, fold in zip(owners, folds):
+        out[subject].append(fold)
     return out
 
 
