@@ -27,7 +27,7 @@ import time
 import numpy as np
 
 from diagrams.studies.mii_criteria import MII_WINDOW, trial_mii_comparison
-from sysid.pipeline import identify_study, open_study, process_study, simulate_trials, trial_key
+from sysid.pipeline import identify_study, open_study, process_study, simulate_trials, subject_of_key, trial_key
 
 import record  # benchmarks/record.py: the results document
 
@@ -49,7 +49,7 @@ def main(argv=None) -> int:
     totals = {"hits": 0, "misses": 0, "false_alarms": 0}
     print(f"hit window: a step starting {MII_WINDOW[0]:+g}..{MII_WINDOW[1]:+g} s from a predicted exit")
     for key in keys:
-        subject = key.rsplit("_trial", 1)[0]
+        subject = subject_of_key(key)
         response, result = models[subject].responses[key], simulations[key].result
         raw = trial_mii_comparison(processed[key], response, result, stance_offset=False).summary()
         comparison = trial_mii_comparison(processed[key], response, result)

@@ -27,7 +27,7 @@ import time
 import numpy as np
 
 from sysid.prediction import MODELS, leave_one_trial_out_study, person_scores
-from sysid.pipeline import open_study, process_study
+from sysid.pipeline import open_study, process_study, subject_of_key
 
 import record  # benchmarks/record.py: the results document
 
@@ -64,7 +64,7 @@ def main(argv=None) -> int:
     for subject in chosen:
         held_out = folds[subject]
         if not held_out:
-            trials = [k for k in processed if k.rsplit("_trial", 1)[0] == subject]
+            trials = [k for k in processed if subject_of_key(k) == subject]
             print(f"{subject} ({kinds[subject]}): {len(trials)} trial(s) processed, none to hold out: not judged",
                   flush=True)
             continue

@@ -438,10 +438,11 @@ def process_trial(trial, platform: Mapping, *, nav: ShipMotion | None = None,
     keep = inside & (np.abs(t - head_stomp.time) > STOMP_MARGIN) & ~fault
     # and away from the steps (ProcessedTrial.capture_inside): a swinging foot's load is on the other foot
     stepping = stepping_mask(capture_time, steps, margin=STEP_MARGIN)
-    keep &= np.interp(t, capture_time, stepping.astype(float)) == 0.0
+    near_step = np.interp(t, capture_time, stepping.astype(float)) != 0.0  # at the AHRS's samples
+    keep &= ~near_step
     if np.count_nonzero(keep) < 10 * ahrs.sample_rate:
         rate = ahrs.sample_rate
-        stepped = np.count_nonzero(inside & (np.interp(t, capture_time, stepping.astype(float)) != 0.0))
+        stepped = np.count_nonzero(inside & near_step)
         raise DataFormatError(
             f"{label}: only {np.count_nonzero(keep) / rate:.1f} s of the AHRS's samples have every recording, "
             f"the person standing on both feet, away from the stomp and the ends ({np.count_nonzero(inside) / rate:.1f} "

@@ -145,7 +145,7 @@ from sysid.uncertainty import DRAWS, gain_distribution, trial_band, upright_stab
 __all__ = ["ERROR_REFERENCES", "OUTLIER_FLOOR_DEG", "OUTLIER_MADS", "STABILITY_INTERVAL", "SubjectModel",
            "TrialComparison", "TrialSimulation", "check_output_apart", "trial_record", "compare_trial", "direction_statistics",
            "identify_study",
-           "identify_subject", "judge_stability", "open_study", "process_study", "simulate_trials", "trial_key",
+           "identify_subject", "judge_stability", "open_study", "process_study", "simulate_trials", "subject_of_key", "trial_key",
            "run_tasks", "available_workers", "LostTask", "TrialFailure"]
 
 #: the pipeline's error-reference choices (module docstring)
@@ -197,6 +197,11 @@ def open_study(folder_or_index):
 def trial_key(trial) -> str:
     """The trial's name in every output: ``<subject>_trial<k>``."""
     return f"{trial.subject}_trial{trial.trial}"
+
+
+def subject_of_key(key: str) -> str:
+    """The subject of a :func:`trial_key` (``<subject>_trial<k>`` -> ``<subject>``)."""
+    return key.rsplit("_trial", 1)[0]
 
 
 @dataclass(frozen=True)
@@ -441,7 +446,7 @@ def identify_subject(processed: Mapping, subject: str | None = None, *, error_re
                              expected=" or ".join(ERROR_REFERENCES))
     if not processed:
         raise ParameterError("no processed trials", name="processed", expected="a subject's trials")
-    subject = subject or next(iter(processed)).rsplit("_trial", 1)[0]
+    subject = subject or subject_of_key(next(iter(processed)))
     trials = list(processed.values())
     masses = subject_mass(trials)
     mass = float(masses.mass)
@@ -552,8 +557,8 @@ def identify_study(processed: Mapping, *, error_reference: str = "identified", b
     or, when ``failures`` is a list, is left out and each of their trials recorded there as a
     :class:`TrialFailure` (the other subjects go on).
     """
-    subjects = sorted({key.rsplit("_trial", 1)[0] for key in processed})
-    tasks = [({k: p for k, p in processed.items() if k.rsplit("_trial", 1)[0] == s}, s, error_reference, bootstrap,
+    subjects = sorted({subject_of_key(key) for key in processed})
+    tasks = [({k: p for k, p in processed.items() if subject_of_key(k) == s}, s, error_reference, bootstrap,
               delays, calibrate, draws) for s in subjects]
     models = run_tasks(_identify_one, tasks, workers=workers, progress=progress, labels=subjects, counts=counts,
                        errors="raise" if failures is None else "record")
@@ -562,7 +567,7 @@ def identify_study(processed: Mapping, *, error_reference: str = "identified", b
         if isinstance(model, (LostTask, FailedTask)):
             lost = isinstance(model, LostTask)
             for key in processed:
-                if key.rsplit("_trial", 1)[0] == subject:
+                if subject_of_key(key) == subject:
                     _failure_or_raise(TrialFailure(key, f"its subject's identification "
                                                         f"{'lost its worker' if lost else 'failed'}: {model.message}",
                                                    lost=lost), failures)
@@ -862,7 +867,7 @@ def simulate_trials(models: Mapping, processed: Mapping, *, keys: Sequence[str] 
     keys = list(processed) if keys is None else list(keys)
     tasks = []
     for key in keys:
-        subject = key.rsplit("_trial", 1)[0]
+        subject = subject_of_key(key)
         model = models[subject]
         p = processed[key]
         tasks.append((key, subject, p.direction, p, model.responses[key], model.controller,
@@ -1115,7 +1120,7 @@ def run_pipeline(study, output, *, stage: str = "study", workers: int = 2, force
         if STAGES.index(stage) >= 2 and models:
             interval = stability_interval if STAGES.index(stage) >= 3 else None
             sims = simulate_trials(models, {k: processed[k] for k in todo if k in processed and
-                                            k.rsplit("_trial", 1)[0] in models},
+                                            subject_of_key(k) in models},
                                    stability_interval=interval, workers=workers, progress=tick, failures=failures,
                                    counts=counts)
             for key, sim in sims.items():
@@ -1300,7 +1305,7 @@ def write_report(source: Path, *, keys: Sequence[str] | None = None, also: Path 
                      f"over {s['used']} of {s['trials']} trials ({s['outliers']} outliers {s['outlier_trials']}); "
                      f"thesis {s['thesis_mean_deg']:.2f} +/- {s['thesis_sd_deg']:.2f} deg over "
                      f"{s['thesis_trials']}")
-    lines += _subject_lines([source, also], sorted({r.get("subject", r["trial"].rsplit("_trial", 1)[0]) for r in rows}))
+    lines += _subject_lines([source, also], sorted({r.get("subject", subject_of_key(r["trial"])) for r in rows}))
     lines.append("Pearson r per trial; CoM angles (4BAR-ACCEL, 4BAR-BVH) from the INERTIAL vertical (Appendix C, "
                  "thesis Figure 5.10) and from the SHIP vertical (eq. 5.23, the package's Figure 5.16 beside)")
     lines.append(f"{'trial':<20} {'dir':>4} {'fell':>5} {'4BAR-BVH inertial':>18} {'4BAR-ACCEL inertial':>20} "

@@ -49,7 +49,7 @@ from diagrams.studies.mii_criteria import (MII_REFRACTORY, MII_WINDOW, GrahamCri
                                            predicted_mii_events, sole_centre_of_force)
 from sysid.identification import posture_error, predict_response, trial_response
 from sysid.diagnostics import checked_response
-from sysid.pipeline import SETTLING, identify_subject, run_tasks
+from sysid.pipeline import SETTLING, identify_subject, run_tasks, subject_of_key
 from sysid.posture import moment_about_deck_point
 
 __all__ = ["MODELS", "Prediction", "leave_one_trial_out", "leave_one_trial_out_study", "person_scores", "rigid_block_prediction",
@@ -203,10 +203,6 @@ def _held_out_fold(trials: Mapping, subject: str, held: str, bootstrap: int, del
     return {"trial": held, "model": model, "predictions": predictions}
 
 
-def _subject_of(key: str) -> str:
-    return key.rsplit("_trial", 1)[0]
-
-
 def leave_one_trial_out(processed: Mapping, subject: str, *, bootstrap: int = 50, delays=None,
                         workers: int = 1) -> list[dict]:
     """Per held-out trial of ``subject`` (``processed``: their ``{key: ProcessedTrial}``, two or more):
@@ -223,7 +219,7 @@ def leave_one_trial_out_study(processed: Mapping, subjects, *, bootstrap: int = 
     subject identified on its other trials)."""
     tasks, owners = [], []
     for subject in subjects:
-        trials = {k: p for k, p in processed.items() if _subject_of(k) == subject}
+        trials = {k: p for k, p in processed.items() if subject_of_key(k) == subject}
         for held in trials if len(trials) >= 2 else ():
             tasks.append((trials, subject, held, bootstrap, delays))
             owners.append(subject)

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import functools
 
-from sysid.pipeline import identify_study, process_study
+from sysid.pipeline import identify_study, process_study, subject_of_key
 from tests.shared import shared_result
 
 
@@ -19,7 +19,7 @@ def processed_sample() -> dict:
 
 def subject_trials(subject: str) -> dict:
     """The sample's processed trials of ``subject``."""
-    return {k: p for k, p in processed_sample().items() if k.rsplit("_trial", 1)[0] == subject}
+    return {k: p for k, p in processed_sample().items() if subject_of_key(k) == subject}
 
 
 #: the ankle delays (s) of :func:`quickly_identified`: two, the scan's code path at its cheapest

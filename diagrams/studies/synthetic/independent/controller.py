@@ -391,6 +391,9 @@ class NeuralController(LeafSystem):
         self._positions = [model.joints[name].position_start() for name in JOINTS]
         self._velocities = [model.joints[name].velocity_start() for name in JOINTS]
         self._legs = {side: [self._index[f"{side}_{name}"] for name in LEG_JOINTS] for side in _SIDES}
+        # each leg's joints whose set-points a step holds (the adapting ones follow their own law), and both legs'
+        self._held = {side: [i for i in self._legs[side] if not self._adapting[i]] for side in _SIDES}
+        self._held_both = self._held["left"] + self._held["right"]
 
     def get_delayed_channels_input_port(self):
         return self._input
@@ -526,7 +529,7 @@ class NeuralController(LeafSystem):
         rule, S = self._rule, STEP_STATE
         phase = int(step[0])
         if phase == _STANDING and step[S["count"]][0] > 0:  # after a step: the legs' set-points relax home
-            fixed = [i for side_ in _SIDES for i in self._legs[side_] if not self._adapting[i]]
+            fixed = self._held_both
             desired[fixed] += (UPDATE_PERIOD / SET_POINT_TIME) * (self._home[fixed] - desired[fixed])
         if phase == _STANDING and t + 1e-9 < step[S["ready"]][0]:
             return
@@ -560,7 +563,7 @@ class NeuralController(LeafSystem):
             desired[legs] = step[S["q_target"]]
             desired[[len(JOINTS) + i for i in legs]] = 0.0
             # the other leg's habitual posture for the new placement: its angles at the landing
-            other = [i for i in self._legs[_other(side)] if not self._adapting[i]]
+            other = self._held[_other(side)]
             desired[other] = x[self._positions][other]
         elif phase == _PLACED and rule.stance == "closing" and t >= step[S["landing"]][0] + rule.stand_time - 1e-9:
             # the closing step: the other foot follows by the step's displacement
@@ -580,7 +583,7 @@ class NeuralController(LeafSystem):
             # the legs held as they landed, relaxing to the habitual posture (_relax) while the balance brings
             # the body over the new stance
             desired[legs] = step[S["q_target"]]
-            other = [i for i in self._legs[_other(side)] if not self._adapting[i]]
+            other = self._held[_other(side)]
             desired[other] = x[self._positions][other]
             desired[[len(JOINTS) + i for i in legs]] = 0.0
             return
@@ -607,7 +610,7 @@ class NeuralController(LeafSystem):
         model = self._model
         phase = int(step[0])
         if phase == _STANDING and step[S["count"]][0] > 0:  # after a recovery: the legs' set-points relax home
-            fixed = [i for side_ in _SIDES for i in self._legs[side_] if not self._adapting[i]]
+            fixed = self._held_both
             desired[fixed] += (h / SET_POINT_TIME) * (self._home[fixed] - desired[fixed])
         if phase == _STANDING and t + 1e-9 < step[S["ready"]][0]:
             return False
@@ -656,7 +659,7 @@ class NeuralController(LeafSystem):
                     step[0], step[1] = _STANDING, 0.0
                     step[S["ready"]] = t + rule.refractory
                     step[S["error_offset"]], step[S["offset_start"]] = errors, t
-                    fixed = [i for side_ in _SIDES for i in self._legs[side_] if not self._adapting[i]]
+                    fixed = self._held_both
                     desired[fixed] = x[self._positions][fixed]
                     return True
             return False  # on a stance: the legs' set-points held as they landed
@@ -692,7 +695,7 @@ class NeuralController(LeafSystem):
             step[S["q_hold"]] = step[S["q_target"]]
             desired[legs] = step[S["q_target"]]
             desired[[len(JOINTS) + i for i in legs]] = 0.0
-            other = [i for i in self._legs[_other(side)] if not self._adapting[i]]
+            other = self._held[_other(side)]
             desired[other] = x[self._positions][other]
             return False
         if phase in (_SWING, _RETURN):  # the swing's next set-points
